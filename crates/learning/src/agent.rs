@@ -1,0 +1,182 @@
+//! Batched inference: one forward pass for all `N` envs, actions drawn on the host from the
+//! trainer's seeded RNG (or taken deterministically), the recurrent state carried between calls.
+//! The trainer collects rollouts with it; evaluation code uses it the same way.
+
+use burn::tensor::{Device, Tensor, TensorData};
+use rand::Rng;
+
+use crate::distributions::{
+    categorical_argmax, gaussian_log_prob_host, sample_categorical, sample_gaussian,
+};
+use crate::env::ActionSpace;
+use crate::policy::{DistParams, Policy, RecurrentState};
+
+/// How actions are chosen.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum ActMode {
+    /// Draw from the policy's distribution (training, sampled evaluation).
+    Sample,
+    /// Take the most likely action: the argmax or the Gaussian mean.
+    Deterministic,
+}
+
+/// The result of one [`Agent::act`] call, reused between calls.
+#[derive(Clone, Debug, Default)]
+pub struct Acted {
+    /// `[N]` discrete actions (empty for continuous spaces).
+    pub discrete: Vec<u32>,
+    /// `[N * dim]` continuous actions (empty for discrete spaces).
+    pub continuous: Vec<f32>,
+    /// `[N]` log-probabilities of the chosen actions.
+    pub log_probs: Vec<f32>,
+    /// `[N]` critic values of the observations.
+    pub values: Vec<f32>,
+}
+
+/// A policy in inference mode for `N` envs, with its recurrent state.
+#[derive(Clone, Debug)]
+pub struct Agent<P: Policy> {
+    policy: P,
+    device: Device,
+    num_envs: usize,
+    state: Option<RecurrentState>,
+}
+
+impl<P: Policy> Agent<P> {
+    /// Wraps a copy of `policy` without autodiff for `num_envs` envs, with a zero state.
+    pub fn new(policy: &P, num_envs: usize) -> Self {
+        let policy = policy.valid();
+        let device = policy
+            .devices()
+            .first()
+            .cloned()
+            .unwrap_or_else(crate::default_device)
+            .inner();
+        let mut agent = Self {
+            policy,
+            device,
+            num_envs,
+            state: None,
+        };
+        agent.reset_state();
+        agent
+    }
+
+    /// Replaces the network (after an update) and keeps the recurrent state.
+    pub fn set_policy(&mut self, policy: &P) {
+        self.policy = policy.valid();
+    }
+
+    /// The wrapped network.
+    pub fn policy(&self) -> &P {
+        &self.policy
+    }
+
+    /// Zeroes the recurrent state of every env.
+    pub fn reset_state(&mut self) {
+        self.state = self.policy.hidden_size().map(|h| RecurrentState {
+            h: Tensor::zeros([self.num_envs, h], &self.device),
+            c: Tensor::zeros([self.num_envs, h], &self.device),
+        });
+    }
+
+    /// The recurrent state on the host, `(h, c)`, each `[N * hidden]`.
+    pub fn state_host(&self) -> Option<(Vec<f32>, Vec<f32>)> {
+        self.state.as_ref().map(|s| {
+            let read = |t: &Tensor<2>| t.to_data().try_to_vec::<f32>().unwrap_or_default();
+            (read(&s.h), read(&s.c))
+        })
+    }
+
+    /// Sets the recurrent state from host copies `(h, c)`, each `[N * hidden]`.
+    pub fn set_state_host(&mut self, h: Vec<f32>, c: Vec<f32>) {
+        if let Some(hidden) = self.policy.hidden_size() {
+            let shape = [self.num_envs, hidden];
+            self.state = Some(RecurrentState {
+                h: Tensor::from_data(TensorData::new(h, shape), &self.device),
+                c: Tensor::from_data(TensorData::new(c, shape), &self.device),
+            });
+        }
+    }
+
+    fn inputs(&self, obs: &[f32], starts: &[bool]) -> (Tensor<3>, Tensor<2>) {
+        let n = self.num_envs;
+        let d = self.policy.obs_dim();
+        assert_eq!(obs.len(), n * d, "agent: observation buffer size");
+        assert_eq!(starts.len(), n, "agent: starts size");
+        let obs = Tensor::from_data(TensorData::new(obs.to_vec(), [n, 1, d]), &self.device);
+        let starts: Vec<f32> = starts.iter().map(|&s| if s { 1.0 } else { 0.0 }).collect();
+        let starts = Tensor::from_data(TensorData::new(starts, [n, 1]), &self.device);
+        (obs, starts)
+    }
+
+    /// The critic's values `[N]` of `obs`, without advancing the recurrent state.
+    pub fn values(&self, obs: &[f32], starts: &[bool]) -> Vec<f32> {
+        let (obs, starts) = self.inputs(obs, starts);
+        let out = self.policy.forward(obs, starts, self.state.clone());
+        out.value
+            .into_data()
+            .try_to_vec::<f32>()
+            .unwrap_or_default()
+    }
+
+    /// Chooses one action per env for `obs` `[N * obs_dim]`; `starts` `[N]` flags envs whose
+    /// observation begins an episode (their recurrent state is zeroed first) and `masks`
+    /// `[N * n]` the allowed discrete actions. Advances the recurrent state.
+    pub fn act<R: Rng + ?Sized>(
+        &mut self,
+        obs: &[f32],
+        starts: &[bool],
+        masks: Option<&[bool]>,
+        mode: ActMode,
+        rng: &mut R,
+        out: &mut Acted,
+    ) {
+        let n = self.num_envs;
+        let (obs_t, starts_t) = self.inputs(obs, starts);
+        let result = self.policy.forward(obs_t, starts_t, self.state.take());
+        self.state = result.state;
+        out.values = result
+            .value
+            .into_data()
+            .try_to_vec::<f32>()
+            .unwrap_or_default();
+        out.log_probs.clear();
+        match (result.dist, self.policy.action_space()) {
+            (DistParams::Categorical { logits }, ActionSpace::Discrete { n: a }) => {
+                let logits = logits.into_data().try_to_vec::<f32>().unwrap_or_default();
+                out.discrete.clear();
+                out.continuous.clear();
+                for i in 0..n {
+                    let row = &logits[i * a..(i + 1) * a];
+                    let mask = masks.map(|m| &m[i * a..(i + 1) * a]);
+                    let (action, lp) = match mode {
+                        ActMode::Sample => sample_categorical(row, mask, rng),
+                        ActMode::Deterministic => categorical_argmax(row, mask),
+                    };
+                    out.discrete.push(action);
+                    out.log_probs.push(lp);
+                }
+            }
+            (DistParams::Gaussian { mean, log_std }, ActionSpace::Continuous { dim }) => {
+                let mean = mean.into_data().try_to_vec::<f32>().unwrap_or_default();
+                let log_std = log_std.into_data().try_to_vec::<f32>().unwrap_or_default();
+                out.discrete.clear();
+                out.continuous.resize(n * dim, 0.0);
+                for i in 0..n {
+                    let m = &mean[i * dim..(i + 1) * dim];
+                    let slot = &mut out.continuous[i * dim..(i + 1) * dim];
+                    let lp = match mode {
+                        ActMode::Sample => sample_gaussian(m, &log_std, rng, slot),
+                        ActMode::Deterministic => {
+                            slot.copy_from_slice(m);
+                            gaussian_log_prob_host(m, &log_std, slot)
+                        }
+                    };
+                    out.log_probs.push(lp);
+                }
+            }
+            _ => panic!("policy head does not match its action space"),
+        }
+    }
+}

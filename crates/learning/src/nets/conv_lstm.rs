@@ -1,0 +1,297 @@
+//! The local policy's network (the paper's section 4.1): a conv stack over a `C x 40 x 40`
+//! canvas, an optional goal-embedding vector concatenated to its features, an LSTM, and actor
+//! and critic heads on the LSTM output (a shared trunk).
+//!
+//! The paper's shape is kept: 4 conv layers of 64 filters with 2x2 kernels, LSTM of 128. The
+//! stride-1 version costs about 6 s per 1024-frame training step on 2 cores; strides 2, 2, 2, 1
+//! (40 → 20 → 10 → 5 → 4) bring it under the 1.5 s budget of issue 5 (see
+//! `examples/local_net_cost.rs`) while every cell still feeds a receptive field.
+
+use burn::module::Module;
+use burn::nn::Linear;
+use burn::nn::conv::Conv2d;
+use burn::tensor::Tensor;
+use burn::tensor::activation::{relu, sigmoid};
+use rand::SeedableRng;
+use rand_chacha::ChaCha8Rng;
+use serde::{Deserialize, Serialize};
+
+use crate::env::ActionSpace;
+use crate::nets::init;
+use crate::policy::{DistParams, Policy, PolicyOutput, RecurrentState};
+use crate::{Error, Result};
+
+/// Shape of a [`ConvLstmPolicy`]. Observations are flat: the `channels x height x width`
+/// canvas (channel-major), then `goal_dim` goal-embedding values.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct ConvLstmPolicyConfig {
+    /// Canvas channels (default: 4).
+    pub channels: usize,
+    /// Canvas height in cells (default: 40).
+    pub height: usize,
+    /// Canvas width in cells (default: 40).
+    pub width: usize,
+    /// Length of the goal-embedding vector appended to the canvas, 0 for none (default: 0).
+    pub goal_dim: usize,
+    /// Number of discrete actions (default: 3, left/right/forward).
+    pub num_actions: usize,
+    /// Filters per conv layer (default: 64).
+    pub filters: usize,
+    /// Square kernel size of every conv layer (default: 2).
+    pub kernel: usize,
+    /// Stride of each conv layer; its length is the number of layers (default: [2, 2, 2, 1]).
+    pub strides: Vec<usize>,
+    /// LSTM width (default: 128).
+    pub lstm_hidden: usize,
+}
+
+impl Default for ConvLstmPolicyConfig {
+    fn default() -> Self {
+        Self {
+            channels: 4,
+            height: 40,
+            width: 40,
+            goal_dim: 0,
+            num_actions: 3,
+            filters: 64,
+            kernel: 2,
+            strides: vec![2, 2, 2, 1],
+            lstm_hidden: 128,
+        }
+    }
+}
+
+impl ConvLstmPolicyConfig {
+    /// Length of one flat observation: `channels * height * width + goal_dim`.
+    pub fn obs_dim(&self) -> usize {
+        self.channels * self.height * self.width + self.goal_dim
+    }
+
+    /// Spatial size after the conv stack, or `None` if it shrinks to nothing.
+    pub fn conv_output(&self) -> Option<(usize, usize)> {
+        let (mut h, mut w) = (self.height, self.width);
+        for &s in &self.strides {
+            if h < self.kernel || w < self.kernel || s == 0 {
+                return None;
+            }
+            h = (h - self.kernel) / s + 1;
+            w = (w - self.kernel) / s + 1;
+        }
+        Some((h, w))
+    }
+
+    /// Checks the sizes.
+    pub fn validate(&self) -> Result<()> {
+        let bad = |m: &str| Err(Error::Config(format!("conv-lstm policy: {m}")));
+        if self.channels == 0 || self.filters == 0 || self.lstm_hidden == 0 || self.kernel == 0 {
+            return bad("channels, filters, kernel and lstm_hidden must be positive");
+        }
+        if self.num_actions == 0 {
+            return bad("num_actions must be positive");
+        }
+        if self.strides.is_empty() {
+            return bad("strides must name at least one conv layer");
+        }
+        if self.conv_output().is_none() {
+            return bad("the conv stack shrinks the canvas to nothing");
+        }
+        Ok(())
+    }
+
+    /// Builds the network on `device` with weights drawn from `seed` (orthogonal: gain
+    /// sqrt(2) for convs, 1 for the LSTM, 0.01 for the actor, 1 for the critic; zero biases).
+    pub fn init(&self, device: &burn::tensor::Device, seed: u64) -> Result<ConvLstmPolicy> {
+        self.validate()?;
+        let mut rng = ChaCha8Rng::seed_from_u64(seed);
+        let gain = std::f32::consts::SQRT_2;
+        let mut convs = Vec::new();
+        let mut c_in = self.channels;
+        for &s in &self.strides {
+            convs.push(init::conv2d(
+                c_in,
+                self.filters,
+                self.kernel,
+                s,
+                gain,
+                &mut rng,
+                device,
+            ));
+            c_in = self.filters;
+        }
+        let (h, w) = self.conv_output().unwrap_or((1, 1));
+        let features = self.filters * h * w + self.goal_dim;
+        let hidden = self.lstm_hidden;
+        let lstm_input = init::linear(features, 4 * hidden, 1.0, &mut rng, device);
+        let mut lstm_hidden = init::linear(hidden, 4 * hidden, 1.0, &mut rng, device);
+        lstm_hidden.bias = None;
+        Ok(ConvLstmPolicy {
+            convs,
+            lstm_input,
+            lstm_hidden,
+            actor: init::linear(hidden, self.num_actions, 0.01, &mut rng, device),
+            critic: init::linear(hidden, 1, 1.0, &mut rng, device),
+            channels: self.channels,
+            height: self.height,
+            width: self.width,
+            goal_dim: self.goal_dim,
+            num_actions: self.num_actions,
+            hidden,
+        })
+    }
+}
+
+/// Conv stack → (goal concat) → LSTM → actor and critic; see [`ConvLstmPolicyConfig`].
+#[derive(Module, Debug)]
+pub struct ConvLstmPolicy {
+    /// Conv layers, each followed by a ReLU.
+    pub convs: Vec<Conv2d>,
+    /// LSTM input projection to the four gates (input, forget, cell, output), with bias.
+    pub lstm_input: Linear,
+    /// LSTM recurrent projection to the four gates, without bias.
+    pub lstm_hidden: Linear,
+    /// Actor head: action logits.
+    pub actor: Linear,
+    /// Critic head: the value.
+    pub critic: Linear,
+    /// Canvas channels.
+    pub channels: usize,
+    /// Canvas height.
+    pub height: usize,
+    /// Canvas width.
+    pub width: usize,
+    /// Goal-embedding length.
+    pub goal_dim: usize,
+    /// Number of actions.
+    pub num_actions: usize,
+    /// LSTM width.
+    pub hidden: usize,
+}
+
+impl Policy for ConvLstmPolicy {
+    fn obs_dim(&self) -> usize {
+        self.channels * self.height * self.width + self.goal_dim
+    }
+
+    fn action_space(&self) -> ActionSpace {
+        ActionSpace::Discrete {
+            n: self.num_actions,
+        }
+    }
+
+    fn hidden_size(&self) -> Option<usize> {
+        Some(self.hidden)
+    }
+
+    fn forward(
+        &self,
+        obs: Tensor<3>,
+        starts: Tensor<2>,
+        state: Option<RecurrentState>,
+    ) -> PolicyOutput {
+        let [batch, time, dim] = obs.dims();
+        let frames = batch * time;
+        let canvas = self.channels * self.height * self.width;
+        let device = obs.device();
+        let flat = obs.reshape([frames, dim]);
+
+        // Conv features of every frame at once.
+        let mut x = flat.clone().narrow(1, 0, canvas).reshape([
+            frames,
+            self.channels,
+            self.height,
+            self.width,
+        ]);
+        for conv in &self.convs {
+            x = relu(conv.forward(x));
+        }
+        let [_, c, h, w] = x.dims();
+        let mut features = x.reshape([frames, c * h * w]);
+        if self.goal_dim > 0 {
+            let goal = flat.narrow(1, canvas, self.goal_dim);
+            features = Tensor::cat(vec![features, goal], 1);
+        }
+
+        // LSTM over time; the input projection is batched over all frames.
+        let hs = self.hidden;
+        let gates_in = self
+            .lstm_input
+            .forward(features)
+            .reshape([batch, time, 4 * hs]);
+        let (mut hx, mut cx) = match state {
+            Some(s) => (s.h, s.c),
+            None => (
+                Tensor::zeros([batch, hs], &device),
+                Tensor::zeros([batch, hs], &device),
+            ),
+        };
+        let mut outputs = Vec::with_capacity(time);
+        for t in 0..time {
+            let keep = starts.clone().narrow(1, t, 1).neg().add_scalar(1.0);
+            hx = hx * keep.clone();
+            cx = cx * keep;
+            let z = gates_in.clone().narrow(1, t, 1).reshape([batch, 4 * hs])
+                + self.lstm_hidden.forward(hx);
+            let i = sigmoid(z.clone().narrow(1, 0, hs));
+            let f = sigmoid(z.clone().narrow(1, hs, hs));
+            let g = z.clone().narrow(1, 2 * hs, hs).tanh();
+            let o = sigmoid(z.narrow(1, 3 * hs, hs));
+            cx = f * cx + i * g;
+            hx = o * cx.clone().tanh();
+            outputs.push(hx.clone());
+        }
+        let out = Tensor::stack::<3>(outputs, 1).reshape([frames, hs]);
+        let logits = self.actor.forward(out.clone());
+        let value = self.critic.forward(out).reshape([frames]);
+        PolicyOutput {
+            dist: DistParams::Categorical { logits },
+            value,
+            state: Some(RecurrentState { h: hx, c: cx }),
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn shapes_strides_and_state_resets() {
+        let dev = crate::default_device();
+        let cfg = ConvLstmPolicyConfig {
+            channels: 2,
+            goal_dim: 3,
+            lstm_hidden: 8,
+            filters: 4,
+            ..Default::default()
+        };
+        assert_eq!(cfg.conv_output(), Some((4, 4)));
+        let net = cfg.init(&dev, 0).unwrap();
+        let obs = Tensor::<3>::random(
+            [2, 3, cfg.obs_dim()],
+            burn::tensor::Distribution::Default,
+            &dev,
+        );
+        let starts = Tensor::<2>::zeros([2, 3], &dev);
+        let out = net.forward(obs.clone(), starts, None);
+        assert_eq!(out.value.dims(), [6]);
+        let DistParams::Categorical { logits } = out.dist else {
+            panic!()
+        };
+        assert_eq!(logits.dims(), [6, 3]);
+        // A start flag at t=0 makes the given state irrelevant.
+        let state = out.state.unwrap();
+        let ones = Tensor::<2>::ones([2, 3], &dev);
+        let a = net.forward(obs.clone(), ones.clone(), Some(state)).value;
+        let b = net.forward(obs, ones, None).value;
+        assert_eq!(
+            a.into_data().try_to_vec::<f32>().unwrap(),
+            b.into_data().try_to_vec::<f32>().unwrap()
+        );
+        let bad = ConvLstmPolicyConfig {
+            height: 3,
+            ..Default::default()
+        };
+        assert!(bad.validate().is_err());
+    }
+}

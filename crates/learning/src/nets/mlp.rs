@@ -1,0 +1,197 @@
+//! The paper's global policy: separate actor and critic MLPs (two hidden layers of 64, tanh),
+//! with a diagonal Gaussian head (state-independent log-std) or a categorical head.
+
+use burn::module::{Module, Param};
+use burn::nn::Linear;
+use burn::tensor::Tensor;
+use rand::SeedableRng;
+use rand_chacha::ChaCha8Rng;
+use serde::{Deserialize, Serialize};
+
+use crate::env::ActionSpace;
+use crate::nets::init;
+use crate::policy::{DistParams, Policy, PolicyOutput, RecurrentState};
+use crate::{Error, Result};
+
+/// Shape of an [`MlpPolicy`].
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct MlpPolicyConfig {
+    /// Length of the flat observation (default: 0, must be set).
+    pub obs_dim: usize,
+    /// Action space of the head (default: Continuous { dim: 2 }, the global task's polar action).
+    pub action_space: ActionSpace,
+    /// Widths of the hidden layers, the same for actor and critic (default: [64, 64]).
+    pub hidden: Vec<usize>,
+    /// Initial log standard deviation of the Gaussian head (default: 0.0).
+    pub init_log_std: f32,
+}
+
+impl Default for MlpPolicyConfig {
+    fn default() -> Self {
+        Self {
+            obs_dim: 0,
+            action_space: ActionSpace::Continuous { dim: 2 },
+            hidden: vec![64, 64],
+            init_log_std: 0.0,
+        }
+    }
+}
+
+impl MlpPolicyConfig {
+    /// Checks the sizes.
+    pub fn validate(&self) -> Result<()> {
+        if self.obs_dim == 0 {
+            return Err(Error::Config("mlp policy: obs_dim must be positive".into()));
+        }
+        if self.action_space.head_size() == 0 {
+            return Err(Error::Config(
+                "mlp policy: the action space is empty".into(),
+            ));
+        }
+        if self.hidden.contains(&0) {
+            return Err(Error::Config(
+                "mlp policy: a hidden layer has width 0".into(),
+            ));
+        }
+        Ok(())
+    }
+
+    /// Builds the network on `device` with weights drawn from `seed` (CleanRL's init:
+    /// orthogonal, gain sqrt(2) for hidden layers, 0.01 for the actor's output, 1 for the
+    /// critic's, zero biases).
+    pub fn init(&self, device: &burn::tensor::Device, seed: u64) -> Result<MlpPolicy> {
+        self.validate()?;
+        let mut rng = ChaCha8Rng::seed_from_u64(seed);
+        let gain = std::f32::consts::SQRT_2;
+        let tower = |rng: &mut ChaCha8Rng, out: usize, out_gain: f32| {
+            let mut layers = Vec::new();
+            let mut width = self.obs_dim;
+            for &h in &self.hidden {
+                layers.push(init::linear(width, h, gain, rng, device));
+                width = h;
+            }
+            (layers, init::linear(width, out, out_gain, rng, device))
+        };
+        let head = self.action_space.head_size();
+        let (actor, actor_out) = tower(&mut rng, head, 0.01);
+        let (critic, critic_out) = tower(&mut rng, 1, 1.0);
+        let log_std = match self.action_space {
+            ActionSpace::Continuous { dim } => Some(init::constant(dim, self.init_log_std, device)),
+            ActionSpace::Discrete { .. } => None,
+        };
+        Ok(MlpPolicy {
+            actor,
+            actor_out,
+            critic,
+            critic_out,
+            log_std,
+            obs_dim: self.obs_dim,
+            action_space: self.action_space,
+        })
+    }
+}
+
+/// Separate actor and critic MLPs with tanh activations; see [`MlpPolicyConfig`].
+#[derive(Module, Debug)]
+pub struct MlpPolicy {
+    /// Actor hidden layers.
+    pub actor: Vec<Linear>,
+    /// Actor output: logits or Gaussian means.
+    pub actor_out: Linear,
+    /// Critic hidden layers.
+    pub critic: Vec<Linear>,
+    /// Critic output: the value.
+    pub critic_out: Linear,
+    /// State-independent log-std of the Gaussian head (`None` for a categorical head).
+    pub log_std: Option<Param<Tensor<1>>>,
+    /// Observation length.
+    #[module(skip)]
+    pub obs_dim: usize,
+    /// Action space.
+    #[module(skip)]
+    pub action_space: ActionSpace,
+}
+
+impl MlpPolicy {
+    fn tower(layers: &[Linear], out: &Linear, x: Tensor<2>) -> Tensor<2> {
+        let mut x = x;
+        for layer in layers {
+            x = layer.forward(x).tanh();
+        }
+        out.forward(x)
+    }
+}
+
+impl Policy for MlpPolicy {
+    fn obs_dim(&self) -> usize {
+        self.obs_dim
+    }
+
+    fn action_space(&self) -> ActionSpace {
+        self.action_space
+    }
+
+    fn hidden_size(&self) -> Option<usize> {
+        None
+    }
+
+    fn forward(
+        &self,
+        obs: Tensor<3>,
+        _starts: Tensor<2>,
+        _state: Option<RecurrentState>,
+    ) -> PolicyOutput {
+        let [batch, time, dim] = obs.dims();
+        let x = obs.reshape([batch * time, dim]);
+        let head = Self::tower(&self.actor, &self.actor_out, x.clone());
+        let value = Self::tower(&self.critic, &self.critic_out, x).reshape([batch * time]);
+        let dist = match &self.log_std {
+            Some(log_std) => DistParams::Gaussian {
+                mean: head,
+                log_std: log_std.val(),
+            },
+            None => DistParams::Categorical { logits: head },
+        };
+        PolicyOutput {
+            dist,
+            value,
+            state: None,
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn shapes_and_seeded_init() {
+        let dev = crate::default_device();
+        let cfg = MlpPolicyConfig {
+            obs_dim: 5,
+            ..Default::default()
+        };
+        let a = cfg.init(&dev, 1).unwrap();
+        let b = cfg.init(&dev, 1).unwrap();
+        let c = cfg.init(&dev, 2).unwrap();
+        let obs = Tensor::<3>::ones([3, 1, 5], &dev);
+        let out = a.forward(obs.clone(), Tensor::zeros([3, 1], &dev), None);
+        assert_eq!(out.value.dims(), [3]);
+        let DistParams::Gaussian { mean, log_std } = out.dist else {
+            panic!("gaussian")
+        };
+        assert_eq!(mean.dims(), [3, 2]);
+        assert_eq!(log_std.dims(), [2]);
+        let v = |p: &MlpPolicy| {
+            p.forward(obs.clone(), Tensor::zeros([3, 1], &dev), None)
+                .value
+                .into_data()
+                .try_to_vec::<f32>()
+                .unwrap()
+        };
+        assert_eq!(v(&a), v(&b));
+        assert_ne!(v(&a), v(&c));
+        assert!(MlpPolicyConfig::default().validate().is_err());
+    }
+}

@@ -1,0 +1,9 @@
+//! The networks: the paper's global-policy MLP and the local policy's recurrent conv net.
+
+pub mod conv_lstm;
+pub mod init;
+pub mod mlp;
+
+pub use mlp::{MlpPolicy, MlpPolicyConfig};
+
+pub use conv_lstm::{ConvLstmPolicy, ConvLstmPolicyConfig};

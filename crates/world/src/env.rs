@@ -1,0 +1,358 @@
+//! The environment core: state, MiniGrid's step rules, reset through a [`Layout`].
+
+use std::sync::Arc;
+
+use crate::action::Action;
+use crate::cell::{Cell, DoorState, Object};
+use crate::error::{Error, Result};
+use crate::grid::{Dir, Grid, Pos};
+use crate::layout::Layout;
+use crate::np_rng::NpRandom;
+use crate::view::{self, MAX_VIEW};
+
+/// What one [`Env::step`] returns, exactly MiniGrid's `(reward, terminated, truncated)`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct StepOutcome {
+    /// `1 - 0.9 * step_count / max_steps` on reaching the goal, else 0.
+    pub reward: f64,
+    /// The goal or lava was entered.
+    pub terminated: bool,
+    /// `step_count >= max_steps` (independent of `terminated`).
+    pub truncated: bool,
+}
+
+impl StepOutcome {
+    /// Whether the episode ended (terminated or truncated).
+    #[inline]
+    pub fn done(&self) -> bool {
+        self.terminated || self.truncated
+    }
+}
+
+/// A complete environment state, as recorded in MiniGrid traces; see [`Env::from_state`].
+#[derive(Clone, Debug, PartialEq)]
+pub struct State {
+    /// The grid (without the agent).
+    pub grid: Grid,
+    /// Agent position.
+    pub agent_pos: Pos,
+    /// Agent heading.
+    pub agent_dir: Dir,
+    /// Carried object, if any.
+    pub carrying: Option<Cell>,
+    /// Steps taken so far in the episode.
+    pub step_count: u32,
+    /// Truncation limit.
+    pub max_steps: u32,
+    /// MiniGrid's `see_through_walls`.
+    pub see_through_walls: bool,
+}
+
+/// A MiniGrid environment: one layout, the agent, and MiniGrid's rules.
+///
+/// Stepping and observing allocate nothing; `reset` reuses the grid's storage.
+#[derive(Clone, Debug)]
+pub struct Env {
+    layout: Arc<dyn Layout>,
+    grid: Grid,
+    agent_pos: Pos,
+    agent_dir: Dir,
+    carrying: Option<Cell>,
+    step_count: u32,
+    max_steps: u32,
+    see_through_walls: bool,
+    view_size: usize,
+    scratch_cells: Vec<Cell>,
+    mask: Vec<bool>,
+}
+
+impl Env {
+    /// An environment for `layout` with the layout's `max_steps` and `see_through_walls` and a
+    /// view of `view_size` (odd, 3..=31). Call [`Env::reset`] before stepping.
+    pub fn new(layout: Arc<dyn Layout>, view_size: usize) -> Result<Env> {
+        check_view_size(view_size)?;
+        let (w, h) = layout.size();
+        let max_steps = layout.max_steps();
+        let see_through_walls = layout.see_through_walls();
+        Ok(Env {
+            grid: Grid::new(w, h)?,
+            layout,
+            agent_pos: Pos::new(1, 1),
+            agent_dir: Dir::Right,
+            carrying: None,
+            step_count: 0,
+            max_steps,
+            see_through_walls,
+            view_size,
+            scratch_cells: vec![Cell::EMPTY; view_size * view_size],
+            mask: vec![false; view_size * view_size],
+        })
+    }
+
+    /// Overrides the truncation limit (MiniGrid's `max_steps` kwarg). Must be positive.
+    pub fn set_max_steps(&mut self, max_steps: u32) -> Result<()> {
+        if max_steps == 0 {
+            return Err(Error::Env("max_steps must be at least 1".into()));
+        }
+        self.max_steps = max_steps;
+        Ok(())
+    }
+
+    /// Overrides MiniGrid's `see_through_walls`.
+    pub fn set_see_through_walls(&mut self, on: bool) {
+        self.see_through_walls = on;
+    }
+
+    /// MiniGrid's `reset(seed=seed)`: a fresh layout drawn with numpy's
+    /// `Generator(PCG64(SeedSequence(seed)))`, nothing carried, step count 0.
+    pub fn reset(&mut self, seed: u64) {
+        let mut rng = NpRandom::from_seed(seed);
+        let (pos, dir) = self.layout.generate(&mut rng, &mut self.grid);
+        self.agent_pos = pos;
+        self.agent_dir = dir;
+        self.carrying = None;
+        self.step_count = 0;
+    }
+
+    /// Replaces the whole state (e.g. from a MiniGrid trace or a map file), keeping the layout
+    /// for later resets. Fails if the agent is outside the grid or on a cell it cannot occupy.
+    pub fn set_state(&mut self, state: State) -> Result<()> {
+        validate_state(&state)?;
+        self.grid = state.grid;
+        self.agent_pos = state.agent_pos;
+        self.agent_dir = state.agent_dir;
+        self.carrying = state.carrying;
+        self.step_count = state.step_count;
+        self.max_steps = state.max_steps;
+        self.see_through_walls = state.see_through_walls;
+        Ok(())
+    }
+
+    /// An environment holding exactly `state`, whose resets restore that state (a fixed map).
+    pub fn from_state(state: State, view_size: usize) -> Result<Env> {
+        validate_state(&state)?;
+        let layout: Arc<dyn Layout> = Arc::new(crate::layout::FixedLayout::new(state.clone()));
+        let mut env = Env::new(layout, view_size)?;
+        env.set_state(state)?;
+        Ok(env)
+    }
+
+    /// The current state (a copy).
+    pub fn state(&self) -> State {
+        State {
+            grid: self.grid.clone(),
+            agent_pos: self.agent_pos,
+            agent_dir: self.agent_dir,
+            carrying: self.carrying,
+            step_count: self.step_count,
+            max_steps: self.max_steps,
+            see_through_walls: self.see_through_walls,
+        }
+    }
+
+    /// The layout that resets draw from.
+    pub fn layout(&self) -> &Arc<dyn Layout> {
+        &self.layout
+    }
+
+    /// The grid (without the agent).
+    #[inline]
+    pub fn grid(&self) -> &Grid {
+        &self.grid
+    }
+
+    /// Agent position.
+    #[inline]
+    pub fn agent_pos(&self) -> Pos {
+        self.agent_pos
+    }
+
+    /// Agent heading.
+    #[inline]
+    pub fn agent_dir(&self) -> Dir {
+        self.agent_dir
+    }
+
+    /// Carried object.
+    #[inline]
+    pub fn carrying(&self) -> Option<Cell> {
+        self.carrying
+    }
+
+    /// Steps taken in this episode.
+    #[inline]
+    pub fn step_count(&self) -> u32 {
+        self.step_count
+    }
+
+    /// Truncation limit.
+    #[inline]
+    pub fn max_steps(&self) -> u32 {
+        self.max_steps
+    }
+
+    /// MiniGrid's `see_through_walls`.
+    #[inline]
+    pub fn see_through_walls(&self) -> bool {
+        self.see_through_walls
+    }
+
+    /// Side of the square egocentric view.
+    #[inline]
+    pub fn view_size(&self) -> usize {
+        self.view_size
+    }
+
+    /// The cell in front of the agent (MiniGrid's `front_pos`).
+    #[inline]
+    pub fn front_pos(&self) -> Pos {
+        self.agent_pos + self.agent_dir.vec()
+    }
+
+    /// One MiniGrid step, with its exact rules (see the reference README): the step counts
+    /// first, blocked moves cost a step, `done` is a no-op, truncation is independent of
+    /// termination.
+    pub fn step(&mut self, action: Action) -> StepOutcome {
+        self.step_count += 1;
+        let mut reward = 0.0;
+        let mut terminated = false;
+        let fwd = self.front_pos();
+        let fwd_cell = self.grid.get(fwd);
+        match action {
+            Action::Left => self.agent_dir = self.agent_dir.left(),
+            Action::Right => self.agent_dir = self.agent_dir.right(),
+            Action::Forward => {
+                if fwd_cell.can_overlap() {
+                    self.agent_pos = fwd;
+                }
+                match fwd_cell.object {
+                    Object::Goal => {
+                        terminated = true;
+                        reward = 1.0 - 0.9 * (self.step_count as f64 / self.max_steps as f64);
+                    }
+                    Object::Lava => terminated = true,
+                    _ => {}
+                }
+            }
+            Action::Pickup => {
+                if fwd_cell.object.can_pickup() && self.carrying.is_none() {
+                    self.carrying = Some(fwd_cell);
+                    self.grid.set(fwd, Cell::EMPTY);
+                }
+            }
+            Action::Drop => {
+                if fwd_cell.object == Object::Empty && self.grid.contains(fwd) {
+                    if let Some(c) = self.carrying.take() {
+                        self.grid.set(fwd, c);
+                    }
+                }
+            }
+            Action::Toggle => match fwd_cell.object {
+                Object::Door => {
+                    let new_state = match fwd_cell.state {
+                        DoorState::Locked => match self.carrying {
+                            Some(k) if k.object == Object::Key && k.color == fwd_cell.color => {
+                                DoorState::Open
+                            }
+                            _ => DoorState::Locked,
+                        },
+                        DoorState::Open => DoorState::Closed,
+                        DoorState::Closed => DoorState::Open,
+                    };
+                    self.grid.set(fwd, Cell::door(fwd_cell.color, new_state));
+                }
+                // A box is replaced by its contents; our boxes are always empty.
+                Object::Box => self.grid.set(fwd, Cell::EMPTY),
+                _ => {}
+            },
+            Action::Done => {}
+        }
+        StepOutcome {
+            reward,
+            terminated,
+            truncated: self.step_count >= self.max_steps,
+        }
+    }
+
+    /// Writes MiniGrid's `obs["image"]` (`V * V * 3` bytes in `[i][j][c]` order) into `out`;
+    /// the visibility mask of the same view is then available from [`Env::visibility`].
+    ///
+    /// # Panics
+    /// If `out` is shorter than `V * V * 3`.
+    #[inline]
+    pub fn observe(&mut self, out: &mut [u8]) {
+        view::write_observation(
+            &self.grid,
+            self.agent_pos,
+            self.agent_dir,
+            self.carrying,
+            self.view_size,
+            self.see_through_walls,
+            out,
+            &mut self.mask,
+            &mut self.scratch_cells,
+        );
+    }
+
+    /// The visibility mask (`[i * V + j]`) of the last [`Env::observe`].
+    #[inline]
+    pub fn visibility(&self) -> &[bool] {
+        &self.mask
+    }
+
+    /// The observation as a fresh `[i][j] -> [o, c, s]` array (convenience for tests and tools).
+    pub fn observation(&mut self) -> Vec<Vec<[u8; 3]>> {
+        let v = self.view_size;
+        let mut buf = vec![0u8; v * v * 3];
+        self.observe(&mut buf);
+        (0..v)
+            .map(|i| {
+                (0..v)
+                    .map(|j| {
+                        let k = (i * v + j) * 3;
+                        [buf[k], buf[k + 1], buf[k + 2]]
+                    })
+                    .collect()
+            })
+            .collect()
+    }
+}
+
+fn check_view_size(view_size: usize) -> Result<()> {
+    if view_size % 2 == 0 || !(3..=MAX_VIEW).contains(&view_size) {
+        return Err(Error::Env(format!(
+            "agent view size {view_size} must be odd and in 3..={MAX_VIEW}"
+        )));
+    }
+    Ok(())
+}
+
+fn validate_state(s: &State) -> Result<()> {
+    if !s.grid.contains(s.agent_pos) {
+        return Err(Error::State(format!(
+            "agent position ({}, {}) is outside the {}x{} grid",
+            s.agent_pos.x,
+            s.agent_pos.y,
+            s.grid.width(),
+            s.grid.height()
+        )));
+    }
+    let c = s.grid.get(s.agent_pos);
+    if !c.can_overlap() {
+        return Err(Error::State(format!(
+            "agent at ({}, {}) stands on a {} the agent cannot occupy",
+            s.agent_pos.x,
+            s.agent_pos.y,
+            c.object.name()
+        )));
+    }
+    if let Some(c) = s.carrying {
+        if !c.object.can_pickup() {
+            return Err(Error::State(format!("cannot carry a {}", c.object.name())));
+        }
+    }
+    if s.max_steps == 0 {
+        return Err(Error::State("max_steps must be at least 1".into()));
+    }
+    Ok(())
+}
