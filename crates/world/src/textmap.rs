@@ -1,1 +1,271 @@
-//! placeholder
+//! Plain-text maps: a custom layout as a character grid (format documented in the README).
+//!
+//! ```text
+//! # comment lines start with '#' followed by a space, or are blank
+//! max_steps = 200                  # optional settings before the grid
+//! see_through_walls = false
+//! legend 1 = door red locked       # optional extra characters: object [colour] [state]
+//! #######
+//! #>..1.#
+//! #..K#G#
+//! #######
+//! ```
+//!
+//! Built-in characters: `#` wall, `.` empty, `G` goal, `~` lava, `=` floor (blue), `D` closed
+//! yellow door, `L` locked yellow door, `O` open yellow door, `K` yellow key, `A` blue ball,
+//! `B` yellow box, and exactly one agent `>` `v` `<` `^` (facing right, down, left, up; it
+//! stands on an empty cell). Rows must all have the same length.
+
+use std::collections::HashMap;
+use std::path::Path;
+
+use crate::cell::{Cell, Color, DoorState, Object};
+use crate::env::State;
+use crate::error::{Error, Result};
+use crate::grid::{Dir, Grid, Pos};
+
+fn builtin(ch: char) -> Option<Cell> {
+    Some(match ch {
+        '#' => Cell::WALL,
+        '.' => Cell::EMPTY,
+        'G' => Cell::GOAL,
+        '~' => Cell::LAVA,
+        '=' => Cell::new(Object::Floor, Color::Blue),
+        'D' => Cell::door(Color::Yellow, DoorState::Closed),
+        'L' => Cell::door(Color::Yellow, DoorState::Locked),
+        'O' => Cell::door(Color::Yellow, DoorState::Open),
+        'K' => Cell::new(Object::Key, Color::Yellow),
+        'A' => Cell::new(Object::Ball, Color::Blue),
+        'B' => Cell::new(Object::Box, Color::Yellow),
+        _ => return None,
+    })
+}
+
+fn agent_dir(ch: char) -> Option<Dir> {
+    Some(match ch {
+        '>' => Dir::Right,
+        'v' => Dir::Down,
+        '<' => Dir::Left,
+        '^' => Dir::Up,
+        _ => return None,
+    })
+}
+
+fn parse_legend(value: &str) -> std::result::Result<Cell, String> {
+    let words: Vec<&str> = value.split_whitespace().collect();
+    let obj = words.first().ok_or("legend entry needs an object name")?;
+    let object = Object::ALL
+        .iter()
+        .copied()
+        .find(|o| o.name() == *obj && !matches!(o, Object::Unseen | Object::Agent))
+        .ok_or_else(|| format!("unknown object {obj:?}"))?;
+    let color = match words.get(1) {
+        Some(c) => Color::ALL
+            .iter()
+            .copied()
+            .find(|k| k.name() == *c)
+            .ok_or_else(|| format!("unknown colour {c:?}"))?,
+        None => match object {
+            Object::Wall => Color::Grey,
+            Object::Goal => Color::Green,
+            Object::Floor | Object::Ball => Color::Blue,
+            Object::Empty | Object::Lava => Color::Red,
+            _ => Color::Yellow,
+        },
+    };
+    let state = match words.get(2) {
+        Some(s) => DoorState::ALL
+            .iter()
+            .copied()
+            .find(|k| k.name() == *s)
+            .ok_or_else(|| format!("unknown state {s:?}"))?,
+        None if object == Object::Door => DoorState::Closed,
+        None => DoorState::Open,
+    };
+    if object != Object::Door && state != DoorState::Open {
+        return Err(format!("only doors have a state, not {}", object.name()));
+    }
+    if words.len() > 3 {
+        return Err("legend entry is: object [colour] [state]".into());
+    }
+    Ok(Cell { object, color, state })
+}
+
+/// Parses a text map; `path` names the file in errors, which also give the line.
+pub fn parse(text: &str, path: &Path) -> Result<State> {
+    let err = |line: usize, msg: String| Error::Parse { path: path.to_path_buf(), line: Some(line), msg };
+    let mut legend: HashMap<char, Cell> = HashMap::new();
+    let mut max_steps: u32 = 0;
+    let mut see_through = false;
+    let mut rows: Vec<(usize, Vec<char>)> = Vec::new();
+    for (k, raw) in text.lines().enumerate() {
+        let n = k + 1;
+        let line = raw.trim_end();
+        let setting = rows.is_empty() && line.contains('=') && !line.starts_with('#');
+        if line.is_empty() || line.starts_with("# ") {
+            if !rows.is_empty() && line.is_empty() {
+                return Err(err(n, "blank line inside the grid".into()));
+            }
+            continue;
+        }
+        if let Some(rest) = line.strip_prefix("legend ") {
+            if !rows.is_empty() {
+                return Err(err(n, "legend lines must come before the grid".into()));
+            }
+            let (key, value) = rest.split_once('=').ok_or_else(|| err(n, "legend needs `legend C = object [colour] [state]`".into()))?;
+            let key = key.trim();
+            let mut chars = key.chars();
+            let ch = match (chars.next(), chars.next()) {
+                (Some(c), None) => c,
+                _ => return Err(err(n, format!("legend key {key:?} must be one character"))),
+            };
+            if builtin(ch).is_some() || agent_dir(ch).is_some() {
+                return Err(err(n, format!("legend key {ch:?} is a built-in character")));
+            }
+            let cell = parse_legend(value.split('#').next().unwrap_or("")).map_err(|m| err(n, m))?;
+            legend.insert(ch, cell);
+            continue;
+        }
+        if setting {
+            let (key, value) = line.split_once('=').unwrap();
+            let value = value.split('#').next().unwrap_or("").trim();
+            match key.trim() {
+                "max_steps" => {
+                    max_steps = value.parse().ok().filter(|&v| v > 0).ok_or_else(|| {
+                        err(n, format!("max_steps must be a positive integer, got {value:?}"))
+                    })?
+                }
+                "see_through_walls" => {
+                    see_through = value.parse().map_err(|_| err(n, format!("see_through_walls must be true or false, got {value:?}")))?
+                }
+                other => return Err(err(n, format!("unknown setting {other:?} (known: max_steps, see_through_walls)"))),
+            }
+            continue;
+        }
+        rows.push((n, line.chars().collect()));
+    }
+    let Some((first_line, first)) = rows.first() else {
+        return Err(Error::Parse { path: path.to_path_buf(), line: None, msg: "no grid rows".into() });
+    };
+    let width = first.len();
+    let height = rows.len();
+    let mut grid = Grid::new(width, height).map_err(|e| err(*first_line, e.to_string()))?;
+    let mut agent: Option<(Pos, Dir, usize)> = None;
+    for (y, (n, row)) in rows.iter().enumerate() {
+        if row.len() != width {
+            return Err(err(*n, format!("row has {} cells, the first row has {width}", row.len())));
+        }
+        for (x, &ch) in row.iter().enumerate() {
+            let p = Pos::new(x as i32, y as i32);
+            if let Some(d) = agent_dir(ch) {
+                if let Some((_, _, l)) = agent {
+                    return Err(err(*n, format!("second agent at column {} (the first is on line {l})", x + 1)));
+                }
+                agent = Some((p, d, *n));
+                continue;
+            }
+            let cell = builtin(ch)
+                .or_else(|| legend.get(&ch).copied())
+                .ok_or_else(|| err(*n, format!("unknown character {ch:?} at column {}", x + 1)))?;
+            grid.set(p, cell);
+        }
+    }
+    let (pos, dir, _) = agent.ok_or_else(|| Error::Parse {
+        path: path.to_path_buf(),
+        line: None,
+        msg: "no agent (one of > v < ^)".into(),
+    })?;
+    if max_steps == 0 {
+        max_steps = 4 * (width * height) as u32;
+    }
+    Ok(State { grid, agent_pos: pos, agent_dir: dir, carrying: None, step_count: 0, max_steps, see_through_walls: see_through })
+}
+
+/// Reads a text map file.
+pub fn load(path: &Path) -> Result<State> {
+    let text = std::fs::read_to_string(path).map_err(|source| Error::Io { path: path.to_path_buf(), source })?;
+    parse(&text, path)
+}
+
+/// Writes a state as a text map (legend entries for cells without a built-in character).
+pub fn to_text(state: &State) -> String {
+    let g = &state.grid;
+    let mut legend: Vec<(char, Cell)> = Vec::new();
+    let mut rows = String::new();
+    let spare = "123456789abcdefghijkmnopqrstuwxyzCEHIJMNPQRSTUWXYZ";
+    for y in 0..g.height() as i32 {
+        for x in 0..g.width() as i32 {
+            let p = Pos::new(x, y);
+            if p == state.agent_pos {
+                rows.push(['>', 'v', '<', '^'][state.agent_dir as usize]);
+                continue;
+            }
+            let c = g.get(p);
+            let ch = "#.G~=DLOKAB".chars().find(|&ch| builtin(ch) == Some(c)).unwrap_or_else(|| {
+                if let Some((ch, _)) = legend.iter().find(|(_, l)| *l == c) {
+                    *ch
+                } else {
+                    let ch = spare.chars().nth(legend.len()).unwrap_or('?');
+                    legend.push((ch, c));
+                    ch
+                }
+            });
+            rows.push(ch);
+        }
+        rows.push('\n');
+    }
+    let mut out = format!("max_steps = {}\nsee_through_walls = {}\n", state.max_steps, state.see_through_walls);
+    for (ch, c) in legend {
+        out.push_str(&format!("legend {ch} = {} {} {}\n", c.object.name(), c.color.name(), c.state.name()));
+    }
+    out + &rows
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const MAP: &str = "# a test map\nmax_steps = 50\nlegend 1 = door red locked\n#######\n#>..1.#\n#..K#G#\n#######\n";
+
+    #[test]
+    fn parses_cells_agent_and_settings() {
+        let s = parse(MAP, Path::new("m.txt")).unwrap();
+        assert_eq!((s.grid.width(), s.grid.height(), s.max_steps), (7, 4, 50));
+        assert_eq!((s.agent_pos, s.agent_dir), (Pos::new(1, 1), Dir::Right));
+        assert_eq!(s.grid.get(Pos::new(4, 1)), Cell::door(Color::Red, DoorState::Locked));
+        assert_eq!(s.grid.get(Pos::new(3, 2)), Cell::new(Object::Key, Color::Yellow));
+        assert_eq!(s.grid.get(Pos::new(5, 2)), Cell::GOAL);
+        assert_eq!(s.grid.get(Pos::new(1, 1)), Cell::EMPTY);
+    }
+
+    #[test]
+    fn to_text_roundtrips_every_layout() {
+        for id in ["MiniGrid-FourRooms-v0", "MiniGrid-DoorKey-8x8-v0", "MiniGrid-MultiRoom-N4-S5-v0"] {
+            let mut env = crate::Env::new(crate::make(id).unwrap(), 7).unwrap();
+            env.reset(11);
+            let s = env.state();
+            let back = parse(&to_text(&s), Path::new("x")).unwrap();
+            assert_eq!(back.grid, s.grid, "{id}");
+            assert_eq!((back.agent_pos, back.agent_dir, back.max_steps), (s.agent_pos, s.agent_dir, s.max_steps));
+        }
+    }
+
+    #[test]
+    fn bad_maps_name_file_line_and_problem() {
+        let cases = [
+            ("###\n#>#\n##\n", ":3:", "row has 2 cells"),
+            ("###\n#X#\n###\n", ":2:", "unknown character 'X'"),
+            ("###\n#.#\n###\n", "m.txt:", "no agent"),
+            ("####\n#>>#\n####\n", ":2:", "second agent"),
+            ("max_steps = -3\n###\n", ":1:", "max_steps"),
+            ("legend # = wall\n#>#\n", ":1:", "built-in"),
+            ("legend 1 = dragon\n#>1\n", ":1:", "unknown object"),
+            ("speed = 3\n#>#\n", ":1:", "unknown setting"),
+            ("", "m.txt", "no grid rows"),
+        ];
+        for (text, loc, what) in cases {
+            let e = parse(text, Path::new("m.txt")).unwrap_err().to_string();
+            assert!(e.starts_with("m.txt") && e.contains(loc) && e.contains(what), "{text:?} -> {e}");
+        }
+    }
+}

@@ -1,0 +1,108 @@
+//! PPO must learn tiny tasks that a random policy clearly fails: a masked discrete corridor
+//! (feed-forward categorical), 2-D point reaching (Gaussian head) and a memory task (recurrent
+//! conv-LSTM). Each trains in well under a minute and asserts a return only learning reaches.
+
+mod common;
+
+use std::time::Instant;
+
+use common::{Corridor, Memory, PointReach, evaluate, random_baseline};
+use fnav_learning::agent::{ActMode, Agent};
+use fnav_learning::default_device;
+use fnav_learning::env::{ActionSpace, VecEnv};
+use fnav_learning::nets::{ConvLstmPolicyConfig, MlpPolicyConfig};
+use fnav_learning::ppo::{PpoConfig, Trainer, derive_seed, streams};
+
+#[test]
+fn ppo_learns_the_masked_corridor() {
+    let started = Instant::now();
+    let random = random_baseline(&mut Corridor::new(8), 400, 11);
+    let config = PpoConfig {
+        total_timesteps: 32_768,
+        num_steps: 32,
+        learning_rate: 2.5e-3,
+        ..Default::default()
+    };
+    let device = default_device();
+    let env = Corridor::new(8);
+    let net = MlpPolicyConfig {
+        obs_dim: env.spec().obs_dim,
+        action_space: ActionSpace::Discrete { n: 3 },
+        ..Default::default()
+    };
+    let policy = net.init(&device, derive_seed(config.seed, streams::NETWORK)).unwrap();
+    let mut trainer = Trainer::new(config, policy, env, device).unwrap();
+    trainer.train(|_, _| Ok(())).unwrap();
+    let mut agent = Agent::new(trainer.policy(), 8);
+    let sampled = evaluate(&mut agent, &mut Corridor::new(8), 400, ActMode::Sample, 5);
+    let greedy = evaluate(&mut agent, &mut Corridor::new(8), 400, ActMode::Deterministic, 5);
+    eprintln!(
+        "corridor: random {random:.3}, learned sampled {sampled:.3} / deterministic {greedy:.3}, {:.1} s",
+        started.elapsed().as_secs_f32()
+    );
+    assert!(random < 0.5, "the task is too easy for a random policy: {random}");
+    assert!(sampled > 0.9 && greedy > 0.95, "sampled {sampled}, deterministic {greedy}");
+}
+
+#[test]
+fn ppo_learns_point_reaching_with_a_gaussian_head() {
+    let started = Instant::now();
+    let random = random_baseline(&mut PointReach::new(8), 400, 11);
+    let config = PpoConfig {
+        total_timesteps: 49_152,
+        num_steps: 64,
+        learning_rate: 3e-3,
+        ent_coef: 0.0,
+        ..Default::default()
+    };
+    let device = default_device();
+    let net = MlpPolicyConfig { obs_dim: 2, ..Default::default() };
+    let policy = net.init(&device, derive_seed(config.seed, streams::NETWORK)).unwrap();
+    let mut trainer = Trainer::new(config, policy, PointReach::new(8), device).unwrap();
+    trainer.train(|_, _| Ok(())).unwrap();
+    let mut agent = Agent::new(trainer.policy(), 8);
+    let sampled = evaluate(&mut agent, &mut PointReach::new(8), 400, ActMode::Sample, 5);
+    let greedy = evaluate(&mut agent, &mut PointReach::new(8), 400, ActMode::Deterministic, 5);
+    eprintln!(
+        "point reaching: random {random:.3}, learned sampled {sampled:.3} / deterministic {greedy:.3}, {:.1} s",
+        started.elapsed().as_secs_f32()
+    );
+    // Arrival is worth 1 plus the distance covered (0.35 or more); random walks rarely arrive.
+    assert!(random < 0.5, "the task is too easy for a random policy: {random}");
+    assert!(greedy > 1.2 && sampled > 1.0, "sampled {sampled}, deterministic {greedy}");
+}
+
+#[test]
+fn recurrent_ppo_learns_to_remember_a_cue() {
+    let started = Instant::now();
+    let random = random_baseline(&mut Memory::new(16), 400, 11);
+    let config = PpoConfig {
+        total_timesteps: 32_768,
+        num_steps: 32,
+        seq_len: 16,
+        learning_rate: 2.5e-3,
+        ..Default::default()
+    };
+    let device = default_device();
+    let net = ConvLstmPolicyConfig {
+        channels: 1,
+        height: 2,
+        width: 2,
+        num_actions: 2,
+        filters: 16,
+        strides: vec![1],
+        lstm_hidden: 32,
+        ..Default::default()
+    };
+    let policy = net.init(&device, derive_seed(config.seed, streams::NETWORK)).unwrap();
+    let mut trainer = Trainer::new(config, policy, Memory::new(16), device).unwrap();
+    trainer.train(|_, _| Ok(())).unwrap();
+    let mut agent = Agent::new(trainer.policy(), 16);
+    let greedy = evaluate(&mut agent, &mut Memory::new(16), 400, ActMode::Deterministic, 5);
+    eprintln!(
+        "memory: random {random:.3}, learned deterministic {greedy:.3}, {:.1} s",
+        started.elapsed().as_secs_f32()
+    );
+    // Without memory no policy beats 0.5.
+    assert!(greedy > 0.9, "deterministic {greedy}");
+}
