@@ -1,1 +1,48 @@
-fn main() {}
+//! `frontier-nav`: every job of the project behind one binary (one module per subcommand).
+
+use std::process::ExitCode;
+
+use clap::{Parser, Subcommand};
+
+mod bench;
+mod conformance;
+mod demo;
+mod render;
+mod util;
+
+/// Learned frontier selection for exploring unseen gridworlds (MiniGrid-compatible, in Rust).
+#[derive(Parser)]
+#[command(name = "frontier-nav", version, about, long_about = None)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Explore a FourRooms layout with the best explorer available and write demo.gif.
+    Demo(demo::Args),
+    /// Replay MiniGrid reference traces and report the first mismatch of each failing case.
+    Conformance(conformance::Args),
+    /// Render an environment (or a text map) to PNG.
+    Render(render::Args),
+    /// Measure throughput (`bench env`).
+    Bench(bench::Args),
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    let result = match cli.command {
+        Command::Demo(a) => demo::run(a),
+        Command::Conformance(a) => conformance::run(a),
+        Command::Render(a) => render::run(a),
+        Command::Bench(a) => bench::run(a),
+    };
+    match result {
+        Ok(code) => code,
+        Err(e) => {
+            eprintln!("error: {e:#}");
+            ExitCode::from(2)
+        }
+    }
+}

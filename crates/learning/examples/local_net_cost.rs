@@ -4,8 +4,14 @@
 //!
 //! `cargo run --release -p fnav-learning --example local_net_cost [CHANNELS] [STRIDES]`,
 //! e.g. `... 4 2,2,2,1` (the defaults) or `... 4 1,1,1,1` (the paper's stride 1).
+//!
+//! It runs under mimalloc, as a training binary should: with glibc's allocator every step
+//! unmaps and page-faults back its ~100 MB activation buffers, which costs ~1.7x here.
 
 use std::time::Instant;
+
+#[global_allocator]
+static ALLOCATOR: mimalloc::MiMalloc = mimalloc::MiMalloc;
 
 use fnav_learning::burn::module::Module;
 use fnav_learning::burn::optim::GradientsParams;
@@ -44,12 +50,21 @@ fn main() {
         let entropy = categorical_entropy(logits, None).mean();
         let value_loss = (out.value - returns.clone()).powi_scalar(2).mean();
         let loss = log_p.mean().neg() - entropy.mul_scalar(0.01) + value_loss.mul_scalar(0.5);
+        let loss_value: f32 = loss.clone().inner().into_scalar();
+        let t_forward = t0.elapsed().as_secs_f64();
         let mut grads = GradientsParams::from_grads(loss.backward(), &policy);
-        clip_global_norm(&policy, &mut grads, 0.5);
+        let norm = clip_global_norm(&policy, &mut grads, 0.5);
+        let t_backward = t0.elapsed().as_secs_f64();
         policy = adam.step(2.5e-4, policy, grads);
         // Force the update to finish before stopping the clock.
         let _: f32 = policy.critic.weight.val().sum().into_scalar();
-        times.push(t0.elapsed().as_secs_f64());
+        let total = t0.elapsed().as_secs_f64();
+        eprintln!(
+            "  forward {t_forward:.3} s, backward+clip {:.3} s, adam {:.3} s (loss {loss_value:.3}, grad norm {norm:.3})",
+            t_backward - t_forward,
+            total - t_backward
+        );
+        times.push(total);
     }
     let warm = &times[1..];
     let mean = warm.iter().sum::<f64>() / warm.len() as f64;

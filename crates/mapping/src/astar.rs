@@ -117,7 +117,13 @@ mod tests {
         let mut a = AStar::new();
         let mut path = Vec::new();
         let len = a
-            .path(g, Pos::new(0, 0), Pos::new(4, 0), Passage::traversable, &mut path)
+            .path(
+                g,
+                Pos::new(0, 0),
+                Pos::new(4, 0),
+                Passage::traversable,
+                &mut path,
+            )
             .unwrap();
         assert_eq!(len, 12);
         assert_eq!(path.len(), 13);
@@ -126,8 +132,14 @@ mod tests {
             assert!(g.get(w[1]).traversable());
         }
         assert!(
-            a.path(g, Pos::new(0, 0), Pos::new(2, 0), Passage::traversable, &mut path)
-                .is_none()
+            a.path(
+                g,
+                Pos::new(0, 0),
+                Pos::new(2, 0),
+                Passage::traversable,
+                &mut path
+            )
+            .is_none()
         );
     }
 }

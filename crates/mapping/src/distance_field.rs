@@ -42,11 +42,11 @@ impl DistanceField {
         self.dist.resize(n, UNREACHED);
         self.queue.clear();
         for &s in sources {
-            if let Some(i) = grid.index(s) {
-                if self.dist[i] != 0 {
-                    self.dist[i] = 0;
-                    self.queue.push_back(i as u32);
-                }
+            if let Some(i) = grid.index(s)
+                && self.dist[i] != 0
+            {
+                self.dist[i] = 0;
+                self.queue.push_back(i as u32);
             }
         }
         let class = grid.classes();

@@ -298,7 +298,7 @@ mod tests {
     }
 
     #[test]
-    fn navigate_opens_a_closed_door_and_replans_around_a_surprise() {
+    fn navigate_opens_a_closed_door_and_stays_on_the_known_map() {
         // 7x5 room split by a wall at x = 3 with a closed door at (3, 2).
         let mut g = Grid::new(7, 5).unwrap();
         g.wall_rect(0, 0, 7, 5);
@@ -320,12 +320,24 @@ mod tests {
         assert_eq!(m.passage_at(door), Passage::Door);
         let mut planner = PosePlanner::new();
         let mut plan = Vec::new();
-        let end = ex.navigate(&mut planner, &[door + Pos::new(1, 0)], &mut plan, |_, _| {
-            Control::Continue
-        });
-        assert_eq!(end, NavEnd::Reached);
-        assert_eq!(ex.steps(), 3, "forward, toggle, forward, forward minus the start cell");
-        assert_eq!(ex.env().agent_pos(), Pos::new(4, 2));
+        let beyond = door + Pos::new(2, 0);
+        let go = |ex: &mut Executor, planner: &mut PosePlanner, plan: &mut Vec<Action>, g: Pos| {
+            ex.navigate(planner, &[g], plan, |_, _| Control::Continue)
+        };
+        // Behind the closed door is unseen: the planner stays on the known map.
+        assert_eq!(
+            go(&mut ex, &mut planner, &mut plan, beyond),
+            NavEnd::Unreachable
+        );
+        assert_eq!(go(&mut ex, &mut planner, &mut plan, door), NavEnd::Reached);
+        assert_eq!(ex.steps(), 3, "forward, toggle, forward");
+        assert_eq!(ex.env().agent_pos(), Pos::new(3, 2));
+        assert_eq!(ex.map().passage_at(door), Passage::Free, "seen open now");
+        assert_eq!(
+            go(&mut ex, &mut planner, &mut plan, beyond),
+            NavEnd::Reached
+        );
+        assert_eq!(ex.steps(), 5);
         ex.check_pose().unwrap();
     }
 }

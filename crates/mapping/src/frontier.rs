@@ -38,8 +38,10 @@ pub struct Frontiers {
     cluster_cells: Vec<u32>,
     clusters: Vec<Cluster>,
     mark: Vec<u32>,
+    label: Vec<u32>,
     generation: u32,
     stack: Vec<u32>,
+    complete: bool,
 }
 
 impl Frontiers {
@@ -56,9 +58,12 @@ impl Frontiers {
         self.cells.clear();
         self.cluster_cells.clear();
         self.clusters.clear();
+        self.complete = false;
         if self.mark.len() != side * side {
             self.mark.clear();
             self.mark.resize(side * side, 0);
+            self.label.clear();
+            self.label.resize(side * side, 0);
             self.generation = 0;
         }
         // Two generations per call: `g` marks frontier cells, `g + 1` visited ones.
@@ -69,11 +74,11 @@ impl Frontiers {
         }
         let g = self.generation;
         let (lo, hi) = map.seen_bbox();
-        for x in lo.x..=hi.x {
-            for y in lo.y..=hi.y {
-                let p = Pos::new(x, y);
-                if map.is_frontier(p) {
-                    let i = x as usize * side + y as usize;
+        let flags = map.frontier_mask();
+        for x in lo.x as usize..=hi.x as usize {
+            let col = x * side;
+            for i in col + lo.y as usize..=col + hi.y as usize {
+                if flags[i] {
                     self.cells.push(i as u32);
                     self.mark[i] = g;
                 }
@@ -86,18 +91,33 @@ impl Frontiers {
                 continue;
             }
             let start = self.cluster_cells.len() as u32;
+            let id = self.clusters.len() as u32;
             self.mark[i0] = visited;
             self.stack.push(i0 as u32);
             while let Some(i) = self.stack.pop() {
                 self.cluster_cells.push(i);
+                self.label[i as usize] = id;
                 let p = map.pos(i as usize);
+                let interior = p.x > 0 && p.y > 0 && p.x + 1 < side as i32 && p.y + 1 < side as i32;
+                if interior {
+                    // Off-by-one-row offsets: no bounds arithmetic for the common case.
+                    let s = side as isize;
+                    for off in [-s - 1, -s, -s + 1, -1, 1, s - 1, s, s + 1] {
+                        let j = (i as isize + off) as usize;
+                        if self.mark[j] == g {
+                            self.mark[j] = visited;
+                            self.stack.push(j as u32);
+                        }
+                    }
+                    continue;
+                }
                 for dx in -1..=1 {
                     for dy in -1..=1 {
-                        if let Some(j) = map.index(Pos::new(p.x + dx, p.y + dy)) {
-                            if self.mark[j] == g {
-                                self.mark[j] = visited;
-                                self.stack.push(j as u32);
-                            }
+                        if let Some(j) = map.index(Pos::new(p.x + dx, p.y + dy))
+                            && self.mark[j] == g
+                        {
+                            self.mark[j] = visited;
+                            self.stack.push(j as u32);
                         }
                     }
                 }
@@ -118,6 +138,7 @@ impl Frontiers {
     /// Sets every cluster's target and reach pose from `planner`'s last search, which must have
     /// started at the agent's pose on this `map`.
     pub fn assign_targets(&mut self, map: &ObservedMap, planner: &PosePlanner) {
+        self.complete = true;
         for c in &mut self.clusters {
             c.target = None;
             c.target_cost = u32::MAX;
@@ -127,11 +148,11 @@ impl Frontiers {
             // Cells are in increasing (x, y): strict `<` keeps ties on the smaller cell.
             for &i in cells {
                 let p = map.pos(i as usize);
-                if let Some((cost, _)) = planner.cell_cost(p) {
-                    if cost < c.target_cost {
-                        c.target_cost = cost;
-                        c.target = Some(p);
-                    }
+                if let Some((cost, _)) = planner.cell_cost(p)
+                    && cost < c.target_cost
+                {
+                    c.target_cost = cost;
+                    c.target = Some(p);
                 }
             }
             if let Some(t) = c.target {
@@ -140,11 +161,11 @@ impl Frontiers {
                     if unseen & (1 << d as u8) == 0 {
                         continue;
                     }
-                    if let Some(cost) = planner.cost(Pose::new(t, d)) {
-                        if cost < c.reach_cost {
-                            c.reach_cost = cost;
-                            c.reach = Some(Pose::new(t, d));
-                        }
+                    if let Some(cost) = planner.cost(Pose::new(t, d))
+                        && cost < c.reach_cost
+                    {
+                        c.reach_cost = cost;
+                        c.reach = Some(Pose::new(t, d));
                     }
                 }
             }
@@ -157,6 +178,69 @@ impl Frontiers {
         planner.search(map.plan_grid(), map.agent());
         self.detect(map);
         self.assign_targets(map, planner);
+    }
+
+    /// The cheap decision of nearest-frontier: detects clusters, then runs the pose search from
+    /// the agent only until the cheapest reach pose over all clusters is settled (costs are
+    /// final in pop order, and a cluster's reach cost is at least its target's cost). Every
+    /// cluster whose reach cost is the minimum gets exactly the target and reach pose of
+    /// [`Frontiers::update`]; the others may be left without ([`Frontiers::complete`] is false).
+    pub fn update_nearest(&mut self, map: &ObservedMap, planner: &mut PosePlanner) {
+        self.detect(map);
+        let settled = self.generation + 1;
+        let side = map.side();
+        let mut best = u32::MAX;
+        let (mark, label, clusters) = (&self.mark, &self.label, &mut self.clusters);
+        planner.search_with(map.plan_grid(), map.agent(), |cell, d, c| {
+            if c > best {
+                return true;
+            }
+            if mark[cell] != settled {
+                return false;
+            }
+            let k = label[cell] as usize;
+            let p = Pos::new((cell / side) as i32, (cell % side) as i32);
+            let cl = &mut clusters[k];
+            let is_target = match cl.target {
+                None => true,
+                Some(t) if c == cl.target_cost && (p.x, p.y) < (t.x, t.y) => true,
+                Some(t) => t == p,
+            };
+            if !is_target {
+                return false;
+            }
+            if cl.target != Some(p) {
+                let had_reach = cl.reach.is_some();
+                cl.target = Some(p);
+                cl.target_cost = c;
+                cl.reach = None;
+                cl.reach_cost = u32::MAX;
+                if had_reach {
+                    best = clusters
+                        .iter()
+                        .filter(|c| c.reach.is_some())
+                        .map(|c| c.reach_cost)
+                        .min()
+                        .unwrap_or(u32::MAX);
+                }
+            }
+            let cl = &mut clusters[k];
+            if map.unseen_neighbours(p) & (1 << d as u8) != 0
+                && (cl.reach.is_none() || (c, d) < (cl.reach_cost, cl.reach.unwrap().dir))
+            {
+                cl.reach = Some(Pose::new(p, d));
+                cl.reach_cost = c;
+                best = best.min(c);
+            }
+            false
+        });
+    }
+
+    /// Whether every cluster's target and reach pose were computed (a full
+    /// [`Frontiers::update`]) rather than only the nearest ones.
+    #[inline]
+    pub fn complete(&self) -> bool {
+        self.complete
     }
 
     /// All frontier cells (canvas indices, increasing).
@@ -204,7 +288,10 @@ mod tests {
         f.update(&m, &mut pl);
         let a = m.agent();
         let k = (0..f.clusters().len())
-            .find(|&k| f.cluster_cells(k).contains(&(m.index(a.pos).unwrap() as u32)))
+            .find(|&k| {
+                f.cluster_cells(k)
+                    .contains(&(m.index(a.pos).unwrap() as u32))
+            })
             .expect("start cell is in a cluster");
         let c = f.clusters()[k];
         assert_eq!(c.target, Some(a.pos));

@@ -80,7 +80,7 @@ pub fn crop_agent_frame<T: Copy>(
     fill: T,
     out: &mut [T],
 ) -> Result<()> {
-    if s % 2 == 0 || out.len() < s * s || src.len() != side * side {
+    if s.is_multiple_of(2) || out.len() < s * s || src.len() != side * side {
         return Err(Error::Size(format!(
             "agent frame: window {s} must be odd with {} output cells (got {}), source {} \
              cells for side {side}",
@@ -132,7 +132,7 @@ pub fn input_len(map: &ObservedMap, frame: Frame, window: usize) -> usize {
 /// for the world frame). `out` must be exactly [`input_len`] long; it is overwritten.
 pub fn write_input(map: &ObservedMap, frame: Frame, window: usize, out: &mut [f32]) -> Result<()> {
     let need = input_len(map, frame, window);
-    if out.len() != need || (frame == Frame::Agent && window % 2 == 0) {
+    if out.len() != need || (frame == Frame::Agent && window.is_multiple_of(2)) {
         return Err(Error::Size(format!(
             "network input ({frame:?}, window {window}) needs {need} floats and an odd window, got {}",
             out.len()
@@ -154,7 +154,13 @@ pub fn write_input(map: &ObservedMap, frame: Frame, window: usize, out: &mut [f3
             let a = map.agent();
             for i in 0..window {
                 for j in 0..window {
-                    write_cell(map, agent_frame_cell(a, window, i, j), plane, i * window + j, out);
+                    write_cell(
+                        map,
+                        agent_frame_cell(a, window, i, j),
+                        plane,
+                        i * window + j,
+                        out,
+                    );
                 }
             }
         }
@@ -192,7 +198,11 @@ mod tests {
         let ka = a.x as usize * c + a.y as usize;
         assert_eq!(buf[CH_AGENT * c * c + ka], 1.0);
         assert_eq!(buf[(CH_AGENT * c * c)..].iter().sum::<f32>(), 1.0);
-        assert_eq!(buf[CH_FRONTIER * c * c + ka], 1.0, "start cell is a frontier");
+        assert_eq!(
+            buf[CH_FRONTIER * c * c + ka],
+            1.0,
+            "start cell is a frontier"
+        );
         assert!(write_input(&m, Frame::World, 0, &mut buf[1..]).is_err());
     }
 
@@ -235,7 +245,11 @@ mod tests {
                 &mut crop,
             )
             .unwrap();
-            assert_eq!(&agent[ch * s * s..(ch + 1) * s * s], &crop[..], "channel {ch}");
+            assert_eq!(
+                &agent[ch * s * s..(ch + 1) * s * s],
+                &crop[..],
+                "channel {ch}"
+            );
         }
         let mid = (s / 2) * s + s / 2;
         assert_eq!(agent[CH_AGENT * s * s + mid], 1.0);

@@ -38,6 +38,7 @@ pub struct ObservedMap {
     objects: Vec<u8>,
     seen: Vec<bool>,
     passage: Vec<Passage>,
+    frontier: Vec<bool>,
     newly_seen: Vec<u32>,
     seen_count: u32,
     bbox: (Pos, Pos),
@@ -66,6 +67,7 @@ impl ObservedMap {
             objects: Vec::new(),
             seen: Vec::new(),
             passage: Vec::new(),
+            frontier: Vec::new(),
             newly_seen: Vec::new(),
             seen_count: 0,
             bbox: (Pos::new(0, 0), Pos::new(0, 0)),
@@ -91,6 +93,8 @@ impl ObservedMap {
         self.seen.resize(n, false);
         self.passage.clear();
         self.passage.resize(n, Passage::Unseen);
+        self.frontier.clear();
+        self.frontier.resize(n, false);
         self.newly_seen.clear();
         self.newly_seen.reserve(64);
         self.seen_count = 0;
@@ -99,6 +103,7 @@ impl ObservedMap {
         self.bbox = (c, c);
         let i = self.index(c).expect("centre is on the canvas");
         self.write(i, c, EMPTY_ENCODING);
+        self.refresh_frontiers_around(c);
     }
 
     /// Canvas side `C`.
@@ -282,16 +287,51 @@ impl ObservedMap {
             let (fresh, changed) = self.write(i, p, enc);
             up.newly_seen += fresh as u32;
             up.changed += changed as u32;
+            if changed {
+                self.frontier[i] = self.frontier_by_definition(p);
+            }
+        }
+        // A newly seen cell can stop its 4-neighbours being frontiers and may be one itself;
+        // nothing else changes, so the frontier flags stay exact at O(newly seen) per step.
+        for k in 0..self.newly_seen.len() {
+            let p = self.pos(self.newly_seen[k] as usize);
+            self.refresh_frontiers_around(p);
         }
         up
+    }
+
+    fn refresh_frontiers_around(&mut self, p: Pos) {
+        for q in [
+            p,
+            p + Dir::Right.vec(),
+            p + Dir::Down.vec(),
+            p + Dir::Left.vec(),
+            p + Dir::Up.vec(),
+        ] {
+            if let Some(j) = self.index(q) {
+                self.frontier[j] = self.frontier_by_definition(q);
+            }
+        }
+    }
+
+    /// The frontier definition evaluated from the cells (what the kept flags cache).
+    #[inline]
+    fn frontier_by_definition(&self, p: Pos) -> bool {
+        let Some(i) = self.index(p) else { return false };
+        self.seen[i] && self.passage[i].traversable() && self.unseen_neighbours(p) != 0
+    }
+
+    /// Frontier flags, `[x][y]`, kept up to date by every integration.
+    #[inline]
+    pub fn frontier_mask(&self) -> &[bool] {
+        &self.frontier
     }
 
     /// Whether a canvas cell is a frontier: seen, traversable, 4-adjacent to an unseen canvas
     /// cell (cells off the canvas can never be seen and do not count).
     #[inline]
     pub fn is_frontier(&self, p: Pos) -> bool {
-        let Some(i) = self.index(p) else { return false };
-        self.seen[i] && self.passage[i].traversable() && self.unseen_neighbours(p) != 0
+        self.index(p).is_some_and(|i| self.frontier[i])
     }
 
     /// Bit `d` set when the 4-neighbour in direction `d` (MiniGrid's heading index) is an
@@ -300,10 +340,10 @@ impl ObservedMap {
     pub fn unseen_neighbours(&self, p: Pos) -> u8 {
         let mut bits = 0;
         for d in Dir::ALL {
-            if let Some(j) = self.index(p + d.vec()) {
-                if !self.seen[j] {
-                    bits |= 1 << d as u8;
-                }
+            if let Some(j) = self.index(p + d.vec())
+                && !self.seen[j]
+            {
+                bits |= 1 << d as u8;
             }
         }
         bits

@@ -30,6 +30,10 @@ pub struct PosePlanner {
     buckets: [Vec<u32>; 3],
     start: Pose,
     visited: u32,
+    /// Per cell, bit `d` set when the neighbour in heading `d` is on the grid (recomputed only
+    /// when the grid size changes), so the hot loop needs no division or bounds arithmetic.
+    inbound: Vec<u8>,
+    step: [isize; 4],
 }
 
 impl PosePlanner {
@@ -46,6 +50,20 @@ impl PosePlanner {
             self.cost.resize(n, 0);
             self.via.resize(n, 0);
             self.generation = 0;
+            let (w, h) = (grid.width(), grid.height());
+            self.inbound.clear();
+            for x in 0..w {
+                for y in 0..h {
+                    let mut b = 0u8;
+                    b |= ((x + 1 < w) as u8) << Dir::Right as u8;
+                    b |= ((y + 1 < h) as u8) << Dir::Down as u8;
+                    b |= ((x > 0) as u8) << Dir::Left as u8;
+                    b |= ((y > 0) as u8) << Dir::Up as u8;
+                    self.inbound.push(b);
+                }
+            }
+            let hh = h as isize;
+            self.step = [hh, 1, -hh, -1];
         }
         self.width = grid.width();
         self.height = grid.height();
@@ -70,7 +88,7 @@ impl PosePlanner {
         }
     }
 
-    #[inline]
+    #[inline(always)]
     fn relax(&mut self, s: usize, c: u32, via: u8) {
         if self.stamp[s] != self.generation || c < self.cost[s] {
             self.stamp[s] = self.generation;
@@ -80,18 +98,18 @@ impl PosePlanner {
         }
     }
 
-    /// The search loop; `goal` returning true on a popped pose stops it there.
+    /// The search loop: `visit(cell, heading, cost)` sees every pose as it is popped (final
+    /// cost, non-decreasing order) and returns true to stop there.
     fn run(
         &mut self,
         grid: PlanGrid<'_>,
         start: Pose,
-        mut goal: impl FnMut(Pose) -> bool,
-    ) -> Option<(Pose, u32)> {
+        mut visit: impl FnMut(usize, Dir, u32) -> bool,
+    ) -> Option<(usize, Dir, u32)> {
         self.prepare(grid, start);
         let s0 = self.state(start.pos, start.dir)?;
         self.relax(s0, 0, VIA_FORWARD);
         let class = grid.classes();
-        let h = self.height;
         let mut c = 0u32;
         let mut empty_rounds = 0;
         while empty_rounds < 3 {
@@ -111,20 +129,18 @@ impl PosePlanner {
                 }
                 self.visited += 1;
                 let cell = s >> 2;
-                let d = Dir::ALL[s & 3];
-                let p = Pos::new((cell / h) as i32, (cell % h) as i32);
-                if goal(Pose::new(p, d)) {
+                let d = s & 3;
+                if visit(cell, Dir::ALL[d], c) {
                     self.buckets[b] = bucket;
-                    return Some((Pose::new(p, d), c));
+                    return Some((cell, Dir::ALL[d], c));
                 }
-                self.relax((cell << 2) | d.left() as usize, c + 1, VIA_LEFT);
-                self.relax((cell << 2) | d.right() as usize, c + 1, VIA_RIGHT);
-                let q = p + d.vec();
-                if (q.x as u32 as usize) < self.width && (q.y as u32 as usize) < h {
-                    let qc = q.x as usize * h + q.y as usize;
+                self.relax((cell << 2) | ((d + 3) & 3), c + 1, VIA_LEFT);
+                self.relax((cell << 2) | ((d + 1) & 3), c + 1, VIA_RIGHT);
+                if self.inbound[cell] & (1 << d) != 0 {
+                    let qc = (cell as isize + self.step[d]) as usize;
                     match class[qc] {
-                        Passage::Free => self.relax((qc << 2) | d as usize, c + 1, VIA_FORWARD),
-                        Passage::Door => self.relax((qc << 2) | d as usize, c + 2, VIA_DOOR),
+                        Passage::Free => self.relax((qc << 2) | d, c + 1, VIA_FORWARD),
+                        Passage::Door => self.relax((qc << 2) | d, c + 2, VIA_DOOR),
                         _ => {}
                     }
                 }
@@ -136,9 +152,22 @@ impl PosePlanner {
         None
     }
 
+    /// Searches from `start`, calling `visit(cell, heading, cost)` on every pose as its cost
+    /// becomes final (non-decreasing cost; `cell` is the grid's flat index) until it returns
+    /// true. Costs are exact for the poses visited; others may be unset or provisional. This is
+    /// the hook for early-exit queries such as [`crate::Frontiers::update_nearest`].
+    pub fn search_with(
+        &mut self,
+        grid: PlanGrid<'_>,
+        start: Pose,
+        visit: impl FnMut(usize, Dir, u32) -> bool,
+    ) {
+        self.run(grid, start, visit);
+    }
+
     /// Costs from `start` to every reachable pose (one full pass).
     pub fn search(&mut self, grid: PlanGrid<'_>, start: Pose) {
-        self.run(grid, start, |_| false);
+        self.run(grid, start, |_, _, _| false);
     }
 
     /// Searches from `start` until the cheapest pose for which `goal` holds is popped, returning
@@ -148,9 +177,11 @@ impl PosePlanner {
         &mut self,
         grid: PlanGrid<'_>,
         start: Pose,
-        goal: impl FnMut(Pose) -> bool,
+        mut goal: impl FnMut(Pose) -> bool,
     ) -> Option<(Pose, u32)> {
-        self.run(grid, start, goal)
+        let (cell, d, c) =
+            self.run(grid, start, |cell, d, _| goal(Pose::new(grid.pos(cell), d)))?;
+        Some((Pose::new(grid.pos(cell), d), c))
     }
 
     /// Cheapest plan to any of `goals` cells with any final heading: writes its actions into
@@ -206,10 +237,10 @@ impl PosePlanner {
     pub fn cell_cost(&self, p: Pos) -> Option<(u32, Dir)> {
         let mut best: Option<(u32, Dir)> = None;
         for d in Dir::ALL {
-            if let Some(c) = self.cost(Pose::new(p, d)) {
-                if best.is_none_or(|(b, _)| c < b) {
-                    best = Some((c, d));
-                }
+            if let Some(c) = self.cost(Pose::new(p, d))
+                && best.is_none_or(|(b, _)| c < b)
+            {
+                best = Some((c, d));
             }
         }
         best
@@ -289,7 +320,12 @@ mod tests {
         let mut p = PosePlanner::new();
         let mut plan = Vec::new();
         let c = p
-            .plan_to_cells(g, Pose::new(Pos::new(0, 0), Dir::Right), &[Pos::new(3, 0)], &mut plan)
+            .plan_to_cells(
+                g,
+                Pose::new(Pos::new(0, 0), Dir::Right),
+                &[Pos::new(3, 0)],
+                &mut plan,
+            )
             .unwrap();
         assert_eq!(c, 4);
         assert_eq!(
@@ -304,8 +340,13 @@ mod tests {
         class[2] = Passage::Blocked;
         let g = PlanGrid::new(4, 1, &class).unwrap();
         assert!(
-            p.plan_to_cells(g, Pose::new(Pos::new(0, 0), Dir::Right), &[Pos::new(3, 0)], &mut plan)
-                .is_none()
+            p.plan_to_cells(
+                g,
+                Pose::new(Pos::new(0, 0), Dir::Right),
+                &[Pos::new(3, 0)],
+                &mut plan
+            )
+            .is_none()
         );
         assert!(plan.is_empty() || p.cost(Pose::new(Pos::new(3, 0), Dir::Right)).is_none());
     }

@@ -8,7 +8,7 @@ use crate::error::{Error, Result};
 use crate::grid::{Dir, Grid, Pos};
 use crate::layout::Layout;
 use crate::np_rng::NpRandom;
-use crate::view::{self, MAX_VIEW};
+use crate::view::{self, CodeGrid, MAX_VIEW};
 
 /// What one [`Env::step`] returns, exactly MiniGrid's `(reward, terminated, truncated)`.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -64,6 +64,8 @@ pub struct Env {
     view_size: usize,
     scratch_cells: Vec<Cell>,
     mask: Vec<bool>,
+    /// Mirror of `grid` for the view's fast gather; every grid write goes through `set_cell`.
+    codes: CodeGrid,
 }
 
 impl Env {
@@ -74,7 +76,7 @@ impl Env {
         let (w, h) = layout.size();
         let max_steps = layout.max_steps();
         let see_through_walls = layout.see_through_walls();
-        Ok(Env {
+        let mut env = Env {
             grid: Grid::new(w, h)?,
             layout,
             agent_pos: Pos::new(1, 1),
@@ -86,7 +88,10 @@ impl Env {
             view_size,
             scratch_cells: vec![Cell::EMPTY; view_size * view_size],
             mask: vec![false; view_size * view_size],
-        })
+            codes: CodeGrid::default(),
+        };
+        env.codes.rebuild(&env.grid, view_size);
+        Ok(env)
     }
 
     /// Overrides the truncation limit (MiniGrid's `max_steps` kwarg). Must be positive.
@@ -112,6 +117,15 @@ impl Env {
         self.agent_dir = dir;
         self.carrying = None;
         self.step_count = 0;
+        self.codes.rebuild(&self.grid, self.view_size);
+    }
+
+    #[inline]
+    fn set_cell(&mut self, p: Pos, c: Cell) {
+        if self.grid.contains(p) {
+            self.grid.set(p, c);
+            self.codes.set(p, c);
+        }
     }
 
     /// Replaces the whole state (e.g. from a MiniGrid trace or a map file), keeping the layout
@@ -125,6 +139,7 @@ impl Env {
         self.step_count = state.step_count;
         self.max_steps = state.max_steps;
         self.see_through_walls = state.see_through_walls;
+        self.codes.rebuild(&self.grid, self.view_size);
         Ok(())
     }
 
@@ -237,14 +252,15 @@ impl Env {
             Action::Pickup => {
                 if fwd_cell.object.can_pickup() && self.carrying.is_none() {
                     self.carrying = Some(fwd_cell);
-                    self.grid.set(fwd, Cell::EMPTY);
+                    self.set_cell(fwd, Cell::EMPTY);
                 }
             }
             Action::Drop => {
-                if fwd_cell.object == Object::Empty && self.grid.contains(fwd) {
-                    if let Some(c) = self.carrying.take() {
-                        self.grid.set(fwd, c);
-                    }
+                if fwd_cell.object == Object::Empty
+                    && self.grid.contains(fwd)
+                    && let Some(c) = self.carrying.take()
+                {
+                    self.set_cell(fwd, c);
                 }
             }
             Action::Toggle => match fwd_cell.object {
@@ -259,10 +275,10 @@ impl Env {
                         DoorState::Open => DoorState::Closed,
                         DoorState::Closed => DoorState::Open,
                     };
-                    self.grid.set(fwd, Cell::door(fwd_cell.color, new_state));
+                    self.set_cell(fwd, Cell::door(fwd_cell.color, new_state));
                 }
                 // A box is replaced by its contents; our boxes are always empty.
-                Object::Box => self.grid.set(fwd, Cell::EMPTY),
+                Object::Box => self.set_cell(fwd, Cell::EMPTY),
                 _ => {}
             },
             Action::Done => {}
@@ -291,6 +307,7 @@ impl Env {
             out,
             &mut self.mask,
             &mut self.scratch_cells,
+            &self.codes,
         );
     }
 
@@ -319,7 +336,7 @@ impl Env {
 }
 
 fn check_view_size(view_size: usize) -> Result<()> {
-    if view_size % 2 == 0 || !(3..=MAX_VIEW).contains(&view_size) {
+    if view_size.is_multiple_of(2) || !(3..=MAX_VIEW).contains(&view_size) {
         return Err(Error::Env(format!(
             "agent view size {view_size} must be odd and in 3..={MAX_VIEW}"
         )));
@@ -346,10 +363,10 @@ fn validate_state(s: &State) -> Result<()> {
             c.object.name()
         )));
     }
-    if let Some(c) = s.carrying {
-        if !c.object.can_pickup() {
-            return Err(Error::State(format!("cannot carry a {}", c.object.name())));
-        }
+    if let Some(c) = s.carrying
+        && !c.object.can_pickup()
+    {
+        return Err(Error::State(format!("cannot carry a {}", c.object.name())));
     }
     if s.max_steps == 0 {
         return Err(Error::State("max_steps must be at least 1".into()));

@@ -58,7 +58,11 @@ fn rotate(shape: Shape, theta: f32) -> Shape {
 }
 
 fn scale(c: [u8; 3], f: f32) -> [u8; 3] {
-    [(c[0] as f32 * f) as u8, (c[1] as f32 * f) as u8, (c[2] as f32 * f) as u8]
+    [
+        (c[0] as f32 * f) as u8,
+        (c[1] as f32 * f) as u8,
+        (c[2] as f32 * f) as u8,
+    ]
 }
 
 /// The shapes MiniGrid draws for a cell, in order (later ones paint over earlier ones).
@@ -129,7 +133,10 @@ pub struct TileRenderer {
 impl TileRenderer {
     /// A renderer for `tile`-pixel tiles (at least 4).
     pub fn new(tile: u32) -> TileRenderer {
-        TileRenderer { tile: tile.max(4), cache: HashMap::new() }
+        TileRenderer {
+            tile: tile.max(4),
+            cache: HashMap::new(),
+        }
     }
 
     /// Tile size in pixels.
@@ -151,7 +158,10 @@ impl TileRenderer {
             shapes.extend(cell_shapes(cell));
             if let Some(d) = agent {
                 let tri = triangle((0.12, 0.19), (0.87, 0.50), (0.12, 0.81));
-                shapes.push((rotate(tri, 0.5 * std::f32::consts::PI * d as u8 as f32), Color::Red.rgb()));
+                shapes.push((
+                    rotate(tri, 0.5 * std::f32::consts::PI * d as u8 as f32),
+                    Color::Red.rgb(),
+                ));
             }
             let n = t * SUBDIVS;
             let mut out = vec![0u8; (t * t * 3) as usize];
@@ -187,7 +197,15 @@ impl TileRenderer {
     }
 
     /// Copies one tile into `img` at tile coordinates `(tx, ty)`.
-    pub fn draw(&mut self, img: &mut RgbImage, tx: u32, ty: u32, cell: Cell, agent: Option<Dir>, tint: Option<([u8; 3], u8)>) {
+    pub fn draw(
+        &mut self,
+        img: &mut RgbImage,
+        tx: u32,
+        ty: u32,
+        cell: Cell,
+        agent: Option<Dir>,
+        tint: Option<([u8; 3], u8)>,
+    ) {
         let t = self.tile;
         let px = self.tile(cell, agent, tint).to_vec();
         for y in 0..t {
@@ -203,7 +221,12 @@ impl TileRenderer {
 pub const HIGHLIGHT: ([u8; 3], u8) = ([255, 255, 255], 76);
 
 /// Renders a grid with an optional agent and a per-cell highlight (`[y * W + x]`).
-pub fn render_grid(r: &mut TileRenderer, grid: &Grid, agent: Option<(Pos, Dir)>, highlight: Option<&[bool]>) -> RgbImage {
+pub fn render_grid(
+    r: &mut TileRenderer,
+    grid: &Grid,
+    agent: Option<(Pos, Dir)>,
+    highlight: Option<&[bool]>,
+) -> RgbImage {
     let (w, h) = (grid.width() as u32, grid.height() as u32);
     let t = r.tile_size();
     let mut img = RgbImage::new(w * t, h * t);
@@ -253,7 +276,14 @@ pub fn render_view(r: &mut TileRenderer, env: &mut Env) -> RgbImage {
             let cell = Cell::decode([obs[k], obs[k + 1], obs[k + 2]]).unwrap_or(Cell::UNSEEN);
             let visible = env.visibility()[i * v + j];
             let agent = (i == v / 2 && j == v - 1).then_some(Dir::Up);
-            r.draw(&mut img, i as u32, j as u32, cell, agent, visible.then_some(HIGHLIGHT));
+            r.draw(
+                &mut img,
+                i as u32,
+                j as u32,
+                cell,
+                agent,
+                visible.then_some(HIGHLIGHT),
+            );
         }
     }
     img
@@ -264,12 +294,18 @@ pub fn save_png(img: &RgbImage, path: &Path) -> Result<()> {
     let tmp = tmp_path(path);
     img.save_with_format(&tmp, image::ImageFormat::Png)
         .map_err(|e| Error::Render(format!("{}: {e}", path.display())))?;
-    std::fs::rename(&tmp, path).map_err(|source| Error::Io { path: path.to_path_buf(), source })
+    std::fs::rename(&tmp, path).map_err(|source| Error::Io {
+        path: path.to_path_buf(),
+        source,
+    })
 }
 
 /// `dir/.name.tmp` beside `path`, for atomic writes.
 pub fn tmp_path(path: &Path) -> std::path::PathBuf {
-    let name = path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
+    let name = path
+        .file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_default();
     path.with_file_name(format!(".{name}.tmp"))
 }
 
@@ -280,7 +316,11 @@ mod tests {
 
     #[test]
     fn image_sizes_follow_grid_and_view_and_tiles_are_minigrid_colours() {
-        for id in ["MiniGrid-FourRooms-v0", "MiniGrid-DoorKey-8x8-v0", "MiniGrid-MultiRoom-N4-S5-v0"] {
+        for id in [
+            "MiniGrid-FourRooms-v0",
+            "MiniGrid-DoorKey-8x8-v0",
+            "MiniGrid-MultiRoom-N4-S5-v0",
+        ] {
             let layout: Arc<dyn crate::layout::Layout> = crate::layout::make(id).unwrap();
             let (w, h) = layout.size();
             let mut env = Env::new(layout, 7).unwrap();
@@ -296,10 +336,22 @@ mod tests {
         let mut r = TileRenderer::new(32);
         // Centre of a wall tile is MiniGrid grey, of a goal tile green, of an unseen one black.
         let centre = ((16 * 32 + 16) * 3) as usize;
-        assert_eq!(&r.tile(Cell::WALL, None, None)[centre..centre + 3], &[100, 100, 100]);
-        assert_eq!(&r.tile(Cell::GOAL, None, None)[centre..centre + 3], &[0, 255, 0]);
-        assert_eq!(&r.tile(Cell::UNSEEN, None, None)[centre..centre + 3], &[0, 0, 0]);
+        assert_eq!(
+            &r.tile(Cell::WALL, None, None)[centre..centre + 3],
+            &[100, 100, 100]
+        );
+        assert_eq!(
+            &r.tile(Cell::GOAL, None, None)[centre..centre + 3],
+            &[0, 255, 0]
+        );
+        assert_eq!(
+            &r.tile(Cell::UNSEEN, None, None)[centre..centre + 3],
+            &[0, 0, 0]
+        );
         // The agent (red) covers the tile centre.
-        assert_eq!(&r.tile(Cell::EMPTY, Some(Dir::Up), None)[centre..centre + 3], &[255, 0, 0]);
+        assert_eq!(
+            &r.tile(Cell::EMPTY, Some(Dir::Up), None)[centre..centre + 3],
+            &[255, 0, 0]
+        );
     }
 }

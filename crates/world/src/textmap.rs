@@ -88,12 +88,20 @@ fn parse_legend(value: &str) -> std::result::Result<Cell, String> {
     if words.len() > 3 {
         return Err("legend entry is: object [colour] [state]".into());
     }
-    Ok(Cell { object, color, state })
+    Ok(Cell {
+        object,
+        color,
+        state,
+    })
 }
 
 /// Parses a text map; `path` names the file in errors, which also give the line.
 pub fn parse(text: &str, path: &Path) -> Result<State> {
-    let err = |line: usize, msg: String| Error::Parse { path: path.to_path_buf(), line: Some(line), msg };
+    let err = |line: usize, msg: String| Error::Parse {
+        path: path.to_path_buf(),
+        line: Some(line),
+        msg,
+    };
     let mut legend: HashMap<char, Cell> = HashMap::new();
     let mut max_steps: u32 = 0;
     let mut see_through = false;
@@ -112,7 +120,12 @@ pub fn parse(text: &str, path: &Path) -> Result<State> {
             if !rows.is_empty() {
                 return Err(err(n, "legend lines must come before the grid".into()));
             }
-            let (key, value) = rest.split_once('=').ok_or_else(|| err(n, "legend needs `legend C = object [colour] [state]`".into()))?;
+            let (key, value) = rest.split_once('=').ok_or_else(|| {
+                err(
+                    n,
+                    "legend needs `legend C = object [colour] [state]`".into(),
+                )
+            })?;
             let key = key.trim();
             let mut chars = key.chars();
             let ch = match (chars.next(), chars.next()) {
@@ -122,7 +135,8 @@ pub fn parse(text: &str, path: &Path) -> Result<State> {
             if builtin(ch).is_some() || agent_dir(ch).is_some() {
                 return Err(err(n, format!("legend key {ch:?} is a built-in character")));
             }
-            let cell = parse_legend(value.split('#').next().unwrap_or("")).map_err(|m| err(n, m))?;
+            let cell =
+                parse_legend(value.split('#').next().unwrap_or("")).map_err(|m| err(n, m))?;
             legend.insert(ch, cell);
             continue;
         }
@@ -132,20 +146,37 @@ pub fn parse(text: &str, path: &Path) -> Result<State> {
             match key.trim() {
                 "max_steps" => {
                     max_steps = value.parse().ok().filter(|&v| v > 0).ok_or_else(|| {
-                        err(n, format!("max_steps must be a positive integer, got {value:?}"))
+                        err(
+                            n,
+                            format!("max_steps must be a positive integer, got {value:?}"),
+                        )
                     })?
                 }
                 "see_through_walls" => {
-                    see_through = value.parse().map_err(|_| err(n, format!("see_through_walls must be true or false, got {value:?}")))?
+                    see_through = value.parse().map_err(|_| {
+                        err(
+                            n,
+                            format!("see_through_walls must be true or false, got {value:?}"),
+                        )
+                    })?
                 }
-                other => return Err(err(n, format!("unknown setting {other:?} (known: max_steps, see_through_walls)"))),
+                other => {
+                    return Err(err(
+                        n,
+                        format!("unknown setting {other:?} (known: max_steps, see_through_walls)"),
+                    ));
+                }
             }
             continue;
         }
         rows.push((n, line.chars().collect()));
     }
     let Some((first_line, first)) = rows.first() else {
-        return Err(Error::Parse { path: path.to_path_buf(), line: None, msg: "no grid rows".into() });
+        return Err(Error::Parse {
+            path: path.to_path_buf(),
+            line: None,
+            msg: "no grid rows".into(),
+        });
     };
     let width = first.len();
     let height = rows.len();
@@ -153,13 +184,22 @@ pub fn parse(text: &str, path: &Path) -> Result<State> {
     let mut agent: Option<(Pos, Dir, usize)> = None;
     for (y, (n, row)) in rows.iter().enumerate() {
         if row.len() != width {
-            return Err(err(*n, format!("row has {} cells, the first row has {width}", row.len())));
+            return Err(err(
+                *n,
+                format!("row has {} cells, the first row has {width}", row.len()),
+            ));
         }
         for (x, &ch) in row.iter().enumerate() {
             let p = Pos::new(x as i32, y as i32);
             if let Some(d) = agent_dir(ch) {
                 if let Some((_, _, l)) = agent {
-                    return Err(err(*n, format!("second agent at column {} (the first is on line {l})", x + 1)));
+                    return Err(err(
+                        *n,
+                        format!(
+                            "second agent at column {} (the first is on line {l})",
+                            x + 1
+                        ),
+                    ));
                 }
                 agent = Some((p, d, *n));
                 continue;
@@ -178,12 +218,23 @@ pub fn parse(text: &str, path: &Path) -> Result<State> {
     if max_steps == 0 {
         max_steps = 4 * (width * height) as u32;
     }
-    Ok(State { grid, agent_pos: pos, agent_dir: dir, carrying: None, step_count: 0, max_steps, see_through_walls: see_through })
+    Ok(State {
+        grid,
+        agent_pos: pos,
+        agent_dir: dir,
+        carrying: None,
+        step_count: 0,
+        max_steps,
+        see_through_walls: see_through,
+    })
 }
 
 /// Reads a text map file.
 pub fn load(path: &Path) -> Result<State> {
-    let text = std::fs::read_to_string(path).map_err(|source| Error::Io { path: path.to_path_buf(), source })?;
+    let text = std::fs::read_to_string(path).map_err(|source| Error::Io {
+        path: path.to_path_buf(),
+        source,
+    })?;
     parse(&text, path)
 }
 
@@ -201,22 +252,33 @@ pub fn to_text(state: &State) -> String {
                 continue;
             }
             let c = g.get(p);
-            let ch = "#.G~=DLOKAB".chars().find(|&ch| builtin(ch) == Some(c)).unwrap_or_else(|| {
-                if let Some((ch, _)) = legend.iter().find(|(_, l)| *l == c) {
-                    *ch
-                } else {
-                    let ch = spare.chars().nth(legend.len()).unwrap_or('?');
-                    legend.push((ch, c));
-                    ch
-                }
-            });
+            let ch = "#.G~=DLOKAB"
+                .chars()
+                .find(|&ch| builtin(ch) == Some(c))
+                .unwrap_or_else(|| {
+                    if let Some((ch, _)) = legend.iter().find(|(_, l)| *l == c) {
+                        *ch
+                    } else {
+                        let ch = spare.chars().nth(legend.len()).unwrap_or('?');
+                        legend.push((ch, c));
+                        ch
+                    }
+                });
             rows.push(ch);
         }
         rows.push('\n');
     }
-    let mut out = format!("max_steps = {}\nsee_through_walls = {}\n", state.max_steps, state.see_through_walls);
+    let mut out = format!(
+        "max_steps = {}\nsee_through_walls = {}\n",
+        state.max_steps, state.see_through_walls
+    );
     for (ch, c) in legend {
-        out.push_str(&format!("legend {ch} = {} {} {}\n", c.object.name(), c.color.name(), c.state.name()));
+        out.push_str(&format!(
+            "legend {ch} = {} {} {}\n",
+            c.object.name(),
+            c.color.name(),
+            c.state.name()
+        ));
     }
     out + &rows
 }
@@ -232,21 +294,34 @@ mod tests {
         let s = parse(MAP, Path::new("m.txt")).unwrap();
         assert_eq!((s.grid.width(), s.grid.height(), s.max_steps), (7, 4, 50));
         assert_eq!((s.agent_pos, s.agent_dir), (Pos::new(1, 1), Dir::Right));
-        assert_eq!(s.grid.get(Pos::new(4, 1)), Cell::door(Color::Red, DoorState::Locked));
-        assert_eq!(s.grid.get(Pos::new(3, 2)), Cell::new(Object::Key, Color::Yellow));
+        assert_eq!(
+            s.grid.get(Pos::new(4, 1)),
+            Cell::door(Color::Red, DoorState::Locked)
+        );
+        assert_eq!(
+            s.grid.get(Pos::new(3, 2)),
+            Cell::new(Object::Key, Color::Yellow)
+        );
         assert_eq!(s.grid.get(Pos::new(5, 2)), Cell::GOAL);
         assert_eq!(s.grid.get(Pos::new(1, 1)), Cell::EMPTY);
     }
 
     #[test]
     fn to_text_roundtrips_every_layout() {
-        for id in ["MiniGrid-FourRooms-v0", "MiniGrid-DoorKey-8x8-v0", "MiniGrid-MultiRoom-N4-S5-v0"] {
+        for id in [
+            "MiniGrid-FourRooms-v0",
+            "MiniGrid-DoorKey-8x8-v0",
+            "MiniGrid-MultiRoom-N4-S5-v0",
+        ] {
             let mut env = crate::Env::new(crate::make(id).unwrap(), 7).unwrap();
             env.reset(11);
             let s = env.state();
             let back = parse(&to_text(&s), Path::new("x")).unwrap();
             assert_eq!(back.grid, s.grid, "{id}");
-            assert_eq!((back.agent_pos, back.agent_dir, back.max_steps), (s.agent_pos, s.agent_dir, s.max_steps));
+            assert_eq!(
+                (back.agent_pos, back.agent_dir, back.max_steps),
+                (s.agent_pos, s.agent_dir, s.max_steps)
+            );
         }
     }
 
@@ -265,7 +340,10 @@ mod tests {
         ];
         for (text, loc, what) in cases {
             let e = parse(text, Path::new("m.txt")).unwrap_err().to_string();
-            assert!(e.starts_with("m.txt") && e.contains(loc) && e.contains(what), "{text:?} -> {e}");
+            assert!(
+                e.starts_with("m.txt") && e.contains(loc) && e.contains(what),
+                "{text:?} -> {e}"
+            );
         }
     }
 }

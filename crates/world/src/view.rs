@@ -12,6 +12,51 @@ use crate::grid::{Dir, Grid, Pos};
 /// Largest supported view side.
 pub const MAX_VIEW: usize = 31;
 
+/// The grid as packed codes (`object | colour << 8 | state << 16 | transparent << 24`) with a
+/// border of walls `pad` cells wide, so the view's gather is one load per cell with no bounds
+/// test and no decoding. [`crate::Env`] keeps it in sync with its grid.
+#[derive(Clone, Debug, Default)]
+pub struct CodeGrid {
+    codes: Vec<u32>,
+    stride: i32,
+    pad: i32,
+}
+
+#[inline]
+fn code(c: Cell) -> u32 {
+    let e = c.encode();
+    e[0] as u32 | (e[1] as u32) << 8 | (e[2] as u32) << 16 | (c.see_behind() as u32) << 24
+}
+
+impl CodeGrid {
+    /// Rebuilds from `grid` with a wall border `pad` cells wide (the view's reach).
+    pub fn rebuild(&mut self, grid: &Grid, pad: usize) {
+        let pad = pad as i32;
+        let (w, h) = (grid.width() as i32, grid.height() as i32);
+        self.stride = w + 2 * pad;
+        self.pad = pad;
+        self.codes.clear();
+        self.codes
+            .resize((self.stride * (h + 2 * pad)) as usize, code(Cell::WALL));
+        for (k, c) in grid.cells().iter().enumerate() {
+            let (x, y) = (k as i32 % w, k as i32 / w);
+            self.codes[((y + pad) * self.stride + x + pad) as usize] = code(*c);
+        }
+    }
+
+    /// Updates one cell (inside the grid).
+    #[inline]
+    pub fn set(&mut self, p: Pos, c: Cell) {
+        let k = ((p.y + self.pad) * self.stride + p.x + self.pad) as usize;
+        self.codes[k] = code(c);
+    }
+
+    #[inline]
+    fn index(&self, p: Pos) -> i32 {
+        (p.y + self.pad) * self.stride + p.x + self.pad
+    }
+}
+
 /// The world position that view cell `(i, j)` shows.
 #[inline]
 pub fn view_to_world(agent: Pos, dir: Dir, view: usize, i: usize, j: usize) -> Pos {
@@ -80,9 +125,148 @@ pub fn view_cells(
 
 /// Writes MiniGrid's `obs["image"]` into `out` (`V * V * 3` bytes, `[i][j][c]` order, i.e.
 /// `out[(i * V + j) * 3 + c]`) and the visibility into `mask` (`[i * V + j]`); `cells` is
-/// caller-owned scratch of at least `V * V` cells, so nothing is allocated or cleared per call.
+/// caller-owned scratch of at least `V * V` cells, used only for view sizes without a
+/// specialised path, so nothing is allocated per call.
 #[inline]
 pub fn write_observation(
+    grid: &Grid,
+    agent: Pos,
+    dir: Dir,
+    carrying: Option<Cell>,
+    view: usize,
+    see_through_walls: bool,
+    out: &mut [u8],
+    mask: &mut [bool],
+    cells: &mut [Cell],
+    codes: &CodeGrid,
+) {
+    // Fixed sizes let the compiler unroll the sweeps and drop every bounds check; this is the
+    // hot path of every rollout (about 3x faster than the dynamic version for V = 7).
+    match view {
+        3 => write_fixed::<3>(codes, agent, dir, carrying, see_through_walls, out, mask),
+        5 => write_fixed::<5>(codes, agent, dir, carrying, see_through_walls, out, mask),
+        7 => write_fixed::<7>(codes, agent, dir, carrying, see_through_walls, out, mask),
+        9 => write_fixed::<9>(codes, agent, dir, carrying, see_through_walls, out, mask),
+        11 => write_fixed::<11>(codes, agent, dir, carrying, see_through_walls, out, mask),
+        _ => write_dynamic(
+            grid,
+            agent,
+            dir,
+            carrying,
+            view,
+            see_through_walls,
+            out,
+            mask,
+            cells,
+        ),
+    }
+}
+
+/// Grows `seed` towards higher bits through `pass` (every reached bit is in `pass`).
+#[inline(always)]
+fn fill_up(mut seed: u32, mut pass: u32) -> u32 {
+    seed |= pass & (seed << 1);
+    pass &= pass << 1;
+    seed |= pass & (seed << 2);
+    pass &= pass << 2;
+    seed |= pass & (seed << 4);
+    pass &= pass << 4;
+    seed | (pass & (seed << 8))
+}
+
+/// Grows `seed` towards lower bits through `pass`.
+#[inline(always)]
+fn fill_down(mut seed: u32, mut pass: u32) -> u32 {
+    seed |= pass & (seed >> 1);
+    pass &= pass >> 1;
+    seed |= pass & (seed >> 2);
+    pass &= pass >> 2;
+    seed |= pass & (seed >> 4);
+    pass &= pass >> 4;
+    seed | (pass & (seed >> 8))
+}
+
+#[inline(always)]
+fn write_fixed<const V: usize>(
+    codes: &CodeGrid,
+    agent: Pos,
+    dir: Dir,
+    carrying: Option<Cell>,
+    see_through_walls: bool,
+    out: &mut [u8],
+    mask_out: &mut [bool],
+) {
+    let out = &mut out[..V * V * 3];
+    let mask_out = &mut mask_out[..V * V];
+    let f = dir.vec();
+    let r = dir.right_vec();
+    let half = (V / 2) as i32;
+    // Steps through the padded code array: one view column is a walk from the agent's far
+    // corner towards it along -F.
+    let df = f.x + f.y * codes.stride;
+    let dr = r.x + r.y * codes.stride;
+    let corner = codes.index(agent) + df * (V as i32 - 1) - dr * half;
+    let table = &codes.codes[..];
+    // Row j of the view as bit masks over i: which cells are transparent, which are visible.
+    let mut clear = [0u32; V];
+    for i in 0..V {
+        let mut idx = corner + dr * i as i32;
+        for j in 0..V {
+            let c = table[idx as usize];
+            let k = (i * V + j) * 3;
+            out[k] = c as u8;
+            out[k + 1] = (c >> 8) as u8;
+            out[k + 2] = (c >> 16) as u8;
+            clear[j] |= (c >> 24) << i;
+            idx -= df;
+        }
+    }
+    let k = ((V / 2) * V + V - 1) * 3;
+    out[k..k + 3].copy_from_slice(&carrying.unwrap_or(Cell::EMPTY).encode());
+    let full: u32 = (1 << V) - 1;
+    let mut mask = [full; V];
+    if !see_through_walls {
+        // MiniGrid's two sweeps per row, as bit operations. The left-to-right sweep spreads a
+        // visible transparent cell to its right neighbour (which chains through runs of
+        // transparent cells) and to the row ahead, diagonally and straight; the right-to-left
+        // sweep does the mirror image. Fixpoint iteration of the shifts reproduces the sequential
+        // sweep exactly, because each sweep only moves in its own direction.
+        mask = [0; V];
+        // The agent's own cell is transparent (it can only stand on transparent cells).
+        clear[V - 1] |= 1 << (V / 2);
+        mask[V - 1] = 1 << (V / 2);
+        for j in (0..V).rev() {
+            let c = clear[j];
+            let m = mask[j];
+            // Transparent visible cells, grown along runs of transparent cells (Kogge-Stone
+            // doubling), spread one step further in the sweep direction.
+            let q = fill_up(m & c, c);
+            let m = m | ((q << 1) & full);
+            let p_lr = m & c & (full >> 1);
+            let q = fill_down(m & c & !1, c & !1);
+            let m = m | (q >> 1);
+            let p_rl = m & c & !1;
+            mask[j] = m;
+            if j > 0 {
+                mask[j - 1] |= (p_lr | (p_lr << 1) | p_rl | (p_rl >> 1)) & full;
+            }
+        }
+    }
+    for i in 0..V {
+        for j in 0..V {
+            let k = i * V + j;
+            let m = ((mask[j] >> i) & 1) as u8;
+            mask_out[k] = m == 1;
+            // Branch-free: about half the cells are hidden, in no predictable pattern.
+            let keep = 0u8.wrapping_sub(m);
+            out[k * 3] &= keep;
+            out[k * 3 + 1] &= keep;
+            out[k * 3 + 2] &= keep;
+        }
+    }
+}
+
+fn write_dynamic(
     grid: &Grid,
     agent: Pos,
     dir: Dir,
@@ -102,5 +286,62 @@ pub fn write_observation(
             [0, 0, 0]
         };
         out[k * 3..k * 3 + 3].copy_from_slice(&e);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::cell::{Color, DoorState, Object};
+
+    /// The specialised and the dynamic paths agree on random grids, headings and view sizes.
+    #[test]
+    fn fixed_and_dynamic_views_agree() {
+        let mut state = 12345u64;
+        let mut next = || {
+            state = state
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            (state >> 33) as u32
+        };
+        let palette = [
+            Cell::EMPTY,
+            Cell::EMPTY,
+            Cell::WALL,
+            Cell::GOAL,
+            Cell::door(Color::Red, DoorState::Open),
+            Cell::door(Color::Blue, DoorState::Closed),
+            Cell::new(Object::Key, Color::Yellow),
+        ];
+        for _ in 0..300 {
+            let (w, h) = (3 + next() as usize % 14, 3 + next() as usize % 14);
+            let mut g = Grid::new(w, h).unwrap();
+            for y in 0..h as i32 {
+                for x in 0..w as i32 {
+                    g.set(Pos::new(x, y), palette[next() as usize % palette.len()]);
+                }
+            }
+            let agent = Pos::new((next() as usize % w) as i32, (next() as usize % h) as i32);
+            g.set(agent, Cell::EMPTY);
+            let dir = Dir::ALL[next() as usize % 4];
+            let carrying = (next() % 2 == 0).then_some(Cell::new(Object::Ball, Color::Purple));
+            for view in [3, 5, 7, 9, 11] {
+                for stw in [false, true] {
+                    let n = view * view;
+                    let (mut o1, mut o2) = (vec![9u8; n * 3], vec![7u8; n * 3]);
+                    let (mut m1, mut m2) = (vec![false; n], vec![true; n]);
+                    let mut cells = vec![Cell::EMPTY; n];
+                    let mut codes = CodeGrid::default();
+                    codes.rebuild(&g, view);
+                    write_observation(
+                        &g, agent, dir, carrying, view, stw, &mut o1, &mut m1, &mut cells, &codes,
+                    );
+                    write_dynamic(
+                        &g, agent, dir, carrying, view, stw, &mut o2, &mut m2, &mut cells,
+                    );
+                    assert_eq!((o1, m1), (o2, m2), "view {view} see-through {stw}");
+                }
+            }
+        }
     }
 }

@@ -4,12 +4,17 @@
 //!
 //! The paper's shape is kept: 4 conv layers of 64 filters with 2x2 kernels, LSTM of 128. The
 //! stride-1 version costs about 6 s per 1024-frame training step on 2 cores; strides 2, 2, 2, 1
-//! (40 → 20 → 10 → 5 → 4) bring it under the 1.5 s budget of issue 5 (see
-//! `examples/local_net_cost.rs`) while every cell still feeds a receptive field.
+//! (40 → 20 → 10 → 5 → 4) cut the work about tenfold while every cell still feeds a
+//! receptive field (see `examples/local_net_cost.rs` for the measured cost).
+//!
+//! The convolutions are computed as patch matrices times a weight matrix, channels last
+//! (`[frames, y, x, channels]`): a 2x2 stride-2 layer is exactly a reshape of non-overlapping
+//! patches and a stride-1 layer a concatenation of four shifted views. On burn's Flex backend
+//! this is about twice as fast as its general `conv2d` (forward and backward), and the result
+//! is the same convolution. Each layer's stride must be 1 or its kernel size.
 
 use burn::module::Module;
 use burn::nn::Linear;
-use burn::nn::conv::Conv2d;
 use burn::tensor::Tensor;
 use burn::tensor::activation::{relu, sigmoid};
 use rand::SeedableRng;
@@ -40,7 +45,8 @@ pub struct ConvLstmPolicyConfig {
     pub filters: usize,
     /// Square kernel size of every conv layer (default: 2).
     pub kernel: usize,
-    /// Stride of each conv layer; its length is the number of layers (default: [2, 2, 2, 1]).
+    /// Stride of each conv layer, 1 or `kernel`; its length is the number of layers
+    /// (default: [2, 2, 2, 1]).
     pub strides: Vec<usize>,
     /// LSTM width (default: 128).
     pub lstm_hidden: usize,
@@ -93,6 +99,9 @@ impl ConvLstmPolicyConfig {
         if self.strides.is_empty() {
             return bad("strides must name at least one conv layer");
         }
+        if self.strides.iter().any(|&s| s != 1 && s != self.kernel) {
+            return bad("every stride must be 1 or the kernel size");
+        }
         if self.conv_output().is_none() {
             return bad("the conv stack shrinks the canvas to nothing");
         }
@@ -107,16 +116,9 @@ impl ConvLstmPolicyConfig {
         let gain = std::f32::consts::SQRT_2;
         let mut convs = Vec::new();
         let mut c_in = self.channels;
-        for &s in &self.strides {
-            convs.push(init::conv2d(
-                c_in,
-                self.filters,
-                self.kernel,
-                s,
-                gain,
-                &mut rng,
-                device,
-            ));
+        for _ in &self.strides {
+            let patch = c_in * self.kernel * self.kernel;
+            convs.push(init::linear(patch, self.filters, gain, &mut rng, device));
             c_in = self.filters;
         }
         let (h, w) = self.conv_output().unwrap_or((1, 1));
@@ -137,6 +139,8 @@ impl ConvLstmPolicyConfig {
             goal_dim: self.goal_dim,
             num_actions: self.num_actions,
             hidden,
+            kernel: self.kernel,
+            strides: self.strides.clone(),
         })
     }
 }
@@ -144,8 +148,9 @@ impl ConvLstmPolicyConfig {
 /// Conv stack → (goal concat) → LSTM → actor and critic; see [`ConvLstmPolicyConfig`].
 #[derive(Module, Debug)]
 pub struct ConvLstmPolicy {
-    /// Conv layers, each followed by a ReLU.
-    pub convs: Vec<Conv2d>,
+    /// Conv layers as patch-to-filter matrices `[kernel * kernel * c_in, filters]` (patch
+    /// entries ordered row, column, channel), each followed by a ReLU.
+    pub convs: Vec<Linear>,
     /// LSTM input projection to the four gates (input, forget, cell, output), with bias.
     pub lstm_input: Linear,
     /// LSTM recurrent projection to the four gates, without bias.
@@ -166,6 +171,32 @@ pub struct ConvLstmPolicy {
     pub num_actions: usize,
     /// LSTM width.
     pub hidden: usize,
+    /// Square kernel size of the conv layers.
+    pub kernel: usize,
+    /// Stride of each conv layer.
+    #[module(skip)]
+    pub strides: Vec<usize>,
+}
+
+/// The patches of a channels-last `[frames, h, w, c]` tensor for a `k x k` convolution with
+/// stride `k` (non-overlapping) or 1, as `[frames * h_out * w_out, k * k * c]`.
+fn patches(x: Tensor<4>, k: usize, stride: usize) -> (Tensor<2>, [usize; 3]) {
+    let [f, h, w, c] = x.dims();
+    if stride == k {
+        let (ho, wo) = (h / k, w / k);
+        let x = x.narrow(1, 0, ho * k).narrow(2, 0, wo * k);
+        let p = x.reshape([f, ho, k, wo, k, c]).permute([0, 1, 3, 2, 4, 5]);
+        (p.reshape([f * ho * wo, k * k * c]), [f, ho, wo])
+    } else {
+        let (ho, wo) = (h - k + 1, w - k + 1);
+        let mut views = Vec::with_capacity(k * k);
+        for dy in 0..k {
+            for dx in 0..k {
+                views.push(x.clone().narrow(1, dy, ho).narrow(2, dx, wo));
+            }
+        }
+        (Tensor::cat(views, 3).reshape([f * ho * wo, k * k * c]), [f, ho, wo])
+    }
 }
 
 impl Policy for ConvLstmPolicy {
@@ -196,17 +227,18 @@ impl Policy for ConvLstmPolicy {
         let flat = obs.reshape([frames, dim]);
 
         // Conv features of every frame at once.
-        let mut x = flat.clone().narrow(1, 0, canvas).reshape([
-            frames,
-            self.channels,
-            self.height,
-            self.width,
-        ]);
-        for conv in &self.convs {
-            x = relu(conv.forward(x));
+        let mut x = flat
+            .clone()
+            .narrow(1, 0, canvas)
+            .reshape([frames, self.channels, self.height, self.width])
+            .permute([0, 2, 3, 1]);
+        for (conv, &stride) in self.convs.iter().zip(&self.strides) {
+            let (p, [f, ho, wo]) = patches(x, self.kernel, stride);
+            let filters = conv.weight.dims()[1];
+            x = relu(conv.forward(p)).reshape([f, ho, wo, filters]);
         }
-        let [_, c, h, w] = x.dims();
-        let mut features = x.reshape([frames, c * h * w]);
+        let [_, h, w, c] = x.dims();
+        let mut features = x.reshape([frames, h * w * c]);
         if self.goal_dim > 0 {
             let goal = flat.narrow(1, canvas, self.goal_dim);
             features = Tensor::cat(vec![features, goal], 1);
@@ -293,5 +325,50 @@ mod tests {
             ..Default::default()
         };
         assert!(bad.validate().is_err());
+    }
+
+    /// The patch-matrix convolution equals burn's `conv2d` with the same weights.
+    #[test]
+    fn patch_convolution_equals_conv2d() {
+        use burn::module::Param;
+        use burn::nn::PaddingConfig2d;
+        use burn::nn::conv::Conv2d;
+        use burn::tensor::{Distribution, TensorData};
+        let dev = crate::default_device();
+        let (c_in, c_out, k) = (3, 5, 2);
+        for stride in [1, 2] {
+            let w = Tensor::<2>::random([k * k * c_in, c_out], Distribution::Default, &dev);
+            let wv = w.to_data().try_to_vec::<f32>().unwrap();
+            // Conv2d weight [out, in, ky, kx] from patch rows (ky * k + kx) * c_in + c.
+            let mut cw = vec![0.0f32; c_out * c_in * k * k];
+            for o in 0..c_out {
+                for c in 0..c_in {
+                    for ky in 0..k {
+                        for kx in 0..k {
+                            let row = (ky * k + kx) * c_in + c;
+                            cw[((o * c_in + c) * k + ky) * k + kx] = wv[row * c_out + o];
+                        }
+                    }
+                }
+            }
+            let conv = Conv2d {
+                weight: Param::from_data(TensorData::new(cw, [c_out, c_in, k, k]), &dev),
+                bias: None,
+                stride: [stride, stride],
+                kernel_size: [k, k],
+                dilation: [1, 1],
+                groups: 1,
+                padding: PaddingConfig2d::Valid,
+            };
+            let x = Tensor::<4>::random([2, c_in, 6, 6], Distribution::Default, &dev);
+            let expected = conv.forward(x.clone()).permute([0, 2, 3, 1]);
+            let (p, [f, ho, wo]) = patches(x.permute([0, 2, 3, 1]), k, stride);
+            let got = p.matmul(w).reshape([f, ho, wo, c_out]);
+            assert_eq!(got.dims(), expected.dims());
+            let (g, e) = (got.into_data().try_to_vec::<f32>().unwrap(), expected.into_data().try_to_vec::<f32>().unwrap());
+            for (a, b) in g.iter().zip(&e) {
+                assert!((a - b).abs() < 1e-4, "stride {stride}: {a} vs {b}");
+            }
+        }
     }
 }

@@ -1,0 +1,100 @@
+//! `frontier-nav bench env`: environment throughput, single-threaded and vectorised.
+
+use std::process::ExitCode;
+use std::time::Instant;
+
+use anyhow::{Result, bail};
+use fnav_world::{Action, Env, VecEnv};
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use serde_json::json;
+
+/// Arguments of `bench`.
+#[derive(clap::Args)]
+pub struct Args {
+    /// What to measure: `env`.
+    what: String,
+    /// MiniGrid id.
+    #[arg(long, default_value = "MiniGrid-FourRooms-v0")]
+    env: String,
+    /// Steps to time (single-threaded; the vectorised run takes the same number in total).
+    #[arg(long, default_value_t = 10_000_000)]
+    steps: u64,
+    /// Envs in the vectorised run.
+    #[arg(long, default_value_t = 1024)]
+    num_envs: usize,
+    /// Seed of the first layout and of the action stream.
+    #[arg(long, default_value_t = 100_000)]
+    seed: u64,
+    /// Print one JSON object on stdout.
+    #[arg(long)]
+    json: bool,
+}
+
+/// Runs the benchmark.
+pub fn run(args: Args) -> Result<ExitCode> {
+    match args.what.as_str() {
+        "env" => bench_env(&args),
+        other => bail!("unknown benchmark {other:?} (known: env)"),
+    }
+}
+
+fn bench_env(args: &Args) -> Result<ExitCode> {
+    if args.steps == 0 || args.num_envs == 0 {
+        bail!("--steps and --num-envs must be positive");
+    }
+    let layout = fnav_world::make(&args.env)?;
+    // Single: one env, one thread, uniform random actions, reset on episode end, observation
+    // every step (what MiniGrid's bench.py does).
+    let mut env = Env::new(layout.clone(), 7)?;
+    let mut obs = vec![0u8; env.view_size() * env.view_size() * 3];
+    let mut rng = ChaCha8Rng::seed_from_u64(args.seed);
+    let mut seed = args.seed;
+    env.reset(seed);
+    env.observe(&mut obs);
+    let mut checksum = 0u64;
+    let t = Instant::now();
+    for _ in 0..args.steps {
+        let a = Action::ALL[rng.random_range(0..7usize)];
+        let out = env.step(a);
+        if out.done() {
+            seed += 1;
+            env.reset(seed);
+        }
+        env.observe(&mut obs);
+        checksum = checksum.wrapping_add(obs[0] as u64 + obs[100] as u64);
+    }
+    let single = args.steps as f64 / t.elapsed().as_secs_f64();
+
+    let n = args.num_envs;
+    let mut venv = VecEnv::new(layout, n, 7, args.seed)?;
+    let mut vobs = vec![0u8; n * venv.obs_len()];
+    let (mut r, mut te, mut tr) = (vec![0f32; n], vec![false; n], vec![false; n]);
+    let mut acts = vec![Action::Left; n];
+    venv.reset(&mut vobs)?;
+    let iters = args.steps.div_ceil(n as u64);
+    let t = Instant::now();
+    for _ in 0..iters {
+        for a in acts.iter_mut() {
+            *a = Action::ALL[rng.random_range(0..7usize)];
+        }
+        venv.step(&acts, &mut vobs, &mut r, &mut te, &mut tr)?;
+        checksum = checksum.wrapping_add(vobs[0] as u64);
+    }
+    let vec = (iters * n as u64) as f64 / t.elapsed().as_secs_f64();
+    let threads = rayon::current_num_threads();
+    if args.json {
+        println!(
+            "{}",
+            json!({"env": args.env, "steps": args.steps, "threads": threads,
+                   "steps_per_s_single": single.round(), "steps_per_s_vec": vec.round()})
+        );
+    } else {
+        println!(
+            "{}: {:.0} steps/s single, {:.0} steps/s vectorised ({n} envs, {threads} threads)",
+            args.env, single, vec
+        );
+    }
+    eprintln!("checksum {checksum}");
+    Ok(ExitCode::SUCCESS)
+}
