@@ -7,7 +7,12 @@ use clap::{Parser, Subcommand};
 mod bench;
 mod conformance;
 mod demo;
+mod eval;
+mod explore;
+mod generate;
+mod plot;
 mod render;
+mod train;
 mod util;
 
 /// Learned frontier selection for exploring unseen gridworlds (MiniGrid-compatible, in Rust).
@@ -26,8 +31,18 @@ enum Command {
     Conformance(conformance::Args),
     /// Render an environment (or a text map) to PNG.
     Render(render::Args),
-    /// Measure throughput (`bench env`).
+    /// Measure throughput (`bench env`, `bench explore`).
     Bench(bench::Args),
+    /// Run an explorer over many layouts and report steps to coverage.
+    Explore(explore::Args),
+    /// Generate datasets (`generate expert`).
+    Generate(generate::Args),
+    /// Train a policy (`train global`, `train local`).
+    Train(train::Args),
+    /// Evaluate a policy (`eval global`, `eval local`).
+    Eval(eval::Args),
+    /// Plot training curves and exploration curves to PNG.
+    Plot(plot::Args),
 }
 
 fn main() -> ExitCode {
@@ -37,6 +52,11 @@ fn main() -> ExitCode {
         Command::Conformance(a) => conformance::run(a),
         Command::Render(a) => render::run(a),
         Command::Bench(a) => bench::run(a),
+        Command::Explore(a) => explore::run(a),
+        Command::Generate(a) => generate::run(a),
+        Command::Train(a) => train::run(a),
+        Command::Eval(a) => eval::run(a),
+        Command::Plot(a) => plot::run(a),
     };
     match result {
         Ok(code) => code,
