@@ -2,7 +2,7 @@
 //! PPO-shaped loss, backward, global-norm clip and Adam over a minibatch of 1024 frames
 //! (64 sequences x 16 steps), the budget of issue 5 (at most 1.5 s on 2 cores).
 //!
-//! `cargo run --release -p fnav-learning --example local_net_cost [CHANNELS] [STRIDES]`,
+//! `cargo run --release -p fnav-learning --example local_net_cost [CHANNELS] [STRIDES] [STEPS]`,
 //! e.g. `... 4 2,2,2,1` (the defaults) or `... 4 1,1,1,1` (the paper's stride 1).
 //!
 //! It runs under mimalloc, as a training binary should: with glibc's allocator every step
@@ -29,23 +29,39 @@ fn main() {
         .get(2)
         .map(|s| s.split(',').filter_map(|x| x.parse().ok()).collect())
         .unwrap_or_else(|| vec![2, 2, 2, 1]);
-    let config = ConvLstmPolicyConfig { channels, goal_dim: 2, strides: strides.clone(), ..Default::default() };
+    let config = ConvLstmPolicyConfig {
+        channels,
+        goal_dim: 2,
+        strides: strides.clone(),
+        ..Default::default()
+    };
     let device = fnav_learning::default_device();
     let mut policy = config.init(&device, 0).expect("valid network config");
     let mut adam = Adam::new(0.9, 0.999, 1e-5);
     let (seqs, steps) = (64, 16);
     let frames = seqs * steps;
-    let obs = Tensor::<3>::random([seqs, steps, config.obs_dim()], Distribution::Bernoulli(0.3), &device);
+    let obs = Tensor::<3>::random(
+        [seqs, steps, config.obs_dim()],
+        Distribution::Bernoulli(0.3),
+        &device,
+    );
     let starts = Tensor::<2>::zeros([seqs, steps], &device);
     let actions: Vec<i64> = (0..frames).map(|i| (i % 3) as i64).collect();
     let actions = Tensor::<1, Int>::from_data(TensorData::new(actions, [frames]), &device);
     let returns = Tensor::<1>::random([frames], Distribution::Default, &device);
 
     let mut times = Vec::new();
-    for _ in 0..6 {
+    let iterations = args
+        .get(3)
+        .and_then(|s| s.parse().ok())
+        .unwrap_or(6usize)
+        .max(2);
+    for _ in 0..iterations {
         let t0 = Instant::now();
         let out = policy.forward(obs.clone(), starts.clone(), None);
-        let DistParams::Categorical { logits } = out.dist else { unreachable!() };
+        let DistParams::Categorical { logits } = out.dist else {
+            unreachable!()
+        };
         let log_p = categorical_log_prob(logits.clone(), None, actions.clone());
         let entropy = categorical_entropy(logits, None).mean();
         let value_loss = (out.value - returns.clone()).powi_scalar(2).mean();
@@ -74,6 +90,8 @@ fn main() {
          {} params: mean {mean:.3} s, min {min:.3} s (first {:.3} s), threads {}",
         policy.num_params(),
         times[0],
-        std::thread::available_parallelism().map(|n| n.get()).unwrap_or(0)
+        std::thread::available_parallelism()
+            .map(|n| n.get())
+            .unwrap_or(0)
     );
 }

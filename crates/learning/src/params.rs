@@ -121,11 +121,17 @@ pub fn load_named_params<M: Module>(
         errors.push(format!("parameter `{extra}` is not in the network"));
     }
     if errors.is_empty() {
-        Ok(module)
-    } else {
-        Err(format!(
-            "the network does not match the file: {}",
-            errors.join("; ")
-        ))
+        return Ok(module);
     }
+    let more = errors.len().saturating_sub(3);
+    errors.truncate(3);
+    let tail = if more > 0 {
+        format!("; and {more} more")
+    } else {
+        String::new()
+    };
+    Err(format!(
+        "the network does not match the file: {}{tail}",
+        errors.join("; ")
+    ))
 }

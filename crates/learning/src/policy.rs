@@ -21,6 +21,7 @@ pub struct RecurrentState {
 
 /// The parameters of the action distribution a policy outputs, one row per frame.
 #[derive(Clone, Debug)]
+#[allow(clippy::large_enum_variant)] // built once per forward pass, never stored in bulk
 pub enum DistParams {
     /// Categorical logits `[frames, n]` (masks are applied by the trainer).
     Categorical {

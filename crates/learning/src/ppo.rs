@@ -4,6 +4,9 @@
 //! One [`Trainer`] drives a [`VecEnv`] and a [`Policy`]: feed-forward policies train on shuffled
 //! frames, recurrent ones on shuffled sequences of `seq_len` frames (BPTT from the LSTM state
 //! stored at each sequence's start, reset wherever an episode begins).
+//!
+//! As in CleanRL, a truncated episode (time limit) is treated like a terminated one: GAE does
+//! not bootstrap across either.
 
 use std::time::Instant;
 
@@ -114,13 +117,17 @@ impl PpoConfig {
                 self.gamma, self.gae_lambda
             ));
         }
-        if !(self.clip_coef > 0.0) || !(self.max_grad_norm > 0.0) || !(self.adam_epsilon > 0.0) {
+        let positive = |x: f32| x > 0.0 && x.is_finite();
+        if !positive(self.clip_coef)
+            || !positive(self.max_grad_norm)
+            || !positive(self.adam_epsilon)
+        {
             return bad("clip_coef, max_grad_norm and adam_epsilon must be positive".into());
         }
         if self.ent_coef < 0.0 || self.vf_coef < 0.0 {
             return bad("ent_coef and vf_coef must not be negative".into());
         }
-        if self.target_kl.is_some_and(|k| !(k > 0.0)) {
+        if self.target_kl.is_some_and(|k| !positive(k)) {
             return bad("target_kl must be positive when set".into());
         }
         if self.seq_len == 0 {
@@ -137,7 +144,7 @@ impl PpoConfig {
             return Err(Error::Config("ppo: the env has no environments".into()));
         }
         let units = if recurrent {
-            if self.num_steps % self.seq_len != 0 {
+            if !self.num_steps.is_multiple_of(self.seq_len) {
                 return Err(Error::Config(format!(
                     "ppo: num_steps ({}) must be a multiple of seq_len ({}) for a recurrent policy",
                     self.num_steps, self.seq_len
@@ -147,7 +154,7 @@ impl PpoConfig {
         } else {
             self.num_steps * num_envs
         };
-        if units % self.num_minibatches != 0 {
+        if !units.is_multiple_of(self.num_minibatches) {
             return Err(Error::Config(format!(
                 "ppo: {units} {} do not split into num_minibatches = {}",
                 if recurrent { "sequences" } else { "frames" },

@@ -16,16 +16,28 @@ use fnav_learning::{Error, checkpoint, default_device};
 use serde_json::Value;
 
 fn config(seed: u64) -> PpoConfig {
-    PpoConfig { seed, total_timesteps: 8 * 32 * 6, num_steps: 32, learning_rate: 2.5e-3, ..Default::default() }
+    PpoConfig {
+        seed,
+        total_timesteps: 8 * 32 * 6,
+        num_steps: 32,
+        learning_rate: 2.5e-3,
+        ..Default::default()
+    }
 }
 
 fn mlp_config() -> MlpPolicyConfig {
-    MlpPolicyConfig { obs_dim: 8, action_space: ActionSpace::Discrete { n: 3 }, ..Default::default() }
+    MlpPolicyConfig {
+        obs_dim: 8,
+        action_space: ActionSpace::Discrete { n: 3 },
+        ..Default::default()
+    }
 }
 
 fn corridor_trainer(seed: u64) -> Trainer<MlpPolicy, Corridor> {
     let device = default_device();
-    let policy = mlp_config().init(&device, derive_seed(seed, streams::NETWORK)).unwrap();
+    let policy = mlp_config()
+        .init(&device, derive_seed(seed, streams::NETWORK))
+        .unwrap();
     Trainer::new(config(seed), policy, Corridor::new(8), device).unwrap()
 }
 
@@ -37,7 +49,9 @@ fn record(stats: &UpdateStats) -> Value {
 }
 
 fn run<P: Policy, E: VecEnv>(trainer: &mut Trainer<P, E>, updates: usize) -> Vec<Value> {
-    (0..updates).map(|_| record(&trainer.train_update().unwrap())).collect()
+    (0..updates)
+        .map(|_| record(&trainer.train_update().unwrap()))
+        .collect()
 }
 
 #[test]
@@ -61,7 +75,10 @@ fn resumed_feed_forward_run_matches_the_straight_run() {
 
     let mut first = corridor_trainer(5);
     let mut got = run(&mut first, 2);
-    let extra = BTreeMap::from([("policy_config".to_string(), serde_json::to_string(&mlp_config()).unwrap())]);
+    let extra = BTreeMap::from([(
+        "policy_config".to_string(),
+        serde_json::to_string(&mlp_config()).unwrap(),
+    )]);
     first.save_checkpoint(&path, &extra).unwrap();
     drop(first);
 
@@ -73,7 +90,10 @@ fn resumed_feed_forward_run_matches_the_straight_run() {
     let mut resumed = Trainer::resume(&path, template, Corridor::new(8), device).unwrap();
     got.extend(run(&mut resumed, 2));
     assert_eq!(got, expected);
-    assert_eq!(named_params(resumed.policy()), named_params(straight.policy()));
+    assert_eq!(
+        named_params(resumed.policy()),
+        named_params(straight.policy())
+    );
 }
 
 #[test]
@@ -88,7 +108,10 @@ fn resumed_recurrent_run_matches_the_straight_run() {
         lstm_hidden: 16,
         ..Default::default()
     };
-    let cfg = PpoConfig { num_minibatches: 2, ..config(6) };
+    let cfg = PpoConfig {
+        num_minibatches: 2,
+        ..config(6)
+    };
     let make = || {
         let device = default_device();
         let policy = net.init(&device, 1).unwrap();
@@ -102,7 +125,8 @@ fn resumed_recurrent_run_matches_the_straight_run() {
     let mut got = run(&mut first, 1);
     first.save_checkpoint(&path, &BTreeMap::new()).unwrap();
     let device = default_device();
-    let mut resumed = Trainer::resume(&path, net.init(&device, 2).unwrap(), Memory::new(4), device).unwrap();
+    let mut resumed =
+        Trainer::resume(&path, net.init(&device, 2).unwrap(), Memory::new(4), device).unwrap();
     got.extend(run(&mut resumed, 2));
     assert_eq!(got, expected);
 }
@@ -115,30 +139,62 @@ fn bad_checkpoints_give_clear_errors() {
 
     // Missing file.
     let missing = dir.path().join("nope.safetensors");
-    let err = Trainer::resume(&missing, template(), Corridor::new(8), device.clone()).err().unwrap();
-    assert!(matches!(err, Error::Io { .. }) && err.to_string().contains("nope.safetensors"), "{err}");
+    let err = Trainer::resume(&missing, template(), Corridor::new(8), device.clone())
+        .err()
+        .unwrap();
+    assert!(
+        matches!(err, Error::Io { .. }) && err.to_string().contains("nope.safetensors"),
+        "{err}"
+    );
 
     // Corrupt file: garbage, and a truncated real checkpoint.
     let corrupt = dir.path().join("corrupt.safetensors");
     std::fs::write(&corrupt, b"definitely not safetensors").unwrap();
-    let err = Trainer::resume(&corrupt, template(), Corridor::new(8), device.clone()).err().unwrap();
-    assert!(err.to_string().contains("corrupt.safetensors") && err.to_string().contains("safetensors"), "{err}");
+    let err = Trainer::resume(&corrupt, template(), Corridor::new(8), device.clone())
+        .err()
+        .unwrap();
+    assert!(
+        err.to_string().contains("corrupt.safetensors") && err.to_string().contains("safetensors"),
+        "{err}"
+    );
     let good = dir.path().join("good.safetensors");
-    corridor_trainer(1).save_checkpoint(&good, &BTreeMap::new()).unwrap();
+    corridor_trainer(1)
+        .save_checkpoint(&good, &BTreeMap::new())
+        .unwrap();
     let bytes = std::fs::read(&good).unwrap();
     let truncated = dir.path().join("truncated.safetensors");
     std::fs::write(&truncated, &bytes[..bytes.len() / 2]).unwrap();
-    let err = checkpoint::load_policy(&truncated, template()).err().unwrap();
+    let err = checkpoint::load_policy(&truncated, template())
+        .err()
+        .unwrap();
+    eprintln!("truncated: {err}");
     assert!(err.to_string().contains("truncated.safetensors"), "{err}");
 
     // Another network shape.
-    let wide = MlpPolicyConfig { hidden: vec![32, 32], ..mlp_config() }.init(&device, 0).unwrap();
-    let err = Trainer::resume(&good, wide, Corridor::new(8), device.clone()).err().unwrap();
+    let wide = MlpPolicyConfig {
+        hidden: vec![32, 32],
+        ..mlp_config()
+    }
+    .init(&device, 0)
+    .unwrap();
+    let err = Trainer::resume(&good, wide, Corridor::new(8), device.clone())
+        .err()
+        .unwrap();
     let msg = err.to_string();
-    assert!(msg.contains("good.safetensors") && msg.contains("shape"), "{msg}");
+    assert!(
+        msg.contains("good.safetensors") && msg.contains("shape"),
+        "{msg}"
+    );
 
+    eprintln!("shape mismatch: {msg}");
     // The good one loads, and no temporary file is left beside it.
     assert!(checkpoint::load_policy(&good, template()).is_ok());
-    let names: Vec<_> = std::fs::read_dir(dir.path()).unwrap().map(|e| e.unwrap().file_name()).collect();
-    assert!(names.iter().all(|n| !n.to_string_lossy().contains(".tmp")), "{names:?}");
+    let names: Vec<_> = std::fs::read_dir(dir.path())
+        .unwrap()
+        .map(|e| e.unwrap().file_name())
+        .collect();
+    assert!(
+        names.iter().all(|n| !n.to_string_lossy().contains(".tmp")),
+        "{names:?}"
+    );
 }

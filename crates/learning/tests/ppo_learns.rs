@@ -30,18 +30,32 @@ fn ppo_learns_the_masked_corridor() {
         action_space: ActionSpace::Discrete { n: 3 },
         ..Default::default()
     };
-    let policy = net.init(&device, derive_seed(config.seed, streams::NETWORK)).unwrap();
+    let policy = net
+        .init(&device, derive_seed(config.seed, streams::NETWORK))
+        .unwrap();
     let mut trainer = Trainer::new(config, policy, env, device).unwrap();
     trainer.train(|_, _| Ok(())).unwrap();
     let mut agent = Agent::new(trainer.policy(), 8);
     let sampled = evaluate(&mut agent, &mut Corridor::new(8), 400, ActMode::Sample, 5);
-    let greedy = evaluate(&mut agent, &mut Corridor::new(8), 400, ActMode::Deterministic, 5);
+    let greedy = evaluate(
+        &mut agent,
+        &mut Corridor::new(8),
+        400,
+        ActMode::Deterministic,
+        5,
+    );
     eprintln!(
         "corridor: random {random:.3}, learned sampled {sampled:.3} / deterministic {greedy:.3}, {:.1} s",
         started.elapsed().as_secs_f32()
     );
-    assert!(random < 0.5, "the task is too easy for a random policy: {random}");
-    assert!(sampled > 0.9 && greedy > 0.95, "sampled {sampled}, deterministic {greedy}");
+    assert!(
+        random < 0.5,
+        "the task is too easy for a random policy: {random}"
+    );
+    assert!(
+        sampled > 0.9 && greedy > 0.95,
+        "sampled {sampled}, deterministic {greedy}"
+    );
 }
 
 #[test]
@@ -56,20 +70,37 @@ fn ppo_learns_point_reaching_with_a_gaussian_head() {
         ..Default::default()
     };
     let device = default_device();
-    let net = MlpPolicyConfig { obs_dim: 2, ..Default::default() };
-    let policy = net.init(&device, derive_seed(config.seed, streams::NETWORK)).unwrap();
+    let net = MlpPolicyConfig {
+        obs_dim: 2,
+        ..Default::default()
+    };
+    let policy = net
+        .init(&device, derive_seed(config.seed, streams::NETWORK))
+        .unwrap();
     let mut trainer = Trainer::new(config, policy, PointReach::new(8), device).unwrap();
     trainer.train(|_, _| Ok(())).unwrap();
     let mut agent = Agent::new(trainer.policy(), 8);
     let sampled = evaluate(&mut agent, &mut PointReach::new(8), 400, ActMode::Sample, 5);
-    let greedy = evaluate(&mut agent, &mut PointReach::new(8), 400, ActMode::Deterministic, 5);
+    let greedy = evaluate(
+        &mut agent,
+        &mut PointReach::new(8),
+        400,
+        ActMode::Deterministic,
+        5,
+    );
     eprintln!(
         "point reaching: random {random:.3}, learned sampled {sampled:.3} / deterministic {greedy:.3}, {:.1} s",
         started.elapsed().as_secs_f32()
     );
     // Arrival is worth 1 plus the distance covered (0.35 or more); random walks rarely arrive.
-    assert!(random < 0.5, "the task is too easy for a random policy: {random}");
-    assert!(greedy > 1.2 && sampled > 1.0, "sampled {sampled}, deterministic {greedy}");
+    assert!(
+        random < 0.5,
+        "the task is too easy for a random policy: {random}"
+    );
+    assert!(
+        greedy > 1.2 && sampled > 1.0,
+        "sampled {sampled}, deterministic {greedy}"
+    );
 }
 
 #[test]
@@ -94,11 +125,19 @@ fn recurrent_ppo_learns_to_remember_a_cue() {
         lstm_hidden: 32,
         ..Default::default()
     };
-    let policy = net.init(&device, derive_seed(config.seed, streams::NETWORK)).unwrap();
+    let policy = net
+        .init(&device, derive_seed(config.seed, streams::NETWORK))
+        .unwrap();
     let mut trainer = Trainer::new(config, policy, Memory::new(16), device).unwrap();
     trainer.train(|_, _| Ok(())).unwrap();
     let mut agent = Agent::new(trainer.policy(), 16);
-    let greedy = evaluate(&mut agent, &mut Memory::new(16), 400, ActMode::Deterministic, 5);
+    let greedy = evaluate(
+        &mut agent,
+        &mut Memory::new(16),
+        400,
+        ActMode::Deterministic,
+        5,
+    );
     eprintln!(
         "memory: random {random:.3}, learned deterministic {greedy:.3}, {:.1} s",
         started.elapsed().as_secs_f32()

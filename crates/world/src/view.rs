@@ -18,8 +18,20 @@ pub const MAX_VIEW: usize = 31;
 #[derive(Clone, Debug, Default)]
 pub struct CodeGrid {
     codes: Vec<u32>,
+    /// The same cells as plain encodings, row-major (`y * stride + x`) and column-major
+    /// (`x * height + y`): every view column is then a contiguous run in one of the two, so the
+    /// gather is a slice copy.
+    enc: Vec<[u8; 3]>,
+    enc_t: Vec<[u8; 3]>,
+    /// Padded height.
+    height: i32,
     stride: i32,
     pad: i32,
+    /// Transparency as bits: `row_bits[y]` bit x and `col_bits[x]` bit y (padded coordinates),
+    /// so a view row's transparency is one shift (two for reversed headings), not seven loads.
+    /// Only kept when the padded grid fits 64 bits each way.
+    row_bits: Vec<u64>,
+    col_bits: Vec<u64>,
 }
 
 #[inline]
@@ -33,14 +45,47 @@ impl CodeGrid {
     pub fn rebuild(&mut self, grid: &Grid, pad: usize) {
         let pad = pad as i32;
         let (w, h) = (grid.width() as i32, grid.height() as i32);
-        self.stride = w + 2 * pad;
-        self.pad = pad;
-        self.codes.clear();
-        self.codes
-            .resize((self.stride * (h + 2 * pad)) as usize, code(Cell::WALL));
-        for (k, c) in grid.cells().iter().enumerate() {
-            let (x, y) = (k as i32 % w, k as i32 / w);
-            self.codes[((y + pad) * self.stride + x + pad) as usize] = code(*c);
+        let (stride, height) = (w + 2 * pad, h + 2 * pad);
+        let n = (stride * height) as usize;
+        let bits = stride <= 64 && height <= 64;
+        // Same size as before: the border is already wall and only the interior is rewritten
+        // (every reset of a layout takes this path).
+        if (stride, height, pad) != (self.stride, self.height, self.pad) || self.codes.len() != n {
+            self.stride = stride;
+            self.height = height;
+            self.pad = pad;
+            self.codes.clear();
+            self.codes.resize(n, code(Cell::WALL));
+            self.enc.clear();
+            self.enc.resize(n, Cell::WALL.encode());
+            self.enc_t.clear();
+            self.enc_t.resize(n, Cell::WALL.encode());
+            self.row_bits.clear();
+            self.col_bits.clear();
+            if bits {
+                self.row_bits.resize(height as usize, 0);
+                self.col_bits.resize(stride as usize, 0);
+            }
+        }
+        if bits {
+            // Border cells are walls: opaque, so no bits outside the interior.
+            self.row_bits.fill(0);
+            self.col_bits.fill(0);
+        }
+        for (y, row) in grid.cells().chunks_exact(w as usize).enumerate() {
+            let (py, base) = (y + pad as usize, ((y as i32 + pad) * stride + pad) as usize);
+            for (x, &c) in row.iter().enumerate() {
+                let px = x + pad as usize;
+                let e = c.encode();
+                let t = c.see_behind();
+                self.codes[base + x] = code(c);
+                self.enc[base + x] = e;
+                self.enc_t[px * height as usize + py] = e;
+                if bits && t {
+                    self.row_bits[py] |= 1 << px;
+                    self.col_bits[px] |= 1 << py;
+                }
+            }
         }
     }
 
@@ -49,6 +94,15 @@ impl CodeGrid {
     pub fn set(&mut self, p: Pos, c: Cell) {
         let k = ((p.y + self.pad) * self.stride + p.x + self.pad) as usize;
         self.codes[k] = code(c);
+        self.enc[k] = c.encode();
+        let kt = ((p.x + self.pad) * self.height + p.y + self.pad) as usize;
+        self.enc_t[kt] = c.encode();
+        if !self.row_bits.is_empty() {
+            let (x, y) = ((p.x + self.pad) as usize, (p.y + self.pad) as usize);
+            let t = c.see_behind() as u64;
+            self.row_bits[y] = (self.row_bits[y] & !(1 << x)) | t << x;
+            self.col_bits[x] = (self.col_bits[x] & !(1 << y)) | t << y;
+        }
     }
 
     #[inline]
@@ -162,6 +216,42 @@ pub fn write_observation(
     }
 }
 
+/// One view row of MiniGrid's visibility sweep for V = 7, tabulated: index `m | c << 7` (m =
+/// cells of the row already visible, c = transparent cells), entry = the row's final visibility
+/// `| (cells it makes visible in the row ahead) << 8`. A table lookup per row replaces a chain
+/// of dependent bit operations (the occluded view is the hottest code of every rollout).
+const ROW7: [u16; 1 << 14] = row_table7();
+
+const fn row_table7() -> [u16; 1 << 14] {
+    let mut t = [0u16; 1 << 14];
+    let mut idx = 0;
+    while idx < (1 << 14) {
+        let mut m = (idx & 0x7f) as u32;
+        let c = (idx >> 7) as u32;
+        let mut up = 0u32;
+        // Exactly MiniGrid's sequential sweeps over one row.
+        let mut i = 0;
+        while i < 6 {
+            if (m >> i) & 1 == 1 && (c >> i) & 1 == 1 {
+                m |= 1 << (i + 1);
+                up |= (1 << (i + 1)) | (1 << i);
+            }
+            i += 1;
+        }
+        let mut i = 6;
+        while i >= 1 {
+            if (m >> i) & 1 == 1 && (c >> i) & 1 == 1 {
+                m |= 1 << (i - 1);
+                up |= (1 << (i - 1)) | (1 << i);
+            }
+            i -= 1;
+        }
+        t[idx] = (m | up << 8) as u16;
+        idx += 1;
+    }
+    t
+}
+
 /// Grows `seed` towards higher bits through `pass` (every reached bit is in `pass`).
 #[inline(always)]
 fn fill_up(mut seed: u32, mut pass: u32) -> u32 {
@@ -207,23 +297,35 @@ fn write_fixed<const V: usize>(
     let dr = r.x + r.y * codes.stride;
     let corner = codes.index(agent) + df * (V as i32 - 1) - dr * half;
     let table = &codes.codes[..];
-    // Row j of the view as bit masks over i: which cells are transparent, which are visible.
+    let full: u32 = (1 << V) - 1;
+    // Row j of the view as bit masks over i: which cells are transparent.
     let mut clear = [0u32; V];
-    for i in 0..V {
-        let mut idx = corner + dr * i as i32;
-        for j in 0..V {
-            let c = table[idx as usize];
-            let k = (i * V + j) * 3;
-            out[k] = c as u8;
-            out[k + 1] = (c >> 8) as u8;
-            out[k + 2] = (c >> 16) as u8;
-            clear[j] |= (c >> 24) << i;
-            idx -= df;
+    if !see_through_walls {
+        if codes.row_bits.is_empty() {
+            for (j, row) in clear.iter_mut().enumerate() {
+                let base = corner - df * j as i32;
+                for i in 0..V {
+                    *row |= (table[(base + dr * i as i32) as usize] >> 24) << i;
+                }
+            }
+        } else {
+            let (px, py) = (agent.x + codes.pad, agent.y + codes.pad);
+            let rev = |b: u32| b.reverse_bits() >> (32 - V);
+            for (j, row) in clear.iter_mut().enumerate() {
+                let a = (V - 1 - j) as i32;
+                *row = match dir {
+                    Dir::Up => (codes.row_bits[(py - a) as usize] >> (px - half)) as u32 & full,
+                    Dir::Down => {
+                        rev((codes.row_bits[(py + a) as usize] >> (px - half)) as u32 & full)
+                    }
+                    Dir::Right => (codes.col_bits[(px + a) as usize] >> (py - half)) as u32 & full,
+                    Dir::Left => {
+                        rev((codes.col_bits[(px - a) as usize] >> (py - half)) as u32 & full)
+                    }
+                };
+            }
         }
     }
-    let k = ((V / 2) * V + V - 1) * 3;
-    out[k..k + 3].copy_from_slice(&carrying.unwrap_or(Cell::EMPTY).encode());
-    let full: u32 = (1 << V) - 1;
     let mut mask = [full; V];
     if !see_through_walls {
         // MiniGrid's two sweeps per row, as bit operations. The left-to-right sweep spreads a
@@ -235,35 +337,79 @@ fn write_fixed<const V: usize>(
         // The agent's own cell is transparent (it can only stand on transparent cells).
         clear[V - 1] |= 1 << (V / 2);
         mask[V - 1] = 1 << (V / 2);
-        for j in (0..V).rev() {
-            let c = clear[j];
-            let m = mask[j];
-            // Transparent visible cells, grown along runs of transparent cells (Kogge-Stone
-            // doubling), spread one step further in the sweep direction.
-            let q = fill_up(m & c, c);
-            let m = m | ((q << 1) & full);
-            let p_lr = m & c & (full >> 1);
-            let q = fill_down(m & c & !1, c & !1);
-            let m = m | (q >> 1);
-            let p_rl = m & c & !1;
-            mask[j] = m;
-            if j > 0 {
-                mask[j - 1] |= (p_lr | (p_lr << 1) | p_rl | (p_rl >> 1)) & full;
+        if V == 7 {
+            for j in (0..V).rev() {
+                let e = ROW7[(mask[j] | clear[j] << 7) as usize] as u32;
+                mask[j] = e & 0x7f;
+                if j > 0 {
+                    mask[j - 1] |= e >> 8;
+                }
+            }
+        } else {
+            for j in (0..V).rev() {
+                let c = clear[j];
+                let m = mask[j];
+                // Transparent visible cells, grown along runs of transparent cells (Kogge-Stone
+                // doubling), spread one step further in the sweep direction.
+                let q = fill_up(m & c, c);
+                let m = m | ((q << 1) & full);
+                let p_lr = m & c & (full >> 1);
+                let q = fill_down(m & c & !1, c & !1);
+                let m = m | (q >> 1);
+                let p_rl = m & c & !1;
+                mask[j] = m;
+                if j > 0 {
+                    mask[j - 1] |= (p_lr | (p_lr << 1) | p_rl | (p_rl >> 1)) & full;
+                }
             }
         }
     }
-    for i in 0..V {
-        for j in 0..V {
-            let k = i * V + j;
-            let m = ((mask[j] >> i) & 1) as u8;
-            mask_out[k] = m == 1;
-            // Branch-free: about half the cells are hidden, in no predictable pattern.
-            let keep = 0u8.wrapping_sub(m);
-            out[k * 3] &= keep;
-            out[k * 3 + 1] &= keep;
-            out[k * 3 + 2] &= keep;
+    // Copy every cell, then blank the hidden ones (typically a minority), visiting only their
+    // bits.
+    let mut obs = [[[0u8; 3]; V]; V];
+    let mut vis = [[true; V]; V];
+    let (px, py) = (agent.x + codes.pad, agent.y + codes.pad);
+    let (st, ht) = (codes.stride, codes.height);
+    let far = (V - 1) as i32;
+    for (i, col) in obs.iter_mut().enumerate() {
+        let b = i as i32 - half;
+        // View column i: cells j = 0..V from the farthest ahead to the agent's row.
+        match dir {
+            Dir::Up => {
+                let s = ((px + b) * ht + py - far) as usize;
+                col.copy_from_slice(&codes.enc_t[s..s + V]);
+            }
+            Dir::Down => {
+                let s = ((px - b) * ht + py) as usize;
+                for (d, e) in col.iter_mut().zip(codes.enc_t[s..s + V].iter().rev()) {
+                    *d = *e;
+                }
+            }
+            Dir::Left => {
+                let s = ((py - b) * st + px - far) as usize;
+                col.copy_from_slice(&codes.enc[s..s + V]);
+            }
+            Dir::Right => {
+                let s = ((py + b) * st + px) as usize;
+                for (d, e) in col.iter_mut().zip(codes.enc[s..s + V].iter().rev()) {
+                    *d = *e;
+                }
+            }
         }
     }
+    for (j, &m) in mask.iter().enumerate() {
+        let mut hidden = !m & full;
+        while hidden != 0 {
+            let i = hidden.trailing_zeros() as usize;
+            obs[i][j] = [0; 3];
+            vis[i][j] = false;
+            hidden &= hidden - 1;
+        }
+    }
+    let e = carrying.unwrap_or(Cell::EMPTY).encode();
+    obs[V / 2][V - 1] = e;
+    out.copy_from_slice(obs.as_flattened().as_flattened());
+    mask_out.copy_from_slice(vis.as_flattened());
 }
 
 fn write_dynamic(

@@ -26,7 +26,15 @@ fn trajectory_hash(id: &str, seed: u64, actions: &[u8]) -> u64 {
     for &a in actions {
         let out = env.step(Action::ALL[a as usize % 7]);
         env.observe(&mut obs);
-        (obs, env.agent_pos(), env.agent_dir(), out.reward.to_bits(), out.terminated, out.truncated).hash(&mut h);
+        (
+            obs,
+            env.agent_pos(),
+            env.agent_dir(),
+            out.reward.to_bits(),
+            out.terminated,
+            out.truncated,
+        )
+            .hash(&mut h);
         if out.done() {
             env.reset(seed + 1);
         }
@@ -94,13 +102,23 @@ proptest! {
 
 #[test]
 fn same_seed_same_hash_different_seed_different_hash() {
-    let actions: Vec<u8> = (0..600u32).map(|t| ((t * 7919 + t / 3) % 7) as u8).collect();
+    let actions: Vec<u8> = (0..600u32)
+        .map(|t| ((t * 7919 + t / 3) % 7) as u8)
+        .collect();
     for id in IDS {
         let a = trajectory_hash(id, 4242, &actions);
-        assert_eq!(a, trajectory_hash(id, 4242, &actions), "{id} is not deterministic");
+        assert_eq!(
+            a,
+            trajectory_hash(id, 4242, &actions),
+            "{id} is not deterministic"
+        );
         if id != "MiniGrid-Empty-8x8-v0" {
             // Empty-8x8 has a fixed start and layout: seeds change nothing there, as in MiniGrid.
-            assert_ne!(a, trajectory_hash(id, 4243, &actions), "{id}: seed changed nothing");
+            assert_ne!(
+                a,
+                trajectory_hash(id, 4243, &actions),
+                "{id}: seed changed nothing"
+            );
         }
     }
 }

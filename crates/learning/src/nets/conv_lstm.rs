@@ -195,7 +195,10 @@ fn patches(x: Tensor<4>, k: usize, stride: usize) -> (Tensor<2>, [usize; 3]) {
                 views.push(x.clone().narrow(1, dy, ho).narrow(2, dx, wo));
             }
         }
-        (Tensor::cat(views, 3).reshape([f * ho * wo, k * k * c]), [f, ho, wo])
+        (
+            Tensor::cat(views, 3).reshape([f * ho * wo, k * k * c]),
+            [f, ho, wo],
+        )
     }
 }
 
@@ -365,7 +368,10 @@ mod tests {
             let (p, [f, ho, wo]) = patches(x.permute([0, 2, 3, 1]), k, stride);
             let got = p.matmul(w).reshape([f, ho, wo, c_out]);
             assert_eq!(got.dims(), expected.dims());
-            let (g, e) = (got.into_data().try_to_vec::<f32>().unwrap(), expected.into_data().try_to_vec::<f32>().unwrap());
+            let (g, e) = (
+                got.into_data().try_to_vec::<f32>().unwrap(),
+                expected.into_data().try_to_vec::<f32>().unwrap(),
+            );
             for (a, b) in g.iter().zip(&e) {
                 assert!((a - b).abs() < 1e-4, "stride {stride}: {a} vs {b}");
             }

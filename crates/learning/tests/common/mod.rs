@@ -20,7 +20,10 @@ fn to_bytes(words: &[u32]) -> Vec<u8> {
 }
 
 fn from_bytes(bytes: &[u8]) -> Vec<u32> {
-    bytes.chunks_exact(4).map(|c| u32::from_le_bytes([c[0], c[1], c[2], c[3]])).collect()
+    bytes
+        .chunks_exact(4)
+        .map(|c| u32::from_le_bytes([c[0], c[1], c[2], c[3]]))
+        .collect()
 }
 
 /// A 1-D corridor of `LEN` cells: start at 0, goal at LEN-1, actions left/right/stay (left is
@@ -37,7 +40,12 @@ pub const CORRIDOR_LIMIT: u32 = 20;
 
 impl Corridor {
     pub fn new(n: usize) -> Self {
-        Self { n, pos: vec![0; n], steps: vec![0; n], ret: vec![0.0; n] }
+        Self {
+            n,
+            pos: vec![0; n],
+            steps: vec![0; n],
+            ret: vec![0.0; n],
+        }
     }
 
     fn write_obs(&self, i: usize, buf: &mut StepBuffers) {
@@ -68,7 +76,9 @@ impl VecEnv for Corridor {
     }
 
     fn step(&mut self, actions: Actions<'_>, buf: &mut StepBuffers) -> Result<()> {
-        let Actions::Discrete(a) = actions else { panic!("discrete env") };
+        let Actions::Discrete(a) = actions else {
+            panic!("discrete env")
+        };
         for i in 0..self.n {
             match a[i] {
                 0 => {
@@ -173,7 +183,9 @@ impl VecEnv for PointReach {
     }
 
     fn step(&mut self, actions: Actions<'_>, buf: &mut StepBuffers) -> Result<()> {
-        let Actions::Continuous(a) = actions else { panic!("continuous env") };
+        let Actions::Continuous(a) = actions else {
+            panic!("continuous env")
+        };
         for i in 0..self.n {
             let p = self.pos[i];
             let before = (p[0] * p[0] + p[1] * p[1]).sqrt();
@@ -219,11 +231,18 @@ pub const MEMORY_DELAY: u32 = 4;
 
 impl Memory {
     pub fn new(n: usize) -> Self {
-        Self { n, seed: 0, cue: vec![0; n], t: vec![0; n], episode: vec![0; n] }
+        Self {
+            n,
+            seed: 0,
+            cue: vec![0; n],
+            t: vec![0; n],
+            episode: vec![0; n],
+        }
     }
 
     fn start(&mut self, i: usize) {
-        self.cue[i] = (mix(self.seed ^ mix(i as u64 + 7) ^ mix(self.episode[i] as u64)) >> 40) as u32 & 1;
+        self.cue[i] =
+            (mix(self.seed ^ mix(i as u64 + 7) ^ mix(self.episode[i] as u64)) >> 40) as u32 & 1;
         self.t[i] = 0;
     }
 
@@ -260,7 +279,9 @@ impl VecEnv for Memory {
     }
 
     fn step(&mut self, actions: Actions<'_>, buf: &mut StepBuffers) -> Result<()> {
-        let Actions::Discrete(a) = actions else { panic!("discrete env") };
+        let Actions::Discrete(a) = actions else {
+            panic!("discrete env")
+        };
         for i in 0..self.n {
             buf.truncated[i] = false;
             if self.t[i] == MEMORY_DELAY {
@@ -320,7 +341,14 @@ pub fn evaluate<P: Policy, E: VecEnv>(
     let mut returns = Vec::new();
     while returns.len() < episodes {
         let masks = (!buf.action_masks.is_empty()).then(|| buf.action_masks.clone());
-        agent.act(&buf.obs, &starts, masks.as_deref(), mode, &mut rng, &mut acted);
+        agent.act(
+            &buf.obs,
+            &starts,
+            masks.as_deref(),
+            mode,
+            &mut rng,
+            &mut acted,
+        );
         buf.episodes.clear();
         let actions = match spec.action_space {
             ActionSpace::Discrete { .. } => Actions::Discrete(&acted.discrete),
@@ -349,10 +377,12 @@ pub fn random_baseline<E: VecEnv>(env: &mut E, episodes: usize, seed: u64) -> f3
         match spec.action_space {
             ActionSpace::Discrete { n: a } => {
                 let actions: Vec<u32> = (0..n)
-                    .map(|i| loop {
-                        let x = rng.random_range(0..a);
-                        if buf.action_masks.is_empty() || buf.action_masks[i * a + x] {
-                            break x as u32;
+                    .map(|i| {
+                        loop {
+                            let x = rng.random_range(0..a);
+                            if buf.action_masks.is_empty() || buf.action_masks[i * a + x] {
+                                break x as u32;
+                            }
                         }
                     })
                     .collect();
