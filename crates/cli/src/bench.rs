@@ -1,9 +1,10 @@
-//! `frontier-nav bench env`: environment throughput, single-threaded and vectorised.
+//! `frontier-nav bench`: `env` (environment throughput, single-threaded and vectorised) and
+//! `explore` (covered nearest-frontier episodes per second over all cores).
 
 use std::process::ExitCode;
 use std::time::Instant;
 
-use anyhow::{Result, bail};
+use anyhow::{Context, Result, bail};
 use fnav_world::{Action, Env, VecEnv};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -12,7 +13,7 @@ use serde_json::json;
 /// Arguments of `bench`.
 #[derive(clap::Args)]
 pub struct Args {
-    /// What to measure: `env`.
+    /// What to measure: `env` or `explore`.
     what: String,
     /// MiniGrid id.
     #[arg(long, default_value = "MiniGrid-FourRooms-v0")]
@@ -23,6 +24,10 @@ pub struct Args {
     /// Envs in the vectorised run.
     #[arg(long, default_value_t = 1024)]
     num_envs: usize,
+    /// Episodes of `bench explore` (nearest-frontier, on-change, FourRooms by default; each
+    /// must be covered).
+    #[arg(long, default_value_t = 20_000)]
+    episodes: u64,
     /// Seed of the first layout and of the action stream.
     #[arg(long, default_value_t = 100_000)]
     seed: u64,
@@ -35,7 +40,8 @@ pub struct Args {
 pub fn run(args: Args) -> Result<ExitCode> {
     match args.what.as_str() {
         "env" => bench_env(&args),
-        other => bail!("unknown benchmark {other:?} (known: env)"),
+        "explore" => bench_explore(&args),
+        other => bail!("unknown benchmark {other:?} (known: env, explore)"),
     }
 }
 
@@ -96,5 +102,56 @@ fn bench_env(args: &Args) -> Result<ExitCode> {
         );
     }
     eprintln!("checksum {checksum}");
+    Ok(ExitCode::SUCCESS)
+}
+
+/// `bench explore`: nearest-frontier (DESIGN.md's default, re-deciding on change) on episodes
+/// `seed ..`, parallel over rayon's threads; fails unless every episode is covered.
+fn bench_explore(args: &Args) -> Result<ExitCode> {
+    if args.episodes == 0 {
+        bail!("--episodes must be positive");
+    }
+    let layout = fnav_world::make(&args.env).with_context(|| format!("--env {}", args.env))?;
+    let cfg = fnav_mapping::ExploreConfig {
+        record_curve: false,
+        ..fnav_mapping::ExploreConfig::default()
+    };
+    // Warm up (thread pool, page faults) on a few episodes outside the timed range's count.
+    let hidden = indicatif::ProgressBar::hidden();
+    crate::explore::run_episodes(&layout, &cfg, args.seed, 200.min(args.episodes), &hidden)?;
+    let t = Instant::now();
+    let stats = crate::explore::run_episodes(&layout, &cfg, args.seed, args.episodes, &hidden)?;
+    let dt = t.elapsed().as_secs_f64();
+    let covered = stats.iter().filter(|s| s.covered).count();
+    let steps: u64 = stats.iter().map(|s| s.steps as u64).sum();
+    let threads = rayon::current_num_threads();
+    let eps = args.episodes as f64 / dt;
+    eprintln!(
+        "{}: {covered}/{} episodes covered (seeds {}..{}), {:.1} steps mean, {dt:.2} s, \
+         {:.0} low-level steps/s",
+        args.env,
+        args.episodes,
+        args.seed,
+        args.seed + args.episodes - 1,
+        steps as f64 / args.episodes as f64,
+        steps as f64 / dt
+    );
+    if covered as u64 != args.episodes {
+        bail!(
+            "only {covered} of {} episodes were covered: the explorer is broken",
+            args.episodes
+        );
+    }
+    if args.json {
+        println!(
+            "{}",
+            json!({"episodes_per_s": eps.round(), "threads": threads})
+        );
+    } else {
+        println!(
+            "{}: {eps:.0} covered nearest-frontier episodes/s ({threads} threads)",
+            args.env
+        );
+    }
     Ok(ExitCode::SUCCESS)
 }

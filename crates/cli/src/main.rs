@@ -10,6 +10,8 @@ mod demo;
 mod eval;
 mod explore;
 mod generate;
+mod gif_out;
+mod map_render;
 mod plot;
 mod render;
 mod train;
@@ -41,7 +43,7 @@ enum Command {
     Train(train::Args),
     /// Evaluate a policy (`eval global`, `eval local`).
     Eval(eval::Args),
-    /// Plot training curves and exploration curves to PNG.
+    /// Plot exploration curves (`plot explore`) and training curves (`plot run`) to PNG.
     Plot(plot::Args),
 }
 

@@ -1,10 +1,20 @@
-//! `frontier-nav render`: draw an environment (full grid + agent view) to PNG.
+//! `frontier-nav render`: draw an environment (full grid + agent view) to PNG, or one of the
+//! paper's figures: `--figure 2` (the environment beside the agent's observed map after its first
+//! observation) and `--figure 3` (a strip of observed-map snapshots from one nearest-frontier
+//! episode, taken at its decisions, in curriculum order: by known-area size).
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::process::ExitCode;
+use std::sync::Arc;
 
-use anyhow::{Context, Result};
+use anyhow::{Context, Result, bail};
+use fnav_mapping::{
+    DecisionRecord, EpisodeObserver, EpisodeRunner, Executor, ExploreConfig, Frontiers, ObservedMap,
+};
+use fnav_world::Layout;
 use fnav_world::render::{self, TileRenderer};
+
+use crate::map_render::{self, Overlay, Window};
 
 /// Arguments of `render`.
 #[derive(clap::Args)]
@@ -18,34 +28,127 @@ pub struct Args {
     /// A text map file to render instead of `--env`.
     #[arg(long)]
     map: Option<PathBuf>,
-    /// Output PNG of the full grid, the agent's view highlighted.
-    #[arg(long, default_value = "fourrooms.png")]
-    out: PathBuf,
-    /// Also write the agent's egocentric view to this PNG.
+    /// Draw one of the paper's figures instead: 2 = the environment beside the observed map
+    /// (40x40 canvas for FourRooms) after the first observation; 3 = a strip of observed-map
+    /// snapshots (submaps) from one nearest-frontier episode, ordered by known-area size.
+    #[arg(long, value_name = "N")]
+    figure: Option<u32>,
+    /// Snapshots in the figure-3 strip (evenly spaced over the episode's decisions).
+    #[arg(long, default_value_t = 8)]
+    count: usize,
+    /// Output PNG (default: fourrooms.png, figure2.png or figure3.png).
+    #[arg(long)]
+    out: Option<PathBuf>,
+    /// Also write the agent's egocentric view to this PNG (plain render only).
     #[arg(long)]
     view_out: Option<PathBuf>,
-    /// Tile size in pixels.
-    #[arg(long, default_value_t = 32)]
-    tile: u32,
+    /// Tile size in pixels (default: 32 for the plain render, 16 for figure 2, 12 for figure 3).
+    #[arg(long)]
+    tile: Option<u32>,
 }
 
 /// Renders and writes the PNG(s).
 pub fn run(args: Args) -> Result<ExitCode> {
     let layout = crate::util::layout(&args.env, args.map.as_deref())?;
+    match args.figure {
+        None => plain(&args, layout),
+        Some(2) => figure2(&args, layout),
+        Some(3) => figure3(&args, layout),
+        Some(n) => bail!("--figure {n}: known figures are 2 and 3"),
+    }
+}
+
+fn save(img: &image::RgbImage, out: &Path) -> Result<()> {
+    render::save_png(img, out).with_context(|| format!("--out {}", out.display()))?;
+    eprintln!("wrote {} ({}x{})", out.display(), img.width(), img.height());
+    Ok(())
+}
+
+fn plain(args: &Args, layout: Arc<dyn Layout>) -> Result<ExitCode> {
+    let out = args.out.clone().unwrap_or_else(|| "fourrooms.png".into());
     let mut env = crate::util::env(layout, args.seed)?;
-    let mut r = TileRenderer::new(args.tile);
+    let mut r = TileRenderer::new(args.tile.unwrap_or(32));
     let img = render::render_env(&mut r, &mut env);
-    render::save_png(&img, &args.out).with_context(|| format!("--out {}", args.out.display()))?;
-    eprintln!(
-        "wrote {} ({}x{})",
-        args.out.display(),
-        img.width(),
-        img.height()
-    );
+    save(&img, &out)?;
     if let Some(v) = &args.view_out {
         let img = render::render_view(&mut r, &mut env);
         render::save_png(&img, v).with_context(|| format!("--view-out {}", v.display()))?;
         eprintln!("wrote {}", v.display());
     }
+    Ok(ExitCode::SUCCESS)
+}
+
+/// The paper's figure 2: the environment (agent, view highlighted) beside the agent's observed
+/// map on the whole canvas after the first observation (frontier clusters coloured).
+fn figure2(args: &Args, layout: Arc<dyn Layout>) -> Result<ExitCode> {
+    let out = args.out.clone().unwrap_or_else(|| "figure2.png".into());
+    let mut ex = Executor::new(layout, 7)?;
+    ex.reset(args.seed);
+    let mut r = TileRenderer::new(args.tile.unwrap_or(16));
+    let truth = map_render::true_map(&mut r, ex.env());
+    let mut f = Frontiers::new();
+    f.detect(ex.map());
+    let overlay = Overlay {
+        frontiers: Some(&f),
+        agent: true,
+        ..Overlay::default()
+    };
+    let seen = map_render::observed_map(&mut r, ex.map(), Window::canvas(ex.map()), &overlay);
+    let t = r.tile_size();
+    save(&map_render::side_by_side(&[&truth, &seen], t / 2), &out)?;
+    Ok(ExitCode::SUCCESS)
+}
+
+/// Keeps a copy of the observed map at every decision.
+#[derive(Default)]
+struct Snapshots(Vec<ObservedMap>);
+
+impl EpisodeObserver for Snapshots {
+    fn on_decision(&mut self, rec: &DecisionRecord<'_>) {
+        self.0.push(rec.map.clone());
+    }
+}
+
+/// The paper's figure 3: submaps in curriculum order.
+fn figure3(args: &Args, layout: Arc<dyn Layout>) -> Result<ExitCode> {
+    if args.count == 0 {
+        bail!("--count must be at least 1");
+    }
+    let out = args.out.clone().unwrap_or_else(|| "figure3.png".into());
+    let mut runner = EpisodeRunner::with_layout(layout, ExploreConfig::default())?;
+    let mut snaps = Snapshots::default();
+    let mut stats = fnav_mapping::EpisodeStats::default();
+    runner.run_with(args.seed, &mut stats, &mut snaps);
+    let mut maps = snaps.0;
+    if maps.is_empty() {
+        bail!("seed {}: the episode made no decision", args.seed);
+    }
+    maps.sort_by_key(ObservedMap::seen_count);
+    let n = args.count.min(maps.len());
+    let picked: Vec<&ObservedMap> = (0..n)
+        .map(|k| {
+            &maps[if n == 1 {
+                0
+            } else {
+                k * (maps.len() - 1) / (n - 1)
+            }]
+        })
+        .collect();
+    // One window for all: the largest submap's seen bounding box, so the strip lines up.
+    let (lo, hi) = picked.last().expect("n >= 1").seen_bbox();
+    let win = Window::bbox(lo, hi, 1);
+    let mut r = TileRenderer::new(args.tile.unwrap_or(12));
+    let imgs: Vec<_> = picked
+        .iter()
+        .map(|m| map_render::observed_map(&mut r, m, win, &Overlay::default()))
+        .collect();
+    let refs: Vec<&image::RgbImage> = imgs.iter().collect();
+    eprintln!(
+        "seed {}: {} decisions, known cells of the {n} snapshots: {:?}",
+        args.seed,
+        maps.len(),
+        picked.iter().map(|m| m.seen_count()).collect::<Vec<_>>()
+    );
+    save(&map_render::side_by_side(&refs, r.tile_size() / 2), &out)?;
     Ok(ExitCode::SUCCESS)
 }

@@ -1,1 +1,32 @@
-//! placeholder
+//! The tasks layer of frontier-nav: the RL problems and datasets built from the world and
+//! mapping layers (DESIGN.md, layer 3).
+//!
+//! - [`npz`]: a minimal `.npy` / `.npz` writer and reader (numpy opens what it writes).
+//! - [`expert`]: nearest-frontier expert trajectories as `.npz` shards plus `manifest.json`,
+//!   generated in parallel, written in seed order (same bytes for any thread count).
+//! - [`submap`] and [`submap_source`]: the local task's submaps (observed-map snapshots of the
+//!   expert), start/goal sampling among mutually reachable known free cells, optimal action
+//!   counts, and the curriculum order by known-area size.
+//!
+//! ```
+//! use fnav_tasks::expert::ExpertConfig;
+//! use fnav_tasks::submap_source::{SubmapConfig, SubmapSource};
+//! let expert = ExpertConfig { episodes: 2, seed: 100000, ..ExpertConfig::default() };
+//! let source = SubmapSource::generate(&expert, SubmapConfig::default())?;
+//! let mut planner = fnav_mapping::PosePlanner::new();
+//! let task = source.task(0, 0, &mut planner);
+//! assert!(source.get(0).connected(task.start.pos, task.goal));
+//! # Ok::<(), fnav_tasks::Error>(())
+//! ```
+#![warn(missing_docs)]
+
+pub mod error;
+pub mod expert;
+pub mod npz;
+pub mod submap;
+pub mod submap_source;
+
+pub use error::{Error, Result};
+pub use expert::{ExpertConfig, ExpertSummary, Manifest};
+pub use submap::{NavTask, Submap, SubmapOrigin};
+pub use submap_source::{SubmapConfig, SubmapSource};

@@ -220,7 +220,7 @@ pub fn write_observation(
 /// cells of the row already visible, c = transparent cells), entry = the row's final visibility
 /// `| (cells it makes visible in the row ahead) << 8`. A table lookup per row replaces a chain
 /// of dependent bit operations (the occluded view is the hottest code of every rollout).
-const ROW7: [u16; 1 << 14] = row_table7();
+static ROW7: [u16; 1 << 14] = row_table7();
 
 const fn row_table7() -> [u16; 1 << 14] {
     let mut t = [0u16; 1 << 14];
