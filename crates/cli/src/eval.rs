@@ -1,18 +1,28 @@
-//! `frontier-nav eval` (not built yet).
+//! `frontier-nav eval global|local`.
 
 use std::process::ExitCode;
 
-use anyhow::{Result, bail};
+use anyhow::Result;
 
 /// Arguments of `eval`.
 #[derive(clap::Args)]
 pub struct Args {
-    /// Arguments, to be defined.
-    #[arg(trailing_var_arg = true, allow_hyphen_values = true)]
-    rest: Vec<String>,
+    #[command(subcommand)]
+    what: What,
+}
+
+#[derive(clap::Subcommand)]
+enum What {
+    /// Evaluate a global policy under the paper's 20,000-proposal protocol.
+    Global(crate::eval_global::Args),
+    /// Evaluate a local policy on held-out submaps.
+    Local(crate::eval_local::Args),
 }
 
 /// Runs `eval`.
-pub fn run(_args: Args) -> Result<ExitCode> {
-    bail!("`eval` is not implemented yet")
+pub fn run(args: Args) -> Result<ExitCode> {
+    match args.what {
+        What::Global(a) => crate::eval_global::run(a),
+        What::Local(a) => crate::eval_local::run(a),
+    }
 }

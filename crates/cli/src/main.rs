@@ -8,14 +8,23 @@ mod bench;
 mod conformance;
 mod demo;
 mod eval;
+mod eval_global;
+mod eval_local;
 mod explore;
 mod generate;
 mod gif_out;
 mod map_render;
 mod plot;
+mod plot_run;
 mod render;
 mod train;
+mod train_global;
+mod train_local;
 mod util;
+
+/// mimalloc keeps big tensor buffers cached instead of returning them to the OS each step.
+#[global_allocator]
+static GLOBAL: mimalloc::MiMalloc = mimalloc::MiMalloc;
 
 /// Learned frontier selection for exploring unseen gridworlds (MiniGrid-compatible, in Rust).
 #[derive(Parser)]

@@ -1,6 +1,6 @@
 //! `frontier-nav plot`: PNG figures. `plot explore` draws mean coverage against low-level steps
-//! for several explorers on the same seeds; `plot run RUN_DIR` (training curves) comes with the
-//! trainers.
+//! for several explorers on the same seeds; `plot run RUN_DIR` (training curves) lives in
+//! [`crate::plot_run`].
 
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -23,8 +23,8 @@ enum What {
     /// Mean coverage (fraction of reachable cells seen) versus low-level steps, one curve per
     /// explorer, all on the same seeds.
     Explore(ExploreArgs),
-    /// Training curves of a run directory (not implemented yet).
-    Run(RunArgs),
+    /// Training curves of a run directory (`plot run RUN_DIR`, in plot_run.rs).
+    Run(crate::plot_run::Args),
 }
 
 #[derive(clap::Args)]
@@ -46,21 +46,11 @@ struct ExploreArgs {
     size: Vec<u32>,
 }
 
-#[derive(clap::Args)]
-struct RunArgs {
-    /// The training run's directory.
-    run_dir: PathBuf,
-}
-
 /// Runs `plot`.
 pub fn run(args: Args) -> Result<ExitCode> {
     match args.what {
         What::Explore(a) => plot_explore(a),
-        What::Run(a) => bail!(
-            "`plot run {}`: plotting training curves is not implemented yet (it comes with the \
-             trainers)",
-            a.run_dir.display()
-        ),
+        What::Run(a) => crate::plot_run::run(a),
     }
 }
 

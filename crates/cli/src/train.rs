@@ -1,18 +1,28 @@
-//! `frontier-nav train` (not built yet).
+//! `frontier-nav train global|local`.
 
 use std::process::ExitCode;
 
-use anyhow::{Result, bail};
+use anyhow::Result;
 
 /// Arguments of `train`.
 #[derive(clap::Args)]
 pub struct Args {
-    /// Arguments, to be defined.
-    #[arg(trailing_var_arg = true, allow_hyphen_values = true)]
-    rest: Vec<String>,
+    #[command(subcommand)]
+    what: What,
+}
+
+#[derive(clap::Subcommand)]
+enum What {
+    /// Train the global (frontier-proposal) policy with PPO.
+    Global(crate::train_global::Args),
+    /// Train the local (goal-conditioned navigation) policy with recurrent PPO.
+    Local(crate::train_local::Args),
 }
 
 /// Runs `train`.
-pub fn run(_args: Args) -> Result<ExitCode> {
-    bail!("`train` is not implemented yet")
+pub fn run(args: Args) -> Result<ExitCode> {
+    match args.what {
+        What::Global(a) => crate::train_global::run(a),
+        What::Local(a) => crate::train_local::run(a),
+    }
 }

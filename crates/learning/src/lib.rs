@@ -12,6 +12,7 @@
 
 #![warn(missing_docs)]
 
+pub mod adapters;
 pub mod agent;
 pub mod checkpoint;
 pub mod distributions;

@@ -22,6 +22,7 @@
 
 pub mod error;
 pub mod expert;
+pub mod global_task;
 pub mod npz;
 pub mod submap;
 pub mod submap_source;

@@ -1,0 +1,268 @@
+//! Whole-job tests of `explore`, `demo`, `bench explore`, `render --figure` and `plot explore`
+//! with tiny budgets.
+
+use std::path::Path;
+use std::process::{Command, Output};
+
+fn bin() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_frontier-nav"))
+}
+
+fn run(args: &[&str], dir: &Path) -> Output {
+    bin().args(args).current_dir(dir).output().expect("runs")
+}
+
+fn stdout(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stdout).into_owned()
+}
+
+fn stderr(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stderr).into_owned()
+}
+
+/// Runs, expects success and exactly one JSON object on stdout.
+fn run_json(args: &[&str], dir: &Path) -> serde_json::Value {
+    let o = run(args, dir);
+    assert!(o.status.success(), "{args:?} failed: {}", stderr(&o));
+    let out = stdout(&o);
+    assert_eq!(out.trim().lines().count(), 1, "one line of JSON: {out}");
+    serde_json::from_str(out.trim()).expect("valid JSON")
+}
+
+#[test]
+fn explore_json_covers_every_episode_with_the_documented_keys() {
+    let dir = tempfile::tempdir().unwrap();
+    let v = run_json(
+        &[
+            "explore",
+            "--explorer",
+            "nearest-frontier",
+            "--env",
+            "MiniGrid-FourRooms-v0",
+            "--episodes",
+            "20",
+            "--seed",
+            "100000",
+            "--json",
+        ],
+        dir.path(),
+    );
+    for k in [
+        "explorer",
+        "env",
+        "episodes",
+        "covered",
+        "steps_mean",
+        "steps_median",
+        "steps_p90",
+        "subgoals_mean",
+        "coverage_at",
+    ] {
+        assert!(v.get(k).is_some(), "missing {k}: {v}");
+    }
+    assert_eq!(v["explorer"], "nearest-frontier");
+    assert_eq!(v["env"], "MiniGrid-FourRooms-v0");
+    assert_eq!(v["episodes"], 20);
+    assert_eq!(v["covered"], 20);
+    let steps = v["steps_mean"].as_f64().unwrap();
+    assert!((40.0..150.0).contains(&steps), "{v}");
+    let cov: Vec<f64> = ["25", "50", "75", "100"]
+        .iter()
+        .map(|k| v["coverage_at"][k].as_f64().unwrap())
+        .collect();
+    assert!(
+        cov.windows(2).all(|w| w[0] <= w[1]) && cov[0] > 0.1 && cov[3] <= 1.0,
+        "{v}"
+    );
+    // Same seeds, same numbers (parallel collection keeps episode order).
+    let again = run_json(
+        &["explore", "--episodes", "20", "--seed", "100000", "--json"],
+        dir.path(),
+    );
+    assert_eq!(again, v);
+    // Commit needs more steps on the same seeds, fewer sub-goals.
+    let commit = run_json(
+        &[
+            "explore",
+            "--episodes",
+            "20",
+            "--replan",
+            "commit",
+            "--json",
+        ],
+        dir.path(),
+    );
+    assert_eq!(commit["covered"], 20);
+    assert!(commit["subgoals_mean"].as_f64() < v["subgoals_mean"].as_f64());
+}
+
+#[test]
+fn bad_inputs_fail_naming_the_problem() {
+    let dir = tempfile::tempdir().unwrap();
+    let bad_map = dir.path().join("bad.txt");
+    std::fs::write(&bad_map, "#####\n#>..#\n###\n").unwrap();
+    let bad_map = bad_map.to_str().unwrap().to_string();
+    let cases: [(&[&str], &[&str]); 5] = [
+        (
+            &["explore", "--explorer", "nearest", "--episodes", "1"],
+            &["nearest", "nearest-frontier", "random-walk"],
+        ),
+        (&["explore", "--episodes", "0"], &["--episodes"]),
+        (
+            &["explore", "--map", &bad_map, "--episodes", "1"],
+            &["--map", "bad.txt"],
+        ),
+        (
+            &["explore", "--threshold", "1.5", "--episodes", "1"],
+            &["--threshold", "1.5"],
+        ),
+        (&["explore", "--replan", "sometimes"], &["sometimes"]),
+    ];
+    for (args, words) in cases {
+        let o = run(args, dir.path());
+        assert!(!o.status.success(), "{args:?} should fail");
+        let err = stderr(&o);
+        for w in words {
+            assert!(err.contains(w), "{args:?}: {w:?} not in {err}");
+        }
+        assert!(stdout(&o).is_empty(), "{args:?} printed {}", stdout(&o));
+    }
+}
+
+#[test]
+fn explore_runs_a_text_map_and_renders_a_gif() {
+    let dir = tempfile::tempdir().unwrap();
+    let map = dir.path().join("room.txt");
+    std::fs::write(
+        &map,
+        "#########\n#>..#...#\n#...D...#\n#...#...#\n#########\n",
+    )
+    .unwrap();
+    let v = run_json(
+        &[
+            "explore",
+            "--map",
+            map.to_str().unwrap(),
+            "--episodes",
+            "3",
+            "--gif",
+            "room.gif",
+            "--json",
+        ],
+        dir.path(),
+    );
+    assert_eq!(v["covered"], 3, "{v}");
+    let frames = gif_frames(&dir.path().join("room.gif"));
+    // Every episode of a fixed map is the same: frames = steps + 1.
+    assert_eq!(frames as f64, v["steps_mean"].as_f64().unwrap() + 1.0);
+}
+
+fn gif_frames(path: &Path) -> usize {
+    let f = std::fs::File::open(path).unwrap();
+    let mut d = gif::DecodeOptions::new().read_info(f).unwrap();
+    let mut n = 0;
+    while d.read_next_frame().unwrap().is_some() {
+        n += 1;
+    }
+    n
+}
+
+#[test]
+fn demo_writes_a_gif_with_one_frame_per_step_plus_the_start() {
+    let dir = tempfile::tempdir().unwrap();
+    let o = run(&["demo"], dir.path());
+    assert!(o.status.success(), "{}", stderr(&o));
+    let out = stdout(&o);
+    assert!(out.contains("covered the map"), "{out}");
+    // "... covered the map in N low-level steps ..."
+    let steps: usize = out
+        .split(" low-level steps")
+        .next()
+        .and_then(|s| s.rsplit(' ').next())
+        .and_then(|s| s.parse().ok())
+        .unwrap_or_else(|| panic!("no step count in {out}"));
+    let gif = dir.path().join("demo.gif");
+    assert_eq!(gif_frames(&gif), steps + 1);
+    assert!(
+        std::fs::metadata(&gif).unwrap().len() < 1 << 20,
+        "GIF under 1 MiB"
+    );
+    assert!(!dir.path().join(".demo.gif.tmp").exists());
+}
+
+#[test]
+fn bench_explore_reports_episodes_per_second_and_bench_env_still_works() {
+    let dir = tempfile::tempdir().unwrap();
+    let v = run_json(
+        &["bench", "explore", "--episodes", "100", "--json"],
+        dir.path(),
+    );
+    let keys: Vec<&String> = v.as_object().unwrap().keys().collect();
+    assert_eq!(keys, ["episodes_per_s", "threads"]);
+    assert!(v["episodes_per_s"].as_f64().unwrap() > 0.0);
+    let e = run_json(
+        &[
+            "bench",
+            "env",
+            "--steps",
+            "1000",
+            "--num-envs",
+            "8",
+            "--json",
+        ],
+        dir.path(),
+    );
+    for k in [
+        "env",
+        "steps",
+        "threads",
+        "steps_per_s_single",
+        "steps_per_s_vec",
+    ] {
+        assert!(e.get(k).is_some(), "{e}");
+    }
+}
+
+#[test]
+fn figures_and_coverage_plot_are_written() {
+    let dir = tempfile::tempdir().unwrap();
+    for (args, file) in [
+        (
+            &[
+                "render", "--figure", "2", "--seed", "100000", "--out", "f2.png",
+            ][..],
+            "f2.png",
+        ),
+        (
+            &[
+                "render", "--figure", "3", "--seed", "100000", "--out", "f3.png",
+            ][..],
+            "f3.png",
+        ),
+        (
+            &[
+                "plot",
+                "explore",
+                "--explorers",
+                "nearest-frontier,nearest-frontier:commit",
+                "--episodes",
+                "5",
+                "--steps",
+                "100",
+                "--out",
+                "cov.png",
+            ][..],
+            "cov.png",
+        ),
+    ] {
+        let o = run(args, dir.path());
+        assert!(o.status.success(), "{args:?}: {}", stderr(&o));
+        let img = image::open(dir.path().join(file)).unwrap();
+        assert!(img.width() > 100 && img.height() > 100, "{file}");
+    }
+    // Figure 2: the canvas (40 tiles of 16 px) is the tallest panel.
+    let f2 = image::open(dir.path().join("f2.png")).unwrap();
+    assert_eq!(f2.height(), 40 * 16 + 16);
+    let o = run(&["render", "--figure", "4"], dir.path());
+    assert!(!o.status.success() && stderr(&o).contains("--figure 4"));
+}

@@ -1,0 +1,140 @@
+//! `manifest.json`: what a dataset directory holds, written last so its presence means the
+//! dataset is complete.
+
+use std::path::Path;
+
+use fnav_mapping::ObservedMap;
+use fnav_world::Layout;
+use serde::{Deserialize, Serialize};
+
+use crate::error::{Error, Result};
+use crate::expert::ExpertConfig;
+use crate::expert::shard::{ArraySpec, ShardInfo, schema};
+
+/// The manifest's file name.
+pub const MANIFEST_FILE: &str = "manifest.json";
+
+/// The format tag of this dataset layout; readers refuse others.
+pub const FORMAT: &str = "frontier-nav-expert/1";
+
+/// Env seeds of the dataset: episode `i` uses `first + i`, `i < count`.
+#[derive(Clone, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+pub struct SeedRange {
+    /// Seed of episode 0.
+    pub first: u64,
+    /// Number of episodes.
+    pub count: u64,
+}
+
+/// Totals over all shards.
+#[derive(Clone, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+pub struct Counts {
+    /// Episodes.
+    pub episodes: u64,
+    /// Episodes covered.
+    pub covered: u64,
+    /// Decisions (sub-goals, also the number of submaps).
+    pub decisions: u64,
+    /// Frontier clusters over all decisions.
+    pub clusters: u64,
+    /// Low-level steps.
+    pub steps: u64,
+    /// Shard files.
+    pub shards: u64,
+}
+
+/// The dataset description (see the module docs).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Manifest {
+    /// [`FORMAT`].
+    pub format: String,
+    /// The resolved config that produced the data.
+    pub config: ExpertConfig,
+    /// World `[width, height]`.
+    pub world_size: [usize; 2],
+    /// Canvas side `C = 2 * max(W, H) + 2`.
+    pub canvas_side: usize,
+    /// Env seeds.
+    pub seeds: SeedRange,
+    /// Totals.
+    pub counts: Counts,
+    /// Shards in seed order.
+    pub shards: Vec<ShardInfo>,
+    /// Dimension symbols of the schema's shapes.
+    pub dims: std::collections::BTreeMap<String, String>,
+    /// Every array of every shard.
+    pub schema: Vec<ArraySpec>,
+}
+
+impl Manifest {
+    /// The manifest of a dataset made by `config` on `layout` with these shards.
+    pub fn new(config: &ExpertConfig, layout: &dyn Layout, shards: Vec<ShardInfo>) -> Manifest {
+        let (w, h) = layout.size();
+        let sum = |f: fn(&ShardInfo) -> u64| shards.iter().map(f).sum::<u64>();
+        let counts = Counts {
+            episodes: sum(|s| s.episodes),
+            covered: sum(|s| s.covered),
+            decisions: sum(|s| s.decisions),
+            clusters: sum(|s| s.clusters),
+            steps: sum(|s| s.steps),
+            shards: shards.len() as u64,
+        };
+        let dims = [
+            ("E", "episodes in the shard"),
+            ("D", "decisions in the shard (one submap each)"),
+            ("K", "frontier clusters over the shard's decisions"),
+            ("T", "low-level steps in the shard"),
+            ("C", "canvas side, 2 * max(W, H) + 2"),
+        ]
+        .into_iter()
+        .map(|(k, v)| (k.to_string(), v.to_string()))
+        .collect();
+        Manifest {
+            format: FORMAT.into(),
+            config: config.clone(),
+            world_size: [w, h],
+            canvas_side: ObservedMap::side_for(w, h),
+            seeds: SeedRange {
+                first: config.seed,
+                count: config.episodes,
+            },
+            counts,
+            shards,
+            dims,
+            schema: schema(),
+        }
+    }
+
+    /// Writes `dir/manifest.json` atomically (temp file, then rename); returns its size.
+    pub fn write(&self, dir: &Path) -> Result<u64> {
+        let path = dir.join(MANIFEST_FILE);
+        let tmp = dir.join(format!(".{MANIFEST_FILE}.tmp"));
+        let mut text = serde_json::to_string_pretty(self).map_err(|e| Error::Json {
+            path: path.clone(),
+            source: e,
+        })?;
+        text.push('\n');
+        std::fs::write(&tmp, &text).map_err(|e| Error::io(&tmp, e))?;
+        std::fs::rename(&tmp, &path).map_err(|e| Error::io(&path, e))?;
+        Ok(text.len() as u64)
+    }
+
+    /// Reads `dir/manifest.json`, checking its format tag.
+    pub fn read(dir: &Path) -> Result<Manifest> {
+        let path = dir.join(MANIFEST_FILE);
+        let text = std::fs::read_to_string(&path).map_err(|e| Error::io(&path, e))?;
+        let m: Manifest = serde_json::from_str(&text).map_err(|e| Error::Json {
+            path: path.clone(),
+            source: e,
+        })?;
+        if m.format != FORMAT {
+            return Err(Error::Format(format!(
+                "{}: format {:?}, expected {FORMAT:?}",
+                path.display(),
+                m.format
+            )));
+        }
+        Ok(m)
+    }
+}

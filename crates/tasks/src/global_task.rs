@@ -1,0 +1,623 @@
+//! The global policy task of DESIGN.md ("Global policy task"): one decision is one *proposal* of
+//! a sub-goal cell; the pose-space path to it is executed step by step with observation.
+//!
+//! Action: `(u, v)` in `[-1, 1]^2` (clipped), mapped to polar coordinates in the agent's frame:
+//! `r = (u + 1) / 2 * r_max`, `theta = v * pi`, proposed cell
+//! `g = a + r * (cos(theta) * F + sin(theta) * R)` (F heading, `R = (-F.y, F.x)`), each
+//! coordinate rounded half away from zero. A proposal off the canvas, onto a cell that is not
+//! seen-traversable, onto the agent's own cell, or cut off on the observed map is *wasted* (the
+//! agent does not move); otherwise it is *used* and the path is executed (replanning when a newly
+//! seen cell blocks it) until the agent stands on `g` or the map is covered.
+//!
+//! Observation (compact, documented in [`GlobalObs`]): two one-hot channels per cell (free,
+//! obstacle; unseen is both 0) in the `world` frame (the paper's `C x C` canvas) or the `agent`
+//! frame (a window of side `2 * r_max + 1` centred on the agent and rotated to its heading,
+//! which holds every cell a proposal can reach), plus scalars: the agent's canvas position and
+//! heading (one-hot) in the world frame, and the last [`HISTORY`] proposals with a used/wasted
+//! flag each (the paper's "previous history of actions").
+
+use std::sync::Arc;
+
+use fnav_mapping::network_input::agent_frame_cell;
+use fnav_mapping::{Control, Executor, NavEnd, Passage, PosePlanner};
+use fnav_world::{Action, Layout, Pos};
+use serde::{Deserialize, Serialize};
+
+use crate::error::{Error, Result};
+
+/// Proposals remembered in the observation.
+pub const HISTORY: usize = 4;
+
+/// Which reward the task pays (DESIGN.md, normalised so the terms are comparable).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum GlobalReward {
+    /// `1 - 0.9 * proposals / max_proposals` on coverage, else 0.
+    Sparse,
+    /// Per proposal: `-(|g - a| / r_max)^2` onto an unseen cell, `-0.1` for any other wasted
+    /// proposal, newly seen reachable / all reachable for a used one; on coverage
+    /// `B - proposals / max_proposals` instead.
+    Dense,
+}
+
+/// The observation frame (DESIGN.md "Network input").
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum GlobalFrame {
+    /// The canvas as is (the paper's).
+    World,
+    /// A window centred on the agent, rotated to its heading (the polar action's frame).
+    Agent,
+}
+
+/// Settings of the global task.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct GlobalConfig {
+    /// MiniGrid id of the layouts (default: "MiniGrid-FourRooms-v0").
+    pub env_id: String,
+    /// Reward (default: sparse).
+    pub reward: GlobalReward,
+    /// Observation frame (default: world).
+    pub frame: GlobalFrame,
+    /// Largest proposal radius in cells (default: 19).
+    pub r_max: f64,
+    /// Proposals per episode at most (default: 1000).
+    pub max_proposals: u32,
+    /// Coverage fraction that ends an episode (default: 1.0).
+    pub coverage_threshold: f64,
+    /// Coverage bonus `B` of the dense reward (default: 2.0).
+    pub dense_bonus: f64,
+    /// Dense penalty of a wasted proposal that is not onto an unseen cell (default: 0.1).
+    pub dense_waste_penalty: f64,
+}
+
+impl Default for GlobalConfig {
+    fn default() -> Self {
+        GlobalConfig {
+            env_id: "MiniGrid-FourRooms-v0".into(),
+            reward: GlobalReward::Sparse,
+            frame: GlobalFrame::World,
+            r_max: 19.0,
+            max_proposals: 1000,
+            coverage_threshold: 1.0,
+            dense_bonus: 2.0,
+            dense_waste_penalty: 0.1,
+        }
+    }
+}
+
+impl GlobalConfig {
+    /// Checks ranges; the error names the field.
+    pub fn validate(&self) -> Result<()> {
+        let bad = |m: String| Err(Error::Config(m));
+        if !(self.r_max >= 1.0 && self.r_max <= 200.0) {
+            return bad(format!("r_max must be in 1..=200, got {}", self.r_max));
+        }
+        if self.max_proposals == 0 {
+            return bad("max_proposals must be at least 1".into());
+        }
+        if !(self.coverage_threshold > 0.0 && self.coverage_threshold <= 1.0) {
+            return bad(format!(
+                "coverage_threshold must be in (0, 1], got {}",
+                self.coverage_threshold
+            ));
+        }
+        if !self.dense_bonus.is_finite() || !self.dense_waste_penalty.is_finite() {
+            return bad("dense_bonus and dense_waste_penalty must be finite".into());
+        }
+        fnav_world::make(&self.env_id).map_err(|e| Error::Config(e.to_string()))?;
+        Ok(())
+    }
+}
+
+/// Why a proposal was wasted.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Waste {
+    /// Outside the canvas.
+    OffCanvas,
+    /// Onto a cell never seen.
+    Unseen,
+    /// Onto a seen cell that is not traversable (wall, locked door, object).
+    Obstacle,
+    /// Onto the agent's own cell.
+    OwnCell,
+    /// Seen and traversable but not connected to the agent on the observed map.
+    CutOff,
+}
+
+/// What one proposal did.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ProposalOutcome {
+    /// The proposed canvas cell.
+    pub target: Pos,
+    /// `None` if used, else why it was wasted.
+    pub waste: Option<Waste>,
+    /// The reward paid.
+    pub reward: f64,
+    /// Low-level steps taken executing it.
+    pub steps: u32,
+    /// Coverage reached the threshold: the episode ended covered.
+    pub covered: bool,
+    /// The proposal budget ran out uncovered.
+    pub truncated: bool,
+}
+
+/// One global-task episode: the world, the observed map, and the proposal bookkeeping.
+#[derive(Clone, Debug)]
+pub struct GlobalTask {
+    cfg: GlobalConfig,
+    exec: Executor,
+    planner: PosePlanner,
+    plan: Vec<Action>,
+    proposals: u32,
+    used: u32,
+    history: [(Pos, bool); HISTORY],
+    history_len: usize,
+}
+
+/// Layout of the observation vector (all `f32`).
+///
+/// Cells first, channel-major: channel 0 = seen free (traversable: empty, floor, goal, open or
+/// closed unlocked door), channel 1 = seen obstacle; unseen cells are 0 in both, and so are
+/// window cells off the canvas. World frame: `C * C` per channel indexed `[x][y]`; agent frame:
+/// `S * S` per channel (S = `2 * r_max + 1`), `[i][j]` = `a + (i - S/2) F + (j - S/2) R`.
+/// Then the scalars: world frame only, agent `x / C`, `y / C` and the heading one-hot (6);
+/// both frames, per remembered proposal (most recent first): its offset from the agent divided
+/// by `r_max` (world frame: `dx, dy`; agent frame: along F, along R), a used flag, and a
+/// present flag (4 each).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct GlobalObs {
+    /// Cells per channel side (C or S).
+    pub side: usize,
+    /// Number of cell channels (2).
+    pub channels: usize,
+    /// Number of trailing scalars.
+    pub scalars: usize,
+}
+
+impl GlobalObs {
+    /// Total length.
+    pub fn len(&self) -> usize {
+        self.channels * self.side * self.side + self.scalars
+    }
+
+    /// Whether the observation is empty (never).
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+}
+
+impl GlobalTask {
+    /// A task for `cfg` (validated); call [`GlobalTask::reset`] first.
+    pub fn new(cfg: GlobalConfig) -> Result<GlobalTask> {
+        cfg.validate()?;
+        let layout: Arc<dyn Layout> =
+            fnav_world::make(&cfg.env_id).map_err(|e| Error::Config(e.to_string()))?;
+        GlobalTask::with_layout(cfg, layout)
+    }
+
+    /// A task on an explicit layout (e.g. a text map); `cfg.env_id` is not used to build it.
+    pub fn with_layout(cfg: GlobalConfig, layout: Arc<dyn Layout>) -> Result<GlobalTask> {
+        let exec = Executor::new(layout, 7).map_err(|e| Error::Config(e.to_string()))?;
+        Ok(GlobalTask {
+            cfg,
+            exec,
+            planner: PosePlanner::new(),
+            plan: Vec::new(),
+            proposals: 0,
+            used: 0,
+            history: [(Pos::new(0, 0), false); HISTORY],
+            history_len: 0,
+        })
+    }
+
+    /// The configuration.
+    pub fn config(&self) -> &GlobalConfig {
+        &self.cfg
+    }
+
+    /// Starts the episode on layout `seed`.
+    pub fn reset(&mut self, seed: u64) {
+        self.exec.reset(seed);
+        self.proposals = 0;
+        self.used = 0;
+        self.history_len = 0;
+    }
+
+    /// The executor (world, observed map, coverage).
+    pub fn executor(&self) -> &Executor {
+        &self.exec
+    }
+
+    /// Proposals made this episode.
+    pub fn proposals(&self) -> u32 {
+        self.proposals
+    }
+
+    /// Used proposals this episode.
+    pub fn used(&self) -> u32 {
+        self.used
+    }
+
+    /// Low-level steps this episode.
+    pub fn steps(&self) -> u32 {
+        self.exec.steps()
+    }
+
+    /// Whether the map is covered.
+    pub fn covered(&self) -> bool {
+        self.exec.coverage().fraction() >= self.cfg.coverage_threshold
+    }
+
+    /// Window side of the agent frame.
+    fn agent_window(&self) -> usize {
+        2 * self.cfg.r_max.ceil() as usize + 1
+    }
+
+    /// The observation layout.
+    pub fn obs_layout(&self) -> GlobalObs {
+        let hist = HISTORY * 4;
+        match self.cfg.frame {
+            GlobalFrame::World => GlobalObs {
+                side: self.exec.map().side(),
+                channels: 2,
+                scalars: 6 + hist,
+            },
+            GlobalFrame::Agent => GlobalObs {
+                side: self.agent_window(),
+                channels: 2,
+                scalars: hist,
+            },
+        }
+    }
+
+    /// Writes the observation ([`GlobalObs`] layout) into `out`.
+    pub fn write_obs(&self, out: &mut [f32]) {
+        let lay = self.obs_layout();
+        let out = &mut out[..lay.len()];
+        out.fill(0.0);
+        let map = self.exec.map();
+        let c = map.side();
+        let agent = map.agent();
+        let s = lay.side;
+        let plane = s * s;
+        let mut put = |k: usize, p: Pos| {
+            if map.index(p).is_some() && map.is_seen(p) {
+                let ch = if map.passage_at(p).traversable() {
+                    0
+                } else {
+                    1
+                };
+                out[ch * plane + k] = 1.0;
+            }
+        };
+        match self.cfg.frame {
+            GlobalFrame::World => {
+                for x in 0..c {
+                    for y in 0..c {
+                        put(x * c + y, Pos::new(x as i32, y as i32));
+                    }
+                }
+            }
+            GlobalFrame::Agent => {
+                for i in 0..s {
+                    for j in 0..s {
+                        put(i * s + j, agent_frame_cell(agent, s, i, j));
+                    }
+                }
+            }
+        }
+        let mut k = 2 * plane;
+        if self.cfg.frame == GlobalFrame::World {
+            out[k] = agent.pos.x as f32 / c as f32;
+            out[k + 1] = agent.pos.y as f32 / c as f32;
+            out[k + 2 + agent.dir as usize] = 1.0;
+            k += 6;
+        }
+        let f = agent.dir.vec();
+        let r = agent.dir.right_vec();
+        for h in 0..self.history_len {
+            let (p, used) = self.history[h];
+            let d = p - agent.pos;
+            let (a, b) = match self.cfg.frame {
+                GlobalFrame::World => (d.x, d.y),
+                GlobalFrame::Agent => (d.x * f.x + d.y * f.y, d.x * r.x + d.y * r.y),
+            };
+            out[k] = a as f32 / self.cfg.r_max as f32;
+            out[k + 1] = b as f32 / self.cfg.r_max as f32;
+            out[k + 2] = used as u8 as f32;
+            out[k + 3] = 1.0;
+            k += 4;
+        }
+    }
+
+    /// The canvas cell a polar action `(u, v)` proposes (inputs clipped to `[-1, 1]`).
+    pub fn polar_target(&self, u: f64, v: f64) -> Pos {
+        let (u, v) = (u.clamp(-1.0, 1.0), v.clamp(-1.0, 1.0));
+        let r = (u + 1.0) / 2.0 * self.cfg.r_max;
+        let theta = v * std::f64::consts::PI;
+        let agent = self.exec.map().agent();
+        let f = agent.dir.vec();
+        let rv = agent.dir.right_vec();
+        let dx = r * (theta.cos() * f.x as f64 + theta.sin() * rv.x as f64);
+        let dy = r * (theta.cos() * f.y as f64 + theta.sin() * rv.y as f64);
+        // f64::round rounds half away from zero, as DESIGN.md specifies.
+        Pos::new(
+            agent.pos.x + dx.round() as i32,
+            agent.pos.y + dy.round() as i32,
+        )
+    }
+
+    /// Proposes the polar action `(u, v)`.
+    pub fn step_polar(&mut self, u: f64, v: f64) -> ProposalOutcome {
+        let g = self.polar_target(u, v);
+        self.propose(g)
+    }
+
+    /// Proposes canvas cell `g` directly (used by the nearest-frontier and frontier-selection
+    /// proposers under the same protocol): validity, execution, reward, bookkeeping.
+    pub fn propose(&mut self, g: Pos) -> ProposalOutcome {
+        self.proposals += 1;
+        let map = self.exec.map();
+        let agent = map.agent().pos;
+        let waste = if map.index(g).is_none() {
+            Some(Waste::OffCanvas)
+        } else if !map.is_seen(g) {
+            Some(Waste::Unseen)
+        } else if !map.passage_at(g).traversable() {
+            Some(Waste::Obstacle)
+        } else if g == agent {
+            Some(Waste::OwnCell)
+        } else {
+            None
+        };
+        let reachable = self.exec.coverage().reachable_cells().max(1) as f64;
+        let seen_before = self.exec.coverage().seen_cells();
+        let steps_before = self.exec.steps();
+        let mut waste = waste;
+        if waste.is_none() {
+            let threshold = self.cfg.coverage_threshold;
+            let end = self
+                .exec
+                .navigate(&mut self.planner, &[g], &mut self.plan, |ex, _| {
+                    if ex.coverage().fraction() >= threshold {
+                        Control::Stop
+                    } else {
+                        Control::Continue
+                    }
+                });
+            if end == NavEnd::Unreachable && self.exec.steps() == steps_before {
+                waste = Some(Waste::CutOff);
+            }
+        }
+        let steps = self.exec.steps() - steps_before;
+        if waste.is_none() {
+            self.used += 1;
+        }
+        // Remember the proposal (most recent first).
+        self.history.copy_within(0..HISTORY - 1, 1);
+        self.history[0] = (g, waste.is_none());
+        self.history_len = (self.history_len + 1).min(HISTORY);
+        let covered = self.covered();
+        let truncated = !covered && self.proposals >= self.cfg.max_proposals;
+        let frac = self.proposals as f64 / self.cfg.max_proposals as f64;
+        let reward = match self.cfg.reward {
+            GlobalReward::Sparse => {
+                if covered {
+                    1.0 - 0.9 * frac
+                } else {
+                    0.0
+                }
+            }
+            GlobalReward::Dense => {
+                if covered {
+                    self.cfg.dense_bonus - frac
+                } else {
+                    match waste {
+                        Some(Waste::Unseen) => {
+                            let d = g - agent;
+                            let dist = ((d.x * d.x + d.y * d.y) as f64).sqrt();
+                            -(dist / self.cfg.r_max).powi(2)
+                        }
+                        Some(_) => -self.cfg.dense_waste_penalty,
+                        None => {
+                            (self.exec.coverage().seen_cells() - seen_before) as f64 / reachable
+                        }
+                    }
+                }
+            }
+        };
+        ProposalOutcome {
+            target: g,
+            waste,
+            reward,
+            steps,
+            covered,
+            truncated,
+        }
+    }
+
+    /// The target of the nearest frontier cluster (pose-space cost to its reach pose) on the
+    /// current map, the proposal of DESIGN.md's `nearest-frontier` proposer; `None` when no
+    /// frontier is left. Clusters whose target is the agent's own cell are skipped: a proposal
+    /// cannot turn the agent on the spot, so proposing its own cell is always wasted.
+    pub fn nearest_frontier_target(
+        &mut self,
+        frontiers: &mut fnav_mapping::Frontiers,
+    ) -> Option<Pos> {
+        frontiers.update(self.exec.map(), &mut self.planner);
+        let map = self.exec.map();
+        let own = map.agent().pos;
+        let mut order: Vec<usize> = (0..frontiers.clusters().len())
+            .filter(|&k| frontiers.clusters()[k].reach.is_some())
+            .collect();
+        order.sort_by_key(|&k| {
+            let c = &frontiers.clusters()[k];
+            (c.reach_cost, c.target.map(|t| (t.x, t.y)))
+        });
+        for k in order {
+            let c = &frontiers.clusters()[k];
+            match c.target {
+                Some(t) if t != own => return Some(t),
+                _ => {
+                    // The cluster's nearest cell other than the agent's own.
+                    let best = frontiers
+                        .cluster_cells(k)
+                        .iter()
+                        .map(|&i| map.pos(i as usize))
+                        .filter(|&p| p != own)
+                        .filter_map(|p| self.planner.cell_cost(p).map(|(cost, _)| (cost, p.x, p.y)))
+                        .min();
+                    if let Some((_, x, y)) = best {
+                        return Some(Pos::new(x, y));
+                    }
+                }
+            }
+        }
+        None
+    }
+
+    /// Whether `p` is a seen traversable canvas cell.
+    pub fn is_free(&self, p: Pos) -> bool {
+        let m = self.exec.map();
+        m.index(p).is_some()
+            && m.is_seen(p)
+            && m.passage_at(p) != Passage::Blocked
+            && m.passage_at(p).traversable()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn task(reward: GlobalReward, frame: GlobalFrame) -> GlobalTask {
+        let mut t = GlobalTask::new(GlobalConfig {
+            reward,
+            frame,
+            ..GlobalConfig::default()
+        })
+        .unwrap();
+        t.reset(100_000);
+        t
+    }
+
+    #[test]
+    fn polar_mapping_follows_the_heading() {
+        let t = task(GlobalReward::Sparse, GlobalFrame::World);
+        let a = t.executor().map().agent();
+        let f = a.dir.vec();
+        let r = a.dir.right_vec();
+        // u = 1: r_max straight ahead (theta 0); v = 0.5: theta = pi/2, to the right.
+        assert_eq!(
+            t.polar_target(1.0, 0.0),
+            Pos::new(a.pos.x + 19 * f.x, a.pos.y + 19 * f.y)
+        );
+        assert_eq!(
+            t.polar_target(1.0, 0.5),
+            Pos::new(a.pos.x + 19 * r.x, a.pos.y + 19 * r.y)
+        );
+        // u = -1 is radius 0: the agent's own cell; clipping keeps out-of-range inputs inside.
+        assert_eq!(t.polar_target(-1.0, 0.3), a.pos);
+        assert_eq!(t.polar_target(-7.0, 9.0), a.pos);
+        // Half away from zero: with r_max = 2, u = -0.5 is r = 0.5 exactly, one cell ahead.
+        let mut t2 = GlobalTask::new(GlobalConfig {
+            r_max: 2.0,
+            ..GlobalConfig::default()
+        })
+        .unwrap();
+        t2.reset(100_000);
+        assert_eq!(
+            t2.polar_target(-0.5, 0.0),
+            Pos::new(a.pos.x + f.x, a.pos.y + f.y)
+        );
+        assert_eq!(
+            t2.polar_target(-0.5, 1.0),
+            Pos::new(a.pos.x - f.x, a.pos.y - f.y)
+        );
+    }
+
+    #[test]
+    fn wasted_proposals_do_not_move_and_pay_the_dense_penalties() {
+        let mut t = task(GlobalReward::Dense, GlobalFrame::Agent);
+        let a = t.executor().map().agent().pos;
+        let own = t.propose(a);
+        assert_eq!(
+            (own.waste, own.steps, own.reward),
+            (Some(Waste::OwnCell), 0, -0.1)
+        );
+        let off = t.propose(Pos::new(-5, 3));
+        assert_eq!((off.waste, off.reward), (Some(Waste::OffCanvas), -0.1));
+        // An unseen cell: the penalty grows with the squared distance.
+        let map = t.executor().map();
+        let unseen = (0..map.side() as i32)
+            .flat_map(|x| (0..map.side() as i32).map(move |y| Pos::new(x, y)))
+            .find(|&p| !map.is_seen(p) && (p - a).x.abs() < 19 && (p - a).y.abs() < 19)
+            .unwrap();
+        let d = unseen - a;
+        let out = t.propose(unseen);
+        let want = -(((d.x * d.x + d.y * d.y) as f64).sqrt() / 19.0).powi(2);
+        assert_eq!(out.waste, Some(Waste::Unseen));
+        assert!((out.reward - want).abs() < 1e-12);
+        assert_eq!(t.executor().map().agent().pos, a);
+        assert_eq!((t.proposals(), t.used()), (3, 0));
+    }
+
+    #[test]
+    fn nearest_frontier_proposals_cover_and_dense_rewards_sum_as_defined() {
+        let mut t = task(GlobalReward::Dense, GlobalFrame::World);
+        let mut fr = fnav_mapping::Frontiers::new();
+        let mut total_used = 0.0;
+        let mut last = None;
+        for _ in 0..200 {
+            let g = t
+                .nearest_frontier_target(&mut fr)
+                .expect("frontier left while uncovered");
+            let out = t.propose(g);
+            assert_eq!(out.waste, None, "a frontier target is always usable");
+            if out.covered {
+                last = Some(out);
+                break;
+            }
+            total_used += out.reward;
+        }
+        let last = last.expect("nearest-frontier proposals cover FourRooms");
+        assert!((last.reward - (2.0 - t.proposals() as f64 / 1000.0)).abs() < 1e-12);
+        // Rewards of used proposals are the coverage fraction gained, so they sum to at most 1.
+        assert!(total_used > 0.3 && total_used < 1.0, "{total_used}");
+        assert!(t.proposals() < 40, "{} proposals", t.proposals());
+    }
+
+    #[test]
+    fn observation_layouts_and_contents() {
+        for frame in [GlobalFrame::World, GlobalFrame::Agent] {
+            let mut t = task(GlobalReward::Sparse, frame);
+            let lay = t.obs_layout();
+            let mut obs = vec![7.0f32; lay.len()];
+            t.write_obs(&mut obs);
+            let plane = lay.side * lay.side;
+            let free: f32 = obs[..plane].iter().sum();
+            let obst: f32 = obs[plane..2 * plane].iter().sum();
+            // Everything seen so far is either free or an obstacle; some of both are seen.
+            let seen = t.executor().map().seen_count() as f32;
+            assert!(
+                free >= 1.0 && obst >= 1.0 && free + obst <= seen,
+                "{frame:?}"
+            );
+            assert!(obs.iter().all(|&v| (-2.0..=2.0).contains(&v)));
+            let a = t.executor().map().agent().pos;
+            t.propose(a);
+            t.write_obs(&mut obs);
+            let h = 2 * plane + if frame == GlobalFrame::World { 6 } else { 0 };
+            assert_eq!(
+                &obs[h..h + 4],
+                &[0.0, 0.0, 0.0, 1.0],
+                "own-cell proposal: offset 0, wasted, present"
+            );
+        }
+        let t = task(GlobalReward::Sparse, GlobalFrame::World);
+        assert_eq!(t.obs_layout().side, 40);
+    }
+}
