@@ -78,7 +78,9 @@ impl CodeGrid {
                 let px = x + pad as usize;
                 let e = c.encode();
                 let t = c.see_behind();
-                self.codes[base + x] = code(c);
+                if !bits {
+                    self.codes[base + x] = code(c);
+                }
                 self.enc[base + x] = e;
                 self.enc_t[px * height as usize + py] = e;
                 if bits && t {
@@ -366,12 +368,13 @@ fn write_fixed<const V: usize>(
     }
     // Copy every cell, then blank the hidden ones (typically a minority), visiting only their
     // bits.
-    let mut obs = [[[0u8; 3]; V]; V];
-    let mut vis = [[true; V]; V];
+    // Written straight into the caller's buffers: `[i][j][c]` is `out[(i * V + j) * 3 + c]`.
+    let (obs, _) = out.as_chunks_mut::<3>();
+    mask_out.fill(true);
     let (px, py) = (agent.x + codes.pad, agent.y + codes.pad);
     let (st, ht) = (codes.stride, codes.height);
     let far = (V - 1) as i32;
-    for (i, col) in obs.iter_mut().enumerate() {
+    for (i, col) in obs.chunks_exact_mut(V).enumerate() {
         let b = i as i32 - half;
         // View column i: cells j = 0..V from the farthest ahead to the agent's row.
         match dir {
@@ -401,15 +404,12 @@ fn write_fixed<const V: usize>(
         let mut hidden = !m & full;
         while hidden != 0 {
             let i = hidden.trailing_zeros() as usize;
-            obs[i][j] = [0; 3];
-            vis[i][j] = false;
+            obs[i * V + j] = [0; 3];
+            mask_out[i * V + j] = false;
             hidden &= hidden - 1;
         }
     }
-    let e = carrying.unwrap_or(Cell::EMPTY).encode();
-    obs[V / 2][V - 1] = e;
-    out.copy_from_slice(obs.as_flattened().as_flattened());
-    mask_out.copy_from_slice(vis.as_flattened());
+    obs[(V / 2) * V + V - 1] = carrying.unwrap_or(Cell::EMPTY).encode();
 }
 
 fn write_dynamic(
