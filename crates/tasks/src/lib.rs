@@ -23,6 +23,7 @@
 pub mod error;
 pub mod expert;
 pub mod global_task;
+pub mod local_task;
 pub mod npz;
 pub mod submap;
 pub mod submap_source;

@@ -243,9 +243,17 @@ pub fn read_npy<T: Element>(r: &mut impl Read) -> Result<Array<T>> {
         )));
     }
     let n: usize = h.shape.iter().product();
-    let mut bytes = vec![0u8; n * T::SIZE];
-    r.read_exact(&mut bytes)
-        .map_err(|_| Error::Format(format!("npy data shorter than shape {:?}", h.shape)))?;
+    let mut bytes = Vec::with_capacity(n * T::SIZE);
+    // Reading to the end lets a zip member check its CRC and length.
+    r.read_to_end(&mut bytes)
+        .map_err(|e| Error::Format(format!("npy data unreadable: {e}")))?;
+    if bytes.len() != n * T::SIZE {
+        return Err(Error::Format(format!(
+            "npy data of {} bytes does not fit shape {:?}",
+            bytes.len(),
+            h.shape
+        )));
+    }
     let data = if T::SIZE == 1 {
         bytes
             .iter()
@@ -321,21 +329,25 @@ impl Piece {
 }
 
 /// Raw deflate of `raw` ended by a sync flush (byte-aligned, not final).
+///
+/// One call with room for the worst case: miniz_oxide skips the sync flush in a call that
+/// only drains output left pending by the previous one, so a loop of calls on a small buffer
+/// (flate2's `Write::flush` included) can end with the last block missing. With enough room
+/// nothing is ever left pending.
 fn deflate_sync(raw: &[u8], level: u32) -> Vec<u8> {
     use flate2::{Compress, FlushCompress};
     let mut c = Compress::new(flate2::Compression::new(level.min(9)), false);
-    let mut out = Vec::with_capacity(raw.len() / 8 + 64);
-    loop {
-        if out.capacity() - out.len() < 64 {
-            out.reserve(out.capacity().max(1024));
-        }
-        let done = c.total_in() as usize;
-        c.compress_vec(&raw[done..], &mut out, FlushCompress::Sync)
-            .expect("deflate of in-memory bytes cannot fail");
-        if c.total_in() as usize == raw.len() && out.len() < out.capacity() {
-            return out;
-        }
-    }
+    // Stored blocks bound deflate's expansion: 5 bytes per 16 KiB, plus the compressor's
+    // internal output buffer and the flush marker.
+    let mut out = Vec::with_capacity(raw.len() + raw.len() / 1024 + (256 << 10));
+    c.compress_vec(raw, &mut out, FlushCompress::Sync)
+        .expect("deflate into memory cannot fail");
+    assert!(
+        c.total_in() as usize == raw.len() && out.len() < out.capacity(),
+        "deflate output buffer was too small"
+    );
+    out.shrink_to_fit();
+    out
 }
 
 /// The final empty deflate block that ends a stream of sync-flushed pieces.
@@ -588,6 +600,35 @@ mod tests {
         let parsed = read_npy_header(&mut Cursor::new(&long)).unwrap();
         assert_eq!(parsed.descr, "<u8");
         assert_eq!(parsed.shape[0], 123456789);
+    }
+
+    #[test]
+    fn big_pieces_roundtrip_at_every_level() {
+        // Pseudo-random bytes of mixed entropy, several hundred KB (a sync flush that must
+        // drain a full output buffer).
+        let mut x = 12345u64;
+        let raw: Vec<u8> = (0..700_001)
+            .map(|i| {
+                x ^= x << 13;
+                x ^= x >> 7;
+                x ^= x << 17;
+                if i % 3 == 0 { 0 } else { (x >> 56) as u8 }
+            })
+            .collect();
+        for comp in [
+            Compression::Stored,
+            Compression::Deflate(1),
+            Compression::Deflate(9),
+        ] {
+            let parts: Vec<Piece> = raw.chunks(100_003).map(|c| Piece::new(c, comp)).collect();
+            let mut w = NpzWriter::new(Vec::new(), comp);
+            w.add_pieces::<u8>("a", &[raw.len()], &parts.iter().collect::<Vec<_>>())
+                .unwrap();
+            w.add("b", &[raw.len()], &raw).unwrap();
+            let mut r = NpzReader::new(Cursor::new(w.finish().unwrap())).unwrap();
+            assert_eq!(r.read::<u8>("a").unwrap().data, raw, "{comp:?}");
+            assert_eq!(r.read::<u8>("b").unwrap().data, raw, "{comp:?}");
+        }
     }
 
     #[test]

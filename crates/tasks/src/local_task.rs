@@ -1,0 +1,941 @@
+//! The local policy task (DESIGN.md, "Local policy task"): drive left/right/forward from a
+//! start pose to a goal cell on a fully visible submap, where unseen cells are not traversable.
+//!
+//! - Actions: `0` left, `1` right, `2` forward (MiniGrid's indices); `forward` into a cell that
+//!   is not known-free leaves the agent where it is.
+//! - Reward: `goal_reward` (+100) on the step that reaches the goal cell (any heading), which
+//!   ends the episode; otherwise `-gamma * d` (gamma 0.1) with `d` the distance from the agent's
+//!   cell after the step to the goal: Euclidean (`euclidean`), or the BFS shortest-path length
+//!   on the submap's known free cells (`shortest-path`, a [`DistanceField`] from the goal);
+//!   `sparse` (the baseline's) gives 0 instead.
+//! - Budget: `2 * optimal + 10` actions (optimal = pose-space shortest action count); the
+//!   episode is cut off (truncated) when the budget is spent. Success: the goal reached within
+//!   the budget. SPL (Anderson et al. 2018): `success * optimal / max(actual, optimal)`.
+//! - Curriculum ([`Curriculum`]): submaps in known-area order (see [`SubmapSource`]); env `k` of
+//!   `N` plays submap `k`, then `k + N`, `k + 2N`, ..., each for `repeats` (20) episodes; after the
+//!   last submap, envs draw submaps uniformly (seeded).
+//!
+//! Observations ([`LocalObservation`]), flat `f32`, channel-major:
+//!
+//! - `global` (the paper's global view): [`GLOBAL_CHANNELS`] planes of the `side x side` canvas:
+//!   [`CH_FREE`] known free, [`CH_BLOCKED`] known and not free (wall, closed door, ...),
+//!   [`CH_AGENT`] the agent's cell, [`CH_GOAL`] the goal cell (unseen = all zero). In the `world`
+//!   frame the planes are the canvas `[x][y]`; in the `agent` frame a `side x side` window
+//!   centred on the agent (at `[side/2][side/2]`) and rotated to its heading: window `[i][j]`
+//!   shows canvas `a + (i - side/2) * F + (j - side/2) * R` (off-canvas cells all zero). Then
+//!   the goal embedding, [`GOAL_DIM`] values: the goal's offset in the agent's frame
+//!   (ahead, right) and its Euclidean distance, each divided by `side / 2`, and the heading
+//!   one-hot (4 values; it tells a `world`-frame network where "forward" points).
+//! - `view` (the baseline): the 7x7 egocentric view of the submap ([`fnav_world::view`] on a
+//!   grid built from the submap, MiniGrid's occlusion; unseen cells are walls or stay unseen,
+//!   see [`LocalTaskConfig::view_unseen_as_wall`]), [`VIEW_CHANNELS`] planes `[i][j]` with the
+//!   agent at `[3][6]` facing up: [`CH_FREE`] visible free, [`CH_BLOCKED`] visible blocked,
+//!   `2` not visible or unseen, `3` the goal (if visible). The goal embedding is appended only
+//!   when [`LocalTaskConfig::goal_vector`] is set (off for the baseline).
+
+use fnav_mapping::{DistanceField, Frame, Pose, PosePlanner};
+use fnav_world::view::view_cells;
+use fnav_world::{Cell, Dir, Grid, Pos};
+use serde::{Deserialize, Serialize};
+
+use crate::error::{Error, Result};
+use crate::submap::{NavTask, Submap};
+use crate::submap_source::SubmapSource;
+
+/// Number of actions: left, right, forward.
+pub const NUM_ACTIONS: usize = 3;
+/// Action index: turn left.
+pub const LEFT: u32 = 0;
+/// Action index: turn right.
+pub const RIGHT: u32 = 1;
+/// Action index: move forward.
+pub const FORWARD: u32 = 2;
+
+/// Channel of known (or visible) free cells.
+pub const CH_FREE: usize = 0;
+/// Channel of known (or visible) cells that are not free.
+pub const CH_BLOCKED: usize = 1;
+/// Global view: the agent's cell. (View: cells not visible or unseen.)
+pub const CH_AGENT: usize = 2;
+/// Channel of the goal cell.
+pub const CH_GOAL: usize = 3;
+/// Planes of the global view.
+pub const GLOBAL_CHANNELS: usize = 4;
+/// Planes of the egocentric view.
+pub const VIEW_CHANNELS: usize = 4;
+/// Length of the goal embedding: ahead, right, distance, heading one-hot.
+pub const GOAL_DIM: usize = 7;
+
+/// The `d` of the dense reward `-gamma * d`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum RewardKind {
+    /// Euclidean distance from the agent's cell to the goal.
+    Euclidean,
+    /// BFS shortest-path length on the submap's known free cells.
+    ShortestPath,
+    /// No step reward: only the goal reward (the baseline's).
+    Sparse,
+}
+
+/// What the policy sees.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum LocalObservation {
+    /// The whole submap with agent and goal marked, plus the goal embedding (the paper's).
+    Global,
+    /// The 7x7 egocentric view of the submap (the paper's baseline).
+    View,
+}
+
+/// Settings of the local task.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct LocalTaskConfig {
+    /// Step reward: `euclidean`, `shortest-path` or `sparse` (default: shortest-path).
+    pub reward: RewardKind,
+    /// The step reward's factor gamma in `-gamma * d` (default: 0.1).
+    pub gamma: f32,
+    /// Reward on reaching the goal (default: 100).
+    pub goal_reward: f32,
+    /// `global` or `view` (default: global).
+    pub observation: LocalObservation,
+    /// Frame of the global view: `world` (the canvas as is, the paper's) or `agent` (centred
+    /// on the agent, rotated to its heading) (default: world).
+    pub frame: Frame,
+    /// Side of the egocentric view, odd (default: 7).
+    pub view_size: usize,
+    /// In the egocentric view, draw unseen cells as walls (opaque) rather than as unseen
+    /// (default: true).
+    pub view_unseen_as_wall: bool,
+    /// Append the goal embedding to the observation; always on for `global` (default: true).
+    pub goal_vector: bool,
+}
+
+impl Default for LocalTaskConfig {
+    fn default() -> Self {
+        LocalTaskConfig {
+            reward: RewardKind::ShortestPath,
+            gamma: 0.1,
+            goal_reward: 100.0,
+            observation: LocalObservation::Global,
+            frame: Frame::World,
+            view_size: 7,
+            view_unseen_as_wall: true,
+            goal_vector: true,
+        }
+    }
+}
+
+impl LocalTaskConfig {
+    /// Checks every field, naming it on failure.
+    pub fn validate(&self) -> Result<()> {
+        if !(self.gamma >= 0.0 && self.gamma.is_finite()) {
+            return Err(Error::Config(format!(
+                "task.gamma = {} must be a finite number >= 0",
+                self.gamma
+            )));
+        }
+        if !self.goal_reward.is_finite() {
+            return Err(Error::Config("task.goal_reward must be finite".into()));
+        }
+        if self.view_size < 3 || self.view_size.is_multiple_of(2) || self.view_size > 31 {
+            return Err(Error::Config(format!(
+                "task.view_size = {} must be odd and in 3..=31",
+                self.view_size
+            )));
+        }
+        Ok(())
+    }
+
+    /// Whether the goal embedding is part of the observation.
+    pub fn has_goal_vector(&self) -> bool {
+        self.observation == LocalObservation::Global || self.goal_vector
+    }
+
+    /// `(channels, height, width)` of the observation's planes on a canvas of side `side`.
+    pub fn planes(&self, side: usize) -> (usize, usize, usize) {
+        match self.observation {
+            LocalObservation::Global => (GLOBAL_CHANNELS, side, side),
+            LocalObservation::View => (VIEW_CHANNELS, self.view_size, self.view_size),
+        }
+    }
+
+    /// Length of the goal embedding (0 without it).
+    pub fn goal_dim(&self) -> usize {
+        if self.has_goal_vector() { GOAL_DIM } else { 0 }
+    }
+
+    /// Length of one flat observation on a canvas of side `side`.
+    pub fn obs_dim(&self, side: usize) -> usize {
+        let (c, h, w) = self.planes(side);
+        c * h * w + self.goal_dim()
+    }
+}
+
+/// How submaps are handed to the envs.
+#[derive(Clone, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct CurriculumConfig {
+    /// Parallel envs, at least 1 (default: 16).
+    pub num_envs: usize,
+    /// Episodes each env plays on one submap before moving to the next (default: 20).
+    pub repeats: u32,
+    /// Seed of the submap draws after the curriculum's end (default: 0).
+    pub seed: u64,
+}
+
+impl Default for CurriculumConfig {
+    fn default() -> Self {
+        CurriculumConfig {
+            num_envs: 16,
+            repeats: 20,
+            seed: 0,
+        }
+    }
+}
+
+impl CurriculumConfig {
+    /// Checks every field.
+    pub fn validate(&self) -> Result<()> {
+        if self.num_envs == 0 {
+            return Err(Error::Config(
+                "curriculum.num_envs must be at least 1".into(),
+            ));
+        }
+        if self.repeats == 0 {
+            return Err(Error::Config(
+                "curriculum.repeats must be at least 1".into(),
+            ));
+        }
+        Ok(())
+    }
+}
+
+/// The curriculum's choice of submap for an env's episode (see the module docs).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Curriculum {
+    /// Envs stepped together.
+    pub num_envs: usize,
+    /// Episodes per submap per env.
+    pub repeats: u32,
+    /// Submaps available.
+    pub len: usize,
+    /// Seed of the uniform draws after the end.
+    pub seed: u64,
+}
+
+impl Curriculum {
+    /// `(submap index, task repeat)` of episode `episode` (0-based, per env) of env `env`.
+    pub fn pick(&self, env: usize, episode: u64) -> (usize, u64) {
+        let slot = episode / self.repeats as u64;
+        let idx = slot as u128 * self.num_envs as u128 + env as u128;
+        let repeat = episode * self.num_envs as u64 + env as u64;
+        if idx < self.len as u128 {
+            (idx as usize, repeat)
+        } else {
+            let r = fnav_mapping::explorer::mix_seed(
+                fnav_mapping::explorer::mix_seed(self.seed, env as u64),
+                episode,
+            );
+            ((r % self.len as u64) as usize, repeat)
+        }
+    }
+
+    /// Fraction of the curriculum an env at episode `episode` has passed (1 after the end).
+    pub fn progress(&self, env: usize, episode: u64) -> f64 {
+        let slot = episode / self.repeats as u64;
+        let idx = slot as f64 * self.num_envs as f64 + env as f64;
+        (idx / self.len.max(1) as f64).min(1.0)
+    }
+}
+
+/// What one step did.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct LocalStep {
+    /// The task's reward.
+    pub reward: f32,
+    /// The goal was reached (terminal).
+    pub reached: bool,
+    /// The budget is spent without reaching the goal (truncated).
+    pub timed_out: bool,
+}
+
+/// A finished episode's measures.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct LocalOutcome {
+    /// Known-area size of its submap.
+    pub known_cells: u32,
+    /// Optimal action count.
+    pub optimal: u32,
+    /// Actions taken.
+    pub actions: u32,
+    /// Goal reached within the budget.
+    pub success: bool,
+    /// `success * optimal / max(actions, optimal)`.
+    pub spl: f64,
+    /// Undiscounted return.
+    pub episode_return: f64,
+}
+
+/// SPL of one episode (Anderson et al. 2018).
+pub fn spl(success: bool, optimal: u32, actual: u32) -> f64 {
+    if !success {
+        return 0.0;
+    }
+    let denom = actual.max(optimal).max(1) as f64;
+    if optimal == 0 {
+        1.0
+    } else {
+        optimal as f64 / denom
+    }
+}
+
+/// One episode of the local task on a submap (the submap is passed in, not owned, so many
+/// episodes share one [`SubmapSource`]).
+#[derive(Clone, Debug)]
+pub struct LocalEpisode {
+    config: LocalTaskConfig,
+    /// The task being played.
+    pub task: NavTask,
+    /// The agent's pose.
+    pub pose: Pose,
+    /// Actions taken.
+    pub actions: u32,
+    /// Return so far.
+    pub episode_return: f64,
+    /// Whether the episode has ended.
+    pub done: bool,
+    /// Whether it ended at the goal.
+    pub reached: bool,
+    known_cells: u32,
+    field: DistanceField,
+    /// Egocentric-view scratch: the submap as a grid (rebuilt per submap) and the view.
+    grid: Option<Grid>,
+    view_cells: Vec<Cell>,
+    view_mask: Vec<bool>,
+}
+
+impl LocalEpisode {
+    /// A new episode of `task` on `submap`.
+    pub fn new(config: &LocalTaskConfig, submap: &Submap, task: NavTask) -> LocalEpisode {
+        let mut e = LocalEpisode {
+            config: config.clone(),
+            task,
+            pose: task.start,
+            actions: 0,
+            episode_return: 0.0,
+            done: false,
+            reached: false,
+            known_cells: submap.known_cells(),
+            field: DistanceField::new(),
+            grid: None,
+            view_cells: Vec::new(),
+            view_mask: Vec::new(),
+        };
+        e.restart(submap, task);
+        e
+    }
+
+    /// Starts `task` on `submap`, reusing the buffers. `same_submap` lets the view grid be kept.
+    pub fn restart(&mut self, submap: &Submap, task: NavTask) {
+        let same_submap = self.grid.is_some() && self.known_cells == submap.known_cells();
+        self.task = task;
+        self.pose = task.start;
+        self.actions = 0;
+        self.episode_return = 0.0;
+        self.done = false;
+        self.reached = false;
+        self.known_cells = submap.known_cells();
+        if self.config.reward == RewardKind::ShortestPath {
+            submap.distance_to(task.goal, &mut self.field);
+        }
+        if self.config.observation == LocalObservation::View {
+            // Cheap enough to rebuild every episode; the check above only avoids doing it
+            // twice when nothing changed.
+            let _ = same_submap;
+            self.grid = Some(submap_grid(submap, self.config.view_unseen_as_wall));
+            let v = self.config.view_size;
+            self.view_cells.resize(v * v, Cell::WALL);
+            self.view_mask.resize(v * v, false);
+        }
+    }
+
+    /// The distance `d` of the dense reward from `p` (shortest-path: BFS length; unreachable
+    /// cells cannot be entered, so `p` is always reached).
+    pub fn distance(&self, p: Pos) -> f64 {
+        match self.config.reward {
+            RewardKind::ShortestPath => self.field.get(p).map_or(f64::INFINITY, |d| d as f64),
+            _ => {
+                let dx = (p.x - self.task.goal.x) as f64;
+                let dy = (p.y - self.task.goal.y) as f64;
+                (dx * dx + dy * dy).sqrt()
+            }
+        }
+    }
+
+    /// Applies one action (0 left, 1 right, 2 forward; anything else does nothing but counts).
+    pub fn step(&mut self, submap: &Submap, action: u32) -> LocalStep {
+        debug_assert!(!self.done, "step after the episode ended");
+        match action {
+            LEFT => self.pose.dir = self.pose.dir.left(),
+            RIGHT => self.pose.dir = self.pose.dir.right(),
+            FORWARD => {
+                let f = self.pose.front();
+                if submap.is_traversable(f) {
+                    self.pose.pos = f;
+                }
+            }
+            _ => {}
+        }
+        self.actions += 1;
+        let reached = self.pose.pos == self.task.goal;
+        let reward = if reached {
+            self.config.goal_reward
+        } else {
+            match self.config.reward {
+                RewardKind::Sparse => 0.0,
+                _ => -(self.config.gamma as f64 * self.distance(self.pose.pos)) as f32,
+            }
+        };
+        let timed_out = !reached && self.actions >= self.task.budget();
+        self.episode_return += reward as f64;
+        self.done = reached || timed_out;
+        self.reached = reached;
+        LocalStep {
+            reward,
+            reached,
+            timed_out,
+        }
+    }
+
+    /// The measures of the episode so far (final once [`done`](Self::done)).
+    pub fn outcome(&self) -> LocalOutcome {
+        LocalOutcome {
+            known_cells: self.known_cells,
+            optimal: self.task.optimal,
+            actions: self.actions,
+            success: self.reached,
+            spl: spl(self.reached, self.task.optimal, self.actions),
+            episode_return: self.episode_return,
+        }
+    }
+
+    /// Writes the observation (see the module docs) into `out`, `obs_dim(side)` values.
+    pub fn write_obs(&mut self, submap: &Submap, out: &mut [f32]) {
+        let side = submap.side();
+        let (c, h, w) = self.config.planes(side);
+        let planes = c * h * w;
+        assert_eq!(
+            out.len(),
+            self.config.obs_dim(side),
+            "local observation size"
+        );
+        out.fill(0.0);
+        let plane = h * w;
+        match self.config.observation {
+            LocalObservation::Global => {
+                let a = self.pose;
+                let cell_at = |i: usize, j: usize| -> Pos {
+                    match self.config.frame {
+                        Frame::World => Pos::new(i as i32, j as i32),
+                        Frame::Agent => {
+                            let (f, r) = (a.dir.vec(), a.dir.right_vec());
+                            let (di, dj) = (i as i32 - (h / 2) as i32, j as i32 - (w / 2) as i32);
+                            Pos::new(a.pos.x + di * f.x + dj * r.x, a.pos.y + di * f.y + dj * r.y)
+                        }
+                    }
+                };
+                for i in 0..h {
+                    for j in 0..w {
+                        let p = cell_at(i, j);
+                        let k = i * w + j;
+                        if submap.is_traversable(p) {
+                            out[CH_FREE * plane + k] = 1.0;
+                        } else if submap.is_known(p) {
+                            out[CH_BLOCKED * plane + k] = 1.0;
+                        }
+                        if p == a.pos {
+                            out[CH_AGENT * plane + k] = 1.0;
+                        }
+                        if p == self.task.goal {
+                            out[CH_GOAL * plane + k] = 1.0;
+                        }
+                    }
+                }
+            }
+            LocalObservation::View => {
+                let v = self.config.view_size;
+                let grid = self.grid.as_ref().expect("view grid built at restart");
+                view_cells(
+                    grid,
+                    self.pose.pos,
+                    self.pose.dir,
+                    v,
+                    false,
+                    &mut self.view_cells,
+                    &mut self.view_mask,
+                );
+                for i in 0..v {
+                    for j in 0..v {
+                        let k = i * v + j;
+                        let p =
+                            fnav_world::view::view_to_world(self.pose.pos, self.pose.dir, v, i, j);
+                        if !self.view_mask[k] || !submap.is_known(p) {
+                            out[CH_AGENT * plane + k] = 1.0;
+                        } else if submap.is_traversable(p) {
+                            out[CH_FREE * plane + k] = 1.0;
+                        } else {
+                            out[CH_BLOCKED * plane + k] = 1.0;
+                        }
+                        if self.view_mask[k] && p == self.task.goal {
+                            out[CH_GOAL * plane + k] = 1.0;
+                        }
+                    }
+                }
+            }
+        }
+        if self.config.has_goal_vector() {
+            goal_embedding(self.pose, self.task.goal, side, &mut out[planes..]);
+        }
+    }
+}
+
+/// The goal embedding (see the module docs) into `out[..GOAL_DIM]`.
+pub fn goal_embedding(agent: Pose, goal: Pos, side: usize, out: &mut [f32]) {
+    let (f, r) = (agent.dir.vec(), agent.dir.right_vec());
+    let (dx, dy) = (goal.x - agent.pos.x, goal.y - agent.pos.y);
+    let scale = (side / 2).max(1) as f32;
+    let ahead = (dx * f.x + dy * f.y) as f32;
+    let right = (dx * r.x + dy * r.y) as f32;
+    out[0] = ahead / scale;
+    out[1] = right / scale;
+    out[2] = ((dx * dx + dy * dy) as f32).sqrt() / scale;
+    for d in 0..4 {
+        out[3 + d] = if agent.dir as usize == d { 1.0 } else { 0.0 };
+    }
+}
+
+/// The submap as a world grid for the egocentric view: known cells as they are (closed doors
+/// as walls, since the local task cannot open them), unseen cells as walls or unseen.
+pub fn submap_grid(submap: &Submap, unseen_as_wall: bool) -> Grid {
+    let side = submap.side();
+    let mut g = Grid::new(side, side).expect("a submap has a positive side");
+    for (i, &enc) in submap.cells().iter().enumerate() {
+        let p = submap.pos(i);
+        let cell = if enc[0] == 0 {
+            if unseen_as_wall {
+                Cell::WALL
+            } else {
+                Cell::UNSEEN
+            }
+        } else if submap.is_traversable(p) {
+            Cell::decode(enc).unwrap_or(Cell::EMPTY)
+        } else {
+            Cell::decode(enc)
+                .ok()
+                .filter(|c| !c.see_behind())
+                .unwrap_or(Cell::WALL)
+        };
+        g.set(p, cell);
+    }
+    g
+}
+
+/// Known-area buckets of [`EvalSummary::by_size`]: bucket `k` holds submaps with
+/// `known_cells` in `(k * BUCKET_CELLS, (k + 1) * BUCKET_CELLS]`, reported by its upper edge.
+pub const BUCKET_CELLS: u32 = 50;
+
+/// One known-area bucket of an evaluation.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct SizeBucket {
+    /// Upper edge of the bucket's known-area size (cells).
+    pub known_cells_max: u32,
+    /// Episodes in it.
+    pub episodes: usize,
+    /// Their success rate.
+    pub success_rate: f64,
+    /// Their mean SPL.
+    pub spl: f64,
+}
+
+/// Success, SPL and return over evaluation episodes.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct EvalSummary {
+    /// Episodes.
+    pub episodes: usize,
+    /// Fraction that reached the goal within the budget.
+    pub success_rate: f64,
+    /// Mean SPL.
+    pub spl: f64,
+    /// Mean undiscounted return.
+    pub mean_return: f64,
+    /// The same per known-area bucket (empty buckets left out), smallest first.
+    pub by_size: Vec<SizeBucket>,
+}
+
+impl EvalSummary {
+    /// Summarises `outcomes`.
+    pub fn of(outcomes: &[LocalOutcome]) -> EvalSummary {
+        let n = outcomes.len().max(1) as f64;
+        let mut buckets: std::collections::BTreeMap<u32, (usize, f64, f64)> = Default::default();
+        for o in outcomes {
+            let k = o.known_cells.saturating_sub(1) / BUCKET_CELLS;
+            let b = buckets.entry((k + 1) * BUCKET_CELLS).or_default();
+            b.0 += 1;
+            b.1 += o.success as u8 as f64;
+            b.2 += o.spl;
+        }
+        EvalSummary {
+            episodes: outcomes.len(),
+            success_rate: outcomes.iter().filter(|o| o.success).count() as f64 / n,
+            spl: outcomes.iter().map(|o| o.spl).sum::<f64>() / n,
+            mean_return: outcomes.iter().map(|o| o.episode_return).sum::<f64>() / n,
+            by_size: buckets
+                .into_iter()
+                .map(|(max, (e, s, p))| SizeBucket {
+                    known_cells_max: max,
+                    episodes: e,
+                    success_rate: s / e as f64,
+                    spl: p / e as f64,
+                })
+                .collect(),
+        }
+    }
+}
+
+/// The evaluation's choice of task for episode `i` of `episodes`: submaps spread evenly over
+/// the known-area order (`i * len / episodes` when there are at least as many submaps as
+/// episodes, `i % len` otherwise) and a task repeat that makes every episode distinct.
+pub fn eval_task(
+    source: &SubmapSource,
+    i: u64,
+    episodes: u64,
+    planner: &mut PosePlanner,
+) -> (usize, NavTask) {
+    let len = source.len() as u64;
+    let idx = if len >= episodes {
+        (i as u128 * len as u128 / episodes.max(1) as u128) as u64
+    } else {
+        i % len
+    };
+    let repeat = i / len.max(1);
+    (idx as usize, source.task(idx as usize, repeat, planner))
+}
+
+/// Plays one episode to its end with `policy` choosing actions from the pose (for oracles and
+/// tests; learned policies are driven in batches by the learning crate's adapter).
+pub fn play(
+    config: &LocalTaskConfig,
+    submap: &Submap,
+    task: NavTask,
+    mut policy: impl FnMut(&LocalEpisode) -> u32,
+) -> LocalOutcome {
+    let mut e = LocalEpisode::new(config, submap, task);
+    while !e.done {
+        let a = policy(&e);
+        e.step(submap, a);
+    }
+    e.outcome()
+}
+
+/// The optimal next action from `pose` towards `goal` (a pose-space BFS), for the oracle
+/// policy; `None` if the goal is unreachable or reached.
+pub fn optimal_action(
+    submap: &Submap,
+    planner: &mut PosePlanner,
+    pose: Pose,
+    goal: Pos,
+) -> Option<u32> {
+    if pose.pos == goal {
+        return None;
+    }
+    let (end, _) = planner.search_until(submap.plan_grid(), pose, |p| p.pos == goal)?;
+    let mut plan = Vec::new();
+    planner.path(end, &mut plan);
+    plan.first().map(|a| match a {
+        fnav_world::Action::Left => LEFT,
+        fnav_world::Action::Right => RIGHT,
+        _ => FORWARD,
+    })
+}
+
+/// A pose as plain numbers `(x, y, heading)`, for saved env states.
+pub fn pose_parts(p: Pose) -> (i32, i32, u8) {
+    (p.pos.x, p.pos.y, p.dir as u8)
+}
+
+/// The pose of [`pose_parts`]; `None` for a heading outside `0..4`.
+pub fn pose_from_parts(x: i32, y: i32, dir: u8) -> Option<Pose> {
+    Dir::from_index(dir)
+        .ok()
+        .map(|d| Pose::new(Pos::new(x, y), d))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::submap::SubmapOrigin;
+    use rand::{Rng, SeedableRng};
+    use rand_chacha::ChaCha8Rng;
+    use std::collections::{HashSet, VecDeque};
+
+    const W: [u8; 3] = [2, 5, 0];
+    const E: [u8; 3] = [1, 0, 0];
+    const U: [u8; 3] = [0, 0, 0];
+
+    /// A 6x6 canvas: an L-shaped corridor x in 1..=4 at y = 1, then x = 4, y in 1..=4; walls
+    /// around it, the rest unseen.
+    fn corridor() -> Submap {
+        let mut cells = vec![U; 36];
+        let idx = |x: usize, y: usize| x * 6 + y;
+        for x in 0..6 {
+            for y in 0..6 {
+                if x <= 5 && y <= 2 || x >= 3 {
+                    cells[idx(x, y)] = W;
+                }
+            }
+        }
+        for x in 1..=4 {
+            cells[idx(x, 1)] = E;
+        }
+        for y in 1..=4 {
+            cells[idx(4, y)] = E;
+        }
+        Submap::from_cells(6, &cells, SubmapOrigin::default()).unwrap()
+    }
+
+    fn task(start: Pose, goal: Pos, s: &Submap) -> NavTask {
+        let mut pl = PosePlanner::new();
+        NavTask {
+            start,
+            goal,
+            optimal: s.optimal_actions(&mut pl, start, goal).unwrap(),
+        }
+    }
+
+    #[test]
+    fn hand_derived_rewards_budget_success_and_spl() {
+        let s = corridor();
+        // From (1,1) facing right to (4,3): 3 forward, 1 right turn, 2 forward = 6 actions.
+        let t = task(Pose::new(Pos::new(1, 1), Dir::Right), Pos::new(4, 3), &s);
+        assert_eq!(t.optimal, 6);
+        assert_eq!(t.budget(), 22);
+        for (kind, first) in [
+            // After the first forward the agent is at (2,1): BFS 2 + 2 = 4 from (4,3).
+            (RewardKind::ShortestPath, -0.4f32),
+            // Euclidean from (2,1) to (4,3): sqrt(8).
+            (RewardKind::Euclidean, -(0.1 * 8f64.sqrt()) as f32),
+            (RewardKind::Sparse, 0.0),
+        ] {
+            let cfg = LocalTaskConfig {
+                reward: kind,
+                ..Default::default()
+            };
+            let mut e = LocalEpisode::new(&cfg, &s, t);
+            let r = e.step(&s, FORWARD);
+            assert!((r.reward - first).abs() < 1e-6, "{kind:?}: {}", r.reward);
+            for a in [FORWARD, FORWARD, RIGHT, FORWARD] {
+                assert!(!e.step(&s, a).reached);
+            }
+            let last = e.step(&s, FORWARD);
+            assert!(last.reached && last.reward == 100.0 && e.done);
+            let o = e.outcome();
+            assert!(o.success && o.actions == 6 && (o.spl - 1.0).abs() < 1e-12);
+        }
+        // Shortest-path return of the optimal path by hand: d after each step 4,3,3(turn),..
+        let cfg = LocalTaskConfig::default();
+        let o = play(&cfg, &s, t, {
+            let mut plan = vec![FORWARD, FORWARD, FORWARD, RIGHT, FORWARD, FORWARD].into_iter();
+            move |_| plan.next().unwrap()
+        });
+        // d after steps: (2,1)=4, (3,1)=3, (4,1)=2, turn (4,1)=2, (4,2)=1, goal +100.
+        assert!((o.episode_return - (100.0 - 0.1 * 12.0)).abs() < 1e-5);
+
+        // Bumping into walls and turning wastes actions: SPL = optimal / actual.
+        let mut e = LocalEpisode::new(&cfg, &s, t);
+        for a in [
+            LEFT, RIGHT, FORWARD, FORWARD, FORWARD, RIGHT, FORWARD, FORWARD,
+        ] {
+            e.step(&s, a);
+        }
+        let o = e.outcome();
+        assert!(o.success && o.actions == 8 && (o.spl - 6.0 / 8.0).abs() < 1e-12);
+
+        // The budget: turning in place forever times out after exactly 22 actions.
+        let mut e = LocalEpisode::new(&cfg, &s, t);
+        let mut n = 0;
+        while !e.done {
+            let r = e.step(&s, LEFT);
+            n += 1;
+            assert_eq!(r.timed_out, n == 22);
+        }
+        let o = e.outcome();
+        assert!(!o.success && o.spl == 0.0 && o.actions == 22);
+
+        // Forward into a wall or unseen does not move.
+        let mut e = LocalEpisode::new(
+            &cfg,
+            &s,
+            task(Pose::new(Pos::new(1, 1), Dir::Up), Pos::new(2, 1), &s),
+        );
+        e.step(&s, FORWARD);
+        assert_eq!(e.pose.pos, Pos::new(1, 1));
+        assert_eq!(spl(true, 5, 3), 1.0);
+    }
+
+    /// Breadth-first search over poses with the task's own step rule: the brute-force optimal.
+    fn brute_force(s: &Submap, start: Pose, goal: Pos) -> Option<u32> {
+        let cfg = LocalTaskConfig {
+            reward: RewardKind::Sparse,
+            ..Default::default()
+        };
+        let dummy = NavTask {
+            start,
+            goal,
+            optimal: 1000,
+        };
+        let mut seen = HashSet::new();
+        let mut q = VecDeque::new();
+        seen.insert(start);
+        q.push_back((start, 0u32));
+        while let Some((p, d)) = q.pop_front() {
+            if p.pos == goal {
+                return Some(d);
+            }
+            for a in [LEFT, RIGHT, FORWARD] {
+                let mut e = LocalEpisode::new(&cfg, s, dummy);
+                e.pose = p;
+                e.step(s, a);
+                if seen.insert(e.pose) {
+                    q.push_back((e.pose, d + 1));
+                }
+            }
+        }
+        None
+    }
+
+    fn random_submap(rng: &mut ChaCha8Rng, side: usize) -> Submap {
+        let cells: Vec<[u8; 3]> = (0..side * side)
+            .map(|_| match rng.random_range(0..10) {
+                0..=5 => E,
+                6..=8 => W,
+                _ => U,
+            })
+            .collect();
+        Submap::from_cells(side, &cells, SubmapOrigin::default()).unwrap()
+    }
+
+    #[test]
+    fn optimal_counts_equal_brute_force_and_the_oracle_achieves_spl_one() {
+        let mut rng = ChaCha8Rng::seed_from_u64(11);
+        let mut pl = PosePlanner::new();
+        let cfg = LocalTaskConfig::default();
+        let mut checked = 0;
+        for _ in 0..60 {
+            let s = random_submap(&mut rng, 8);
+            let Some(t) = s.sample_task(&mut rng, &mut pl) else {
+                continue;
+            };
+            assert_eq!(Some(t.optimal), brute_force(&s, t.start, t.goal));
+            let mut pl2 = PosePlanner::new();
+            let o = play(&cfg, &s, t, |e| {
+                optimal_action(&s, &mut pl2, e.pose, e.task.goal).unwrap()
+            });
+            assert!(o.success && o.actions == t.optimal && o.spl == 1.0);
+            checked += 1;
+        }
+        assert!(checked > 30);
+    }
+
+    #[test]
+    fn observations_mark_map_agent_goal_and_embedding() {
+        let s = corridor();
+        let t = task(Pose::new(Pos::new(1, 1), Dir::Right), Pos::new(4, 3), &s);
+        let cfg = LocalTaskConfig::default();
+        let mut e = LocalEpisode::new(&cfg, &s, t);
+        let mut obs = vec![0.0; cfg.obs_dim(6)];
+        e.write_obs(&s, &mut obs);
+        let plane = 36;
+        let at = |c: usize, x: usize, y: usize| obs[c * plane + x * 6 + y];
+        assert_eq!(at(CH_FREE, 2, 1), 1.0);
+        assert_eq!(at(CH_BLOCKED, 0, 0), 1.0);
+        assert_eq!(at(CH_FREE, 0, 5) + at(CH_BLOCKED, 0, 5), 0.0, "unseen");
+        assert_eq!(at(CH_AGENT, 1, 1), 1.0);
+        assert_eq!(at(CH_GOAL, 4, 3), 1.0);
+        let g = &obs[4 * plane..];
+        // Goal 3 ahead (+x) and 2 to the right (+y) of an agent facing right; side/2 = 3.
+        assert_eq!(&g[..2], &[1.0, 2.0 / 3.0]);
+        assert_eq!(&g[3..], &[1.0, 0.0, 0.0, 0.0]);
+
+        // The agent frame: the agent at the window centre, the cell ahead at [4][3].
+        let cfg_a = LocalTaskConfig {
+            frame: Frame::Agent,
+            ..Default::default()
+        };
+        let mut e = LocalEpisode::new(&cfg_a, &s, t);
+        e.write_obs(&s, &mut obs);
+        let at = |c: usize, i: usize, j: usize| obs[c * plane + i * 6 + j];
+        assert_eq!(at(CH_AGENT, 3, 3), 1.0);
+        assert_eq!(at(CH_FREE, 4, 3), 1.0, "(2,1) is ahead");
+        assert_eq!(at(CH_BLOCKED, 3, 2), 1.0, "(1,0) is on the left");
+
+        // The view: 7x7, agent at [3][6] facing up, the cell ahead at [3][5].
+        let cfg_v = LocalTaskConfig {
+            observation: LocalObservation::View,
+            goal_vector: false,
+            ..Default::default()
+        };
+        assert_eq!(cfg_v.obs_dim(6), 4 * 49);
+        let mut e = LocalEpisode::new(&cfg_v, &s, t);
+        let mut obs = vec![0.0; cfg_v.obs_dim(6)];
+        e.write_obs(&s, &mut obs);
+        let at = |obs: &[f32], c: usize, i: usize, j: usize| obs[c * 49 + i * 7 + j];
+        assert_eq!(at(&obs, CH_FREE, 3, 6), 1.0);
+        assert_eq!(at(&obs, CH_FREE, 3, 5), 1.0);
+        assert_eq!(at(&obs, CH_BLOCKED, 2, 6), 1.0, "wall (1,0) on the left");
+        for a in [FORWARD, FORWARD] {
+            e.step(&s, a);
+        }
+        e.write_obs(&s, &mut obs);
+        // At (3,1) facing right: the goal (4,3) is 1 ahead, 2 right: view [5][5].
+        assert_eq!(at(&obs, CH_GOAL, 5, 5), 1.0);
+    }
+
+    #[test]
+    fn curriculum_walks_the_order_then_draws_uniformly() {
+        let c = Curriculum {
+            num_envs: 4,
+            repeats: 20,
+            len: 10,
+            seed: 0,
+        };
+        assert_eq!(c.pick(1, 0).0, 1);
+        assert_eq!(c.pick(1, 19).0, 1);
+        assert_eq!(c.pick(1, 20).0, 5);
+        assert_eq!(c.pick(1, 40).0, 9);
+        assert!(c.pick(3, 40).0 < 10, "past the end: uniform");
+        assert_ne!(c.pick(0, 0).1, c.pick(1, 0).1, "tasks differ between envs");
+        assert_eq!(c.progress(3, 100), 1.0);
+    }
+
+    #[test]
+    fn summary_buckets_by_known_area() {
+        let o = |k: u32, s: bool| LocalOutcome {
+            known_cells: k,
+            optimal: 4,
+            actions: 8,
+            success: s,
+            spl: spl(s, 4, 8),
+            episode_return: 1.0,
+        };
+        let sum = EvalSummary::of(&[o(10, true), o(50, false), o(51, true)]);
+        assert_eq!(sum.episodes, 3);
+        assert!((sum.success_rate - 2.0 / 3.0).abs() < 1e-12);
+        assert!((sum.spl - 1.0 / 3.0).abs() < 1e-12);
+        assert_eq!(sum.by_size.len(), 2);
+        assert_eq!(sum.by_size[0].known_cells_max, 50);
+        assert_eq!(sum.by_size[0].episodes, 2);
+        assert_eq!(sum.by_size[1].known_cells_max, 100);
+    }
+}
