@@ -21,8 +21,8 @@ pub struct Args {
     /// Steps to time (single-threaded; the vectorised run takes the same number in total).
     #[arg(long, default_value_t = 10_000_000)]
     steps: u64,
-    /// Envs in the vectorised run.
-    #[arg(long, default_value_t = 1024)]
+    /// Envs in the vectorised run (enough to keep every core busy, few enough to stay in cache).
+    #[arg(long, default_value_t = 256)]
     num_envs: usize,
     /// Episodes of `bench explore` (nearest-frontier, on-change, FourRooms by default; each
     /// must be covered).

@@ -15,7 +15,7 @@ use crate::error::{Error, Result};
 use crate::layout::Layout;
 
 /// Chunk of envs one rayon task steps; small batches run on the calling thread.
-const MIN_ENVS_PER_TASK: usize = 64;
+const MIN_ENVS_PER_TASK: usize = 32;
 
 /// `n` copies of one layout with auto-reset.
 #[derive(Clone, Debug)]
