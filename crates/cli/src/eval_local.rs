@@ -1,18 +1,282 @@
-//! `eval_local` (not built yet).
+//! `frontier-nav eval local`: a local policy on held-out submaps.
+//!
+//! `eval local --policy PATH --episodes 2000 --seed 100000 --json` builds the submaps of
+//! `--expert-episodes` expert episodes from env seed `--seed` (evaluation seeds are 100000 and
+//! above, disjoint from training's and validation's), plays `--episodes` episodes with the most
+//! likely action (argmax) — episode `i` on submap `i * len / episodes` of the known-area order
+//! (`i % len` when there are fewer submaps), its start and goal drawn from the submap's seeded
+//! stream — and prints one JSON object:
+//!
+//! `{"policy", "episodes", "success_rate", "spl", "mean_return", "by_size": [{"known_cells_max",
+//! "episodes", "success_rate", "spl"}]}`, where `by_size` buckets the episodes by their submap's
+//! known-area size in steps of 50 cells: the bucket with `known_cells_max = 50k` holds sizes in
+//! `(50(k-1), 50k]`; empty buckets are left out.
+//!
+//! `--policy random` plays uniformly random actions (seeded by `--seed`), the baseline; its
+//! task settings come from `--config` (a train-local TOML) or the defaults. A checkpoint
+//! carries its own network, task and data settings. `--gif out.gif` also renders the first
+//! `--gif-episodes` episodes: the submap (unseen black), the goal (green) and the agent, one
+//! frame per action, with a status bar (episode, actions, budget in digits; green once the
+//! goal is reached, red on a timeout).
 
+use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
-use anyhow::{Result, bail};
+use anyhow::{Context, Result, anyhow};
+use fnav_learning::adapters::local::evaluate;
+use fnav_learning::agent::{ActMode, Acted, Agent};
+use fnav_learning::checkpoint;
+use fnav_learning::nets::{ConvLstmPolicy, ConvLstmPolicyConfig};
+use fnav_tasks::local_task::{EvalSummary, LocalEpisode, LocalTaskConfig, NUM_ACTIONS};
+use fnav_tasks::{Submap, SubmapSource};
+use fnav_world::Cell;
+use fnav_world::render::TileRenderer;
+use image::RgbImage;
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use serde_json::json;
 
-/// Arguments.
+use crate::train_local::{DataConfig, TrainLocalConfig};
+
+/// Arguments of `eval local`.
 #[derive(clap::Args)]
 pub struct Args {
-    /// Arguments, to be defined.
-    #[arg(trailing_var_arg = true, allow_hyphen_values = true)]
-    rest: Vec<String>,
+    /// A checkpoint from `train local` (last/best.safetensors, assets/local_policy.safetensors)
+    /// or `random`.
+    #[arg(long)]
+    policy: String,
+    /// Episodes to play.
+    #[arg(long, default_value_t = 2000)]
+    episodes: u64,
+    /// First expert env seed of the held-out submaps (evaluation: 100000 and above).
+    #[arg(long, default_value_t = 100_000)]
+    seed: u64,
+    /// Expert episodes whose submaps are evaluated on (about 15 submaps each in FourRooms).
+    #[arg(long, default_value_t = 200)]
+    expert_episodes: u64,
+    /// Task settings for `--policy random` (a train-local TOML; checkpoints carry their own).
+    #[arg(long)]
+    config: Option<PathBuf>,
+    /// Batch of episodes played at once.
+    #[arg(long, default_value_t = 32)]
+    batch: usize,
+    /// Print one JSON object on stdout.
+    #[arg(long)]
+    json: bool,
+    /// Also write an animated GIF of the first episodes.
+    #[arg(long)]
+    gif: Option<PathBuf>,
+    /// Episodes in the GIF.
+    #[arg(long, default_value_t = 4)]
+    gif_episodes: u64,
 }
 
-/// Runs it.
-pub fn run(_args: Args) -> Result<ExitCode> {
-    bail!("not implemented yet")
+/// A loaded local policy: the network and the settings it was trained with.
+pub struct LoadedPolicy {
+    /// The network.
+    pub net: ConvLstmPolicy,
+    /// Its task settings.
+    pub task: LocalTaskConfig,
+    /// Its data settings (env id, submap selection).
+    pub data: DataConfig,
+}
+
+/// Loads a `train local` checkpoint; errors name the file.
+pub fn load_policy(path: &Path) -> Result<LoadedPolicy> {
+    let info = checkpoint::read_info(path)?;
+    let get = |k: &str| {
+        info.extra
+            .get(k)
+            .ok_or_else(|| anyhow!("{}: metadata `{k}` is missing", path.display()))
+    };
+    let net_cfg: ConvLstmPolicyConfig = serde_json::from_str(get("policy_config")?)
+        .with_context(|| format!("{}: policy_config", path.display()))?;
+    let task: LocalTaskConfig = serde_json::from_str(get("task_config")?)
+        .with_context(|| format!("{}: task_config", path.display()))?;
+    let data: DataConfig = serde_json::from_str(get("data_config")?)
+        .with_context(|| format!("{}: data_config", path.display()))?;
+    let device = fnav_learning::default_device();
+    let net = checkpoint::load_policy(path, net_cfg.init(&device, 0)?)?;
+    Ok(LoadedPolicy { net, task, data })
+}
+
+/// Runs `eval local`.
+pub fn run(args: Args) -> Result<ExitCode> {
+    if args.episodes == 0 {
+        anyhow::bail!("--episodes must be positive");
+    }
+    let random = args.policy == "random";
+    let (net, task, data) = if random {
+        let cfg = match &args.config {
+            Some(p) => TrainLocalConfig::load(p)?,
+            None => TrainLocalConfig::default(),
+        };
+        (None, cfg.task, cfg.data)
+    } else {
+        let p = load_policy(Path::new(&args.policy))?;
+        (Some(p.net), p.task, p.data)
+    };
+    let source = data.source(args.seed, args.expert_episodes)?;
+    eprintln!(
+        "{} held-out submaps from expert seeds {}..{}",
+        source.len(),
+        args.seed,
+        args.seed + args.expert_episodes
+    );
+    let n = args.batch.clamp(1, args.episodes as usize);
+    let mut agent = net.as_ref().map(|p| Agent::new(p, n));
+    let mut rng = ChaCha8Rng::seed_from_u64(args.seed);
+    let mut acted = Acted::default();
+    let mut gif = args
+        .gif
+        .as_ref()
+        .map(|_| GifBuilder::new(&source, args.gif_episodes));
+    let outcomes = evaluate(
+        &source,
+        &task,
+        args.episodes,
+        n,
+        |obs, starts, acts| match agent.as_mut() {
+            Some(a) => {
+                a.act(
+                    obs,
+                    starts,
+                    None,
+                    ActMode::Deterministic,
+                    &mut rng,
+                    &mut acted,
+                );
+                acts.extend_from_slice(&acted.discrete);
+            }
+            None => acts.extend((0..n).map(|_| rng.random_range(0..NUM_ACTIONS as u32))),
+        },
+        |i, submap, e| {
+            if let Some(g) = gif.as_mut() {
+                g.watch(i, submap, e);
+            }
+        },
+    )?;
+    let sum = EvalSummary::of(&outcomes);
+    if let (Some(g), Some(path)) = (gif, &args.gif) {
+        let (frames, bytes) = g.save(path)?;
+        eprintln!("wrote {} ({frames} frames, {bytes} bytes)", path.display());
+    }
+    let v = json!({
+        "policy": args.policy,
+        "episodes": sum.episodes,
+        "success_rate": sum.success_rate,
+        "spl": sum.spl,
+        "mean_return": sum.mean_return,
+        "by_size": sum.by_size,
+    });
+    if args.json {
+        println!("{v}");
+    } else {
+        println!(
+            "{}: {} episodes, success {:.3}, SPL {:.3}, mean return {:.1}",
+            args.policy, sum.episodes, sum.success_rate, sum.spl, sum.mean_return
+        );
+        for b in &sum.by_size {
+            println!(
+                "  known <= {:>3}: {:>5} episodes, success {:.3}, SPL {:.3}",
+                b.known_cells_max, b.episodes, b.success_rate, b.spl
+            );
+        }
+    }
+    Ok(ExitCode::SUCCESS)
+}
+
+/// Tile size of the GIF.
+const TILE: u32 = 10;
+
+/// Collects frames of the first episodes (they may run interleaved in the batch) and writes
+/// them one episode after the other.
+struct GifBuilder {
+    episodes: u64,
+    side: usize,
+    /// Per episode: frames so far.
+    frames: Vec<Vec<RgbImage>>,
+    renderer: TileRenderer,
+    /// Base image of the current submap per episode (the map without agent and goal).
+    base: Vec<Option<RgbImage>>,
+}
+
+impl GifBuilder {
+    fn new(source: &SubmapSource, episodes: u64) -> GifBuilder {
+        GifBuilder {
+            episodes,
+            side: source.get(0).side(),
+            frames: vec![Vec::new(); episodes as usize],
+            renderer: TileRenderer::new(TILE),
+            base: vec![None; episodes as usize],
+        }
+    }
+
+    fn watch(&mut self, i: u64, submap: &Submap, e: &LocalEpisode) {
+        if i >= self.episodes {
+            return;
+        }
+        let k = i as usize;
+        if self.base[k].is_none() {
+            let s = self.side as u32;
+            let mut img = RgbImage::new(s * TILE, s * TILE);
+            for (idx, &enc) in submap.cells().iter().enumerate() {
+                let p = submap.pos(idx);
+                let cell = Cell::decode(enc).unwrap_or(Cell::UNSEEN);
+                self.renderer
+                    .draw(&mut img, p.x as u32, p.y as u32, cell, None, None);
+            }
+            self.base[k] = Some(img);
+        }
+        let mut img = self.base[k].clone().unwrap_or_default();
+        let g = e.task.goal;
+        self.renderer
+            .draw(&mut img, g.x as u32, g.y as u32, Cell::GOAL, None, None);
+        let a = e.pose;
+        let under = if a.pos == g { Cell::GOAL } else { Cell::EMPTY };
+        self.renderer.draw(
+            &mut img,
+            a.pos.x as u32,
+            a.pos.y as u32,
+            under,
+            Some(a.dir),
+            None,
+        );
+        // Status bar: episode, actions taken, budget (digits); green once the goal is
+        // reached, red on a timeout.
+        let bar = crate::map_render::status_height(TILE);
+        let colour = match (e.done, e.reached) {
+            (true, true) => [40, 140, 40],
+            (true, false) => [160, 40, 40],
+            _ => [40, 40, 40],
+        };
+        let mut framed = RgbImage::from_pixel(img.width(), img.height() + bar, image::Rgb(colour));
+        crate::map_render::blit(&mut framed, &img, 0, 0);
+        let status = format!("{}  {} {}", i, e.actions, e.task.budget());
+        crate::map_render::draw_text(
+            &mut framed,
+            &status,
+            4,
+            img.height() + 1,
+            2,
+            [255, 255, 255],
+        );
+        self.frames[k].push(framed);
+    }
+
+    /// Writes the GIF; returns its frames and bytes.
+    fn save(self, path: &Path) -> Result<(usize, usize)> {
+        let first = self
+            .frames
+            .iter()
+            .find(|f| !f.is_empty())
+            .and_then(|f| f.first())
+            .ok_or_else(|| anyhow!("no frames to write"))?;
+        let mut w = crate::gif_out::GifWriter::new(first.width(), first.height())?;
+        for f in self.frames.iter().flatten() {
+            w.push(f)?;
+        }
+        let frames = w.frames();
+        Ok((frames, w.save(path)?))
+    }
 }

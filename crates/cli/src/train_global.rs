@@ -1,18 +1,530 @@
-//! `train_global` (not built yet).
+//! `frontier-nav train global`: PPO on the global frontier-proposal task (DESIGN.md, "Global
+//! policy task"), the paper's MLP actor and critic.
+//!
+//! A run directory holds `config.toml` (the resolved config: defaults, then the TOML file, then
+//! `--seed` / `--total-steps`), `metrics.jsonl` (one line per update, CleanRL's names plus the
+//! task's `charts/*` and the validation's `eval/*`), `last.safetensors` (every
+//! `checkpoint.every_updates` updates and at the end) and `best.safetensors` (the best
+//! validation result so far: most episodes covered, then highest mean reward, on validation
+//! seeds 90000-99999 under the paper's protocol with a smaller proposal budget), and at the end
+//! `best_policy.safetensors` (the best network alone, for `eval global` and assets/). PPO timesteps
+//! are proposals. `--resume` continues from `last.safetensors` with the saved `config.toml`
+//! (a larger `--total-steps` extends a run); episodes restart from a derived seed
+//! (the env does not save its state).
 
+use std::collections::BTreeMap;
+use std::io::IsTerminal;
+use std::path::{Path, PathBuf};
 use std::process::ExitCode;
+use std::time::Instant;
 
-use anyhow::{Result, bail};
+use anyhow::{Context, Result, bail};
+use fnav_learning::adapters::global::{
+    Budget, Choice, GlobalVecEnv, ProtocolSummary, VALIDATION_SEED, evaluate, export_policy,
+    resume_with_total,
+};
+use fnav_learning::agent::{ActMode, Acted, Agent};
+use fnav_learning::env::ActionSpace;
+use fnav_learning::metrics::MetricsLog;
+use fnav_learning::nets::{MlpPolicy, MlpPolicyConfig};
+use fnav_learning::ppo::{PpoConfig, Trainer, UpdateStats, derive_seed, streams};
+use fnav_learning::{checkpoint, default_device};
+use fnav_tasks::global_task::{GlobalConfig, GlobalTask};
+use rand::SeedableRng;
+use rand_chacha::ChaCha8Rng;
+use serde::{Deserialize, Serialize};
+use serde_json::{Value, json};
 
-/// Arguments.
+/// Arguments of `train global`.
 #[derive(clap::Args)]
 pub struct Args {
-    /// Arguments, to be defined.
-    #[arg(trailing_var_arg = true, allow_hyphen_values = true)]
-    rest: Vec<String>,
+    /// Run config (TOML; e.g. configs/global_sparse.toml). Without it, the built-in defaults.
+    #[arg(long)]
+    config: Option<PathBuf>,
+    /// Run directory (created; must not hold a run unless --resume).
+    #[arg(long)]
+    out: PathBuf,
+    /// Continue the run in --out from its last.safetensors and config.toml.
+    #[arg(long)]
+    resume: bool,
+    /// Proposals to train for in total (overrides ppo.total_timesteps; may extend a resumed run).
+    #[arg(long)]
+    total_steps: Option<u64>,
+    /// Master seed (overrides ppo.seed; not allowed with --resume).
+    #[arg(long)]
+    seed: Option<u64>,
 }
 
-/// Runs it.
-pub fn run(_args: Args) -> Result<ExitCode> {
-    bail!("not implemented yet")
+/// How a learned policy acts during evaluation.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, clap::ValueEnum)]
+#[serde(rename_all = "kebab-case")]
+pub enum Mode {
+    /// The Gaussian mean.
+    Deterministic,
+    /// A draw from the policy's Gaussian (seeded).
+    Sampled,
+}
+
+impl Mode {
+    /// The agent's mode.
+    pub fn act_mode(self) -> ActMode {
+        match self {
+            Mode::Deterministic => ActMode::Deterministic,
+            Mode::Sampled => ActMode::Sample,
+        }
+    }
+
+    /// The name printed in JSON.
+    pub fn name(self) -> &'static str {
+        match self {
+            Mode::Deterministic => "deterministic",
+            Mode::Sampled => "sampled",
+        }
+    }
+}
+
+/// Network settings: the paper's MLP, separate actor and critic.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct NetConfig {
+    /// Hidden layer widths of actor and critic (default: [64, 64]).
+    pub hidden: Vec<usize>,
+    /// Initial log standard deviation of the Gaussian head (default: 0.0).
+    pub init_log_std: f32,
+}
+
+impl Default for NetConfig {
+    fn default() -> Self {
+        NetConfig {
+            hidden: vec![64, 64],
+            init_log_std: 0.0,
+        }
+    }
+}
+
+impl NetConfig {
+    /// The MLP config for observations of `obs_dim` values and the polar action.
+    pub fn mlp(&self, obs_dim: usize) -> MlpPolicyConfig {
+        MlpPolicyConfig {
+            obs_dim,
+            action_space: ActionSpace::Continuous { dim: 2 },
+            hidden: self.hidden.clone(),
+            init_log_std: self.init_log_std,
+        }
+    }
+}
+
+/// Periodic validation for `best.safetensors` (never on evaluation seeds).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct ValidationConfig {
+    /// Validate every this many updates, and after the last one (default: 10).
+    pub every_updates: u64,
+    /// First validation seed; seeds must stay in 90000..100000 (default: 90000).
+    pub seed: u64,
+    /// Proposal budget of the paper's protocol (default: 2000).
+    pub proposals: u64,
+    /// How the policy acts (default: sampled).
+    pub mode: Mode,
+    /// Episodes run in lock step for batched inference (default: 8).
+    pub parallel: usize,
+}
+
+impl Default for ValidationConfig {
+    fn default() -> Self {
+        ValidationConfig {
+            every_updates: 10,
+            seed: VALIDATION_SEED,
+            proposals: 2000,
+            mode: Mode::Sampled,
+            parallel: 8,
+        }
+    }
+}
+
+/// Checkpointing.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct CheckpointConfig {
+    /// Write last.safetensors every this many updates, and after the last one (default: 10).
+    pub every_updates: u64,
+}
+
+impl Default for CheckpointConfig {
+    fn default() -> Self {
+        CheckpointConfig { every_updates: 10 }
+    }
+}
+
+/// A `train global` run: everything that decides what is trained.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct GlobalTrainConfig {
+    /// Environments stepped together (default: 8).
+    pub num_envs: usize,
+    /// The task (reward, frame, r_max, ...).
+    pub task: GlobalConfig,
+    /// PPO (timesteps are proposals).
+    pub ppo: PpoConfig,
+    /// The network.
+    pub net: NetConfig,
+    /// Validation for best.safetensors.
+    pub eval: ValidationConfig,
+    /// Checkpoints.
+    pub checkpoint: CheckpointConfig,
+}
+
+impl Default for GlobalTrainConfig {
+    fn default() -> Self {
+        GlobalTrainConfig {
+            num_envs: 8,
+            task: GlobalConfig::default(),
+            ppo: PpoConfig {
+                num_steps: 256,
+                learning_rate: 3e-4,
+                ent_coef: 0.0,
+                ..PpoConfig::default()
+            },
+            net: NetConfig::default(),
+            eval: ValidationConfig::default(),
+            checkpoint: CheckpointConfig::default(),
+        }
+    }
+}
+
+impl GlobalTrainConfig {
+    /// Checks every section; the message names the field.
+    pub fn validate(&self) -> Result<()> {
+        if self.num_envs == 0 || self.num_envs > 1024 {
+            bail!("num_envs must be in 1..=1024, got {}", self.num_envs);
+        }
+        self.task.validate().context("[task]")?;
+        self.ppo
+            .validate_for(self.num_envs, false)
+            .context("[ppo]")?;
+        self.net.mlp(1).validate().context("[net]")?;
+        let e = &self.eval;
+        if e.every_updates == 0 || self.checkpoint.every_updates == 0 {
+            bail!("eval.every_updates and checkpoint.every_updates must be at least 1");
+        }
+        if e.proposals == 0 || e.parallel == 0 {
+            bail!("eval.proposals and eval.parallel must be at least 1");
+        }
+        if e.seed < VALIDATION_SEED || e.seed + e.proposals > 100_000 {
+            bail!(
+                "eval: validation seeds {}..{} must lie in 90000..100000 (evaluation seeds are \
+                 100000 and above, training seeds below 90000)",
+                e.seed,
+                e.seed + e.proposals
+            );
+        }
+        Ok(())
+    }
+
+    /// Reads and validates a TOML file; errors name the file.
+    pub fn load(path: &Path) -> Result<Self> {
+        let text =
+            std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
+        let cfg: GlobalTrainConfig =
+            toml::from_str(&text).with_context(|| format!("config {}", path.display()))?;
+        cfg.validate()
+            .with_context(|| format!("config {}", path.display()))?;
+        Ok(cfg)
+    }
+}
+
+/// Checkpoint extras: what `eval global` needs to rebuild the network and the task.
+fn extras(
+    cfg: &GlobalTrainConfig,
+    obs_dim: usize,
+    best: Option<&Value>,
+) -> BTreeMap<String, String> {
+    let mut m = BTreeMap::new();
+    m.insert(
+        "policy_config".into(),
+        serde_json::to_string(&cfg.net.mlp(obs_dim)).expect("serialisable"),
+    );
+    m.insert(
+        "task_config".into(),
+        serde_json::to_string(&cfg.task).expect("serialisable"),
+    );
+    m.insert("task".into(), "global".into());
+    if let Some(b) = best {
+        m.insert("best_validation".into(), b.to_string());
+    }
+    m
+}
+
+/// Runs the protocol on `policy` with the agent (used for validation and by `eval global`).
+pub fn evaluate_policy(
+    policy: &MlpPolicy,
+    task: &GlobalConfig,
+    seed: u64,
+    budget: Budget,
+    parallel: usize,
+    mode: Mode,
+    rng_seed: u64,
+) -> Result<ProtocolSummary> {
+    let mut agent = Agent::new(policy, parallel);
+    let mut rng = ChaCha8Rng::seed_from_u64(rng_seed);
+    let mut acted = Acted::default();
+    let summary = evaluate(task, seed, budget, parallel, |obs, starts, out| {
+        agent.act(obs, starts, None, mode.act_mode(), &mut rng, &mut acted);
+        for (k, c) in out.iter_mut().enumerate() {
+            *c = Choice::Polar(acted.continuous[2 * k], acted.continuous[2 * k + 1]);
+        }
+    })?;
+    Ok(summary)
+}
+
+fn summary_json(s: &ProtocolSummary, update: u64) -> Value {
+    json!({
+        "update": update,
+        "episodes_covered": s.episodes_covered,
+        "mean_reward": s.mean_reward,
+        "proposals": s.proposals,
+    })
+}
+
+/// Runs `train global`.
+pub fn run(args: Args) -> Result<ExitCode> {
+    let out = &args.out;
+    let config_path = out.join("config.toml");
+    let last = out.join("last.safetensors");
+    let best_path = out.join("best.safetensors");
+
+    // Resolve the config and check everything before writing anything.
+    let mut cfg = if args.resume {
+        if args.seed.is_some() {
+            bail!(
+                "--seed cannot change a resumed run (its seed is in {})",
+                config_path.display()
+            );
+        }
+        if args.config.is_some() {
+            eprintln!(
+                "note: --resume uses {}; --config is ignored",
+                config_path.display()
+            );
+        }
+        GlobalTrainConfig::load(&config_path)?
+    } else {
+        match &args.config {
+            Some(p) => GlobalTrainConfig::load(p)?,
+            None => GlobalTrainConfig::default(),
+        }
+    };
+    if let Some(s) = args.seed {
+        cfg.ppo.seed = s;
+    }
+    if let Some(t) = args.total_steps {
+        cfg.ppo.total_timesteps = t;
+    }
+    cfg.validate().context("after the command-line overrides")?;
+    if !args.resume && (config_path.exists() || last.exists()) {
+        bail!(
+            "{} already holds a run; pass --resume to continue it or choose another --out",
+            out.display()
+        );
+    }
+
+    let device = default_device();
+    let env = GlobalVecEnv::new(&cfg.task, cfg.num_envs)?;
+    let obs_dim = GlobalTask::new(cfg.task.clone())?.obs_layout().len();
+    let net = cfg.net.mlp(obs_dim);
+    let template = net.init(&device, derive_seed(cfg.ppo.seed, streams::NETWORK))?;
+    let mut best: Option<(ProtocolSummary, Value)> = None;
+    let mut trainer = if args.resume {
+        let info = checkpoint::read_info(&last)?;
+        if let Some(b) = info.extra.get("best_validation") {
+            let v: Value = serde_json::from_str(b)
+                .with_context(|| format!("{}: best_validation", last.display()))?;
+            let s = ProtocolSummary {
+                proposals: v["proposals"].as_u64().unwrap_or(0),
+                episodes_covered: v["episodes_covered"].as_u64().unwrap_or(0) as usize,
+                mean_reward: v["mean_reward"].as_f64().unwrap_or(0.0),
+                proposals_per_episode_mean: 0.0,
+                used_per_episode_mean: 0.0,
+                steps_per_episode_mean: 0.0,
+                episodes: Vec::new(),
+            };
+            best = Some((s, v));
+        }
+        let t = resume_with_total(
+            &last,
+            cfg.ppo.total_timesteps,
+            template,
+            env,
+            device.clone(),
+        )?;
+        eprintln!(
+            "resumed {} at update {}, global_step {}",
+            last.display(),
+            t.updates_done(),
+            t.global_step()
+        );
+        t
+    } else {
+        std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
+        Trainer::new(cfg.ppo.clone(), template, env, device.clone())?
+    };
+    let toml_text = toml::to_string_pretty(&cfg).context("encoding the resolved config")?;
+    crate::util::write_atomic(&config_path, toml_text.as_bytes())?;
+    let mut log = MetricsLog::open(out.join("metrics.jsonl"))?;
+
+    let total = trainer.num_updates() * cfg.ppo.batch_size(cfg.num_envs) as u64;
+    let tty = std::io::stderr().is_terminal();
+    let bar = if tty {
+        indicatif::ProgressBar::new(total)
+    } else {
+        indicatif::ProgressBar::hidden()
+    };
+    bar.set_style(
+        indicatif::ProgressStyle::with_template(
+            "{elapsed_precise} [{bar:30}] {pos}/{len} proposals {msg}",
+        )
+        .expect("valid template")
+        .progress_chars("=> "),
+    );
+    bar.set_position(trainer.global_step());
+
+    let started = Instant::now();
+    let (mut ended0, mut covered0, mut steps0) = (0u64, 0u64, 0u64);
+    let steps_start = trainer.env().low_level_steps;
+    let mut last_return: Option<f32> = None;
+    while !trainer.finished() {
+        let stats: UpdateStats = trainer.train_update()?;
+        let u = stats.update;
+        let env = trainer.env();
+        let (ended, covered) = (env.episodes_ended - ended0, env.episodes_covered - covered0);
+        let steps = env.low_level_steps - steps0;
+        (ended0, covered0, steps0) = (
+            env.episodes_ended,
+            env.episodes_covered,
+            env.low_level_steps,
+        );
+        let elapsed = started.elapsed().as_secs_f64().max(1e-9);
+        let mut extra: Vec<(&str, Value)> = vec![
+            ("charts/episodes_covered", json!(covered)),
+            ("charts/episodes_ended", json!(ended)),
+            ("charts/low_level_steps", json!(steps)),
+            (
+                "charts/low_level_SPS",
+                json!(((env.low_level_steps - steps_start) as f64 / elapsed) as f32),
+            ),
+        ];
+        if stats.episodic_return.is_some() {
+            last_return = stats.episodic_return;
+        }
+        let finishing = trainer.finished();
+        if u.is_multiple_of(cfg.eval.every_updates) || finishing {
+            let t0 = Instant::now();
+            let s = evaluate_policy(
+                trainer.policy(),
+                &cfg.task,
+                cfg.eval.seed,
+                Budget::Proposals(cfg.eval.proposals),
+                cfg.eval.parallel,
+                cfg.eval.mode,
+                derive_seed(cfg.ppo.seed, 11),
+            )?;
+            extra.push(("eval/episodes_covered", json!(s.episodes_covered)));
+            extra.push(("eval/mean_reward", json!(s.mean_reward)));
+            extra.push((
+                "eval/proposals_per_episode_mean",
+                json!(s.proposals_per_episode_mean),
+            ));
+            extra.push(("eval/seconds", json!(t0.elapsed().as_secs_f64())));
+            let is_best = best.as_ref().is_none_or(|(b, _)| s.better_than(b));
+            if is_best {
+                let v = summary_json(&s, u);
+                trainer.save_checkpoint(&best_path, &extras(&cfg, obs_dim, Some(&v)))?;
+                best = Some((s, v));
+            }
+            let msg = format!(
+                "update {u}: validation {} covered, mean reward {:.3}{}",
+                extra_covered(&extra),
+                extra_reward(&extra),
+                if is_best { " (best)" } else { "" }
+            );
+            if tty {
+                bar.println(msg);
+            } else {
+                eprintln!("{msg}");
+            }
+        }
+        log.log(&stats, &extra)?;
+        if u.is_multiple_of(cfg.checkpoint.every_updates) || finishing {
+            let b = best.as_ref().map(|(_, v)| v);
+            trainer.save_checkpoint(&last, &extras(&cfg, obs_dim, b))?;
+        }
+        bar.set_position(stats.global_step);
+        let msg = format!(
+            "| {:.0} SPS | return {} | {covered}/{ended} covered",
+            stats.sps,
+            last_return.map_or("-".into(), |r| format!("{r:.3}"))
+        );
+        bar.set_message(msg.clone());
+        if !tty && (u.is_multiple_of(10) || finishing) {
+            eprintln!("update {u} step {} {msg}", stats.global_step);
+        }
+    }
+    bar.finish_and_clear();
+    if !best_path.exists() {
+        trainer.save_checkpoint(&best_path, &extras(&cfg, obs_dim, None))?;
+    }
+    // The best network alone (no optimiser or trainer state): small enough to ship in assets/.
+    export_policy(&best_path, &out.join("best_policy.safetensors"))?;
+    eprintln!(
+        "done: {} proposals in {:.0} s; {}",
+        trainer.global_step(),
+        started.elapsed().as_secs_f64(),
+        best.map_or("no validation".into(), |(_, v)| format!(
+            "best validation {v}"
+        ))
+    );
+    Ok(ExitCode::SUCCESS)
+}
+
+fn extra_covered(extra: &[(&str, Value)]) -> usize {
+    extra
+        .iter()
+        .find(|(k, _)| *k == "eval/episodes_covered")
+        .and_then(|(_, v)| v.as_u64())
+        .unwrap_or(0) as usize
+}
+
+fn extra_reward(extra: &[(&str, Value)]) -> f64 {
+    extra
+        .iter()
+        .find(|(k, _)| *k == "eval/mean_reward")
+        .and_then(|(_, v)| v.as_f64())
+        .unwrap_or(0.0)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn defaults_validate_and_unknown_keys_fail() {
+        GlobalTrainConfig::default().validate().unwrap();
+        assert!(toml::from_str::<GlobalTrainConfig>("[ppo]\nlerning_rate = 1.0\n").is_err());
+        let c: GlobalTrainConfig =
+            toml::from_str("num_envs = 4\n[task]\nreward = \"dense\"\n").unwrap();
+        assert_eq!(c.num_envs, 4);
+        let bad = GlobalTrainConfig {
+            eval: ValidationConfig {
+                seed: 100_000,
+                ..Default::default()
+            },
+            ..Default::default()
+        };
+        assert!(
+            bad.validate()
+                .unwrap_err()
+                .to_string()
+                .contains("validation seeds")
+        );
+    }
 }

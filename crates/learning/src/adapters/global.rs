@@ -25,11 +25,18 @@ use std::collections::BTreeMap;
 
 use fnav_mapping::Frontiers;
 use fnav_tasks::global_task::{GlobalConfig, GlobalTask, ProposalOutcome};
-use fnav_world::Pos;
 use rayon::prelude::*;
 use serde::Serialize;
 
+use std::path::Path;
+
+use burn::tensor::Device;
+use safetensors::SafeTensors;
+use safetensors::tensor::TensorView;
+
 use crate::env::{ActionSpace, Actions, EnvSpec, EpisodeEnd, StepBuffers, VecEnv};
+use crate::policy::Policy;
+use crate::ppo::{PpoConfig, Trainer};
 use crate::{Error, Result};
 
 /// Layout seeds reserved for training: `0..TRAIN_SEEDS` (validation starts at 90000).
@@ -44,6 +51,9 @@ pub fn train_layout_seed(seed: u64, env: usize, episode: u64, num_envs: usize) -
     let k = (env as u64).wrapping_add(episode.wrapping_mul(num_envs as u64));
     (seed % TRAIN_SEEDS + k % TRAIN_SEEDS) % TRAIN_SEEDS
 }
+
+/// A step's outcome and, when its episode ended, (return, length, covered).
+type Stepped = (ProposalOutcome, Option<(f32, u32, bool)>);
 
 struct Slot {
     task: GlobalTask,
@@ -64,6 +74,8 @@ pub struct GlobalVecEnv {
     pub episodes_covered: u64,
     /// Sum of proposals over the covered episodes.
     pub covered_proposals: u64,
+    /// Low-level steps taken since construction, over all envs.
+    pub low_level_steps: u64,
 }
 
 impl GlobalVecEnv {
@@ -71,7 +83,9 @@ impl GlobalVecEnv {
     /// trainer does).
     pub fn new(cfg: &GlobalConfig, num_envs: usize) -> Result<Self> {
         if num_envs == 0 {
-            return Err(Error::Config("global env: num_envs must be at least 1".into()));
+            return Err(Error::Config(
+                "global env: num_envs must be at least 1".into(),
+            ));
         }
         let task = GlobalTask::new(cfg.clone()).map_err(|e| Error::Config(e.to_string()))?;
         let obs_dim = task.obs_layout().len();
@@ -90,6 +104,7 @@ impl GlobalVecEnv {
             episodes_ended: 0,
             episodes_covered: 0,
             covered_proposals: 0,
+            low_level_steps: 0,
         })
     }
 
@@ -129,7 +144,9 @@ impl VecEnv for GlobalVecEnv {
 
     fn step(&mut self, actions: Actions<'_>, buf: &mut StepBuffers) -> Result<()> {
         let Actions::Continuous(a) = actions else {
-            return Err(Error::Env("the global task takes continuous actions".into()));
+            return Err(Error::Env(
+                "the global task takes continuous actions".into(),
+            ));
         };
         let n = self.slots.len();
         if a.len() != 2 * n {
@@ -143,9 +160,7 @@ impl VecEnv for GlobalVecEnv {
         // One proposal per env; an ended episode resets on its next training seed and writes
         // the first observation of the new one.
         let step_one = |(i, (slot, obs)): (usize, (&mut Slot, &mut [f32]))| {
-            let out = slot
-                .task
-                .step_polar(a[2 * i] as f64, a[2 * i + 1] as f64);
+            let out = slot.task.step_polar(a[2 * i] as f64, a[2 * i + 1] as f64);
             slot.ret += out.reward;
             let ended = (out.covered || out.truncated)
                 .then(|| (slot.ret as f32, slot.task.proposals(), out.covered));
@@ -158,7 +173,7 @@ impl VecEnv for GlobalVecEnv {
             slot.task.write_obs(obs);
             (out, ended)
         };
-        let results: Vec<(ProposalOutcome, Option<(f32, u32, bool)>)> = if self.parallel {
+        let results: Vec<Stepped> = if self.parallel {
             self.slots
                 .par_iter_mut()
                 .zip(buf.obs.par_chunks_mut(d))
@@ -175,6 +190,7 @@ impl VecEnv for GlobalVecEnv {
         };
         for (i, (out, ended)) in results.into_iter().enumerate() {
             buf.rewards[i] = out.reward as f32;
+            self.low_level_steps += out.steps as u64;
             buf.terminated[i] = out.covered;
             buf.truncated[i] = out.truncated;
             if let Some((ret, length, covered)) = ended {
@@ -192,6 +208,74 @@ impl VecEnv for GlobalVecEnv {
         }
         Ok(())
     }
+}
+
+/// Resumes a run from `path` like [`Trainer::resume`], but with `total_timesteps` replacing
+/// the saved value (to extend a finished run). The learning rate schedule then anneals over the
+/// new total from the update reached, so it steps up once when the total grows.
+pub fn resume_with_total<P: Policy, E: VecEnv>(
+    path: &Path,
+    total_timesteps: u64,
+    policy: P,
+    env: E,
+    device: Device,
+) -> Result<Trainer<P, E>> {
+    let info = crate::checkpoint::read_info(path)?;
+    if info.config.total_timesteps == total_timesteps {
+        return Trainer::resume(path, policy, env, device);
+    }
+    let bytes = std::fs::read(path).map_err(|source| Error::Io {
+        path: path.to_path_buf(),
+        source,
+    })?;
+    let bad = |e: String| Error::Checkpoint {
+        path: path.to_path_buf(),
+        problem: e,
+    };
+    let tensors = SafeTensors::deserialize(&bytes).map_err(|e| bad(e.to_string()))?;
+    let (_, meta) = SafeTensors::read_metadata(&bytes).map_err(|e| bad(e.to_string()))?;
+    let mut meta = meta.metadata().clone().unwrap_or_default();
+    let config = PpoConfig {
+        total_timesteps,
+        ..info.config
+    };
+    meta.insert(
+        "ppo_config".into(),
+        serde_json::to_string(&config).map_err(|e| bad(e.to_string()))?,
+    );
+    let views: Vec<(String, TensorView<'_>)> = tensors.tensors();
+    let rewritten = safetensors::serialize(views, &Some(meta)).map_err(|e| bad(e.to_string()))?;
+    let tmp = path.with_extension(format!("resume-{}.tmp", std::process::id()));
+    crate::checkpoint::write_atomically(&tmp, &rewritten)?;
+    let trainer = Trainer::resume(&tmp, policy, env, device);
+    let _ = std::fs::remove_file(&tmp);
+    trainer
+}
+
+/// Copies checkpoint `src` to `dst` with only the network (`policy.*` tensors) and the
+/// metadata: what evaluation and shipping need (about a third of the size: no Adam moments, no
+/// trainer state). The result loads with [`load_policy`](crate::checkpoint::load_policy) and
+/// [`read_info`](crate::checkpoint::read_info), not with [`Trainer::resume`].
+pub fn export_policy(src: &Path, dst: &Path) -> Result<()> {
+    let bytes = std::fs::read(src).map_err(|source| Error::Io {
+        path: src.to_path_buf(),
+        source,
+    })?;
+    let bad = |e: String| Error::Checkpoint {
+        path: src.to_path_buf(),
+        problem: e,
+    };
+    crate::checkpoint::read_info(src)?;
+    let tensors = SafeTensors::deserialize(&bytes).map_err(|e| bad(e.to_string()))?;
+    let (_, meta) = SafeTensors::read_metadata(&bytes).map_err(|e| bad(e.to_string()))?;
+    let meta = meta.metadata().clone();
+    let views: Vec<(String, TensorView<'_>)> = tensors
+        .tensors()
+        .into_iter()
+        .filter(|(name, _)| name.starts_with("policy."))
+        .collect();
+    let out = safetensors::serialize(views, &meta).map_err(|e| bad(e.to_string()))?;
+    crate::checkpoint::write_atomically(dst, &out)
 }
 
 /// What a proposer does for one env on one decision.
@@ -358,7 +442,9 @@ pub fn evaluate(
             }
         }
         if next_episode > seed.saturating_add(10_000_000) {
-            return Err(Error::Env("evaluation ran past ten million episodes".into()));
+            return Err(Error::Env(
+                "evaluation ran past ten million episodes".into(),
+            ));
         }
     }
 }
@@ -371,7 +457,11 @@ fn finished(
 ) -> Option<usize> {
     match budget {
         Budget::Episodes(n) => {
-            let prefix = done.keys().enumerate().take_while(|&(i, &k)| i as u64 == k).count();
+            let prefix = done
+                .keys()
+                .enumerate()
+                .take_while(|&(i, &k)| i as u64 == k)
+                .count();
             (prefix >= n).then_some(n)
         }
         Budget::Proposals(b) => {
@@ -408,7 +498,11 @@ mod tests {
 
     #[test]
     fn training_seeds_stay_below_validation() {
-        for (s, i, k) in [(1u64, 0usize, 0u64), (89_999, 7, 3), (u64::MAX, 3, u64::MAX / 2)] {
+        for (s, i, k) in [
+            (1u64, 0usize, 0u64),
+            (89_999, 7, 3),
+            (u64::MAX, 3, u64::MAX / 2),
+        ] {
             assert!(train_layout_seed(s, i, k, 8) < VALIDATION_SEED);
         }
         assert_eq!(train_layout_seed(5, 2, 1, 8), 15);
@@ -437,15 +531,16 @@ mod tests {
         assert_eq!(buf.episodes[0].length, 5);
         assert_eq!(env.episodes_ended, 3);
         assert_eq!(env.episodes_covered, 0);
-        assert_eq!(env.slots[1].task.executor().seed(), train_layout_seed(7, 1, 1, 3));
+        assert_eq!(
+            env.slots[1].task.executor().seed(),
+            train_layout_seed(7, 1, 1, 3)
+        );
     }
 
     #[test]
     fn protocol_counts_in_seed_order_whatever_the_parallelism() {
         let cfg = GlobalConfig::default();
-        let nf = |_: &[f32], _: &[bool], out: &mut [Choice]| {
-            out.fill(Choice::NearestFrontier)
-        };
+        let nf = |_: &[f32], _: &[bool], out: &mut [Choice]| out.fill(Choice::NearestFrontier);
         let a = evaluate(&cfg, 100_000, Budget::Proposals(120), 1, nf).unwrap();
         let b = evaluate(&cfg, 100_000, Budget::Proposals(120), 4, nf).unwrap();
         assert_eq!(a, b);
@@ -457,10 +552,11 @@ mod tests {
         assert_eq!(e.episodes.len(), 5);
         assert_eq!(e.episodes[..3], a.episodes[..3]);
         // A policy stuck on its own cell covers nothing and uses the whole cap per episode.
-        let stuck = |_: &[f32], _: &[bool], out: &mut [Choice]| {
-            out.fill(Choice::Polar(-1.0, 0.0))
-        };
+        let stuck = |_: &[f32], _: &[bool], out: &mut [Choice]| out.fill(Choice::Polar(-1.0, 0.0));
         let s = evaluate(&cfg, 100_000, Budget::Proposals(2500), 2, stuck).unwrap();
-        assert_eq!((s.episodes_covered, s.episodes.len(), s.proposals), (0, 2, 2000));
+        assert_eq!(
+            (s.episodes_covered, s.episodes.len(), s.proposals),
+            (0, 2, 2000)
+        );
     }
 }

@@ -2,3 +2,4 @@
 //! PPO trainer drives.
 
 pub mod global;
+pub mod local;
