@@ -9,7 +9,7 @@
 
 use fnav_mapping::{Frontiers, ObservedMap, Pose};
 use fnav_world::render::{TileRenderer, render_grid};
-use fnav_world::{Action, Cell, Env, Pos, view};
+use fnav_world::{Action, Cell, Env, Pos};
 use image::{Rgb, RgbImage};
 
 /// Tint of seen (known) cells on the observed map.
@@ -92,20 +92,13 @@ pub struct Overlay<'a> {
 /// The true map as MiniGrid renders it: grid, agent, the cells of its current view highlighted.
 /// Uses the view of the env's last observation (the executor observes after every step).
 pub fn true_map(r: &mut TileRenderer, env: &Env) -> RgbImage {
-    let v = env.view_size();
-    let g = env.grid();
-    let mut hl = vec![false; g.width() * g.height()];
-    for i in 0..v {
-        for j in 0..v {
-            if env.visibility()[i * v + j] {
-                let p = view::view_to_world(env.agent_pos(), env.agent_dir(), v, i, j);
-                if g.contains(p) {
-                    hl[p.y as usize * g.width() + p.x as usize] = true;
-                }
-            }
-        }
-    }
-    render_grid(r, g, Some((env.agent_pos(), env.agent_dir())), Some(&hl))
+    let hl = fnav_world::render::view_highlight(env);
+    render_grid(
+        r,
+        env.grid(),
+        Some((env.agent_pos(), env.agent_dir())),
+        Some(&hl),
+    )
 }
 
 /// Colour of the cluster whose first (smallest) canvas cell is `first`.

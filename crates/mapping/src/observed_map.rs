@@ -14,6 +14,23 @@ use crate::error::{Error, Result};
 use crate::pose::Pose;
 use crate::traversable::{Passage, PlanGrid};
 
+/// Flat index (`x * side + y`, MiniGrid's `[x][y]` order) of a cell of a square canvas,
+/// `None` off the canvas. Shared by every canvas-shaped array (observed maps, submaps).
+#[inline]
+pub fn canvas_index(side: usize, p: Pos) -> Option<usize> {
+    if (p.x as u32 as usize) < side && (p.y as u32 as usize) < side {
+        Some(p.x as usize * side + p.y as usize)
+    } else {
+        None
+    }
+}
+
+/// The cell of a flat canvas index (inverse of [`canvas_index`]).
+#[inline]
+pub fn canvas_pos(side: usize, idx: usize) -> Pos {
+    Pos::new((idx / side) as i32, (idx % side) as i32)
+}
+
 /// The empty encoding recorded for the start cell (the view's agent cell shows the carried
 /// object, never the ground, so the start cell would otherwise stay unseen).
 pub const EMPTY_ENCODING: [u8; 3] = [1, 0, 0];
@@ -146,17 +163,13 @@ impl ObservedMap {
     /// Flat index of a canvas cell (`x * C + y`), `None` off the canvas.
     #[inline]
     pub fn index(&self, p: Pos) -> Option<usize> {
-        if (p.x as u32 as usize) < self.side && (p.y as u32 as usize) < self.side {
-            Some(p.x as usize * self.side + p.y as usize)
-        } else {
-            None
-        }
+        canvas_index(self.side, p)
     }
 
     /// Canvas cell of a flat index.
     #[inline]
     pub fn pos(&self, idx: usize) -> Pos {
-        Pos::new((idx / self.side) as i32, (idx % self.side) as i32)
+        canvas_pos(self.side, idx)
     }
 
     /// The agent's canvas pose after the last integration.

@@ -166,17 +166,13 @@ impl Submap {
     /// Flat index of a cell, `None` off the canvas.
     #[inline]
     pub fn index(&self, p: Pos) -> Option<usize> {
-        if (p.x as u32 as usize) < self.side && (p.y as u32 as usize) < self.side {
-            Some(p.x as usize * self.side + p.y as usize)
-        } else {
-            None
-        }
+        fnav_mapping::observed_map::canvas_index(self.side, p)
     }
 
     /// The cell of a flat index.
     #[inline]
     pub fn pos(&self, i: usize) -> Pos {
-        Pos::new((i / self.side) as i32, (i % self.side) as i32)
+        fnav_mapping::observed_map::canvas_pos(self.side, i)
     }
 
     /// MiniGrid encodings, `[x][y]`.

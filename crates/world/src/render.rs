@@ -247,6 +247,18 @@ pub fn render_env(r: &mut TileRenderer, env: &mut Env) -> RgbImage {
     let v = env.view_size();
     let mut obs = vec![0u8; v * v * 3];
     env.observe(&mut obs);
+    let hl = view_highlight(env);
+    render_grid(
+        r,
+        env.grid(),
+        Some((env.agent_pos(), env.agent_dir())),
+        Some(&hl),
+    )
+}
+
+/// The grid cells (`[y * W + x]`) visible in the env's last observation, for highlighting.
+pub fn view_highlight(env: &Env) -> Vec<bool> {
+    let v = env.view_size();
     let g = env.grid();
     let mut hl = vec![false; g.width() * g.height()];
     for i in 0..v {
@@ -259,7 +271,7 @@ pub fn render_env(r: &mut TileRenderer, env: &mut Env) -> RgbImage {
             }
         }
     }
-    render_grid(r, g, Some((env.agent_pos(), env.agent_dir())), Some(&hl))
+    hl
 }
 
 /// The agent's egocentric view as MiniGrid's `get_pov_render` shows it: the decoded observation
