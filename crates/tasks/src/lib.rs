@@ -4,6 +4,8 @@
 //! - [`npz`]: a minimal `.npy` / `.npz` writer and reader (numpy opens what it writes).
 //! - [`expert`]: nearest-frontier expert trajectories as `.npz` shards plus `manifest.json`,
 //!   generated in parallel, written in seed order (same bytes for any thread count).
+//! - [`frontier_task`]: the frontier-selection global task (candidates = frontier clusters,
+//!   executed like nearest-frontier's sub-goals) and its imitation set from expert shards.
 //! - [`submap`] and [`submap_source`]: the local task's submaps (observed-map snapshots of the
 //!   expert), start/goal sampling among mutually reachable known free cells, optimal action
 //!   counts, and the curriculum order by known-area size.
@@ -22,6 +24,7 @@
 
 pub mod error;
 pub mod expert;
+pub mod frontier_task;
 pub mod global_task;
 pub mod local_task;
 pub mod npz;
@@ -30,5 +33,8 @@ pub mod submap_source;
 
 pub use error::{Error, Result};
 pub use expert::{ExpertConfig, ExpertSummary, Manifest};
+pub use frontier_task::{
+    FrontierObsLayout, FrontierStep, FrontierTask, FrontierTaskConfig, ImitationSet,
+};
 pub use submap::{NavTask, Submap, SubmapOrigin};
 pub use submap_source::{SubmapConfig, SubmapSource};

@@ -1,0 +1,638 @@
+//! The frontier-selection global task of DESIGN.md ("Frontier-selection global policy"): one
+//! decision picks one of the current frontier clusters, and the pick is executed exactly like a
+//! nearest-frontier sub-goal of [`fnav_mapping::EpisodeRunner`].
+//!
+//! # Candidates
+//!
+//! At each decision the frontiers are updated with every cluster's target and reach cost
+//! ([`Frontiers::update`], one full pose search from the agent). The candidates are the
+//! *reachable* clusters, ordered by nearest-frontier's own key: reach cost, then target `(x, y)`
+//! (targets are distinct cells, so the order is total). Candidate 0 is therefore always the
+//! expert's choice, and a policy that always picks 0 *is* nearest-frontier (a test checks it
+//! step for step against the episode runner). With more than `max_candidates` only the first
+//! `max_candidates` in that order are kept, so the expert's choice always survives.
+//!
+//! # Observation
+//!
+//! `obs = [map planes | candidate rows]` ([`FrontierObsLayout`]), all `f32`, plus a mask:
+//!
+//! - map planes, channel-major, each `C x C` in the canvas' `[x][y]` order (index
+//!   `c * C * C + x * C + y`, world-aligned, start at the centre): 0 seen traversable (free,
+//!   goal, open or closed unlocked door), 1 seen blocked (wall, locked door, object), 2 unseen
+//!   (exactly one of 0..=2 is 1 per cell), 3 the agent's cell;
+//! - `max_candidates` rows of [`CAND_FEATURES`] features, candidate `k` at
+//!   `map_len + k * CAND_FEATURES`; rows `k >= count` are all zero and `mask[k]` is false.
+//!
+//! Features of candidate `k` (of `n` reachable clusters), with `a` the agent's cell, `F`/`R` its
+//! heading and right-hand vectors, `t` the cluster's target, `p` its reach pose (on `t` facing an
+//! unseen neighbour) and `cost` the pose-space cost of `p` (the sub-goal's plan length in actions).
+//! Scales are fixed numbers, not the canvas side, so the same weights read any layout;
+//! values are O(1) on MiniGrid-sized layouts and not clipped:
+//!
+//! | # | feature | why |
+//! |---|---------|-----|
+//! | 0 | 1 (a real candidate) | tells real rows from padding |
+//! | 1 | 1 if `k == 0` (nearest-frontier's pick), else 0 | makes the expert's choice, ties included, one feature |
+//! | 2 | `k / n` (cost rank; `n` counts every reachable cluster, before truncation) | |
+//! | 3 | `cost / COST_SCALE` | what the sub-goal costs |
+//! | 4 | `(cost - min cost) / COST_SCALE` | extra cost over the nearest |
+//! | 5 | `(t - a) . F / DIST_SCALE` | target ahead (+) or behind (-) |
+//! | 6 | `(t - a) . R / DIST_SCALE` | target to the right (+) or left (-) |
+//! | 7 | Euclidean length of `t - a` / `DIST_SCALE` | straight-line distance |
+//! | 8 | `(cost - L1(t - a)) / COST_SCALE` (L1: Manhattan length) | detour over the Manhattan distance: turns, walls and doors in between (leaving the room) |
+//! | 9 | `size / SIZE_SCALE` | frontier cells in the cluster |
+//! | 10 | `size / all frontier cells` | the cluster's share of what is left |
+//! | 11 | `view_gain(p, GAIN_VIEW) / (GAIN_VIEW^2 - 1)` | optimistic gain of looking from the reach pose ([`fnav_mapping::explorer::view_gain`]) |
+//! | 12 | unseen cells in the `(2 NEAR_RADIUS + 1)^2` window around `t` / window area | unknown right there |
+//! | 13 | unseen cells in the `(2 WIDE_RADIUS + 1)^2` window around `t` / window area | unknown in the neighbourhood (a room's worth) |
+//! | 14 | seen traversable cells in the wide window / area | known free space around |
+//! | 15 | frontier cells (any cluster) in the wide window / area | how much frontier work is left near it |
+//!
+//! Window cells off the canvas count as neither unseen nor seen. Features 1, 2 and 4 make
+//! nearest-frontier exactly learnable; 9-15 carry what beating it needs (a small cluster next to
+//! much unseen space in the agent's room is worth finishing before a cheap one beyond a door).
+//!
+//! # Steps and reward
+//!
+//! [`FrontierTask::step`]`(k)` plans to candidate `k`'s reach pose and executes it with
+//! [`Executor::follow`], observing after every action; with [`Replan::Commit`] to the end of
+//! the plan (or until the plan is blocked), with [`Replan::OnChange`] until the target stops
+//! being a frontier; in both modes until covered or the step budget is spent. The reward is
+//! `-(low-level steps of the decision) / step_scale`, so the return is minus the steps to
+//! coverage. An episode ends covered, truncated at `max_steps`, or truncated *stuck* when no
+//! reachable frontier is left uncovered (rare; counted as truncated so it is never a cheap way
+//! out). Everything reuses its buffers: a decision allocates nothing once warmed up.
+
+mod dataset;
+mod features;
+
+pub use dataset::ImitationSet;
+
+use std::sync::Arc;
+
+use fnav_mapping::{Control, Executor, Frontiers, ObservedMap, PosePlanner, Replan};
+use fnav_world::{Action, Layout};
+use serde::{Deserialize, Serialize};
+
+use crate::error::{Error, Result};
+use features::{CandInfo, cand_of, order_key, write_planes, write_rows};
+
+/// Map planes: 0 seen traversable, 1 seen blocked, 2 unseen, 3 the agent's cell.
+pub const MAP_CHANNELS: usize = 4;
+/// Features per candidate (see the module docs); feature 0 is 1.0 for a real candidate.
+pub const CAND_FEATURES: usize = 16;
+/// Pose-space cost scale (actions) of features 3, 4 and 8.
+pub const COST_SCALE: f32 = 32.0;
+/// Distance scale (cells) of features 5-7.
+pub const DIST_SCALE: f32 = 16.0;
+/// Cluster size scale (cells) of feature 9.
+pub const SIZE_SCALE: f32 = 16.0;
+/// View side of the gain footprint (feature 11), MiniGrid's default view.
+pub const GAIN_VIEW: usize = 7;
+/// Half side of the near window (feature 12): 7 x 7.
+pub const NEAR_RADIUS: usize = 3;
+/// Half side of the wide window (features 13-15): 15 x 15.
+pub const WIDE_RADIUS: usize = 7;
+
+/// Where things are in the flat observation (see the module docs).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct FrontierObsLayout {
+    /// Canvas side `C`.
+    pub side: usize,
+    /// Candidate rows.
+    pub max_candidates: usize,
+}
+
+impl FrontierObsLayout {
+    /// Length of the map planes, `MAP_CHANNELS * C * C`.
+    pub fn map_len(&self) -> usize {
+        MAP_CHANNELS * self.side * self.side
+    }
+
+    /// Length of the candidate rows, `max_candidates * CAND_FEATURES`.
+    pub fn cand_len(&self) -> usize {
+        self.max_candidates * CAND_FEATURES
+    }
+
+    /// Total observation length.
+    pub fn obs_dim(&self) -> usize {
+        self.map_len() + self.cand_len()
+    }
+}
+
+/// Writes the map planes of `map` (side `C = map.side()`) into `out[..MAP_CHANNELS * C * C]`.
+///
+/// # Panics
+/// If `out` is shorter.
+pub fn write_map_planes(map: &ObservedMap, out: &mut [f32]) {
+    write_planes(map, map.agent().pos, out);
+}
+
+/// Writes the candidates of `frontiers` (updated on `map` with every target, i.e.
+/// [`Frontiers::update`]): the reachable clusters in nearest-frontier order, at most
+/// `max_candidates` (the cheapest). Fills `feats[..max_candidates * CAND_FEATURES]` (rows past
+/// the count zero), `mask[..max_candidates]` (true for `k < count`) and `cluster_index`
+/// (cleared; `cluster_index[k]` is candidate `k`'s index into `frontiers.clusters()`), and
+/// returns the count. Allocates nothing once `cluster_index` has grown.
+///
+/// # Panics
+/// If `feats` or `mask` is shorter than `max_candidates` rows.
+pub fn write_candidates(
+    map: &ObservedMap,
+    frontiers: &Frontiers,
+    max_candidates: usize,
+    feats: &mut [f32],
+    mask: &mut [bool],
+    cluster_index: &mut Vec<usize>,
+) -> usize {
+    cluster_index.clear();
+    for k in 0..frontiers.clusters().len() {
+        if cand_of(frontiers, k).is_some() {
+            cluster_index.push(k);
+        }
+    }
+    let key = |k: &usize| {
+        let c = cand_of(frontiers, *k).expect("only reachable clusters are listed");
+        order_key(&c, *k)
+    };
+    cluster_index.sort_unstable_by_key(key);
+    let reachable = cluster_index.len();
+    cluster_index.truncate(max_candidates);
+    let count = cluster_index.len();
+    let cand = |k: usize| -> CandInfo {
+        cand_of(frontiers, cluster_index[k]).expect("only reachable clusters are listed")
+    };
+    write_rows(
+        map,
+        map.agent(),
+        frontiers.cells().len() as u32,
+        reachable,
+        count,
+        cand,
+        &mut feats[..max_candidates * CAND_FEATURES],
+    );
+    for (k, m) in mask[..max_candidates].iter_mut().enumerate() {
+        *m = k < count;
+    }
+    count
+}
+
+/// Settings of the frontier-selection task.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct FrontierTaskConfig {
+    /// MiniGrid env id (default: "MiniGrid-FourRooms-v0").
+    pub env: String,
+    /// Candidate rows of the observation; more clusters keep the cheapest (default: 32).
+    pub max_candidates: usize,
+    /// When a sub-goal is abandoned: `commit` runs each plan to its end, `on-change` stops when
+    /// the target is no longer a frontier (default: commit).
+    pub replan: Replan,
+    /// Low-level step budget per episode (default: 2000).
+    pub max_steps: u32,
+    /// Coverage fraction that ends an episode, in (0, 1] (default: 1.0).
+    pub coverage_threshold: f64,
+    /// Steps per unit of reward: a decision pays `-steps / step_scale` (default: 100).
+    pub step_scale: f32,
+    /// Egocentric view side, odd, 3..=31 (default: 7).
+    pub view_size: usize,
+}
+
+impl Default for FrontierTaskConfig {
+    fn default() -> Self {
+        FrontierTaskConfig {
+            env: "MiniGrid-FourRooms-v0".into(),
+            max_candidates: 32,
+            replan: Replan::Commit,
+            max_steps: 2000,
+            coverage_threshold: 1.0,
+            step_scale: 100.0,
+            view_size: 7,
+        }
+    }
+}
+
+impl FrontierTaskConfig {
+    /// Checks every field's range, naming the field on failure (the env id is checked by
+    /// [`FrontierTask::new`] when it builds it).
+    pub fn validate(&self) -> Result<()> {
+        let bad = |m: String| Err(Error::Config(m));
+        if !(1..=4096).contains(&self.max_candidates) {
+            return bad(format!(
+                "max_candidates = {} must be in 1..=4096",
+                self.max_candidates
+            ));
+        }
+        if self.max_steps == 0 {
+            return bad("max_steps must be at least 1".into());
+        }
+        if !(self.coverage_threshold > 0.0 && self.coverage_threshold <= 1.0) {
+            return bad(format!(
+                "coverage_threshold = {} must be in (0, 1]",
+                self.coverage_threshold
+            ));
+        }
+        if !(self.step_scale.is_finite() && self.step_scale > 0.0) {
+            return bad(format!(
+                "step_scale = {} must be finite and > 0",
+                self.step_scale
+            ));
+        }
+        if self.view_size.is_multiple_of(2) || !(3..=31).contains(&self.view_size) {
+            return bad(format!(
+                "view_size = {} must be odd and in 3..=31",
+                self.view_size
+            ));
+        }
+        Ok(())
+    }
+}
+
+/// What one decision did.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct FrontierStep {
+    /// Low-level steps it took.
+    pub steps: u32,
+    /// `-steps / step_scale`.
+    pub reward: f32,
+    /// The episode ended covered.
+    pub covered: bool,
+    /// The episode ended uncovered: step budget spent, or no reachable frontier left.
+    pub truncated: bool,
+}
+
+/// The frontier-selection RL problem on one layout (see the module docs).
+#[derive(Clone, Debug)]
+pub struct FrontierTask {
+    cfg: FrontierTaskConfig,
+    exec: Executor,
+    planner: PosePlanner,
+    frontiers: Frontiers,
+    plan: Vec<Action>,
+    feats: Vec<f32>,
+    mask: Vec<bool>,
+    cluster_index: Vec<usize>,
+    count: usize,
+    decisions: u32,
+    stuck: bool,
+}
+
+impl FrontierTask {
+    /// A task on the config's env (validated); call [`FrontierTask::reset`] first.
+    pub fn new(cfg: FrontierTaskConfig) -> Result<FrontierTask> {
+        cfg.validate()?;
+        let layout = fnav_world::make(&cfg.env).map_err(fnav_mapping::Error::from)?;
+        FrontierTask::with_layout(cfg, layout)
+    }
+
+    /// A task on an explicit layout (a text map, another env); `cfg.env` is not used to build it.
+    pub fn with_layout(cfg: FrontierTaskConfig, layout: Arc<dyn Layout>) -> Result<FrontierTask> {
+        cfg.validate()?;
+        let exec = Executor::new(layout, cfg.view_size)?;
+        let m = cfg.max_candidates;
+        Ok(FrontierTask {
+            exec,
+            planner: PosePlanner::new(),
+            frontiers: Frontiers::new(),
+            plan: Vec::with_capacity(256),
+            feats: vec![0.0; m * CAND_FEATURES],
+            mask: vec![false; m],
+            cluster_index: Vec::with_capacity(m.max(64)),
+            count: 0,
+            decisions: 0,
+            stuck: false,
+            cfg,
+        })
+    }
+
+    /// The configuration.
+    pub fn config(&self) -> &FrontierTaskConfig {
+        &self.cfg
+    }
+
+    /// The observation layout (the canvas side is fixed by the layout's world size).
+    pub fn layout(&self) -> FrontierObsLayout {
+        FrontierObsLayout {
+            side: self.exec.map().side(),
+            max_candidates: self.cfg.max_candidates,
+        }
+    }
+
+    /// Starts episode `seed` (layout seed, DESIGN.md) and prepares its first decision.
+    pub fn reset(&mut self, seed: u64) {
+        self.exec.reset(seed);
+        self.decisions = 0;
+        self.stuck = false;
+        self.prepare();
+    }
+
+    /// Computes the frontiers and candidates of the next decision (none once done).
+    fn prepare(&mut self) {
+        self.count = 0;
+        self.cluster_index.clear();
+        if self.covered() || self.exec.steps() >= self.cfg.max_steps {
+            self.feats.fill(0.0);
+            self.mask.fill(false);
+            return;
+        }
+        self.frontiers.update(self.exec.map(), &mut self.planner);
+        self.count = write_candidates(
+            self.exec.map(),
+            &self.frontiers,
+            self.cfg.max_candidates,
+            &mut self.feats,
+            &mut self.mask,
+            &mut self.cluster_index,
+        );
+        self.stuck = self.count == 0;
+    }
+
+    /// Writes the observation of the current decision into `obs` (length
+    /// [`FrontierObsLayout::obs_dim`]) and `mask` (`max_candidates`); returns the number of
+    /// candidates (0 once the episode is done).
+    ///
+    /// # Panics
+    /// If `obs` or `mask` is shorter than the layout says.
+    pub fn write_obs(&mut self, obs: &mut [f32], mask: &mut [bool]) -> usize {
+        let l = self.layout();
+        write_map_planes(self.exec.map(), &mut obs[..l.map_len()]);
+        obs[l.map_len()..l.obs_dim()].copy_from_slice(&self.feats);
+        mask[..l.max_candidates].copy_from_slice(&self.mask);
+        self.count
+    }
+
+    /// Candidates of the current decision.
+    pub fn count(&self) -> usize {
+        self.count
+    }
+
+    /// Index into [`FrontierTask::frontiers`]' clusters of each candidate of the current
+    /// decision.
+    pub fn cluster_index(&self) -> &[usize] {
+        &self.cluster_index
+    }
+
+    /// Executes candidate `k` of the current decision (see the module docs) and prepares the
+    /// next one. Errors when `k >= count` or the episode is over (the task is unchanged).
+    pub fn step(&mut self, k: usize) -> Result<FrontierStep> {
+        if self.done() {
+            return Err(Error::Config(format!(
+                "frontier task: step({k}) after the episode ended; reset first"
+            )));
+        }
+        if k >= self.count {
+            return Err(Error::Config(format!(
+                "frontier task: candidate {k} does not exist (this decision has {})",
+                self.count
+            )));
+        }
+        let c = self.frontiers.clusters()[self.cluster_index[k]];
+        let (Some(target), Some(reach)) = (c.target, c.reach) else {
+            unreachable!("candidates are reachable clusters");
+        };
+        let before = self.exec.steps();
+        if !self.planner.path(reach, &mut self.plan) || self.plan.is_empty() {
+            // The episode runner stops here as stuck; so does the task.
+            self.stuck = true;
+            self.count = 0;
+            self.mask.fill(false);
+            self.feats.fill(0.0);
+            return Ok(FrontierStep {
+                steps: 0,
+                reward: 0.0,
+                covered: false,
+                truncated: true,
+            });
+        }
+        self.decisions += 1;
+        let threshold = self.cfg.coverage_threshold;
+        let max_steps = self.cfg.max_steps;
+        let on_change = self.cfg.replan == Replan::OnChange;
+        self.exec.follow(&self.plan, |e, _| {
+            if e.coverage().fraction() >= threshold
+                || e.steps() >= max_steps
+                || (on_change && !e.map().is_frontier(target))
+            {
+                Control::Stop
+            } else {
+                Control::Continue
+            }
+        });
+        let steps = self.exec.steps() - before;
+        self.prepare();
+        let covered = self.covered();
+        Ok(FrontierStep {
+            steps,
+            reward: -(steps as f32) / self.cfg.step_scale,
+            covered,
+            truncated: !covered && self.done(),
+        })
+    }
+
+    /// The executor (world, observed map, coverage) of the current episode.
+    pub fn executor(&self) -> &Executor {
+        &self.exec
+    }
+
+    /// The frontiers of the current decision (every target and reach cost).
+    pub fn frontiers(&self) -> &Frontiers {
+        &self.frontiers
+    }
+
+    /// Low-level steps taken this episode.
+    pub fn steps(&self) -> u32 {
+        self.exec.steps()
+    }
+
+    /// Decisions executed this episode.
+    pub fn decisions(&self) -> u32 {
+        self.decisions
+    }
+
+    /// Whether coverage reached the threshold.
+    pub fn covered(&self) -> bool {
+        self.exec.coverage().fraction() >= self.cfg.coverage_threshold
+    }
+
+    /// Whether the episode ended because no reachable frontier was left.
+    pub fn stuck(&self) -> bool {
+        self.stuck
+    }
+
+    /// Whether the episode is over (covered, budget spent, or stuck).
+    pub fn done(&self) -> bool {
+        self.covered() || self.exec.steps() >= self.cfg.max_steps || self.stuck
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use fnav_mapping::explorer::view_gain;
+    use fnav_world::Pos;
+
+    /// Every feature recomputed from the map's own API (no shared helper) for many decisions.
+    #[test]
+    fn features_match_an_independent_computation() {
+        let mut t = FrontierTask::new(FrontierTaskConfig::default()).unwrap();
+        let l = t.layout();
+        let mut obs = vec![0.0; l.obs_dim()];
+        let mut mask = vec![false; l.max_candidates];
+        let mut checked = 0;
+        for seed in [100000, 100001, 100002] {
+            t.reset(seed);
+            let mut pick = 0usize;
+            while !t.done() {
+                let n = t.write_obs(&mut obs, &mut mask);
+                let m = t.executor().map();
+                let a = m.agent();
+                // Map planes.
+                let side = m.side();
+                let cells = side * side;
+                for i in 0..cells {
+                    let p = m.pos(i);
+                    let want = [
+                        m.is_seen(p) && m.passage_at(p).traversable(),
+                        m.is_seen(p) && !m.passage_at(p).traversable(),
+                        !m.is_seen(p),
+                        p == a.pos,
+                    ];
+                    for (c, w) in want.into_iter().enumerate() {
+                        assert_eq!(obs[c * cells + i], w as u32 as f32, "cell {p:?} ch {c}");
+                    }
+                }
+                let total = t.frontiers().cells().len() as f32;
+                let cl = t.frontiers().clusters();
+                let brute_n = cl.iter().filter(|c| c.reach.is_some()).count();
+                let min = t.frontiers().clusters()[t.cluster_index()[0]].reach_cost;
+                for k in 0..n {
+                    let c = t.frontiers().clusters()[t.cluster_index()[k]];
+                    let (tg, r) = (c.target.unwrap(), c.reach.unwrap());
+                    let row = &obs[l.map_len() + k * CAND_FEATURES..][..CAND_FEATURES];
+                    let d = tg - a.pos;
+                    let (f, rv) = (a.dir.vec(), a.dir.right_vec());
+                    let along = (d.x * f.x + d.y * f.y) as f32;
+                    let across = (d.x * rv.x + d.y * rv.y) as f32;
+                    let count = |rad: i32, pred: &dyn Fn(Pos) -> bool| {
+                        let mut s = 0;
+                        for x in -rad..=rad {
+                            for y in -rad..=rad {
+                                let p = tg + Pos::new(x, y);
+                                s += (m.index(p).is_some() && pred(p)) as u32;
+                            }
+                        }
+                        s as f32 / ((2 * rad + 1) * (2 * rad + 1)) as f32
+                    };
+                    let want = [
+                        1.0,
+                        (k == 0) as u32 as f32,
+                        k as f32 / brute_n as f32,
+                        c.reach_cost as f32 / 32.0,
+                        (c.reach_cost - min) as f32 / 32.0,
+                        along / 16.0,
+                        across / 16.0,
+                        (along * along + across * across).sqrt() / 16.0,
+                        (c.reach_cost as f32 - (d.x.abs() + d.y.abs()) as f32) / 32.0,
+                        c.size as f32 / 16.0,
+                        c.size as f32 / total,
+                        view_gain(m, r, 7) as f32 / 48.0,
+                        count(3, &|p| !m.is_seen(p)),
+                        count(7, &|p| !m.is_seen(p)),
+                        count(7, &|p| m.is_seen(p) && m.passage_at(p).traversable()),
+                        count(7, &|p| m.is_frontier(p)),
+                    ];
+                    assert_eq!(row, &want[..], "seed {seed} candidate {k}");
+                    assert!(row.iter().all(|v| v.abs() <= 4.0), "O(1): {row:?}");
+                    checked += 1;
+                }
+                // Alternate picks so later decisions are not only nearest-frontier's.
+                pick += 1;
+                t.step(pick % n).unwrap();
+            }
+        }
+        assert!(checked > 100, "{checked}");
+    }
+
+    #[test]
+    fn buffers_stop_growing_once_warmed_up() {
+        let mut t = FrontierTask::new(FrontierTaskConfig::default()).unwrap();
+        let l = t.layout();
+        let mut obs = vec![0.0; l.obs_dim()];
+        let mut mask = vec![false; l.max_candidates];
+        let caps = |t: &FrontierTask| {
+            (
+                t.plan.capacity(),
+                t.feats.capacity(),
+                t.mask.capacity(),
+                t.cluster_index.capacity(),
+            )
+        };
+        let run = |t: &mut FrontierTask, obs: &mut [f32], mask: &mut [bool], seed| {
+            t.reset(seed);
+            while !t.done() {
+                t.write_obs(obs, mask);
+                t.step(0).unwrap();
+            }
+        };
+        for seed in 0..20 {
+            run(&mut t, &mut obs, &mut mask, seed);
+        }
+        let warm = caps(&t);
+        for seed in 0..20 {
+            run(&mut t, &mut obs, &mut mask, seed);
+        }
+        assert_eq!(caps(&t), warm);
+    }
+
+    #[test]
+    fn config_defaults_parse_and_validate() {
+        let c = FrontierTaskConfig::default();
+        c.validate().unwrap();
+        assert_eq!(c.replan, Replan::Commit);
+        let s = serde_json::to_string(&c).unwrap();
+        assert_eq!(serde_json::from_str::<FrontierTaskConfig>(&s).unwrap(), c);
+        let p: FrontierTaskConfig = serde_json::from_str(r#"{"replan": "on-change"}"#).unwrap();
+        assert_eq!((p.replan, p.max_candidates), (Replan::OnChange, 32));
+        assert!(serde_json::from_str::<FrontierTaskConfig>(r#"{"max_cand": 3}"#).is_err());
+        for bad in [
+            FrontierTaskConfig {
+                max_candidates: 0,
+                ..c.clone()
+            },
+            FrontierTaskConfig {
+                max_steps: 0,
+                ..c.clone()
+            },
+            FrontierTaskConfig {
+                step_scale: 0.0,
+                ..c.clone()
+            },
+            FrontierTaskConfig {
+                coverage_threshold: 1.5,
+                ..c.clone()
+            },
+            FrontierTaskConfig {
+                view_size: 4,
+                ..c.clone()
+            },
+        ] {
+            assert!(bad.validate().is_err(), "{bad:?}");
+        }
+        let e = FrontierTask::new(FrontierTaskConfig {
+            env: "MiniGrid-Nope-v0".into(),
+            ..c
+        });
+        assert!(e.is_err());
+    }
+
+    #[test]
+    fn layout_lengths() {
+        let l = FrontierObsLayout {
+            side: 40,
+            max_candidates: 32,
+        };
+        assert_eq!(l.map_len(), 4 * 1600);
+        assert_eq!(l.cand_len(), 32 * 16);
+        assert_eq!(l.obs_dim(), 6400 + 512);
+    }
+}
