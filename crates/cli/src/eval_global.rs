@@ -104,6 +104,10 @@ pub fn run(a: Args) -> Result<ExitCode> {
                 a.mode.name(),
             )
         }
+        path if crate::eval_frontier::handles(Path::new(path)) => {
+            let p = Path::new(path);
+            return crate::eval_frontier::run(p, a.proposals, a.seed, a.parallel, a.json);
+        }
         path => {
             let path = Path::new(path);
             let (net, task) = load_global_policy(path, &device)?;

@@ -27,9 +27,8 @@ use fnav_learning::adapters::local::evaluate;
 use fnav_learning::agent::{ActMode, Acted, Agent};
 use fnav_learning::checkpoint;
 use fnav_learning::nets::{ConvLstmPolicy, ConvLstmPolicyConfig};
+use fnav_tasks::Submap;
 use fnav_tasks::local_task::{EvalSummary, LocalEpisode, LocalTaskConfig, NUM_ACTIONS};
-use fnav_tasks::{Submap, SubmapSource};
-use fnav_world::Cell;
 use fnav_world::render::TileRenderer;
 use image::RgbImage;
 use rand::{Rng, SeedableRng};
@@ -41,8 +40,8 @@ use crate::train_local::{DataConfig, TrainLocalConfig};
 /// Arguments of `eval local`.
 #[derive(clap::Args)]
 pub struct Args {
-    /// A checkpoint from `train local` (last/best.safetensors, assets/local_policy.safetensors)
-    /// or `random`.
+    /// A file from `train local` (best_policy/best/last.safetensors,
+    /// assets/local_policy.safetensors) or `random`.
     #[arg(long)]
     policy: String,
     /// Episodes to play.
@@ -130,7 +129,7 @@ pub fn run(args: Args) -> Result<ExitCode> {
     let mut gif = args
         .gif
         .as_ref()
-        .map(|_| GifBuilder::new(&source, args.gif_episodes));
+        .map(|_| GifBuilder::new(args.gif_episodes));
     let outcomes = evaluate(
         &source,
         &task,
@@ -193,22 +192,17 @@ const TILE: u32 = 10;
 /// them one episode after the other.
 struct GifBuilder {
     episodes: u64,
-    side: usize,
     /// Per episode: frames so far.
     frames: Vec<Vec<RgbImage>>,
     renderer: TileRenderer,
-    /// Base image of the current submap per episode (the map without agent and goal).
-    base: Vec<Option<RgbImage>>,
 }
 
 impl GifBuilder {
-    fn new(source: &SubmapSource, episodes: u64) -> GifBuilder {
+    fn new(episodes: u64) -> GifBuilder {
         GifBuilder {
             episodes,
-            side: source.get(0).side(),
             frames: vec![Vec::new(); episodes as usize],
             renderer: TileRenderer::new(TILE),
-            base: vec![None; episodes as usize],
         }
     }
 
@@ -217,31 +211,7 @@ impl GifBuilder {
             return;
         }
         let k = i as usize;
-        if self.base[k].is_none() {
-            let s = self.side as u32;
-            let mut img = RgbImage::new(s * TILE, s * TILE);
-            for (idx, &enc) in submap.cells().iter().enumerate() {
-                let p = submap.pos(idx);
-                let cell = Cell::decode(enc).unwrap_or(Cell::UNSEEN);
-                self.renderer
-                    .draw(&mut img, p.x as u32, p.y as u32, cell, None, None);
-            }
-            self.base[k] = Some(img);
-        }
-        let mut img = self.base[k].clone().unwrap_or_default();
-        let g = e.task.goal;
-        self.renderer
-            .draw(&mut img, g.x as u32, g.y as u32, Cell::GOAL, None, None);
-        let a = e.pose;
-        let under = if a.pos == g { Cell::GOAL } else { Cell::EMPTY };
-        self.renderer.draw(
-            &mut img,
-            a.pos.x as u32,
-            a.pos.y as u32,
-            under,
-            Some(a.dir),
-            None,
-        );
+        let img = crate::map_render::submap_image(&mut self.renderer, submap, e.task.goal, e.pose);
         // Status bar: episode, actions taken, budget (digits); green once the goal is
         // reached, red on a timeout.
         let bar = crate::map_render::status_height(TILE);

@@ -8,6 +8,7 @@ mod bench;
 mod conformance;
 mod demo;
 mod eval;
+mod eval_frontier;
 mod eval_global;
 mod eval_local;
 mod explore;
@@ -18,6 +19,7 @@ mod plot;
 mod plot_run;
 mod render;
 mod train;
+mod train_frontier;
 mod train_global;
 mod train_local;
 mod util;
@@ -72,8 +74,25 @@ fn main() -> ExitCode {
     match result {
         Ok(code) => code,
         Err(e) => {
-            eprintln!("error: {e:#}");
+            eprintln!("error: {}", error_chain(&e));
             ExitCode::from(2)
         }
     }
+}
+
+/// The error and its causes joined by `: `, skipping a cause whose text the message already ends
+/// with (library errors that print their source *and* expose it would otherwise say it twice).
+fn error_chain(e: &anyhow::Error) -> String {
+    let mut out = String::new();
+    for cause in e.chain() {
+        let text = cause.to_string();
+        if out.ends_with(&text) {
+            continue;
+        }
+        if !out.is_empty() {
+            out.push_str(": ");
+        }
+        out.push_str(&text);
+    }
+    out
 }

@@ -308,6 +308,146 @@ pub fn with_status(img: &RgbImage, tile: u32, step: u32, coverage: f64) -> RgbIm
     out
 }
 
+/// A submap as the local policy's GIFs and figure 4 draw it: known cells as tiles, unseen
+/// black, the goal (green) and the agent (red triangle, its heading) on top.
+pub fn submap_image(
+    r: &mut TileRenderer,
+    submap: &fnav_tasks::Submap,
+    goal: Pos,
+    agent: Pose,
+) -> RgbImage {
+    let s = submap.side() as u32;
+    let t = r.tile_size();
+    let mut img = RgbImage::new(s * t, s * t);
+    for (idx, &enc) in submap.cells().iter().enumerate() {
+        let p = submap.pos(idx);
+        let cell = Cell::decode(enc).unwrap_or(Cell::UNSEEN);
+        r.draw(&mut img, p.x as u32, p.y as u32, cell, None, None);
+    }
+    r.draw(
+        &mut img,
+        goal.x as u32,
+        goal.y as u32,
+        Cell::GOAL,
+        None,
+        None,
+    );
+    let under = if agent.pos == goal {
+        Cell::GOAL
+    } else {
+        Cell::EMPTY
+    };
+    r.draw(
+        &mut img,
+        agent.pos.x as u32,
+        agent.pos.y as u32,
+        under,
+        Some(agent.dir),
+        None,
+    );
+    img
+}
+
+/// A heat colour for `f` in `[0, 1]`: pale yellow (0, near) through orange and red to dark
+/// purple (1, far), a perceptually ordered ramp readable in grey too.
+pub fn heat(f: f64) -> [u8; 3] {
+    const RAMP: [[f64; 3]; 5] = [
+        [252.0, 253.0, 191.0],
+        [253.0, 174.0, 97.0],
+        [215.0, 48.0, 39.0],
+        [140.0, 20.0, 90.0],
+        [45.0, 0.0, 75.0],
+    ];
+    let x = f.clamp(0.0, 1.0) * (RAMP.len() - 1) as f64;
+    let i = (x.floor() as usize).min(RAMP.len() - 2);
+    let u = x - i as f64;
+    let mix = |k: usize| (RAMP[i][k] * (1.0 - u) + RAMP[i + 1][k] * u).round() as u8;
+    [mix(0), mix(1), mix(2)]
+}
+
+/// The cost-to-goal heatmap of a submap: each known free cell coloured by `cost(cell)` (the
+/// fewest actions to the goal over the four headings) from [`heat`], scaled by the largest
+/// finite cost; known blocked cells grey, unseen and unreachable cells black, the goal green.
+pub fn cost_heatmap(
+    submap: &fnav_tasks::Submap,
+    goal: Pos,
+    tile: u32,
+    cost: impl Fn(Pos) -> Option<u32>,
+) -> RgbImage {
+    let s = submap.side();
+    let max = (0..s * s)
+        .filter_map(|i| cost(submap.pos(i)))
+        .max()
+        .unwrap_or(1)
+        .max(1) as f64;
+    let mut img = RgbImage::new(s as u32 * tile, s as u32 * tile);
+    for i in 0..s * s {
+        let p = submap.pos(i);
+        let c = if p == goal {
+            [0, 200, 0]
+        } else if submap.is_traversable(p) {
+            cost(p).map_or([0, 0, 0], |c| heat(c as f64 / max))
+        } else if submap.is_known(p) {
+            [100, 100, 100]
+        } else {
+            [0, 0, 0]
+        };
+        fill(
+            &mut img,
+            p.x as u32 * tile,
+            p.y as u32 * tile,
+            tile,
+            tile,
+            c,
+        );
+    }
+    img
+}
+
+/// The planes of a local observation as a picture, exactly what the network reads: each cell
+/// coloured by its set channels (goal green over agent red over blocked grey over free white;
+/// all-zero black). `xy(i, j)` places plane entry `[i][j]` at pixel cell `(x, y)`.
+pub fn planes_image(
+    planes: &[f32],
+    side: usize,
+    tile: u32,
+    colours: [[u8; 3]; 4],
+    xy: impl Fn(usize, usize) -> (usize, usize),
+) -> RgbImage {
+    let plane = side * side;
+    let mut img = RgbImage::new(side as u32 * tile, side as u32 * tile);
+    for i in 0..side {
+        for j in 0..side {
+            let k = i * side + j;
+            let on = |c: usize| planes.get(c * plane + k).is_some_and(|&v| v > 0.5);
+            let c = [3usize, 2, 1, 0]
+                .into_iter()
+                .find(|&c| on(c))
+                .map_or([0, 0, 0], |c| colours[c]);
+            let (x, y) = xy(i, j);
+            fill(&mut img, x as u32 * tile, y as u32 * tile, tile, tile, c);
+            // Thin grid lines keep the cells countable.
+            fill(
+                &mut img,
+                x as u32 * tile,
+                y as u32 * tile,
+                tile,
+                1,
+                [30, 30, 30],
+            );
+            fill(
+                &mut img,
+                x as u32 * tile,
+                y as u32 * tile,
+                1,
+                tile,
+                [30, 30, 30],
+            );
+        }
+    }
+    img
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -1,7 +1,10 @@
 //! `frontier-nav render`: draw an environment (full grid + agent view) to PNG, or one of the
 //! paper's figures: `--figure 2` (the environment beside the agent's observed map after its first
 //! observation) and `--figure 3` (a strip of observed-map snapshots from one nearest-frontier
-//! episode, taken at its decisions, in curriculum order: by known-area size).
+//! episode, taken at its decisions, in curriculum order: by known-area size) and `--figure 4`
+//! (the local task: a submap cut from the nearest-frontier expert's episode with a start and a
+//! goal, its pose-space cost-to-goal heatmap, the baseline's 7x7 local view and the 40x40
+//! global view in the agent frame, the last two exactly as the network reads them).
 
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
@@ -30,13 +33,16 @@ pub struct Args {
     map: Option<PathBuf>,
     /// Draw one of the paper's figures instead: 2 = the environment beside the observed map
     /// (40x40 canvas for FourRooms) after the first observation; 3 = a strip of observed-map
-    /// snapshots (submaps) from one nearest-frontier episode, ordered by known-area size.
+    /// snapshots (submaps) from one nearest-frontier episode, ordered by known-area size;
+    /// 4 = a local-task submap (the expert episode of `--env`/`--seed`, its median-size
+    /// submap, the task of repeat 0), its cost-to-goal heatmap, the local (7x7) and the global
+    /// (40x40, agent frame) view.
     #[arg(long, value_name = "N")]
     figure: Option<u32>,
     /// Snapshots in the figure-3 strip (evenly spaced over the episode's decisions).
     #[arg(long, default_value_t = 8)]
     count: usize,
-    /// Output PNG (default: fourrooms.png, figure2.png or figure3.png).
+    /// Output PNG (default: fourrooms.png, figure2.png, figure3.png or figure4.png).
     #[arg(long)]
     out: Option<PathBuf>,
     /// Also write the agent's egocentric view to this PNG (plain render only).
@@ -54,7 +60,8 @@ pub fn run(args: Args) -> Result<ExitCode> {
         None => plain(&args, layout),
         Some(2) => figure2(&args, layout),
         Some(3) => figure3(&args, layout),
-        Some(n) => bail!("--figure {n}: known figures are 2 and 3"),
+        Some(4) => figure4(&args),
+        Some(n) => bail!("--figure {n}: known figures are 2, 3 and 4"),
     }
 }
 
@@ -150,5 +157,104 @@ fn figure3(args: &Args, layout: Arc<dyn Layout>) -> Result<ExitCode> {
         picked.iter().map(|m| m.seen_count()).collect::<Vec<_>>()
     );
     save(&map_render::side_by_side(&refs, r.tile_size() / 2), &out)?;
+    Ok(ExitCode::SUCCESS)
+}
+
+/// The paper's figure 4: the local task on one submap. Panels, left to right: the submap
+/// (white known free, grey known blocked, black unseen) with the start pose (red triangle on
+/// black) and the goal (green); the fewest actions to the goal from each cell
+/// (pose-space, best heading; pale = near, dark = far); the baseline's 7x7 egocentric view
+/// (agent at the bottom centre facing up; white free, grey blocked, red not visible, green
+/// goal); the global view of the local policy, 40x40 centred on the agent and rotated so that
+/// it faces up (white free, grey blocked, red the agent, green the goal, black unseen).
+fn figure4(args: &Args) -> Result<ExitCode> {
+    use fnav_tasks::local_task::{LocalEpisode, LocalObservation, LocalTaskConfig, PoseCostToGo};
+    let out = args.out.clone().unwrap_or_else(|| "figure4.png".into());
+    let expert = fnav_tasks::expert::ExpertConfig {
+        env: args.env.clone(),
+        episodes: 1,
+        seed: args.seed,
+        ..Default::default()
+    };
+    let source = fnav_tasks::SubmapSource::generate(
+        &expert,
+        fnav_tasks::SubmapConfig {
+            decision_stride: 3,
+            ..Default::default()
+        },
+    )
+    .with_context(|| format!("expert submaps of {} seed {}", args.env, args.seed))?;
+    if source.is_empty() {
+        bail!(
+            "{} seed {}: the expert episode gave no submaps",
+            args.env,
+            args.seed
+        );
+    }
+    let idx = source.len() / 2;
+    let submap = source.get(idx);
+    let mut planner = fnav_mapping::PosePlanner::new();
+    let task = source.task(idx, 0, &mut planner);
+    let t = args.tile.unwrap_or(12);
+    let mut r = TileRenderer::new(t);
+    let colours = [[235, 235, 235], [110, 110, 110], [200, 40, 40], [0, 200, 0]];
+    let world = LocalTaskConfig {
+        frame: fnav_mapping::Frame::World,
+        ..LocalTaskConfig::default()
+    };
+    let mut wobs = vec![0.0; world.obs_dim(submap.side())];
+    LocalEpisode::new(&world, submap, task).write_obs(submap, &mut wobs);
+    // World frame: plane entry [x][y]; the agent's tile shows its heading.
+    let mut map = map_render::planes_image(&wobs, submap.side(), t, colours, |x, y| (x, y));
+    let a = task.start;
+    r.draw(
+        &mut map,
+        a.pos.x as u32,
+        a.pos.y as u32,
+        fnav_world::Cell::EMPTY,
+        Some(a.dir),
+        None,
+    );
+    let cost = PoseCostToGo::new(submap, task.goal);
+    let heat = map_render::cost_heatmap(submap, task.goal, t, |p| {
+        fnav_world::Dir::ALL
+            .iter()
+            .filter_map(|&d| cost.cost(submap, fnav_mapping::Pose::new(p, d)))
+            .min()
+    });
+    let global = LocalTaskConfig {
+        frame: fnav_mapping::Frame::Agent,
+        ..LocalTaskConfig::default()
+    };
+    let view = LocalTaskConfig {
+        observation: LocalObservation::View,
+        goal_vector: false,
+        ..LocalTaskConfig::default()
+    };
+    let side = submap.side();
+    let mut obs = vec![0.0; global.obs_dim(side)];
+    LocalEpisode::new(&global, submap, task).write_obs(submap, &mut obs);
+    // Window [i][j]: i steps ahead of the agent (up), j to its right.
+    let gview = map_render::planes_image(&obs, side, t, colours, |i, j| (j, side - 1 - i));
+    let v = view.view_size;
+    let mut vobs = vec![0.0; view.obs_dim(side)];
+    LocalEpisode::new(&view, submap, task).write_obs(submap, &mut vobs);
+    // View [i][j] is MiniGrid's [x][y]: the agent at the bottom centre facing up.
+    let vt = (side as u32 * t / v as u32).max(1);
+    let lview = map_render::planes_image(&vobs, v, vt, colours, |i, j| (i, j));
+    eprintln!(
+        "{} seed {}: submap {idx} of {} ({} known cells), start {:?} goal {:?}, {} actions",
+        args.env,
+        args.seed,
+        source.len(),
+        submap.known_cells(),
+        task.start,
+        task.goal,
+        task.optimal
+    );
+    save(
+        &map_render::side_by_side(&[&map, &heat, &lview, &gview], t),
+        &out,
+    )?;
     Ok(ExitCode::SUCCESS)
 }

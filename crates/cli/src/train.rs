@@ -1,4 +1,4 @@
-//! `frontier-nav train global|local`.
+//! `frontier-nav train global|local|frontier`.
 
 use std::process::ExitCode;
 
@@ -17,6 +17,8 @@ enum What {
     Global(crate::train_global::Args),
     /// Train the local (goal-conditioned navigation) policy with recurrent PPO.
     Local(crate::train_local::Args),
+    /// Train the frontier-selection global policy: imitation of the expert, then PPO.
+    Frontier(crate::train_frontier::Args),
 }
 
 /// Runs `train`.
@@ -24,5 +26,6 @@ pub fn run(args: Args) -> Result<ExitCode> {
     match args.what {
         What::Global(a) => crate::train_global::run(a),
         What::Local(a) => crate::train_local::run(a),
+        What::Frontier(a) => crate::train_frontier::run(a),
     }
 }

@@ -5,12 +5,18 @@
 //! `--seed` / `--total-steps`), `metrics.jsonl` (one line per update, CleanRL's names plus the
 //! task's `charts/*` and the validation's `eval/*`), `last.safetensors` (every
 //! `checkpoint.every_updates` updates and at the end) and `best.safetensors` (the best
-//! validation result so far: most episodes covered, then highest mean reward, on validation
-//! seeds 90000-99999 under the paper's protocol with a smaller proposal budget), and at the end
+//! validation result so far on validation seeds 90000-99999 under the paper's protocol with a
+//! smaller proposal budget, in the modes `eval.mode` names; ranked by the fewest episodes
+//! covered in any of those modes, then the total, then mean reward: see [`Validation::score`]),
+//! and at the end
 //! `best_policy.safetensors` (the best network alone, for `eval global` and assets/). PPO timesteps
 //! are proposals. `--resume` continues from `last.safetensors` with the saved `config.toml`
 //! (a larger `--total-steps` extends a run); episodes restart from a derived seed
 //! (the env does not save its state).
+//!
+//! With `net.log_std_final`, the Gaussian's log-std is a schedule rather than a parameter
+//! (see [`NetConfig::log_std_final`]); `perf/*` in the metrics says where the time went
+//! (inference, env steps, updates, validation; cumulative seconds of the session).
 
 use std::collections::BTreeMap;
 use std::io::IsTerminal;
@@ -24,6 +30,8 @@ use fnav_learning::adapters::global::{
     resume_with_total,
 };
 use fnav_learning::agent::{ActMode, Acted, Agent};
+use fnav_learning::burn::module::Param;
+use fnav_learning::burn::tensor::Tensor;
 use fnav_learning::env::ActionSpace;
 use fnav_learning::metrics::MetricsLog;
 use fnav_learning::nets::{MlpPolicy, MlpPolicyConfig};
@@ -91,6 +99,14 @@ pub struct NetConfig {
     pub hidden: Vec<usize>,
     /// Initial log standard deviation of the Gaussian head (default: 0.0).
     pub init_log_std: f32,
+    /// When set, the Gaussian's state-independent log-std is not learned: it is annealed
+    /// linearly from `init_log_std` at the first update to this value at the last. Why: a
+    /// learned log-std stays wide on this task, and the mean of a wide policy is a poor policy
+    /// (DESIGN.md: a deterministic polar policy repeats its wasted proposals to the cap).
+    /// With the spread annealed away, the sampled actions converge on the mean, so the returns
+    /// PPO optimises become those of the mean action, the deterministic mode's (default: none,
+    /// learned).
+    pub log_std_final: Option<f32>,
 }
 
 impl Default for NetConfig {
@@ -98,6 +114,7 @@ impl Default for NetConfig {
         NetConfig {
             hidden: vec![64, 64],
             init_log_std: 0.0,
+            log_std_final: None,
         }
     }
 }
@@ -112,6 +129,50 @@ impl NetConfig {
             init_log_std: self.init_log_std,
         }
     }
+
+    /// The scheduled log-std for update `update` (0-based) of `num_updates`, if annealed.
+    pub fn scheduled_log_std(&self, update: u64, num_updates: u64) -> Option<f32> {
+        self.log_std_final.map(|end| {
+            let frac = if num_updates > 1 {
+                (update.min(num_updates - 1) as f64 / (num_updates - 1) as f64) as f32
+            } else {
+                1.0
+            };
+            self.init_log_std + (end - self.init_log_std) * frac
+        })
+    }
+}
+
+/// Sets the Gaussian's log-std of `policy` to `value` in every dimension, as a constant
+/// (no gradient, so Adam and the gradient-norm clipping never see it).
+fn set_log_std(policy: &mut MlpPolicy, value: f32) {
+    if let Some(p) = &mut policy.log_std {
+        let t = p.val();
+        let fixed = Tensor::<1>::full([t.dims()[0]], value, &t.device());
+        *p = Param::from_tensor(fixed).set_require_grad(false);
+    }
+}
+
+/// Which modes validation runs; best.safetensors ranks by [`Validation::score`].
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum ValidationMode {
+    /// Seeded draws from the policy.
+    Sampled,
+    /// The Gaussian mean.
+    Deterministic,
+    /// Both, so the kept checkpoint is good in both modes (DESIGN.md reports both).
+    Both,
+}
+
+impl ValidationMode {
+    fn modes(self) -> &'static [Mode] {
+        match self {
+            ValidationMode::Sampled => &[Mode::Sampled],
+            ValidationMode::Deterministic => &[Mode::Deterministic],
+            ValidationMode::Both => &[Mode::Sampled, Mode::Deterministic],
+        }
+    }
 }
 
 /// Periodic validation for `best.safetensors` (never on evaluation seeds).
@@ -122,10 +183,10 @@ pub struct ValidationConfig {
     pub every_updates: u64,
     /// First validation seed; seeds must stay in 90000..100000 (default: 90000).
     pub seed: u64,
-    /// Proposal budget of the paper's protocol (default: 2000).
+    /// Proposal budget of the paper's protocol, per mode (default: 2000).
     pub proposals: u64,
     /// How the policy acts (default: sampled).
-    pub mode: Mode,
+    pub mode: ValidationMode,
     /// Episodes run in lock step for batched inference (default: 8).
     pub parallel: usize,
 }
@@ -136,10 +197,57 @@ impl Default for ValidationConfig {
             every_updates: 10,
             seed: VALIDATION_SEED,
             proposals: 2000,
-            mode: Mode::Sampled,
+            mode: ValidationMode::Sampled,
             parallel: 8,
         }
     }
+}
+
+/// One validation: the protocol's summary per mode run.
+#[derive(Clone, Debug)]
+pub struct Validation {
+    /// `(mode, summary)` for each mode of [`ValidationMode`].
+    pub results: Vec<(Mode, ProtocolSummary)>,
+}
+
+impl Validation {
+    /// The ranking key, larger is better: the fewest episodes covered by any mode (a policy
+    /// must be good in every mode validated), then the total covered, then the summed mean
+    /// rewards.
+    pub fn score(&self) -> (usize, usize, f64) {
+        let covered = self.results.iter().map(|(_, s)| s.episodes_covered);
+        (
+            covered.clone().min().unwrap_or(0),
+            covered.sum(),
+            self.results.iter().map(|(_, s)| s.mean_reward).sum(),
+        )
+    }
+
+    /// The JSON kept in checkpoints (`best_validation`) and logged.
+    fn to_json(&self, update: u64) -> Value {
+        let (min, total, reward) = self.score();
+        let mut v = json!({ "update": update, "score": [min, total, reward] });
+        for (mode, s) in &self.results {
+            v[mode.name()] = json!({
+                "episodes_covered": s.episodes_covered,
+                "mean_reward": s.mean_reward,
+                "proposals": s.proposals,
+                "proposals_per_episode_mean": s.proposals_per_episode_mean,
+            });
+        }
+        v
+    }
+}
+
+/// The score of a `best_validation` JSON: `score` when present, else the single-mode fields
+/// that runs before multi-mode validation wrote.
+fn score_of(v: &Value) -> (usize, usize, f64) {
+    if let Some(a) = v["score"].as_array() {
+        let n = |i: usize| a.get(i).and_then(Value::as_u64).unwrap_or(0) as usize;
+        return (n(0), n(1), a.get(2).and_then(Value::as_f64).unwrap_or(0.0));
+    }
+    let c = v["episodes_covered"].as_u64().unwrap_or(0) as usize;
+    (c, c, v["mean_reward"].as_f64().unwrap_or(0.0))
 }
 
 /// Checkpointing.
@@ -277,13 +385,23 @@ pub fn evaluate_policy(
     Ok(summary)
 }
 
-fn summary_json(s: &ProtocolSummary, update: u64) -> Value {
-    json!({
-        "update": update,
-        "episodes_covered": s.episodes_covered,
-        "mean_reward": s.mean_reward,
-        "proposals": s.proposals,
-    })
+/// Validates `policy` in every mode of `cfg.eval` (seeds from `cfg.eval.seed`, never
+/// evaluation seeds).
+pub fn validate_policy(policy: &MlpPolicy, cfg: &GlobalTrainConfig) -> Result<Validation> {
+    let mut results = Vec::new();
+    for &mode in cfg.eval.mode.modes() {
+        let s = evaluate_policy(
+            policy,
+            &cfg.task,
+            cfg.eval.seed,
+            Budget::Proposals(cfg.eval.proposals),
+            cfg.eval.parallel,
+            mode,
+            derive_seed(cfg.ppo.seed, 11),
+        )?;
+        results.push((mode, s));
+    }
+    Ok(Validation { results })
 }
 
 /// Runs `train global`.
@@ -333,22 +451,14 @@ pub fn run(args: Args) -> Result<ExitCode> {
     let obs_dim = GlobalTask::new(cfg.task.clone())?.obs_layout().len();
     let net = cfg.net.mlp(obs_dim);
     let template = net.init(&device, derive_seed(cfg.ppo.seed, streams::NETWORK))?;
-    let mut best: Option<(ProtocolSummary, Value)> = None;
+    // The best validation so far: its score and its JSON.
+    let mut best: Option<((usize, usize, f64), Value)> = None;
     let mut trainer = if args.resume {
         let info = checkpoint::read_info(&last)?;
         if let Some(b) = info.extra.get("best_validation") {
             let v: Value = serde_json::from_str(b)
                 .with_context(|| format!("{}: best_validation", last.display()))?;
-            let s = ProtocolSummary {
-                proposals: v["proposals"].as_u64().unwrap_or(0),
-                episodes_covered: v["episodes_covered"].as_u64().unwrap_or(0) as usize,
-                mean_reward: v["mean_reward"].as_f64().unwrap_or(0.0),
-                proposals_per_episode_mean: 0.0,
-                used_per_episode_mean: 0.0,
-                steps_per_episode_mean: 0.0,
-                episodes: Vec::new(),
-            };
-            best = Some((s, v));
+            best = Some((score_of(&v), v));
         }
         let t = resume_with_total(
             &last,
@@ -392,7 +502,14 @@ pub fn run(args: Args) -> Result<ExitCode> {
     let (mut ended0, mut covered0, mut steps0) = (0u64, 0u64, 0u64);
     let steps_start = trainer.env().low_level_steps;
     let mut last_return: Option<f32> = None;
+    let mut validation_seconds = 0.0f64;
     while !trainer.finished() {
+        let scheduled = cfg
+            .net
+            .scheduled_log_std(trainer.updates_done(), trainer.num_updates());
+        if let Some(ls) = scheduled {
+            set_log_std(trainer.policy_mut(), ls);
+        }
         let stats: UpdateStats = trainer.train_update()?;
         let u = stats.update;
         let env = trainer.env();
@@ -404,47 +521,71 @@ pub fn run(args: Args) -> Result<ExitCode> {
             env.low_level_steps,
         );
         let elapsed = started.elapsed().as_secs_f64().max(1e-9);
-        let mut extra: Vec<(&str, Value)> = vec![
-            ("charts/episodes_covered", json!(covered)),
-            ("charts/episodes_ended", json!(ended)),
-            ("charts/low_level_steps", json!(steps)),
+        let tm = trainer.timings();
+        let mut extra: Vec<(String, Value)> = vec![
+            // Cumulative seconds of this session: where the training time goes.
+            ("perf/inference_seconds".into(), json!(tm.inference)),
+            ("perf/env_seconds".into(), json!(tm.env)),
+            ("perf/update_seconds".into(), json!(tm.update)),
+            ("perf/validation_seconds".into(), json!(validation_seconds)),
+            ("charts/episodes_covered".into(), json!(covered)),
+            ("charts/episodes_ended".into(), json!(ended)),
+            ("charts/low_level_steps".into(), json!(steps)),
             (
-                "charts/low_level_SPS",
+                "charts/low_level_SPS".into(),
                 json!(((env.low_level_steps - steps_start) as f64 / elapsed) as f32),
             ),
         ];
+        if let Some(ls) = scheduled {
+            extra.push(("charts/log_std".into(), json!(ls)));
+        }
         if stats.episodic_return.is_some() {
             last_return = stats.episodic_return;
         }
         let finishing = trainer.finished();
         if u.is_multiple_of(cfg.eval.every_updates) || finishing {
             let t0 = Instant::now();
-            let s = evaluate_policy(
-                trainer.policy(),
-                &cfg.task,
-                cfg.eval.seed,
-                Budget::Proposals(cfg.eval.proposals),
-                cfg.eval.parallel,
-                cfg.eval.mode,
-                derive_seed(cfg.ppo.seed, 11),
-            )?;
-            extra.push(("eval/episodes_covered", json!(s.episodes_covered)));
-            extra.push(("eval/mean_reward", json!(s.mean_reward)));
-            extra.push((
-                "eval/proposals_per_episode_mean",
-                json!(s.proposals_per_episode_mean),
-            ));
-            extra.push(("eval/seconds", json!(t0.elapsed().as_secs_f64())));
-            let is_best = best.as_ref().is_none_or(|(b, _)| s.better_than(b));
-            if is_best {
-                let v = summary_json(&s, u);
-                trainer.save_checkpoint(&best_path, &extras(&cfg, obs_dim, Some(&v)))?;
-                best = Some((s, v));
+            let val = validate_policy(trainer.policy(), &cfg)?;
+            for (mode, s) in &val.results {
+                // The first mode keeps the old `eval/*` names; others are prefixed by mode.
+                let key = |k: &str| {
+                    if *mode == val.results[0].0 {
+                        format!("eval/{k}")
+                    } else {
+                        format!("eval/{}/{k}", mode.name())
+                    }
+                };
+                extra.push((key("episodes_covered"), json!(s.episodes_covered)));
+                extra.push((key("mean_reward"), json!(s.mean_reward)));
+                extra.push((
+                    key("proposals_per_episode_mean"),
+                    json!(s.proposals_per_episode_mean),
+                ));
             }
+            extra.push(("eval/seconds".into(), json!(t0.elapsed().as_secs_f64())));
+            validation_seconds += t0.elapsed().as_secs_f64();
+            let score = val.score();
+            let is_best = best.as_ref().is_none_or(|(b, _)| score > *b);
+            let v = val.to_json(u);
+            if is_best {
+                trainer.save_checkpoint(&best_path, &extras(&cfg, obs_dim, Some(&v)))?;
+                best = Some((score, v.clone()));
+            }
+            let per_mode: Vec<String> = val
+                .results
+                .iter()
+                .map(|(m, s)| {
+                    format!(
+                        "{} {} covered, mean reward {:.3}",
+                        m.name(),
+                        s.episodes_covered,
+                        s.mean_reward
+                    )
+                })
+                .collect();
             let msg = format!(
-                "update {u}: validation {} covered, mean reward {:.3}{}",
-                extra_covered(&extra),
-                extra_reward(&extra),
+                "update {u}: validation {}{}",
+                per_mode.join("; "),
                 if is_best { " (best)" } else { "" }
             );
             if tty {
@@ -453,7 +594,9 @@ pub fn run(args: Args) -> Result<ExitCode> {
                 eprintln!("{msg}");
             }
         }
-        log.log(&stats, &extra)?;
+        let fields: Vec<(&str, Value)> =
+            extra.iter().map(|(k, v)| (k.as_str(), v.clone())).collect();
+        log.log(&stats, &fields)?;
         if u.is_multiple_of(cfg.checkpoint.every_updates) || finishing {
             let b = best.as_ref().map(|(_, v)| v);
             trainer.save_checkpoint(&last, &extras(&cfg, obs_dim, b))?;
@@ -486,22 +629,6 @@ pub fn run(args: Args) -> Result<ExitCode> {
     Ok(ExitCode::SUCCESS)
 }
 
-fn extra_covered(extra: &[(&str, Value)]) -> usize {
-    extra
-        .iter()
-        .find(|(k, _)| *k == "eval/episodes_covered")
-        .and_then(|(_, v)| v.as_u64())
-        .unwrap_or(0) as usize
-}
-
-fn extra_reward(extra: &[(&str, Value)]) -> f64 {
-    extra
-        .iter()
-        .find(|(k, _)| *k == "eval/mean_reward")
-        .and_then(|(_, v)| v.as_f64())
-        .unwrap_or(0.0)
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -526,5 +653,30 @@ mod tests {
                 .to_string()
                 .contains("validation seeds")
         );
+    }
+
+    #[test]
+    fn validation_ranks_by_the_worse_mode_and_reads_old_records() {
+        let summary = |covered: usize, reward: f64| ProtocolSummary {
+            proposals: 100,
+            episodes_covered: covered,
+            mean_reward: reward,
+            proposals_per_episode_mean: 0.0,
+            used_per_episode_mean: 0.0,
+            steps_per_episode_mean: 0.0,
+            episodes: Vec::new(),
+        };
+        let v = |s: usize, d: usize| Validation {
+            results: vec![
+                (Mode::Sampled, summary(s, 0.9)),
+                (Mode::Deterministic, summary(d, 0.95)),
+            ],
+        };
+        // 40 sampled / 5 deterministic beats 90 / 1: the worse mode decides first.
+        assert!(v(40, 5).score() > v(90, 1).score());
+        assert!(v(40, 5).score() > v(30, 5).score());
+        assert_eq!(score_of(&v(40, 5).to_json(3)), v(40, 5).score());
+        let old = json!({"episodes_covered": 12, "mean_reward": 0.8, "update": 5});
+        assert_eq!(score_of(&old), (12, 12, 0.8));
     }
 }

@@ -266,3 +266,222 @@ fn figures_and_coverage_plot_are_written() {
     let o = run(&["render", "--figure", "4"], dir.path());
     assert!(!o.status.success() && stderr(&o).contains("--figure 4"));
 }
+
+/// A shipped asset of the repository.
+fn asset(name: &str) -> String {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../../assets")
+        .join(name)
+        .to_str()
+        .unwrap()
+        .to_string()
+}
+
+fn keys(v: &serde_json::Value) -> Vec<String> {
+    let mut k: Vec<String> = v.as_object().unwrap().keys().cloned().collect();
+    k.sort();
+    k
+}
+
+#[test]
+fn learned_explorers_print_the_classical_json_and_are_thread_independent() {
+    let dir = tempfile::tempdir().unwrap();
+    let local = asset("local_policy.safetensors");
+    let common = [
+        "--episodes",
+        "6",
+        "--seed",
+        "100000",
+        "--replan",
+        "commit",
+        "--json",
+    ];
+    let classical = run_json(&[&["explore"][..], &common[..]].concat(), dir.path());
+    let hier_args = [
+        &[
+            "explore",
+            "--explorer",
+            "hierarchical",
+            "--global",
+            "nearest-frontier",
+            "--local",
+            &local,
+        ][..],
+        &common[..],
+    ]
+    .concat();
+    let h = run_json(&hier_args, dir.path());
+    assert_eq!(keys(&h), keys(&classical), "{h}");
+    assert_eq!(h["explorer"], "hierarchical");
+    assert_eq!(h["replan"], "commit");
+    // The shipped local policy drives nearest-frontier's sub-goals to coverage on these seeds,
+    // in more steps than the planner but not absurdly many.
+    assert_eq!(h["covered"], 6, "{h}");
+    let (hs, cs) = (
+        h["steps_mean"].as_f64().unwrap(),
+        classical["steps_mean"].as_f64().unwrap(),
+    );
+    assert!(
+        hs >= cs * 0.9 && hs < cs * 2.0,
+        "hierarchical {hs} vs planner {cs}"
+    );
+    // One thread or several: the same numbers.
+    let o = bin()
+        .args(&hier_args)
+        .env("RAYON_NUM_THREADS", "1")
+        .current_dir(dir.path())
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", stderr(&o));
+    let one: serde_json::Value = serde_json::from_str(stdout(&o).trim()).unwrap();
+    assert_eq!(one, h);
+    // The paper's polar policy (sampled) as the global policy, on a small budget.
+    let polar = asset("global_sparse.safetensors");
+    let p = run_json(
+        &[
+            "explore",
+            "--explorer",
+            "hierarchical",
+            "--global",
+            &polar,
+            "--episodes",
+            "2",
+            "--budget",
+            "150",
+            "--json",
+        ],
+        dir.path(),
+    );
+    assert_eq!(keys(&p), keys(&classical), "{p}");
+    let c100 = p["coverage_at"]["100"].as_f64().unwrap();
+    assert!(c100 > 0.1 && c100 <= 1.0, "{p}");
+}
+
+#[test]
+fn learned_explorers_fail_clearly_on_missing_or_wrong_weights() {
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::write(dir.path().join("junk.safetensors"), b"not weights at all").unwrap();
+    let polar = asset("global_sparse.safetensors");
+    let local = asset("local_policy.safetensors");
+    let cases: Vec<(Vec<&str>, Vec<&str>)> = vec![
+        (
+            vec![
+                "explore",
+                "--explorer",
+                "hierarchical",
+                "--global",
+                "nearest-frontier",
+                "--local",
+                "nope.safetensors",
+            ],
+            vec!["--local", "nope.safetensors"],
+        ),
+        (
+            vec![
+                "explore",
+                "--explorer",
+                "hierarchical",
+                "--global",
+                "missing.safetensors",
+            ],
+            vec!["--global", "missing.safetensors"],
+        ),
+        (
+            vec![
+                "explore",
+                "--explorer",
+                "learned-frontier",
+                "--global",
+                "junk.safetensors",
+            ],
+            vec!["junk.safetensors"],
+        ),
+        (
+            vec![
+                "explore",
+                "--explorer",
+                "hierarchical",
+                "--global",
+                "nearest-frontier",
+                "--local",
+                &polar,
+            ],
+            vec!["--local", "global_sparse.safetensors"],
+        ),
+        (
+            vec![
+                "explore",
+                "--explorer",
+                "learned-frontier",
+                "--global",
+                &polar,
+            ],
+            vec!["frontier-selection", "global_sparse.safetensors"],
+        ),
+        (
+            vec![
+                "explore",
+                "--explorer",
+                "hierarchical",
+                "--global",
+                &local,
+                "--global-kind",
+                "polar",
+            ],
+            vec!["--global", "local_policy.safetensors"],
+        ),
+        (vec!["explore", "--local", &local], vec!["--local"]),
+    ];
+    for (args, words) in cases {
+        let o = run(&[&args[..], &["--episodes", "1"][..]].concat(), dir.path());
+        assert!(!o.status.success(), "{args:?} should fail");
+        let err = stderr(&o);
+        for w in words {
+            assert!(err.contains(w), "{args:?}: {w:?} not in {err}");
+        }
+        assert!(!err.contains("panicked"), "{args:?} panicked: {err}");
+        assert!(stdout(&o).is_empty(), "{args:?} printed {}", stdout(&o));
+    }
+}
+
+#[test]
+fn learned_frontier_runs_the_shipped_frontier_policy() {
+    let dir = tempfile::tempdir().unwrap();
+    let global = asset("frontier_policy.safetensors");
+    let args = [
+        "explore",
+        "--explorer",
+        "learned-frontier",
+        "--global",
+        &global,
+        "--episodes",
+        "6",
+        "--replan",
+        "commit",
+        "--json",
+    ];
+    if !Path::new(&global).exists() {
+        // Not shipped yet: the run must fail naming the file.
+        let o = run(&args, dir.path());
+        assert!(!o.status.success() && stderr(&o).contains("frontier_policy.safetensors"));
+        return;
+    }
+    let v = run_json(&args, dir.path());
+    assert_eq!(v["explorer"], "learned-frontier");
+    assert_eq!(v["covered"], 6, "{v}");
+    let h = run_json(
+        &[
+            "explore",
+            "--explorer",
+            "hierarchical",
+            "--global",
+            &global,
+            "--episodes",
+            "3",
+            "--json",
+        ],
+        dir.path(),
+    );
+    assert_eq!(h["explorer"], "hierarchical");
+    assert!(h["coverage_at"]["100"].as_f64().unwrap() > 0.5, "{h}");
+}

@@ -281,3 +281,67 @@ fn baselines_follow_the_protocol() {
         assert!(d.join("figs").join(f).exists(), "{f}");
     }
 }
+
+/// An annealed log-std is what PPO trains with (the entropy is the Gaussian's at the scheduled
+/// value), validation runs both modes, and the compact observation options train and evaluate.
+#[test]
+fn annealed_log_std_both_mode_validation_and_compact_observation() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let cfg = TINY
+        .replace(
+            "reward = \"sparse\"",
+            "reward = \"dense\"\nframe = \"agent\"\ncells = \"signed\"\nwaste_streak = true",
+        )
+        .replace(
+            "[eval]",
+            "[net]\nlog_std_final = -2.0\n[eval]\nmode = \"both\"",
+        );
+    std::fs::write(d.join("anneal.toml"), cfg).unwrap();
+    ok(
+        &["train", "global", "--config", "anneal.toml", "--out", "run"],
+        d,
+    );
+    let lines: Vec<serde_json::Value> = std::fs::read_to_string(d.join("run/metrics.jsonl"))
+        .unwrap()
+        .lines()
+        .map(|l| serde_json::from_str(l).unwrap())
+        .collect();
+    let log_std: Vec<f64> = lines
+        .iter()
+        .map(|l| l["charts/log_std"].as_f64().unwrap())
+        .collect();
+    let want = [0.0, -2.0 / 3.0, -4.0 / 3.0, -2.0];
+    for (got, want) in log_std.iter().zip(want) {
+        assert!((got - want).abs() < 1e-6, "{log_std:?}");
+    }
+    // Entropy of a 2-d Gaussian with log-std s in both dimensions: 2 (0.5 ln(2 pi e) + s).
+    let h = |s: f64| 2.0 * (0.5 * (2.0 * std::f64::consts::PI * std::f64::consts::E).ln() + s);
+    for (l, s) in lines.iter().zip(want) {
+        let e = l["losses/entropy"].as_f64().unwrap();
+        assert!((e - h(s)).abs() < 1e-4, "entropy {e}, want {}", h(s));
+    }
+    for k in [
+        "eval/episodes_covered",
+        "eval/deterministic/episodes_covered",
+    ] {
+        assert!(lines[1].get(k).is_some(), "missing {k} in {}", lines[1]);
+    }
+    for mode in ["deterministic", "sampled"] {
+        let o = ok(
+            &[
+                "eval",
+                "global",
+                "--policy",
+                "run/best.safetensors",
+                "--proposals",
+                "300",
+                "--mode",
+                mode,
+                "--json",
+            ],
+            d,
+        );
+        assert_eq!(json(&o)["mode"], mode);
+    }
+}

@@ -126,3 +126,57 @@ fn train_then_eval_local_and_bad_configs() {
         assert!(err.contains(name) && err.contains(needle), "{err}");
     }
 }
+
+/// The imitation phase then PPO: a session cut short by `--total-steps` resumes into the
+/// rest of imitation and the PPO phase; the weights-only export loads in `eval local`.
+#[test]
+fn imitation_then_ppo_resumes_and_exports_weights() {
+    let t = tempfile::tempdir().unwrap();
+    let cfg = t.path().join("tiny_dagger.toml");
+    let text = format!(
+        "{TINY}\n[imitation]\ntotal_frames = 512\nnum_steps = 32\nseq_len = 16\nminibatch_seqs = 8\nexpert_mix_frames = 256\n"
+    );
+    std::fs::write(&cfg, text).unwrap();
+    let out = t.path().join("run");
+    let train = |extra: &[&str]| {
+        let o = bin()
+            .args(["train", "local", "--config"])
+            .arg(&cfg)
+            .arg("--out")
+            .arg(&out)
+            .args(extra)
+            .output()
+            .unwrap();
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        String::from_utf8_lossy(&o.stdout).into_owned()
+    };
+    let first = train(&["--total-steps", "256"]);
+    assert!(first.contains("imitation: 256 frames"), "{first}");
+    let second = train(&["--resume"]);
+    assert!(second.contains("512 imitation frames"), "{second}");
+    let metrics = std::fs::read_to_string(out.join("metrics.jsonl")).unwrap();
+    let phases: Vec<String> = metrics
+        .lines()
+        .map(|l| {
+            let v: serde_json::Value = serde_json::from_str(l).unwrap();
+            v["charts/phase"].as_str().unwrap().to_string()
+        })
+        .collect();
+    assert_eq!(phases, ["imitation", "imitation", "ppo"], "{metrics}");
+    for f in [
+        "best_policy.safetensors",
+        "best_policy.toml",
+        "best.safetensors",
+    ] {
+        assert!(out.join(f).exists(), "{f} missing");
+    }
+    let o = bin()
+        .args(["eval", "local", "--policy"])
+        .arg(out.join("best_policy.safetensors"))
+        .args(["--episodes", "4", "--expert-episodes", "1", "--json"])
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(v["episodes"], 4);
+}

@@ -15,11 +15,14 @@
 pub mod adapters;
 pub mod agent;
 pub mod checkpoint;
+pub mod dagger;
 pub mod distributions;
 pub mod env;
 mod error;
+pub mod explore;
 pub mod gae;
 pub mod grad_clip;
+pub mod imitation;
 pub mod metrics;
 pub mod nets;
 pub mod optimizer;

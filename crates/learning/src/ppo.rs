@@ -245,6 +245,19 @@ pub struct Trainer<P: Policy, E: VecEnv> {
     acted: Acted,
     started: Instant,
     steps_this_session: u64,
+    timings: Timings,
+}
+
+/// Where a trainer's wall time went since it was built (seconds, cumulative): for profiling
+/// and the training logs. Not saved in checkpoints.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize)]
+pub struct Timings {
+    /// Batched inference and sampling during rollouts (`Agent::act`, host copies).
+    pub inference: f64,
+    /// `VecEnv::step` during rollouts.
+    pub env: f64,
+    /// GAE and the minibatch epochs (gathering, forward, backward, clipping, Adam).
+    pub update: f64,
 }
 
 impl<P: Policy, E: VecEnv> Trainer<P, E> {
@@ -284,6 +297,7 @@ impl<P: Policy, E: VecEnv> Trainer<P, E> {
             acted: Acted::default(),
             started: Instant::now(),
             steps_this_session: 0,
+            timings: Timings::default(),
         })
     }
 
@@ -297,6 +311,12 @@ impl<P: Policy, E: VecEnv> Trainer<P, E> {
         &self.policy
     }
 
+    /// The network, mutably, between updates (e.g. to set a scheduled, untrained parameter);
+    /// the next rollout acts with it.
+    pub fn policy_mut(&mut self) -> &mut P {
+        &mut self.policy
+    }
+
     /// The envs.
     pub fn env(&self) -> &E {
         &self.env
@@ -305,6 +325,11 @@ impl<P: Policy, E: VecEnv> Trainer<P, E> {
     /// Env steps taken so far.
     pub fn global_step(&self) -> u64 {
         self.global_step
+    }
+
+    /// Cumulative wall time of inference, env steps and updates since this trainer was built.
+    pub fn timings(&self) -> Timings {
+        self.timings
     }
 
     /// Updates completed so far.
@@ -340,6 +365,7 @@ impl<P: Policy, E: VecEnv> Trainer<P, E> {
         let mut lengths_sum = 0.0f64;
         let mut episodes = 0usize;
         for t in 0..cfg.num_steps {
+            let t0 = Instant::now();
             if t % self.storage.seq_len == 0
                 && let Some((h, c)) = self.agent.state_host()
             {
@@ -369,7 +395,10 @@ impl<P: Policy, E: VecEnv> Trainer<P, E> {
                 &self.acted.values,
             );
             self.buffers.episodes.clear();
+            let t1 = Instant::now();
+            self.timings.inference += (t1 - t0).as_secs_f64();
             self.env.step(actions, &mut self.buffers)?;
+            self.timings.env += t1.elapsed().as_secs_f64();
             for i in 0..n {
                 let done = self.buffers.terminated[i] || self.buffers.truncated[i];
                 self.storage.rewards[t * n + i] = self.buffers.rewards[i];
@@ -386,6 +415,7 @@ impl<P: Policy, E: VecEnv> Trainer<P, E> {
         }
 
         // GAE(lambda), bootstrapped from the value of the observation after the rollout.
+        let t_update = Instant::now();
         let last_values = self.agent.values(&self.buffers.obs, &self.next_starts);
         let (advantages, returns) = gae(
             &self.storage.rewards,
@@ -419,6 +449,7 @@ impl<P: Policy, E: VecEnv> Trainer<P, E> {
             }
         }
         self.update += 1;
+        self.timings.update += t_update.elapsed().as_secs_f64();
 
         let mean = |i: usize| (sums[i] / minibatches.max(1) as f64) as f32;
         let elapsed = self.started.elapsed().as_secs_f64().max(1e-9);

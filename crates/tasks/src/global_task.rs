@@ -19,7 +19,7 @@
 use std::sync::Arc;
 
 use fnav_mapping::network_input::agent_frame_cell;
-use fnav_mapping::{Control, Executor, NavEnd, Passage, PosePlanner};
+use fnav_mapping::{Control, Executor, NavEnd, ObservedMap, Passage, PosePlanner};
 use fnav_world::{Action, Layout, Pos};
 use serde::{Deserialize, Serialize};
 
@@ -27,6 +27,10 @@ use crate::error::{Error, Result};
 
 /// Proposals remembered in the observation.
 pub const HISTORY: usize = 4;
+
+/// Scalars of the wasted-proposal streak `k` (when `waste_streak` is on): the five low bits
+/// of `k` and `min(k, 32) / 32`.
+pub const STREAK_SCALARS: usize = 6;
 
 /// Which reward the task pays (DESIGN.md, normalised so the terms are comparable).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
@@ -70,6 +74,27 @@ pub struct GlobalConfig {
     pub dense_bonus: f64,
     /// Dense penalty of a wasted proposal that is not onto an unseen cell (default: 0.1).
     pub dense_waste_penalty: f64,
+    /// How a cell is encoded in the observation (default: two-channel, the layout older
+    /// checkpoints were trained on).
+    pub cells: CellEncoding,
+    /// Append the wasted-proposal streak to the observation ([`GlobalObs`]): without it, a
+    /// deterministic policy whose proposal is wasted sees the same observation again once its
+    /// history is full of that proposal, and repeats it to the cap (DESIGN.md). With it, the
+    /// observation keeps changing while the streak lasts, so a policy can learn to move on
+    /// (default: false, as older checkpoints).
+    pub waste_streak: bool,
+}
+
+/// Cell encoding of the observation (DESIGN.md "Network input": one value or a few one-hot
+/// channels per cell).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum CellEncoding {
+    /// Two one-hot channels: seen free, seen obstacle (unseen: both 0).
+    TwoChannel,
+    /// One value per cell: +1 seen free, -1 seen obstacle, 0 unseen. Half the input of
+    /// two-channel, so half the cost of the network's first layer, which dominates training.
+    Signed,
 }
 
 impl Default for GlobalConfig {
@@ -83,6 +108,8 @@ impl Default for GlobalConfig {
             coverage_threshold: 1.0,
             dense_bonus: 2.0,
             dense_waste_penalty: 0.1,
+            cells: CellEncoding::TwoChannel,
+            waste_streak: false,
         }
     }
 }
@@ -155,18 +182,22 @@ pub struct GlobalTask {
     used: u32,
     history: [(Pos, bool); HISTORY],
     history_len: usize,
+    /// Consecutive wasted proposals, ending with the latest one.
+    streak: u32,
 }
 
 /// Layout of the observation vector (all `f32`).
 ///
-/// Cells first, channel-major: channel 0 = seen free (traversable: empty, floor, goal, open or
-/// closed unlocked door), channel 1 = seen obstacle; unseen cells are 0 in both, and so are
-/// window cells off the canvas. World frame: `C * C` per channel indexed `[x][y]`; agent frame:
+/// Cells first, channel-major: with [`CellEncoding::TwoChannel`], channel 0 = seen free
+/// (traversable: empty, floor, goal, open or closed unlocked door), channel 1 = seen obstacle;
+/// unseen cells are 0 in both, and so are window cells off the canvas. With
+/// [`CellEncoding::Signed`], one channel: +1 seen free, -1 seen obstacle, 0 otherwise. World frame: `C * C` per channel indexed `[x][y]`; agent frame:
 /// `S * S` per channel (S = `2 * r_max + 1`), `[i][j]` = `a + (i - S/2) F + (j - S/2) R`.
 /// Then the scalars: world frame only, agent `x / C`, `y / C` and the heading one-hot (6);
 /// both frames, per remembered proposal (most recent first): its offset from the agent divided
 /// by `r_max` (world frame: `dx, dy`; agent frame: along F, along R), a used flag, and a
-/// present flag (4 each).
+/// present flag (4 each); last, with `waste_streak`, the [`STREAK_SCALARS`] of the number of
+/// consecutive wasted proposals.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct GlobalObs {
     /// Cells per channel side (C or S).
@@ -210,6 +241,7 @@ impl GlobalTask {
             used: 0,
             history: [(Pos::new(0, 0), false); HISTORY],
             history_len: 0,
+            streak: 0,
         })
     }
 
@@ -224,6 +256,7 @@ impl GlobalTask {
         self.proposals = 0;
         self.used = 0;
         self.history_len = 0;
+        self.streak = 0;
     }
 
     /// The executor (world, observed map, coverage).
@@ -251,86 +284,20 @@ impl GlobalTask {
         self.exec.coverage().fraction() >= self.cfg.coverage_threshold
     }
 
-    /// Window side of the agent frame.
-    fn agent_window(&self) -> usize {
-        2 * self.cfg.r_max.ceil() as usize + 1
-    }
-
     /// The observation layout.
     pub fn obs_layout(&self) -> GlobalObs {
-        let hist = HISTORY * 4;
-        match self.cfg.frame {
-            GlobalFrame::World => GlobalObs {
-                side: self.exec.map().side(),
-                channels: 2,
-                scalars: 6 + hist,
-            },
-            GlobalFrame::Agent => GlobalObs {
-                side: self.agent_window(),
-                channels: 2,
-                scalars: hist,
-            },
-        }
+        global_obs_layout(&self.cfg, self.exec.map().side())
     }
 
     /// Writes the observation ([`GlobalObs`] layout) into `out`.
     pub fn write_obs(&self, out: &mut [f32]) {
-        let lay = self.obs_layout();
-        let out = &mut out[..lay.len()];
-        out.fill(0.0);
-        let map = self.exec.map();
-        let c = map.side();
-        let agent = map.agent();
-        let s = lay.side;
-        let plane = s * s;
-        let mut put = |k: usize, p: Pos| {
-            if map.index(p).is_some() && map.is_seen(p) {
-                let ch = if map.passage_at(p).traversable() {
-                    0
-                } else {
-                    1
-                };
-                out[ch * plane + k] = 1.0;
-            }
-        };
-        match self.cfg.frame {
-            GlobalFrame::World => {
-                for x in 0..c {
-                    for y in 0..c {
-                        put(x * c + y, Pos::new(x as i32, y as i32));
-                    }
-                }
-            }
-            GlobalFrame::Agent => {
-                for i in 0..s {
-                    for j in 0..s {
-                        put(i * s + j, agent_frame_cell(agent, s, i, j));
-                    }
-                }
-            }
-        }
-        let mut k = 2 * plane;
-        if self.cfg.frame == GlobalFrame::World {
-            out[k] = agent.pos.x as f32 / c as f32;
-            out[k + 1] = agent.pos.y as f32 / c as f32;
-            out[k + 2 + agent.dir as usize] = 1.0;
-            k += 6;
-        }
-        let f = agent.dir.vec();
-        let r = agent.dir.right_vec();
-        for h in 0..self.history_len {
-            let (p, used) = self.history[h];
-            let d = p - agent.pos;
-            let (a, b) = match self.cfg.frame {
-                GlobalFrame::World => (d.x, d.y),
-                GlobalFrame::Agent => (d.x * f.x + d.y * f.y, d.x * r.x + d.y * r.y),
-            };
-            out[k] = a as f32 / self.cfg.r_max as f32;
-            out[k + 1] = b as f32 / self.cfg.r_max as f32;
-            out[k + 2] = used as u8 as f32;
-            out[k + 3] = 1.0;
-            k += 4;
-        }
+        let hist = &self.history[..self.history_len];
+        write_global_obs(&self.cfg, self.exec.map(), hist, self.streak, out);
+    }
+
+    /// Consecutive wasted proposals, ending with the latest one.
+    pub fn waste_streak(&self) -> u32 {
+        self.streak
     }
 
     /// The canvas cell a polar action `(u, v)` proposes (inputs clipped to `[-1, 1]`).
@@ -400,6 +367,7 @@ impl GlobalTask {
         self.history.copy_within(0..HISTORY - 1, 1);
         self.history[0] = (g, waste.is_none());
         self.history_len = (self.history_len + 1).min(HISTORY);
+        self.streak = if waste.is_some() { self.streak + 1 } else { 0 };
         let covered = self.covered();
         let truncated = !covered && self.proposals >= self.cfg.max_proposals;
         let frac = self.proposals as f64 / self.cfg.max_proposals as f64;
@@ -486,6 +454,103 @@ impl GlobalTask {
             && m.is_seen(p)
             && m.passage_at(p) != Passage::Blocked
             && m.passage_at(p).traversable()
+    }
+}
+
+/// The observation layout for `cfg` on a canvas of side `side`.
+pub fn global_obs_layout(cfg: &GlobalConfig, side: usize) -> GlobalObs {
+    let scalars = HISTORY * 4 + if cfg.waste_streak { STREAK_SCALARS } else { 0 };
+    let channels = match cfg.cells {
+        CellEncoding::TwoChannel => 2,
+        CellEncoding::Signed => 1,
+    };
+    match cfg.frame {
+        GlobalFrame::World => GlobalObs {
+            side,
+            channels,
+            scalars: 6 + scalars,
+        },
+        GlobalFrame::Agent => GlobalObs {
+            side: 2 * cfg.r_max.ceil() as usize + 1,
+            channels,
+            scalars,
+        },
+    }
+}
+
+/// Writes the observation ([`GlobalObs`] layout) of `map` for `cfg` into `out[..len]`, with the
+/// proposal `history` (most recent first, at most [`HISTORY`] used) and the wasted-proposal
+/// `streak` (read only with `cfg.waste_streak`). [`GlobalTask::write_obs`] calls it; other
+/// users of a trained global policy (e.g. a hierarchical explorer) call it on their own map.
+pub fn write_global_obs(
+    cfg: &GlobalConfig,
+    map: &ObservedMap,
+    history: &[(Pos, bool)],
+    streak: u32,
+    out: &mut [f32],
+) {
+    let c = map.side();
+    let lay = global_obs_layout(cfg, c);
+    let out = &mut out[..lay.len()];
+    out.fill(0.0);
+    let agent = map.agent();
+    let s = lay.side;
+    let plane = s * s;
+    let signed = cfg.cells == CellEncoding::Signed;
+    let mut put = |k: usize, p: Pos| {
+        if map.index(p).is_some() && map.is_seen(p) {
+            let free = map.passage_at(p).traversable();
+            match (signed, free) {
+                (true, true) => out[k] = 1.0,
+                (true, false) => out[k] = -1.0,
+                (false, true) => out[k] = 1.0,
+                (false, false) => out[plane + k] = 1.0,
+            }
+        }
+    };
+    match cfg.frame {
+        GlobalFrame::World => {
+            for x in 0..c {
+                for y in 0..c {
+                    put(x * c + y, Pos::new(x as i32, y as i32));
+                }
+            }
+        }
+        GlobalFrame::Agent => {
+            for i in 0..s {
+                for j in 0..s {
+                    put(i * s + j, agent_frame_cell(agent, s, i, j));
+                }
+            }
+        }
+    }
+    let mut k = lay.channels * plane;
+    if cfg.frame == GlobalFrame::World {
+        out[k] = agent.pos.x as f32 / c as f32;
+        out[k + 1] = agent.pos.y as f32 / c as f32;
+        out[k + 2 + agent.dir as usize] = 1.0;
+        k += 6;
+    }
+    let f = agent.dir.vec();
+    let r = agent.dir.right_vec();
+    for &(p, used) in history.iter().take(HISTORY) {
+        let d = p - agent.pos;
+        let (a, b) = match cfg.frame {
+            GlobalFrame::World => (d.x, d.y),
+            GlobalFrame::Agent => (d.x * f.x + d.y * f.y, d.x * r.x + d.y * r.y),
+        };
+        out[k] = a as f32 / cfg.r_max as f32;
+        out[k + 1] = b as f32 / cfg.r_max as f32;
+        out[k + 2] = used as u8 as f32;
+        out[k + 3] = 1.0;
+        k += 4;
+    }
+    if cfg.waste_streak {
+        let k0 = lay.len() - STREAK_SCALARS;
+        for bit in 0..5 {
+            out[k0 + bit] = ((streak >> bit) & 1) as f32;
+        }
+        out[k0 + 5] = streak.min(32) as f32 / 32.0;
     }
 }
 
@@ -619,5 +684,56 @@ mod tests {
         }
         let t = task(GlobalReward::Sparse, GlobalFrame::World);
         assert_eq!(t.obs_layout().side, 40);
+    }
+
+    #[test]
+    fn signed_cells_are_free_minus_obstacle_and_the_streak_counts_wastes() {
+        for frame in [GlobalFrame::World, GlobalFrame::Agent] {
+            let two = task(GlobalReward::Sparse, frame);
+            let cfg = GlobalConfig {
+                frame,
+                cells: CellEncoding::Signed,
+                waste_streak: true,
+                ..GlobalConfig::default()
+            };
+            let mut t = GlobalTask::new(cfg).unwrap();
+            t.reset(100_000);
+            let (l2, l1) = (two.obs_layout(), t.obs_layout());
+            assert_eq!(l1.channels, 1);
+            assert_eq!(l1.len(), l2.len() - l2.side * l2.side + STREAK_SCALARS);
+            let (mut a, mut b) = (vec![0.0; l2.len()], vec![0.0; l1.len()]);
+            two.write_obs(&mut a);
+            t.write_obs(&mut b);
+            let plane = l2.side * l2.side;
+            for k in 0..plane {
+                assert_eq!(b[k], a[k] - a[plane + k], "cell {k}, {frame:?}");
+            }
+            // The scalars other than the streak are the two-channel ones.
+            assert_eq!(&b[plane..l1.len() - STREAK_SCALARS], &a[2 * plane..]);
+            // Wasting on the own cell k times: bits of k and min(k, 32) / 32; a used proposal
+            // resets it.
+            let own = t.executor().map().agent().pos;
+            let streak = |t: &GlobalTask| {
+                let mut o = vec![0.0; l1.len()];
+                t.write_obs(&mut o);
+                o[l1.len() - STREAK_SCALARS..].to_vec()
+            };
+            assert_eq!(streak(&t), vec![0.0; STREAK_SCALARS]);
+            for k in 1..=5u32 {
+                t.propose(own);
+                let want: Vec<f32> = (0..5)
+                    .map(|b| ((k >> b) & 1) as f32)
+                    .chain([k as f32 / 32.0])
+                    .collect();
+                assert_eq!(streak(&t), want, "after {k} wastes");
+            }
+            let mut fr = fnav_mapping::Frontiers::new();
+            let g = t.nearest_frontier_target(&mut fr).unwrap();
+            assert_eq!(t.propose(g).waste, None);
+            assert_eq!(
+                (t.waste_streak(), streak(&t)),
+                (0, vec![0.0; STREAK_SCALARS])
+            );
+        }
     }
 }

@@ -314,6 +314,9 @@ pub struct LocalEpisode {
     grid: Option<Grid>,
     view_cells: Vec<Cell>,
     view_mask: Vec<bool>,
+    /// Pose-space cost-to-goal of the current task (see [`PoseCostToGo`]), built on the first
+    /// oracle query of an episode.
+    oracle: Option<PoseCostToGo>,
 }
 
 impl LocalEpisode {
@@ -332,6 +335,7 @@ impl LocalEpisode {
             grid: None,
             view_cells: Vec::new(),
             view_mask: Vec::new(),
+            oracle: None,
         };
         e.restart(submap, task);
         e
@@ -347,6 +351,9 @@ impl LocalEpisode {
         self.done = false;
         self.reached = false;
         self.known_cells = submap.known_cells();
+        if let Some(o) = &mut self.oracle {
+            o.valid = false;
+        }
         if self.config.reward == RewardKind::ShortestPath {
             submap.distance_to(task.goal, &mut self.field);
         }
@@ -407,6 +414,32 @@ impl LocalEpisode {
             reached,
             timed_out,
         }
+    }
+
+    /// The oracle's labels at the current pose: `mask[a]` is true when action `a` starts a
+    /// shortest action sequence to the goal (one action more than the cost-to-go of the pose
+    /// it leads to). Several actions can be optimal (e.g. left-left or right-right to turn
+    /// about); all of them are labelled, so an imitating network is never taught an arbitrary
+    /// tie-break. All false at the goal. The pose-space cost-to-goal table is built once per
+    /// episode (one reverse BFS over `side * side * 4` poses), so labelling every frame of a
+    /// rollout is cheap. `submap` must be the episode's.
+    pub fn oracle_actions(&mut self, submap: &Submap) -> [bool; NUM_ACTIONS] {
+        let goal = self.task.goal;
+        let o = self.oracle.get_or_insert_with(PoseCostToGo::default);
+        if !o.valid || o.goal != goal {
+            o.build(submap, goal);
+        }
+        o.optimal_actions(submap, self.pose)
+    }
+
+    /// The oracle's action count from the current pose to the goal (`None`: unreachable).
+    pub fn oracle_cost(&mut self, submap: &Submap) -> Option<u32> {
+        let goal = self.task.goal;
+        let o = self.oracle.get_or_insert_with(PoseCostToGo::default);
+        if !o.valid || o.goal != goal {
+            o.build(submap, goal);
+        }
+        o.cost(submap, self.pose)
     }
 
     /// The measures of the episode so far (final once [`done`](Self::done)).
@@ -660,6 +693,99 @@ pub fn optimal_action(
     })
 }
 
+/// The pose-space cost-to-goal of one goal on one submap: for every pose `(cell, heading)` on a
+/// known free cell, the fewest left/right/forward actions that bring the agent onto the goal
+/// cell (any heading), by a reverse breadth-first search from the four goal poses. The
+/// imitation oracle of the local policy: [`LocalEpisode::oracle_actions`] reads it.
+#[derive(Clone, Debug, Default)]
+pub struct PoseCostToGo {
+    side: usize,
+    goal: Pos,
+    valid: bool,
+    /// `cost[cell_index * 4 + heading]`, `u32::MAX` where the goal cannot be reached.
+    cost: Vec<u32>,
+    queue: std::collections::VecDeque<(Pos, Dir)>,
+}
+
+impl PoseCostToGo {
+    /// The table for `goal` on `submap`.
+    pub fn new(submap: &Submap, goal: Pos) -> PoseCostToGo {
+        let mut t = PoseCostToGo::default();
+        t.build(submap, goal);
+        t
+    }
+
+    /// Rebuilds the table for `goal` on `submap`, reusing the buffers.
+    pub fn build(&mut self, submap: &Submap, goal: Pos) {
+        let side = submap.side();
+        self.side = side;
+        self.goal = goal;
+        self.valid = true;
+        self.cost.clear();
+        self.cost.resize(side * side * 4, u32::MAX);
+        self.queue.clear();
+        let Some(g) = submap.index(goal).filter(|_| submap.is_traversable(goal)) else {
+            return;
+        };
+        for d in Dir::ALL {
+            self.cost[g * 4 + d as usize] = 0;
+            self.queue.push_back((goal, d));
+        }
+        while let Some((p, d)) = self.queue.pop_front() {
+            let c = self.cost[submap.index(p).unwrap_or(0) * 4 + d as usize];
+            // Predecessors of (p, d): a left turn from (p, right of d), a right turn from
+            // (p, left of d), and a forward step from the cell behind with the same heading.
+            let behind = Pos::new(p.x - d.vec().x, p.y - d.vec().y);
+            let preds = [
+                Some((p, d.right())),
+                Some((p, d.left())),
+                submap.is_traversable(behind).then_some((behind, d)),
+            ];
+            for (q, e) in preds.into_iter().flatten() {
+                let Some(i) = submap.index(q) else { continue };
+                let slot = &mut self.cost[i * 4 + e as usize];
+                if *slot == u32::MAX {
+                    *slot = c + 1;
+                    self.queue.push_back((q, e));
+                }
+            }
+        }
+    }
+
+    /// Actions from `pose` to the goal (`None`: unreachable or off the submap).
+    pub fn cost(&self, submap: &Submap, pose: Pose) -> Option<u32> {
+        let i = submap.index(pose.pos)?;
+        let c = *self.cost.get(i * 4 + pose.dir as usize)?;
+        (c != u32::MAX).then_some(c)
+    }
+
+    /// Which actions from `pose` are on a shortest way to the goal (see
+    /// [`LocalEpisode::oracle_actions`]).
+    pub fn optimal_actions(&self, submap: &Submap, pose: Pose) -> [bool; NUM_ACTIONS] {
+        let mut out = [false; NUM_ACTIONS];
+        let Some(here) = self.cost(submap, pose).filter(|&c| c > 0) else {
+            return out;
+        };
+        let f = pose.front();
+        let next = [
+            Pose::new(pose.pos, pose.dir.left()),
+            Pose::new(pose.pos, pose.dir.right()),
+            Pose::new(
+                if submap.is_traversable(f) {
+                    f
+                } else {
+                    pose.pos
+                },
+                pose.dir,
+            ),
+        ];
+        for (a, n) in next.into_iter().enumerate() {
+            out[a] = self.cost(submap, n).is_some_and(|c| c + 1 == here);
+        }
+        out
+    }
+}
+
 /// A pose as plain numbers `(x, y, heading)`, for saved env states.
 pub fn pose_parts(p: Pose) -> (i32, i32, u8) {
     (p.pos.x, p.pos.y, p.dir as u8)
@@ -846,6 +972,56 @@ mod tests {
             checked += 1;
         }
         assert!(checked > 30);
+    }
+
+    /// The reverse-BFS cost-to-goal equals the forward brute force from every pose, and the
+    /// oracle labels exactly the actions after which the brute-force cost drops by one; an
+    /// episode that follows any labelled action reaches the goal in the optimal count.
+    #[test]
+    fn oracle_labels_every_optimal_action_and_only_those() {
+        let mut rng = ChaCha8Rng::seed_from_u64(12);
+        let mut pl = PosePlanner::new();
+        let cfg = LocalTaskConfig::default();
+        let mut ties = 0;
+        let mut checked = 0;
+        for _ in 0..40 {
+            let s = random_submap(&mut rng, 7);
+            let Some(t) = s.sample_task(&mut rng, &mut pl) else {
+                continue;
+            };
+            let table = PoseCostToGo::new(&s, t.goal);
+            for i in 0..49 {
+                let p = s.pos(i);
+                if !s.is_traversable(p) {
+                    continue;
+                }
+                for d in Dir::ALL {
+                    let pose = Pose::new(p, d);
+                    let bf = brute_force(&s, pose, t.goal);
+                    assert_eq!(table.cost(&s, pose), bf, "{pose:?}");
+                    let labels = table.optimal_actions(&s, pose);
+                    for a in [LEFT, RIGHT, FORWARD] {
+                        let mut e = LocalEpisode::new(&cfg, &s, t);
+                        e.pose = pose;
+                        e.step(&s, a);
+                        let after = brute_force(&s, e.pose, t.goal);
+                        let want = bf.is_some_and(|c| c > 0 && after == Some(c - 1));
+                        assert_eq!(labels[a as usize], want, "{pose:?} action {a}");
+                    }
+                    ties += (labels.iter().filter(|&&l| l).count() > 1) as u32;
+                }
+            }
+            // Any labelled action, always the last one of several, still gives SPL 1.
+            let o = play(&cfg, &s, t, |e| {
+                let m = table.optimal_actions(&s, e.pose);
+                (0..3).rev().find(|&a| m[a]).unwrap() as u32
+            });
+            assert!(o.success && o.actions == t.optimal);
+            let mut e = LocalEpisode::new(&cfg, &s, t);
+            assert_eq!(e.oracle_cost(&s), Some(t.optimal));
+            checked += 1;
+        }
+        assert!(checked > 20 && ties > 0, "checked {checked}, ties {ties}");
     }
 
     #[test]

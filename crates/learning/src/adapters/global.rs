@@ -286,6 +286,9 @@ pub enum Choice {
     /// Propose the target of the nearest frontier cluster (DESIGN.md's `nearest-frontier`
     /// proposer); with no frontier left, the agent's own cell (wasted).
     NearestFrontier,
+    /// Propose this canvas cell (the frontier-selection policy's pick, see
+    /// [`evaluate_tasks`]).
+    Target(fnav_world::Pos),
 }
 
 /// How long [`evaluate`] runs.
@@ -380,9 +383,31 @@ pub fn evaluate(
     parallel: usize,
     mut choose: impl FnMut(&[f32], &[bool], &mut [Choice]),
 ) -> Result<ProtocolSummary> {
+    let d = GlobalTask::new(cfg.clone())
+        .map_err(|e| Error::Config(e.to_string()))?
+        .obs_layout()
+        .len();
+    let mut obs = vec![0.0f32; parallel.max(1) * d];
+    evaluate_tasks(cfg, seed, budget, parallel, |tasks, starts, out| {
+        for (task, o) in tasks.iter().zip(obs.chunks_mut(d)) {
+            task.write_obs(o);
+        }
+        choose(&obs[..tasks.len() * d], starts, out)
+    })
+}
+
+/// [`evaluate`] for proposers that read the tasks themselves rather than their observation
+/// vectors (the frontier-selection policy reads the observed map and its frontiers):
+/// `choose(tasks, starts, out)` sees every slot's task in its state before the proposal.
+pub fn evaluate_tasks(
+    cfg: &GlobalConfig,
+    seed: u64,
+    budget: Budget,
+    parallel: usize,
+    mut choose: impl FnMut(&[&GlobalTask], &[bool], &mut [Choice]),
+) -> Result<ProtocolSummary> {
     let parallel = parallel.max(1);
     let template = GlobalTask::new(cfg.clone()).map_err(|e| Error::Config(e.to_string()))?;
-    let d = template.obs_layout().len();
     let mut slots: Vec<EvalSlot> = (0..parallel as u64)
         .map(|k| {
             let mut task = template.clone();
@@ -396,7 +421,6 @@ pub fn evaluate(
         .collect();
     let mut next_episode = parallel as u64;
     let mut done: BTreeMap<u64, EpisodeResult> = BTreeMap::new();
-    let mut obs = vec![0.0f32; parallel * d];
     let mut starts = vec![true; parallel];
     let mut choices = vec![Choice::Polar(0.0, 0.0); parallel];
     loop {
@@ -404,10 +428,8 @@ pub fn evaluate(
             let episodes: Vec<EpisodeResult> = done.into_values().take(counted).collect();
             return Ok(ProtocolSummary::from_episodes(episodes, cfg.max_proposals));
         }
-        for (slot, o) in slots.iter().zip(obs.chunks_mut(d)) {
-            slot.task.write_obs(o);
-        }
-        choose(&obs, &starts, &mut choices);
+        let tasks: Vec<&GlobalTask> = slots.iter().map(|s| &s.task).collect();
+        choose(&tasks, &starts, &mut choices);
         let ended: Vec<Option<EpisodeResult>> = slots
             .par_iter_mut()
             .zip(choices.par_iter())
@@ -421,6 +443,7 @@ pub fn evaluate(
                             .unwrap_or(slot.task.executor().map().agent().pos);
                         slot.task.propose(g)
                     }
+                    Choice::Target(g) => slot.task.propose(g),
                 };
                 (out.covered || out.truncated).then(|| EpisodeResult {
                     seed: seed + slot.episode,

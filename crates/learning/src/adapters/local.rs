@@ -147,6 +147,13 @@ impl LocalVecEnv {
             / n
     }
 
+    /// The oracle's labels for env `k`'s current pose (see
+    /// [`LocalEpisode::oracle_actions`]): every action that starts a shortest way to the goal.
+    pub fn oracle_actions(&mut self, k: usize) -> [bool; NUM_ACTIONS] {
+        let s = &mut self.slots[k];
+        s.episode.oracle_actions(self.source.get(s.submap))
+    }
+
     fn start(&mut self, k: usize) {
         let (i, rep) = self.curriculum.pick(k, self.slots[k].count);
         let task = self.source.task(i, rep, &mut self.planner);
@@ -453,7 +460,7 @@ mod tests {
                     for k in 0..n {
                         let o = &obs[k * d..(k + 1) * d];
                         let h: f32 = o[4 * 1600..].iter().sum::<f32>() + o[4 * 1600];
-                        acts.push(if h.to_bits() % 3 == 0 { 1 } else { 2 });
+                        acts.push(if h.to_bits().is_multiple_of(3) { 1 } else { 2 });
                     }
                 },
                 |_, _, _| {},

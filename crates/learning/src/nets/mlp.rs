@@ -117,10 +117,22 @@ impl MlpPolicy {
     fn tower(layers: &[Linear], out: &Linear, x: Tensor<2>) -> Tensor<2> {
         let mut x = x;
         for layer in layers {
-            x = layer.forward(x).tanh();
+            x = fast_tanh(layer.forward(x));
         }
         out.forward(x)
     }
+}
+
+/// `tanh(x)` computed as `2 sigmoid(2x) - 1`: the same function to within f32 rounding (3e-7
+/// absolute, tested). burn Flex evaluates `tanh` element by element with libm and, under
+/// autodiff, a second time in the backward pass; libm's `tanh`/`expm1` were 14% of a
+/// `train global` profile. Measured on 2 shared cores: a `[512, 64]` activation alone 1.3 ms
+/// with `tanh`, 0.34 ms in this form; a whole forward + backward of the paper's actor and critic
+/// on 512 observations only 2-3% faster (the matmuls dominate).
+pub fn fast_tanh<const D: usize>(x: Tensor<D>) -> Tensor<D> {
+    burn::tensor::activation::sigmoid(x.mul_scalar(2.0))
+        .mul_scalar(2.0)
+        .sub_scalar(1.0)
 }
 
 impl Policy for MlpPolicy {
@@ -193,5 +205,20 @@ mod tests {
         assert_eq!(v(&a), v(&b));
         assert_ne!(v(&a), v(&c));
         assert!(MlpPolicyConfig::default().validate().is_err());
+    }
+
+    #[test]
+    fn fast_tanh_matches_tanh() {
+        let dev = crate::default_device();
+        let xs: Vec<f32> = (-400..=400).map(|i| i as f32 * 0.05).collect();
+        let x = Tensor::<1>::from_data(burn::tensor::TensorData::new(xs.clone(), [xs.len()]), &dev);
+        let got = fast_tanh(x).into_data().try_to_vec::<f32>().unwrap();
+        for (x, y) in xs.iter().zip(got) {
+            assert!(
+                (x.tanh() - y).abs() < 3e-7,
+                "tanh({x}) = {}, got {y}",
+                x.tanh()
+            );
+        }
     }
 }

@@ -1,0 +1,516 @@
+//! The frontier-selection task (`fnav_tasks::frontier_task`) as a [`VecEnv`] for PPO
+//! fine-tuning, and the two evaluations of a frontier-selection policy.
+//!
+//! **Training env.** [`FrontierVecEnv`] steps `N` [`FrontierTask`]s (rayon over envs: one
+//! decision plans and executes a whole sub-goal, tens of microseconds to milliseconds, so the
+//! work per env is large enough to pay for the threads), one decision each per step. The
+//! action is a candidate index, the mask the task's (candidates that exist), the reward the
+//! task's `-(low-level steps) / step_scale`, so the return is minus the normalised steps to
+//! coverage. An episode ends *terminated* when covered and *truncated* at the step budget (or
+//! stuck); the env then resets itself on its next training seed, exactly the schedule of
+//! [`train_layout_seed`] (never a validation or evaluation seed). The env does not save its
+//! state: a resumed run restarts episodes from a derived seed.
+//!
+//! **Steps to coverage.** [`evaluate_explore`] runs one episode per seed with the policy's
+//! masked argmax (batched over `parallel` episodes in lock step; the result does not depend on
+//! `parallel`) and summarises them like `explore --json` ([`ExploreSummary`]).
+//!
+//! **Paper protocol.** [`evaluate_protocol`] runs the 20,000-proposal protocol of
+//! [`global::evaluate_tasks`] with one proposal per decision: the chosen candidate's target
+//! cell, through [`GlobalTask::propose`] (the way the nearest-frontier proposer runs, so both
+//! sit in the same table).
+
+use std::ops::Range;
+
+use burn::module::Module;
+use burn::tensor::{Device, Tensor, TensorData};
+use fnav_mapping::{EpisodeStats, ExploreSummary, Frontiers, PosePlanner};
+use fnav_tasks::frontier_task::{
+    CAND_FEATURES, FrontierObsLayout, FrontierTask, FrontierTaskConfig, MAP_CHANNELS,
+    write_candidates, write_map_planes,
+};
+use fnav_tasks::global_task::{GlobalConfig, GlobalTask};
+use fnav_world::Pos;
+use rayon::prelude::*;
+
+use crate::adapters::global::{self, Budget, Choice, ProtocolSummary, train_layout_seed};
+use crate::distributions::categorical_argmax;
+use crate::env::{ActionSpace, Actions, EnvSpec, EpisodeEnd, StepBuffers, VecEnv};
+use crate::nets::frontier_net::FrontierPolicy;
+use crate::{Error, Result};
+
+struct Slot {
+    task: FrontierTask,
+    /// Episodes started since the last reset (the current one included).
+    episodes: u64,
+    ret: f64,
+}
+
+/// `N` frontier tasks stepped together for PPO; see the module docs.
+pub struct FrontierVecEnv {
+    slots: Vec<Slot>,
+    layout: FrontierObsLayout,
+    seed: u64,
+    parallel: bool,
+    /// Episodes that ended since construction.
+    pub episodes_ended: u64,
+    /// Of those, covered ones.
+    pub episodes_covered: u64,
+    /// Sum of low-level steps over the covered episodes.
+    pub covered_steps: u64,
+    /// Low-level steps taken since construction, over all envs.
+    pub low_level_steps: u64,
+}
+
+impl FrontierVecEnv {
+    /// `num_envs` tasks with settings `cfg` (validated); call [`VecEnv::reset`] first (the
+    /// trainer does).
+    pub fn new(cfg: &FrontierTaskConfig, num_envs: usize) -> Result<Self> {
+        if num_envs == 0 {
+            return Err(Error::Config(
+                "frontier env: num_envs must be at least 1".into(),
+            ));
+        }
+        let task = FrontierTask::new(cfg.clone()).map_err(|e| Error::Config(e.to_string()))?;
+        let layout = task.layout();
+        let slots = (0..num_envs)
+            .map(|_| Slot {
+                task: task.clone(),
+                episodes: 0,
+                ret: 0.0,
+            })
+            .collect();
+        Ok(FrontierVecEnv {
+            slots,
+            layout,
+            seed: 0,
+            parallel: num_envs > 1,
+            episodes_ended: 0,
+            episodes_covered: 0,
+            covered_steps: 0,
+            low_level_steps: 0,
+        })
+    }
+
+    /// The observation layout.
+    pub fn layout(&self) -> FrontierObsLayout {
+        self.layout
+    }
+
+    /// Steps envs one after another instead of with rayon (for timing comparisons).
+    pub fn set_parallel(&mut self, parallel: bool) {
+        self.parallel = parallel;
+    }
+}
+
+/// One env's step result: reward, flags, and (return, decisions, steps) when its episode ended.
+type Stepped = Result<(f32, bool, bool, u32, Option<(f32, u32, u32)>)>;
+
+impl VecEnv for FrontierVecEnv {
+    fn spec(&self) -> EnvSpec {
+        EnvSpec {
+            num_envs: self.slots.len(),
+            obs_dim: self.layout.obs_dim(),
+            action_space: ActionSpace::Discrete {
+                n: self.layout.max_candidates,
+            },
+            action_masks: true,
+        }
+    }
+
+    fn reset(&mut self, seed: u64, buf: &mut StepBuffers) -> Result<()> {
+        self.seed = seed;
+        let n = self.slots.len();
+        let (d, k) = (self.layout.obs_dim(), self.layout.max_candidates);
+        for (i, ((slot, obs), mask)) in self
+            .slots
+            .iter_mut()
+            .zip(buf.obs.chunks_mut(d))
+            .zip(buf.action_masks.chunks_mut(k))
+            .enumerate()
+        {
+            slot.task.reset(train_layout_seed(seed, i, 0, n));
+            slot.episodes = 1;
+            slot.ret = 0.0;
+            slot.task.write_obs(obs, mask);
+        }
+        Ok(())
+    }
+
+    fn step(&mut self, actions: Actions<'_>, buf: &mut StepBuffers) -> Result<()> {
+        let Actions::Discrete(a) = actions else {
+            return Err(Error::Env(
+                "the frontier task takes discrete actions".into(),
+            ));
+        };
+        let n = self.slots.len();
+        if a.len() != n {
+            return Err(Error::Env(format!("expected {n} actions, got {}", a.len())));
+        }
+        let (seed, d, k) = (self.seed, self.layout.obs_dim(), self.layout.max_candidates);
+        let step_one = |(i, ((slot, obs), mask)): (
+            usize,
+            ((&mut Slot, &mut [f32]), &mut [bool]),
+        )|
+         -> Stepped {
+            let out = slot
+                .task
+                .step(a[i] as usize)
+                .map_err(|e| Error::Env(format!("env {i}: {e}")))?;
+            slot.ret += out.reward as f64;
+            let ended = (out.covered || out.truncated)
+                .then(|| (slot.ret as f32, slot.task.decisions(), slot.task.steps()));
+            if ended.is_some() {
+                slot.task
+                    .reset(train_layout_seed(seed, i, slot.episodes, n));
+                slot.episodes += 1;
+                slot.ret = 0.0;
+            }
+            slot.task.write_obs(obs, mask);
+            Ok((out.reward, out.covered, out.truncated, out.steps, ended))
+        };
+        let items: Vec<_> = self
+            .slots
+            .iter_mut()
+            .zip(buf.obs.chunks_mut(d))
+            .zip(buf.action_masks.chunks_mut(k))
+            .enumerate()
+            .collect();
+        let results: Vec<Stepped> = if self.parallel {
+            items.into_par_iter().map(step_one).collect()
+        } else {
+            items.into_iter().map(step_one).collect()
+        };
+        for (i, r) in results.into_iter().enumerate() {
+            let (reward, covered, truncated, steps, ended) = r?;
+            buf.rewards[i] = reward;
+            buf.terminated[i] = covered;
+            buf.truncated[i] = truncated;
+            self.low_level_steps += steps as u64;
+            if let Some((ret, decisions, ep_steps)) = ended {
+                self.episodes_ended += 1;
+                if covered {
+                    self.episodes_covered += 1;
+                    self.covered_steps += ep_steps as u64;
+                }
+                buf.episodes.push(EpisodeEnd {
+                    env: i,
+                    episode_return: ret,
+                    length: decisions,
+                });
+            }
+        }
+        Ok(())
+    }
+}
+
+/// Masked argmax of `policy` for `n` flat observations `obs` `[n * obs_dim]` (layout `l`)
+/// with masks `[n * max_candidates]`: one candidate index per observation.
+pub fn argmax_batch(
+    policy: &FrontierPolicy,
+    device: &Device,
+    l: FrontierObsLayout,
+    obs: &[f32],
+    masks: &[bool],
+    out: &mut Vec<usize>,
+) {
+    let n = masks.len() / l.max_candidates;
+    let s = l.side;
+    let map = Tensor::<2>::from_data(TensorData::new(obs.to_vec(), [n, l.obs_dim()]), device);
+    let cands = map.clone().narrow(1, l.map_len(), l.cand_len()).reshape([
+        n,
+        l.max_candidates,
+        CAND_FEATURES,
+    ]);
+    let map = map
+        .narrow(1, 0, l.map_len())
+        .reshape([n, MAP_CHANNELS, s, s]);
+    let logits = policy
+        .logits_any(map, cands)
+        .into_data()
+        .try_to_vec::<f32>()
+        .unwrap_or_default();
+    let k = l.max_candidates;
+    out.clear();
+    for j in 0..n {
+        let m = &masks[j * k..(j + 1) * k];
+        out.push(categorical_argmax(&logits[j * k..(j + 1) * k], Some(m)).0 as usize);
+    }
+}
+
+/// The inference copy of `policy` (no autodiff) and its device.
+fn inference(policy: &FrontierPolicy) -> (FrontierPolicy, Device) {
+    let net = policy.valid();
+    let device = net
+        .devices()
+        .first()
+        .cloned()
+        .unwrap_or_else(crate::default_device)
+        .inner();
+    (net, device)
+}
+
+/// Checks that `policy` reads observations of layout `l`.
+fn check_layout(policy: &FrontierPolicy, l: FrontierObsLayout) -> Result<()> {
+    let c = policy.config();
+    if c.map_channels != MAP_CHANNELS || c.cand_features != CAND_FEATURES {
+        return Err(Error::Mismatch(format!(
+            "the policy reads {} map planes and {} candidate features, the task writes {} and {}",
+            c.map_channels, c.cand_features, MAP_CHANNELS, CAND_FEATURES
+        )));
+    }
+    if c.max_candidates != l.max_candidates {
+        return Err(Error::Mismatch(format!(
+            "the policy was built for {} candidates, the task offers {}",
+            c.max_candidates, l.max_candidates
+        )));
+    }
+    Ok(())
+}
+
+/// Runs one episode of `cfg` per seed of `seeds` with `policy`'s masked argmax, `parallel`
+/// episodes in lock step (one batched forward pass per decision round), and returns the
+/// episodes in seed order. Any canvas side works (the network pools over the map); the number
+/// of candidate rows must be the policy's.
+pub fn evaluate_explore(
+    policy: &FrontierPolicy,
+    cfg: &FrontierTaskConfig,
+    seeds: Range<u64>,
+    parallel: usize,
+) -> Result<Vec<EpisodeStats>> {
+    let template = FrontierTask::new(cfg.clone()).map_err(|e| Error::Config(e.to_string()))?;
+    let l = template.layout();
+    check_layout(policy, l)?;
+    let (net, device) = inference(policy);
+    let seeds: Vec<u64> = seeds.collect();
+    let mut results = Vec::with_capacity(seeds.len());
+    let (d, k) = (l.obs_dim(), l.max_candidates);
+    let mut picks = Vec::new();
+    for wave in seeds.chunks(parallel.max(1)) {
+        let mut tasks: Vec<FrontierTask> = wave
+            .iter()
+            .map(|&s| {
+                let mut t = template.clone();
+                t.reset(s);
+                t
+            })
+            .collect();
+        let mut obs = vec![0.0f32; wave.len() * d];
+        let mut masks = vec![false; wave.len() * k];
+        loop {
+            let live: Vec<usize> = (0..tasks.len()).filter(|&i| !tasks[i].done()).collect();
+            if live.is_empty() {
+                break;
+            }
+            let (o, m) = (&mut obs[..live.len() * d], &mut masks[..live.len() * k]);
+            for (j, &i) in live.iter().enumerate() {
+                tasks[i].write_obs(&mut o[j * d..(j + 1) * d], &mut m[j * k..(j + 1) * k]);
+            }
+            argmax_batch(&net, &device, l, o, m, &mut picks);
+            let mut chosen: Vec<(&mut FrontierTask, usize)> = Vec::with_capacity(live.len());
+            let mut it = live.iter().zip(&picks).peekable();
+            for (i, t) in tasks.iter_mut().enumerate() {
+                if let Some(&(&li, &p)) = it.peek()
+                    && li == i
+                {
+                    chosen.push((t, p));
+                    it.next();
+                }
+            }
+            chosen
+                .into_par_iter()
+                .map(|(t, p)| t.step(p).map(|_| ()))
+                .collect::<fnav_tasks::Result<Vec<()>>>()
+                .map_err(|e| Error::Env(e.to_string()))?;
+        }
+        for (t, &s) in tasks.iter().zip(wave) {
+            results.push(EpisodeStats {
+                seed: s,
+                covered: t.covered(),
+                steps: t.steps(),
+                decisions: t.decisions(),
+                coverage: t.executor().coverage().fraction(),
+                stuck: t.stuck(),
+                ..EpisodeStats::default()
+            });
+        }
+    }
+    Ok(results)
+}
+
+/// [`evaluate_explore`] summarised like `explore --json`.
+pub fn explore_summary(episodes: &[EpisodeStats]) -> ExploreSummary {
+    ExploreSummary::from_stats(episodes)
+}
+
+/// Per-slot scratch of the protocol evaluation: the frontiers and pose search of the slot's
+/// current map, and the candidate buffers.
+struct ProtoScratch {
+    frontiers: Frontiers,
+    planner: PosePlanner,
+    cluster_index: Vec<usize>,
+}
+
+/// The paper's protocol (DESIGN.md) with the frontier-selection policy as proposer: at each
+/// proposal the slot's frontiers are updated with every target, the policy picks a candidate
+/// (masked argmax) and its target cell is proposed with [`GlobalTask::propose`]. A target on
+/// the agent's own cell (a proposal there is always wasted) is replaced by the cluster's
+/// cheapest other cell, and a cluster without one by the first candidate that has one, as the
+/// nearest-frontier proposer does (otherwise the same wasted proposal repeats to the cap); with
+/// no candidate the agent's own cell is proposed (wasted). `max_candidates` must be the policy's.
+pub fn evaluate_protocol(
+    policy: &FrontierPolicy,
+    task: &GlobalConfig,
+    seed: u64,
+    budget: Budget,
+    parallel: usize,
+) -> Result<ProtocolSummary> {
+    let parallel = parallel.max(1);
+    let side = GlobalTask::new(task.clone())
+        .map_err(|e| Error::Config(e.to_string()))?
+        .executor()
+        .map()
+        .side();
+    let max_candidates = policy.config().max_candidates;
+    let l = FrontierObsLayout {
+        side,
+        max_candidates,
+    };
+    check_layout(policy, l)?;
+    let (net, device) = inference(policy);
+    let (d, k) = (l.obs_dim(), l.max_candidates);
+    let mut scratch: Vec<ProtoScratch> = (0..parallel)
+        .map(|_| ProtoScratch {
+            frontiers: Frontiers::new(),
+            planner: PosePlanner::new(),
+            cluster_index: Vec::new(),
+        })
+        .collect();
+    let mut obs = vec![0.0f32; parallel * d];
+    let mut masks = vec![false; parallel * k];
+    let mut picks = Vec::new();
+    global::evaluate_tasks(task, seed, budget, parallel, |tasks, _starts, out| {
+        let n = tasks.len();
+        let counts: Vec<usize> = tasks
+            .par_iter()
+            .zip(scratch.par_iter_mut())
+            .zip(obs.par_chunks_mut(d))
+            .zip(masks.par_chunks_mut(k))
+            .map(|(((t, s), o), m)| {
+                let map = t.executor().map();
+                s.frontiers.update(map, &mut s.planner);
+                write_map_planes(map, &mut o[..l.map_len()]);
+                write_candidates(
+                    map,
+                    &s.frontiers,
+                    k,
+                    &mut o[l.map_len()..d],
+                    m,
+                    &mut s.cluster_index,
+                )
+            })
+            .collect();
+        argmax_batch(&net, &device, l, &obs[..n * d], &masks[..n * k], &mut picks);
+        for j in 0..n {
+            let map = tasks[j].executor().map();
+            let own = map.agent().pos;
+            let s = &scratch[j];
+            // A usable cell of candidate `c`: its target, or (target on the agent's own cell)
+            // the cluster's cheapest other cell.
+            let usable = |c: usize| -> Option<Pos> {
+                let ci = s.cluster_index[c];
+                match s.frontiers.clusters()[ci].target {
+                    Some(t) if t != own => Some(t),
+                    _ => s
+                        .frontiers
+                        .cluster_cells(ci)
+                        .iter()
+                        .map(|&i| map.pos(i as usize))
+                        .filter(|&p| p != own)
+                        .filter_map(|p| s.planner.cell_cost(p).map(|(cost, _)| (cost, p.x, p.y)))
+                        .min()
+                        .map(|(_, x, y)| Pos::new(x, y)),
+                }
+            };
+            // The pick; if it has no usable cell, the first candidate (nearest-frontier order)
+            // that has one, as the nearest-frontier proposer skips such clusters.
+            let g = (counts[j] > 0)
+                .then(|| usable(picks[j]).or_else(|| (0..counts[j]).find_map(usable)))
+                .flatten();
+            out[j] = Choice::Target(g.unwrap_or(own));
+        }
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::nets::FrontierPolicyConfig;
+
+    fn small_cfg() -> FrontierTaskConfig {
+        FrontierTaskConfig {
+            max_candidates: 8,
+            ..FrontierTaskConfig::default()
+        }
+    }
+
+    #[test]
+    fn vec_env_masks_rewards_and_resets_on_training_seeds() {
+        let cfg = small_cfg();
+        let mut env = FrontierVecEnv::new(&cfg, 3).unwrap();
+        let spec = env.spec();
+        assert!(spec.action_masks);
+        let mut buf = StepBuffers::new(&spec);
+        env.reset(11, &mut buf).unwrap();
+        let mut ended = 0;
+        let mut steps_sum = 0.0f32;
+        for _ in 0..400 {
+            // Candidate 0 is nearest-frontier's pick; it always exists while the episode runs.
+            assert!(buf.action_masks.chunks(8).all(|m| m[0]));
+            buf.episodes.clear();
+            env.step(Actions::Discrete(&[0, 0, 0]), &mut buf).unwrap();
+            steps_sum += buf.rewards.iter().sum::<f32>();
+            ended += buf.episodes.len();
+        }
+        assert!(ended >= 3, "{ended}");
+        assert!(env.episodes_covered > 0);
+        // Rewards are minus the low-level steps / step_scale.
+        assert!((steps_sum * -cfg.step_scale - env.low_level_steps as f32).abs() < 1.0);
+        assert_eq!(
+            env.slots[1].task.executor().seed(),
+            train_layout_seed(11, 1, env.slots[1].episodes - 1, 3)
+        );
+        // A missing candidate is an error, not a panic.
+        let mut env = FrontierVecEnv::new(&cfg, 1).unwrap();
+        let mut buf = StepBuffers::new(&env.spec());
+        env.reset(0, &mut buf).unwrap();
+        let missing = buf.action_masks.iter().position(|&m| !m).unwrap() as u32;
+        assert!(env.step(Actions::Discrete(&[missing]), &mut buf).is_err());
+    }
+
+    #[test]
+    fn explore_eval_is_independent_of_parallelism_and_protocol_runs() {
+        let dev = crate::default_device();
+        let cfg = small_cfg();
+        let net = FrontierPolicyConfig {
+            max_candidates: 8,
+            hidden: 16,
+            ..Default::default()
+        }
+        .init(&dev, 0)
+        .unwrap();
+        let a = evaluate_explore(&net, &cfg, 100_000..100_003, 1).unwrap();
+        let b = evaluate_explore(&net, &cfg, 100_000..100_003, 3).unwrap();
+        assert_eq!(a, b);
+        assert_eq!(a[2].seed, 100_002);
+        let s = evaluate_protocol(
+            &net,
+            &GlobalConfig::default(),
+            100_000,
+            Budget::Episodes(2),
+            2,
+        )
+        .unwrap();
+        assert_eq!(s.episodes.len(), 2);
+    }
+}

@@ -1,0 +1,918 @@
+//! Imitation of the pose-space oracle for the local policy: DAgger (Ross et al. 2011) with
+//! recurrent behaviour cloning, the warm start before recurrent PPO.
+//!
+//! **Why.** PPO on the local task runs at about 200 env steps/s on 2 cores (a rollout plus
+//! three epochs of BPTT per 1024 frames) and reached 87% success in 23 minutes. The task has a
+//! perfect and cheap teacher: the pose-space cost-to-goal
+//! ([`LocalEpisode::oracle_actions`](fnav_tasks::local_task::LocalEpisode::oracle_actions)), so
+//! every visited state can be labelled with the set of optimal actions. Supervised learning
+//! needs no value rollouts, no advantage noise and one pass per frame, so it turns far more
+//! frames per second into progress.
+//!
+//! **Loop** ([`Imitator::iterate`]): the `N` envs of a [`LocalVecEnv`] play `num_steps` steps
+//! each; at each step the env is driven by the oracle with probability `beta` (one labelled
+//! action drawn uniformly) and by the student's argmax otherwise — the student's own state
+//! distribution, which is what DAgger labels; `beta` falls linearly from `expert_mix_start` to 0
+//! over `expert_mix_frames`. Every frame is labelled with the oracle's action set. The rollout
+//! is cut into `seq_len`-step sequences with the LSTM state at their start (as recurrent PPO
+//! does) and added to a window of the last `replay_iters` rollouts (the aggregation); then
+//! `updates_per_iter` gradient steps each draw `minibatch_seqs` sequences from the window and
+//! minimise, with BPTT over the sequences,
+//!
+//! `-log sum_{a optimal} softmax(logits)_a  +  vf_coef * 0.5 * (V - R)^2`,
+//!
+//! the set cross-entropy (any optimal action is right, so ties are never taught as arbitrary
+//! choices) plus a value warm-up: `R` are GAE(lambda) returns of the rollout's (scaled) task
+//! rewards, so the critic is ready when PPO takes over. Adam with global-norm clipping; the
+//! learning rate anneals linearly to 0 over `total_frames` when `anneal_lr` is set.
+//!
+//! **Determinism and resumption.** The iteration's random draws come from a ChaCha stream
+//! derived from `(seed, iteration)`, so a run is the same bits for the same seed and threads.
+//! [`Imitator::save`] writes the network, Adam's moments, the env's state, the carried
+//! observation and LSTM state; [`Imitator::resume`] continues from them. The aggregation
+//! window is not saved (it would be hundreds of MB): a resumed run refills it from fresh
+//! rollouts, so it is a faithful continuation but not bit-identical to an uninterrupted one.
+//!
+//! Files use the checkpoint format of [`crate::checkpoint`] (format tag, `ppo_config`,
+//! `policy.*` tensors, `extra.*` metadata), so [`crate::checkpoint::load_policy`] and
+//! [`crate::checkpoint::read_info`] read them; [`write_policy`] writes the weights alone.
+
+use std::collections::{BTreeMap, HashMap, VecDeque};
+use std::path::Path;
+
+use burn::module::Module;
+use burn::optim::GradientsParams;
+use burn::tensor::{Device, Tensor, TensorData};
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use safetensors::tensor::{Dtype, SafeTensors, TensorView};
+use serde::{Deserialize, Serialize};
+
+use crate::adapters::local::LocalVecEnv;
+use crate::agent::{ActMode, Acted, Agent};
+use crate::checkpoint::{FORMAT, write_atomically};
+use crate::env::{Actions, StepBuffers, VecEnv};
+use crate::gae::gae;
+use crate::grad_clip::clip_global_norm;
+use crate::optimizer::{Adam, AdamState};
+use crate::params::{load_named_params, named_params};
+use crate::policy::{DistParams, Policy, RecurrentState};
+use crate::ppo::PpoConfig;
+use crate::{Error, Result};
+
+/// Settings of the imitation phase (`[imitation]` of `train local`).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct ImitationConfig {
+    /// Env frames to roll out and label; 0 skips the phase (default: 600000).
+    pub total_frames: u64,
+    /// Steps per env per iteration (default: 64; with 16 envs, 1024 frames).
+    pub num_steps: usize,
+    /// BPTT sequence length; must divide `num_steps` (default: 16).
+    pub seq_len: usize,
+    /// Gradient steps per iteration (default: 1).
+    pub updates_per_iter: usize,
+    /// Sequences per gradient step (default: 64, i.e. 1024 frames at `seq_len` 16).
+    pub minibatch_seqs: usize,
+    /// Rollouts kept in the aggregation window, the newest included (default: 4).
+    pub replay_iters: usize,
+    /// Adam learning rate (default: 1e-3).
+    pub learning_rate: f32,
+    /// Anneal the learning rate linearly to 0 over `total_frames` (default: true).
+    pub anneal_lr: bool,
+    /// Global gradient-norm clip (default: 1.0).
+    pub max_grad_norm: f32,
+    /// Probability that the oracle drives a step at frame 0 (default: 1.0).
+    pub expert_mix_start: f64,
+    /// Frames over which that probability falls linearly to 0 (default: 100000).
+    pub expert_mix_frames: u64,
+    /// Weight of the value warm-up loss (default: 0.5).
+    pub vf_coef: f32,
+    /// Discount of the value targets (default: 0.99, PPO's).
+    pub gamma: f32,
+    /// GAE lambda of the value targets (default: 0.95).
+    pub gae_lambda: f32,
+    /// Seed of the mixing draws and minibatch choice (default: 1).
+    pub seed: u64,
+}
+
+impl Default for ImitationConfig {
+    fn default() -> Self {
+        ImitationConfig {
+            total_frames: 600_000,
+            num_steps: 64,
+            seq_len: 16,
+            updates_per_iter: 1,
+            minibatch_seqs: 64,
+            replay_iters: 4,
+            learning_rate: 1e-3,
+            anneal_lr: true,
+            max_grad_norm: 1.0,
+            expert_mix_start: 1.0,
+            expert_mix_frames: 100_000,
+            vf_coef: 0.5,
+            gamma: 0.99,
+            gae_lambda: 0.95,
+            seed: 1,
+        }
+    }
+}
+
+impl ImitationConfig {
+    /// Checks the settings.
+    pub fn validate(&self) -> Result<()> {
+        let bad = |m: &str| Err(Error::Config(format!("imitation: {m}")));
+        if self.num_steps == 0 || self.seq_len == 0 || !self.num_steps.is_multiple_of(self.seq_len)
+        {
+            return bad("seq_len must be positive and divide num_steps");
+        }
+        if self.updates_per_iter == 0 || self.minibatch_seqs == 0 || self.replay_iters == 0 {
+            return bad("updates_per_iter, minibatch_seqs and replay_iters must be positive");
+        }
+        if !(self.learning_rate > 0.0 && self.learning_rate.is_finite()) {
+            return bad("learning_rate must be positive");
+        }
+        if !(0.0..=1.0).contains(&self.expert_mix_start) {
+            return bad("expert_mix_start must be in [0, 1]");
+        }
+        if self.max_grad_norm.is_nan()
+            || self.max_grad_norm <= 0.0
+            || self.vf_coef.is_nan()
+            || self.vf_coef < 0.0
+        {
+            return bad("max_grad_norm must be positive and vf_coef non-negative");
+        }
+        if !(0.0..=1.0).contains(&self.gamma) || !(0.0..=1.0).contains(&self.gae_lambda) {
+            return bad("gamma and gae_lambda must be in [0, 1]");
+        }
+        Ok(())
+    }
+}
+
+/// One rollout, `[t * n + k]` per frame, cut into sequences by the caller.
+struct Rollout {
+    obs: Vec<f32>,
+    starts: Vec<bool>,
+    /// Oracle labels, 3 per frame.
+    labels: Vec<bool>,
+    returns: Vec<f32>,
+    /// LSTM state `[seqs_per_env][n * hidden]` at each sequence start.
+    h: Vec<Vec<f32>>,
+    c: Vec<Vec<f32>>,
+}
+
+/// What one iteration did.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct ImitationStats {
+    /// Iterations done, this one included.
+    pub iteration: u64,
+    /// Frames rolled out so far.
+    pub frames: u64,
+    /// Mean set cross-entropy of the iteration's gradient steps.
+    pub policy_loss: f32,
+    /// Mean value loss.
+    pub value_loss: f32,
+    /// Fraction of the rollout's student-driven steps whose action the oracle labels optimal.
+    pub student_agreement: f64,
+    /// Oracle mixing probability used.
+    pub beta: f64,
+    /// Learning rate used.
+    pub learning_rate: f32,
+    /// Episodes that ended in the rollout: (task return, length).
+    pub episodes: Vec<(f32, u32)>,
+    /// Seconds in the rollout and in the gradient steps.
+    pub rollout_s: f64,
+    /// Seconds in the gradient steps.
+    pub train_s: f64,
+}
+
+/// The DAgger trainer of a recurrent local policy; see the module docs.
+pub struct Imitator<P: Policy> {
+    config: ImitationConfig,
+    policy: P,
+    env: LocalVecEnv,
+    device: Device,
+    optimizer: Adam,
+    agent: Agent<P>,
+    buffers: StepBuffers,
+    next_starts: Vec<bool>,
+    acted: Acted,
+    window: VecDeque<Rollout>,
+    frames: u64,
+    iteration: u64,
+}
+
+fn derive(seed: u64, stream: u64) -> u64 {
+    fnav_mapping::explorer::mix_seed(seed ^ 0x1417_a710, stream)
+}
+
+impl<P: Policy> Imitator<P> {
+    /// A fresh run: resets `env` from the config's seed.
+    pub fn new(
+        config: ImitationConfig,
+        policy: P,
+        mut env: LocalVecEnv,
+        device: Device,
+    ) -> Result<Self> {
+        config.validate()?;
+        let spec = env.spec();
+        if spec.obs_dim != policy.obs_dim() {
+            return Err(Error::Mismatch(format!(
+                "the env writes observations of {} values, the policy reads {}",
+                spec.obs_dim,
+                policy.obs_dim()
+            )));
+        }
+        if policy.hidden_size().is_none() {
+            return Err(Error::Config(
+                "imitation: the policy must be recurrent".into(),
+            ));
+        }
+        let mut buffers = StepBuffers::new(&spec);
+        env.reset(derive(config.seed, u64::MAX), &mut buffers)?;
+        let agent = Agent::new(&policy, spec.num_envs);
+        Ok(Imitator {
+            next_starts: vec![true; spec.num_envs],
+            config,
+            agent,
+            policy,
+            env,
+            device,
+            optimizer: Adam::new(0.9, 0.999, 1e-5),
+            buffers,
+            acted: Acted::default(),
+            window: VecDeque::new(),
+            frames: 0,
+            iteration: 0,
+        })
+    }
+
+    /// The settings.
+    pub fn config(&self) -> &ImitationConfig {
+        &self.config
+    }
+
+    /// The network being trained.
+    pub fn policy(&self) -> &P {
+        &self.policy
+    }
+
+    /// Gives the network and the env back (to hand them to PPO).
+    pub fn into_parts(self) -> (P, LocalVecEnv) {
+        (self.policy, self.env)
+    }
+
+    /// The env.
+    pub fn env(&self) -> &LocalVecEnv {
+        &self.env
+    }
+
+    /// Frames rolled out so far.
+    pub fn frames(&self) -> u64 {
+        self.frames
+    }
+
+    /// Iterations done.
+    pub fn iterations(&self) -> u64 {
+        self.iteration
+    }
+
+    /// Whether `total_frames` are done.
+    pub fn finished(&self) -> bool {
+        self.frames >= self.config.total_frames
+    }
+
+    /// The oracle's mixing probability at `frames`.
+    fn beta(&self) -> f64 {
+        let c = &self.config;
+        if c.expert_mix_frames == 0 {
+            return 0.0;
+        }
+        let f = (self.frames as f64 / c.expert_mix_frames as f64).min(1.0);
+        c.expert_mix_start * (1.0 - f)
+    }
+
+    /// One iteration: roll out and label, aggregate, take the gradient steps.
+    pub fn iterate(&mut self) -> Result<ImitationStats> {
+        let cfg = self.config.clone();
+        let n = self.buffers.rewards.len();
+        let d = self.policy.obs_dim();
+        let hidden = self.policy.hidden_size().unwrap_or(0);
+        let t_steps = cfg.num_steps;
+        let mut rng = ChaCha8Rng::seed_from_u64(derive(cfg.seed, self.iteration));
+        let beta = self.beta();
+        let lr = if cfg.anneal_lr {
+            let frac = 1.0 - self.frames as f64 / cfg.total_frames.max(1) as f64;
+            (frac.max(0.0) * cfg.learning_rate as f64) as f32
+        } else {
+            cfg.learning_rate
+        };
+
+        // Rollout, labelled.
+        let t0 = std::time::Instant::now();
+        self.agent.set_policy(&self.policy);
+        let frames = t_steps * n;
+        let mut ro = Rollout {
+            obs: Vec::with_capacity(frames * d),
+            starts: Vec::with_capacity(frames),
+            labels: Vec::with_capacity(frames * 3),
+            returns: Vec::new(),
+            h: Vec::new(),
+            c: Vec::new(),
+        };
+        let mut rewards = vec![0.0f32; frames];
+        let mut values = vec![0.0f32; frames];
+        let mut dones = vec![false; frames];
+        let mut actions = vec![0u32; n];
+        let (mut student_steps, mut student_right) = (0u64, 0u64);
+        let mut stats = ImitationStats {
+            beta,
+            learning_rate: lr,
+            ..Default::default()
+        };
+        for t in 0..t_steps {
+            if t % cfg.seq_len == 0 {
+                let (h, c) = self
+                    .agent
+                    .state_host()
+                    .unwrap_or_else(|| (vec![0.0; n * hidden], vec![0.0; n * hidden]));
+                // Zero the state of envs whose next observation starts an episode, as the
+                // network would.
+                let (mut h, mut c) = (h, c);
+                for k in 0..n {
+                    if self.next_starts[k] {
+                        h[k * hidden..(k + 1) * hidden].fill(0.0);
+                        c[k * hidden..(k + 1) * hidden].fill(0.0);
+                    }
+                }
+                ro.h.push(h);
+                ro.c.push(c);
+            }
+            self.agent.act(
+                &self.buffers.obs,
+                &self.next_starts,
+                None,
+                ActMode::Deterministic,
+                &mut rng,
+                &mut self.acted,
+            );
+            ro.obs.extend_from_slice(&self.buffers.obs);
+            ro.starts.extend_from_slice(&self.next_starts);
+            values[t * n..(t + 1) * n].copy_from_slice(&self.acted.values);
+            for (k, a) in actions.iter_mut().enumerate() {
+                let labels = self.env.oracle_actions(k);
+                ro.labels.extend_from_slice(&labels);
+                let student = self.acted.discrete[k];
+                let expert = rng.random_bool(beta);
+                let good: Vec<u32> = (0..3u32).filter(|&i| labels[i as usize]).collect();
+                *a = if expert && !good.is_empty() {
+                    good[rng.random_range(0..good.len())]
+                } else {
+                    student_steps += 1;
+                    student_right += labels.get(student as usize).copied().unwrap_or(false) as u64;
+                    student
+                };
+            }
+            self.buffers.episodes.clear();
+            self.env
+                .step(Actions::Discrete(&actions), &mut self.buffers)?;
+            for k in 0..n {
+                let done = self.buffers.terminated[k] || self.buffers.truncated[k];
+                rewards[t * n + k] = self.buffers.rewards[k];
+                dones[t * n + k] = done;
+                self.next_starts[k] = done;
+            }
+            for ep in &self.buffers.episodes {
+                stats.episodes.push((ep.episode_return, ep.length));
+            }
+        }
+        let last_values = self.agent.values(&self.buffers.obs, &self.next_starts);
+        let (_, returns) = gae(
+            &rewards,
+            &values,
+            &dones,
+            &last_values,
+            cfg.gamma,
+            cfg.gae_lambda,
+        );
+        ro.returns = returns;
+        self.frames += frames as u64;
+        self.iteration += 1;
+        stats.student_agreement = if student_steps > 0 {
+            student_right as f64 / student_steps as f64
+        } else {
+            f64::NAN
+        };
+        self.window.push_back(ro);
+        while self.window.len() > cfg.replay_iters {
+            self.window.pop_front();
+        }
+        stats.rollout_s = t0.elapsed().as_secs_f64();
+
+        // Gradient steps on sequences drawn from the window.
+        let t1 = std::time::Instant::now();
+        let seqs_per_env = t_steps / cfg.seq_len;
+        let per_rollout = seqs_per_env * n;
+        let total = per_rollout * self.window.len();
+        let (mut pl, mut vl) = (0.0f64, 0.0f64);
+        for _ in 0..cfg.updates_per_iter {
+            let mut chosen: Vec<usize> = (0..total).collect();
+            // Partial Fisher-Yates: the first `take` entries are a uniform sample.
+            let take = cfg.minibatch_seqs.min(total);
+            for i in 0..take {
+                let j = rng.random_range(i..total);
+                chosen.swap(i, j);
+            }
+            chosen.truncate(take);
+            let [p, v] = self.train_step(&chosen, per_rollout, n, d, hidden, lr);
+            pl += p as f64;
+            vl += v as f64;
+        }
+        stats.policy_loss = (pl / cfg.updates_per_iter as f64) as f32;
+        stats.value_loss = (vl / cfg.updates_per_iter as f64) as f32;
+        stats.train_s = t1.elapsed().as_secs_f64();
+        stats.iteration = self.iteration;
+        stats.frames = self.frames;
+        Ok(stats)
+    }
+
+    /// One gradient step on sequences `chosen` (index `r * per_rollout + j * n + k`: rollout
+    /// `r` of the window, chunk `j`, env `k`); returns `[policy loss, value loss]`.
+    fn train_step(
+        &mut self,
+        chosen: &[usize],
+        per_rollout: usize,
+        n: usize,
+        d: usize,
+        hidden: usize,
+        lr: f32,
+    ) -> [f32; 2] {
+        let l = self.config.seq_len;
+        let s = chosen.len();
+        let mut obs = Vec::with_capacity(s * l * d);
+        let mut starts = Vec::with_capacity(s * l);
+        let mut mask = Vec::with_capacity(s * l * 3);
+        let mut returns = Vec::with_capacity(s * l);
+        let mut hs = Vec::with_capacity(s * hidden);
+        let mut cs = Vec::with_capacity(s * hidden);
+        for &u in chosen {
+            let (r, rest) = (u / per_rollout, u % per_rollout);
+            let (j, k) = (rest / n, rest % n);
+            let ro = &self.window[r];
+            hs.extend_from_slice(&ro.h[j][k * hidden..(k + 1) * hidden]);
+            cs.extend_from_slice(&ro.c[j][k * hidden..(k + 1) * hidden]);
+            for t in j * l..(j + 1) * l {
+                let f = t * n + k;
+                obs.extend_from_slice(&ro.obs[f * d..(f + 1) * d]);
+                starts.push(if ro.starts[f] { 1.0f32 } else { 0.0 });
+                let lab = &ro.labels[f * 3..f * 3 + 3];
+                let any = lab.iter().any(|&b| b);
+                // Unlabelled frames (none expected: the env restarts on reaching the goal)
+                // get every action "right", which makes their loss exactly 0.
+                for &b in lab {
+                    mask.push(if b || !any { 0.0f32 } else { -1e9 });
+                }
+                returns.push(ro.returns[f]);
+            }
+        }
+        let dev = &self.device;
+        let frames = s * l;
+        let obs = Tensor::<3>::from_data(TensorData::new(obs, [s, l, d]), dev);
+        let starts = Tensor::<2>::from_data(TensorData::new(starts, [s, l]), dev);
+        let mask = Tensor::<2>::from_data(TensorData::new(mask, [frames, 3]), dev);
+        let returns = Tensor::<1>::from_data(TensorData::new(returns, [frames]), dev);
+        let state = RecurrentState {
+            h: Tensor::from_data(TensorData::new(hs, [s, hidden]), dev),
+            c: Tensor::from_data(TensorData::new(cs, [s, hidden]), dev),
+        };
+        let out = self.policy.forward(obs, starts, Some(state));
+        let DistParams::Categorical { logits } = out.dist else {
+            // Checked in `new`: the local task is discrete.
+            return [f32::NAN, f32::NAN];
+        };
+        let lse = |x: Tensor<2>| {
+            let m = x.clone().max_dim(1);
+            (x - m.clone()).exp().sum_dim(1).log() + m
+        };
+        // -log P(optimal set) = lse(all logits) - lse(optimal logits).
+        let ce = (lse(logits.clone()) - lse(logits + mask)).reshape([frames]);
+        let policy_loss = ce.mean();
+        let value_loss = (out.value - returns).powi_scalar(2).mean().mul_scalar(0.5);
+        let loss = policy_loss.clone() + value_loss.clone().mul_scalar(self.config.vf_coef);
+        let stats = Tensor::cat(vec![policy_loss.inner(), value_loss.inner()], 0);
+        let mut grads = GradientsParams::from_grads(loss.backward(), &self.policy);
+        clip_global_norm(&self.policy, &mut grads, self.config.max_grad_norm);
+        let policy = self.policy.clone();
+        self.policy = self.optimizer.step(lr, policy, grads);
+        let v = stats.into_data().try_to_vec::<f32>().unwrap_or_default();
+        [v[0], v[1]]
+    }
+
+    /// Writes the run's state to `path` atomically (see the module docs); `ppo` is stored as
+    /// the file's `ppo_config` so checkpoint readers accept it, `extra` as `extra.*`.
+    pub fn save(
+        &self,
+        path: &Path,
+        ppo: &PpoConfig,
+        extra: &BTreeMap<String, String>,
+    ) -> Result<()> {
+        let mut tensors: Vec<(String, Dtype, Vec<usize>, Vec<u8>)> = Vec::new();
+        let f32s = |v: &[f32]| v.iter().flat_map(|x| x.to_le_bytes()).collect::<Vec<u8>>();
+        for p in named_params(&self.policy) {
+            tensors.push((
+                format!("policy.{}", p.name),
+                Dtype::F32,
+                p.shape,
+                f32s(&p.values),
+            ));
+        }
+        let adam = self.optimizer.state();
+        for (name, m, v) in &adam.moments {
+            tensors.push((format!("adam.m.{name}"), Dtype::F32, vec![m.len()], f32s(m)));
+            tensors.push((format!("adam.v.{name}"), Dtype::F32, vec![v.len()], f32s(v)));
+        }
+        tensors.push((
+            "imitation.obs".into(),
+            Dtype::F32,
+            vec![self.buffers.obs.len()],
+            f32s(&self.buffers.obs),
+        ));
+        let starts: Vec<u8> = self.next_starts.iter().map(|&b| b as u8).collect();
+        tensors.push((
+            "imitation.next_starts".into(),
+            Dtype::U8,
+            vec![starts.len()],
+            starts,
+        ));
+        if let Some((h, c)) = self.agent.state_host() {
+            tensors.push((
+                "imitation.lstm_h".into(),
+                Dtype::F32,
+                vec![h.len()],
+                f32s(&h),
+            ));
+            tensors.push((
+                "imitation.lstm_c".into(),
+                Dtype::F32,
+                vec![c.len()],
+                f32s(&c),
+            ));
+        }
+        if let Some(state) = self.env.save_state() {
+            tensors.push(("env.state".into(), Dtype::U8, vec![state.len()], state));
+        }
+        let mut meta = base_meta(path, ppo, self.frames, self.iteration, extra)?;
+        meta.insert("adam_step".into(), adam.step.to_string());
+        meta.insert("extra.phase".into(), "imitation".into());
+        let config = serde_json::to_string(&self.config)
+            .map_err(|e| problem(path, format!("cannot encode the imitation config: {e}")))?;
+        meta.insert("imitation_config".into(), config);
+        serialise(path, &tensors, meta)
+    }
+
+    /// Continues the run saved at `path`: `policy` must have the saved shape and `env` be a
+    /// fresh env of the same settings. Errors name the file.
+    pub fn resume(path: &Path, policy: P, env: LocalVecEnv, device: Device) -> Result<Self> {
+        let bytes = std::fs::read(path).map_err(|source| Error::Io {
+            path: path.to_path_buf(),
+            source,
+        })?;
+        let (tensors, meta) = parse(path, &bytes)?;
+        let config: ImitationConfig = meta
+            .get("imitation_config")
+            .ok_or_else(|| problem(path, "not an imitation checkpoint (no `imitation_config`)"))
+            .and_then(|j| {
+                serde_json::from_str(j)
+                    .map_err(|e| problem(path, format!("`imitation_config` is invalid: {e}")))
+            })?;
+        let policy = load_named_params(policy, prefixed(path, &tensors, "policy.")?)
+            .map_err(|e| problem(path, e))?;
+        let mut me = Imitator::new(config, policy, env, device.clone())?;
+        let mut v: BTreeMap<String, Vec<f32>> = prefixed(path, &tensors, "adam.v.")?
+            .into_iter()
+            .map(|p| (p.name, p.values))
+            .collect();
+        let mut moments = Vec::new();
+        for p in prefixed(path, &tensors, "adam.m.")? {
+            let vv = v
+                .remove(&p.name)
+                .ok_or_else(|| problem(path, format!("`adam.v.{}` is missing", p.name)))?;
+            moments.push((p.name, p.values, vv));
+        }
+        let num = |k: &str| -> Result<u64> {
+            meta.get(k)
+                .and_then(|s| s.parse().ok())
+                .ok_or_else(|| problem(path, format!("metadata `{k}` is missing or invalid")))
+        };
+        me.optimizer.load_state(
+            AdamState {
+                step: num("adam_step")?,
+                moments,
+            },
+            &device,
+        );
+        me.frames = num("global_step")?;
+        me.iteration = num("update")?;
+        let n = me.next_starts.len();
+        let get_f32 = |name: &str, len: usize| -> Result<Vec<f32>> {
+            let view = tensors
+                .tensor(name)
+                .map_err(|_| problem(path, format!("tensor `{name}` is missing")))?;
+            let vals = read_f32s(&view).filter(|v| v.len() == len).ok_or_else(|| {
+                problem(
+                    path,
+                    format!("`{name}` is not {len} f32 values for this env"),
+                )
+            })?;
+            Ok(vals)
+        };
+        let state = tensors
+            .tensor("env.state")
+            .map_err(|_| problem(path, "tensor `env.state` is missing"))?;
+        me.env.load_state(state.data())?;
+        me.buffers.obs = get_f32("imitation.obs", me.buffers.obs.len())?;
+        let starts = tensors
+            .tensor("imitation.next_starts")
+            .map_err(|_| problem(path, "tensor `imitation.next_starts` is missing"))?;
+        if starts.data().len() != n {
+            return Err(problem(
+                path,
+                "`imitation.next_starts` does not match this env",
+            ));
+        }
+        me.next_starts = starts.data().iter().map(|&b| b != 0).collect();
+        if let Some(h) = me.policy.hidden_size() {
+            let hs = get_f32("imitation.lstm_h", n * h)?;
+            let cs = get_f32("imitation.lstm_c", n * h)?;
+            me.agent.set_policy(&me.policy);
+            me.agent.set_state_host(hs, cs);
+        }
+        Ok(me)
+    }
+}
+
+/// Writes `policy`'s weights alone to `path` atomically, in the checkpoint format (so
+/// [`crate::checkpoint::load_policy`] and `read_info` read it): `policy.*` tensors, the
+/// format tag, `ppo_config`, `global_step`, `update` and `extra.*` metadata. For shipping a
+/// trained network: a few MB instead of the whole training state.
+pub fn write_policy<M: Module>(
+    path: &Path,
+    policy: &M,
+    ppo: &PpoConfig,
+    step: u64,
+    update: u64,
+    extra: &BTreeMap<String, String>,
+) -> Result<()> {
+    let tensors: Vec<(String, Dtype, Vec<usize>, Vec<u8>)> = named_params(policy)
+        .into_iter()
+        .map(|p| {
+            let bytes = p.values.iter().flat_map(|x| x.to_le_bytes()).collect();
+            (format!("policy.{}", p.name), Dtype::F32, p.shape, bytes)
+        })
+        .collect();
+    let meta = base_meta(path, ppo, step, update, extra)?;
+    serialise(path, &tensors, meta)
+}
+
+fn problem(path: &Path, what: impl Into<String>) -> Error {
+    Error::Checkpoint {
+        path: path.to_path_buf(),
+        problem: what.into(),
+    }
+}
+
+fn base_meta(
+    path: &Path,
+    ppo: &PpoConfig,
+    step: u64,
+    update: u64,
+    extra: &BTreeMap<String, String>,
+) -> Result<HashMap<String, String>> {
+    let mut meta = HashMap::new();
+    meta.insert("format".to_string(), FORMAT.to_string());
+    let config = serde_json::to_string(ppo)
+        .map_err(|e| problem(path, format!("cannot encode the config: {e}")))?;
+    meta.insert("ppo_config".into(), config);
+    meta.insert("global_step".into(), step.to_string());
+    meta.insert("update".into(), update.to_string());
+    for (k, v) in extra {
+        meta.insert(format!("extra.{k}"), v.clone());
+    }
+    Ok(meta)
+}
+
+fn serialise(
+    path: &Path,
+    tensors: &[(String, Dtype, Vec<usize>, Vec<u8>)],
+    meta: HashMap<String, String>,
+) -> Result<()> {
+    let views: Vec<(String, TensorView<'_>)> = tensors
+        .iter()
+        .map(|(name, dtype, shape, bytes)| {
+            TensorView::new(*dtype, shape.clone(), bytes)
+                .map(|v| (name.clone(), v))
+                .map_err(|e| problem(path, format!("tensor `{name}`: {e}")))
+        })
+        .collect::<Result<_>>()?;
+    let bytes = safetensors::serialize(views, &Some(meta))
+        .map_err(|e| problem(path, format!("cannot serialise: {e}")))?;
+    write_atomically(path, &bytes)
+}
+
+fn parse<'a>(path: &Path, bytes: &'a [u8]) -> Result<(SafeTensors<'a>, HashMap<String, String>)> {
+    let tensors = SafeTensors::deserialize(bytes)
+        .map_err(|e| problem(path, format!("not a readable safetensors file ({e})")))?;
+    let (_, meta) = SafeTensors::read_metadata(bytes)
+        .map_err(|e| problem(path, format!("unreadable header ({e})")))?;
+    let meta = meta.metadata().clone().unwrap_or_default();
+    if meta.get("format").map(String::as_str) != Some(FORMAT) {
+        return Err(problem(path, format!("not a `{FORMAT}` file")));
+    }
+    Ok((tensors, meta))
+}
+
+fn read_f32s(view: &TensorView<'_>) -> Option<Vec<f32>> {
+    (view.dtype() == Dtype::F32).then(|| {
+        view.data()
+            .chunks_exact(4)
+            .map(|c| f32::from_le_bytes([c[0], c[1], c[2], c[3]]))
+            .collect()
+    })
+}
+
+fn prefixed(
+    path: &Path,
+    tensors: &SafeTensors<'_>,
+    prefix: &str,
+) -> Result<Vec<crate::params::NamedParam>> {
+    let mut out = Vec::new();
+    for (name, view) in tensors.tensors() {
+        let Some(param) = name.strip_prefix(prefix) else {
+            continue;
+        };
+        let values =
+            read_f32s(&view).ok_or_else(|| problem(path, format!("tensor `{name}` is not f32")))?;
+        out.push(crate::params::NamedParam {
+            name: param.to_string(),
+            shape: view.shape().to_vec(),
+            values,
+        });
+    }
+    Ok(out)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::adapters::local::evaluate;
+    use crate::nets::ConvLstmPolicyConfig;
+    use fnav_mapping::Frame;
+    use fnav_tasks::local_task::{CurriculumConfig, EvalSummary, LocalTaskConfig};
+    use fnav_tasks::submap::SubmapOrigin;
+    use fnav_tasks::{Submap, SubmapConfig, SubmapSource};
+    use std::sync::Arc;
+
+    /// A 10x10 canvas: two 4x8 rooms split by a wall at x = 5 with one gap at y = 7.
+    fn two_rooms() -> Submap {
+        let side = 10;
+        let mut cells = vec![[2u8, 5, 0]; side * side];
+        for x in 1..9 {
+            for y in 1..9 {
+                if x != 5 || y == 7 {
+                    cells[x * side + y] = [1, 0, 0];
+                }
+            }
+        }
+        Submap::from_cells(side, &cells, SubmapOrigin::default()).unwrap()
+    }
+
+    fn greedy(
+        policy: &crate::nets::ConvLstmPolicy,
+        src: &SubmapSource,
+        task: &LocalTaskConfig,
+    ) -> EvalSummary {
+        let mut agent = Agent::new(policy, 16);
+        let mut rng = ChaCha8Rng::seed_from_u64(5);
+        let mut acted = Acted::default();
+        EvalSummary::of(
+            &evaluate(
+                src,
+                task,
+                200,
+                16,
+                |obs, starts, acts| {
+                    agent.act(
+                        obs,
+                        starts,
+                        None,
+                        ActMode::Deterministic,
+                        &mut rng,
+                        &mut acted,
+                    );
+                    acts.extend_from_slice(&acted.discrete);
+                },
+                |_, _, _| {},
+            )
+            .unwrap(),
+        )
+    }
+
+    /// On a tiny submap a short DAgger run drives to goals near-optimally, far beyond what a
+    /// random policy (measured here, on the same episodes) manages; the run's file resumes to
+    /// the same network and progress, and the weights-only export loads back bit for bit.
+    #[test]
+    fn short_imitation_beats_a_random_policy_and_resumes() {
+        let source = Arc::new(SubmapSource::from_submaps(
+            vec![two_rooms()],
+            SubmapConfig::default(),
+        ));
+        let task = LocalTaskConfig {
+            frame: Frame::Agent,
+            ..LocalTaskConfig::default()
+        };
+        let cur = CurriculumConfig {
+            num_envs: 8,
+            repeats: 20,
+            seed: 0,
+        };
+        let env = || LocalVecEnv::new(source.clone(), task.clone(), &cur, 0.01).unwrap();
+        let net = ConvLstmPolicyConfig {
+            channels: 4,
+            height: 10,
+            width: 10,
+            goal_dim: 7,
+            filters: 16,
+            strides: vec![2, 1, 1, 1],
+            lstm_hidden: 32,
+            ..Default::default()
+        };
+        let device = crate::default_device();
+        let cfg = ImitationConfig {
+            total_frames: 40_960,
+            num_steps: 32,
+            seq_len: 16,
+            updates_per_iter: 2,
+            minibatch_seqs: 16,
+            replay_iters: 4,
+            learning_rate: 3e-3,
+            expert_mix_frames: 8_000,
+            ..ImitationConfig::default()
+        };
+        let started = std::time::Instant::now();
+        let mut im =
+            Imitator::new(cfg, net.init(&device, 3).unwrap(), env(), device.clone()).unwrap();
+        while !im.finished() && started.elapsed().as_secs() < 20 {
+            im.iterate().unwrap();
+        }
+        let learned = greedy(im.policy(), &source, &task);
+        let mut rng = ChaCha8Rng::seed_from_u64(6);
+        let random = EvalSummary::of(
+            &evaluate(
+                &source,
+                &task,
+                200,
+                16,
+                |_, _, acts| acts.extend((0..16).map(|_| rng.random_range(0..3u32))),
+                |_, _, _| {},
+            )
+            .unwrap(),
+        );
+        eprintln!(
+            "after {} frames in {:.1} s: learned success {:.3} spl {:.3}, random success {:.3} spl {:.3}",
+            im.frames(),
+            started.elapsed().as_secs_f64(),
+            learned.success_rate,
+            learned.spl,
+            random.success_rate,
+            random.spl
+        );
+        assert!(
+            learned.success_rate >= 0.9 && learned.success_rate >= random.success_rate + 0.3,
+            "learned {learned:?} vs random {random:?}"
+        );
+        assert!(
+            learned.spl >= 0.8 && learned.spl > random.spl + 0.3,
+            "{learned:?}"
+        );
+
+        // Save, resume, compare.
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("last.safetensors");
+        let ppo = PpoConfig::default();
+        im.save(&path, &ppo, &BTreeMap::new()).unwrap();
+        let back =
+            Imitator::resume(&path, net.init(&device, 9).unwrap(), env(), device.clone()).unwrap();
+        assert_eq!(
+            (back.frames(), back.iterations()),
+            (im.frames(), im.iterations())
+        );
+        let a = named_params(im.policy());
+        assert_eq!(a, named_params(back.policy()));
+        let w = dir.path().join("w.safetensors");
+        write_policy(&w, im.policy(), &ppo, 7, 1, &BTreeMap::new()).unwrap();
+        let loaded = crate::checkpoint::load_policy(&w, net.init(&device, 9).unwrap()).unwrap();
+        assert_eq!(a, named_params(&loaded));
+        assert_eq!(crate::checkpoint::read_info(&w).unwrap().global_step, 7);
+        assert!(Imitator::resume(&w, net.init(&device, 9).unwrap(), env(), device).is_err());
+    }
+}

@@ -1,0 +1,464 @@
+//! The hierarchical explorer (DESIGN.md, "Hierarchical explorer"): a global [`Proposer`] names a
+//! sub-goal cell, the [`LocalDriver`] drives the local policy there on the growing observed map
+//! until the cell is reached or its budget `2 * optimal + 10` ends, then the proposer proposes
+//! again.
+//!
+//! A proposal is *wasted* — no step, the proposer is asked again — when its cell is off the
+//! canvas, unseen, not traversable, the agent's own cell, or cut off (no left/right/forward path
+//! on the observed map); otherwise it is *used* and counts as a sub-goal (`decisions`). These
+//! are the global task's rules, so the polar policy's used/wasted history means what it meant in
+//! training. The episode ends covered (coverage threshold), at the step budget (2000 low-level
+//! steps), at the proposal cap (1000, as the global task: a wasted proposal costs no step, so
+//! without a cap a proposer that only wastes would never end), or *stuck* when the proposer has
+//! nothing to propose. With [`Replan::OnChange`] a drive toward a frontier cell also ends as soon
+//! as that cell stops being a frontier (the classical on-change rule); the default is
+//! [`Replan::Commit`], DESIGN.md's "until the sub-goal is reached or its budget ends".
+//!
+//! A drive that runs out of its budget would fail again from the same place on the same map
+//! (the local policy is deterministic), and in practice fails again from nearby places too, so
+//! its goal is passed to the proposer as one to *avoid* for the rest of the episode
+//! ([`ProposalContext::avoid`]); the frontier proposers then take another cell of the same
+//! cluster or their next choice, and come back to it only when nothing else is left (without this, nearest-frontier proposals
+//! re-drive one goal the policy cannot reach — typically around a wall — until the step budget
+//! is gone).
+//!
+//! Results are the classical explorers' [`EpisodeStats`] (coverage curve included when asked),
+//! so `explore --json` reports them the same way; [`HierarchicalExplorer::last_episode`] adds
+//! the proposal bookkeeping.
+
+use std::sync::Arc;
+
+use fnav_mapping::{
+    DecisionRecord, EpisodeObserver, EpisodeStats, Executor, Frontiers, NoObserver, Pose,
+    PosePlanner, Replan, StepRecord,
+};
+use fnav_tasks::global_task::HISTORY;
+use fnav_world::{Layout, Pos};
+use serde::{Deserialize, Serialize};
+
+use super::local_driver::{DriveEnd, DriveLimits, LocalDriver};
+use super::proposer::{ProposalContext, Proposer};
+use crate::{Error, Result};
+
+/// Settings of the hierarchical explorer.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct HierarchicalConfig {
+    /// Low-level step budget per episode (default: 2000).
+    pub max_steps: u32,
+    /// Proposals per episode at most, used or wasted (default: 1000).
+    pub max_proposals: u32,
+    /// Coverage fraction at which an episode is covered and ends, in (0, 1] (default: 1.0).
+    pub coverage_threshold: f64,
+    /// `commit`: drive until the goal or the drive budget; `on-change`: also stop when a
+    /// frontier goal stops being a frontier (default: commit).
+    pub replan: Replan,
+    /// Egocentric view side, odd, 3..=31 (default: 7).
+    pub view_size: usize,
+    /// Whether episode stats keep coverage after every step (default: true).
+    pub record_curve: bool,
+}
+
+impl Default for HierarchicalConfig {
+    fn default() -> Self {
+        HierarchicalConfig {
+            max_steps: 2000,
+            max_proposals: 1000,
+            coverage_threshold: 1.0,
+            replan: Replan::Commit,
+            view_size: 7,
+            record_curve: true,
+        }
+    }
+}
+
+impl HierarchicalConfig {
+    /// Checks every field's range, naming the field on failure.
+    pub fn validate(&self) -> Result<()> {
+        let bad = |m: String| Err(Error::Config(format!("hierarchical explorer: {m}")));
+        if self.max_steps == 0 || self.max_proposals == 0 {
+            return bad("max_steps and max_proposals must be at least 1".into());
+        }
+        if !(self.coverage_threshold > 0.0 && self.coverage_threshold <= 1.0) {
+            return bad(format!(
+                "coverage_threshold = {} must be in (0, 1]",
+                self.coverage_threshold
+            ));
+        }
+        if self.view_size.is_multiple_of(2) || !(3..=31).contains(&self.view_size) {
+            return bad(format!(
+                "view_size = {} must be odd and in 3..=31",
+                self.view_size
+            ));
+        }
+        Ok(())
+    }
+}
+
+/// Proposal bookkeeping of the last episode.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize)]
+pub struct HierarchicalEpisode {
+    /// Proposals made (used and wasted).
+    pub proposals: u32,
+    /// Wasted proposals.
+    pub wasted: u32,
+    /// Drives that reached their goal.
+    pub reached: u32,
+    /// Drives cut off by their budget `2 * optimal + 10`.
+    pub budget_ends: u32,
+    /// Drives stopped by the on-change rule.
+    pub target_gone: u32,
+}
+
+/// Proposer + local driver on one layout (see the module docs); reuses every buffer.
+#[derive(Debug)]
+pub struct HierarchicalExplorer {
+    exec: Executor,
+    driver: LocalDriver,
+    proposer: Box<dyn Proposer>,
+    cfg: HierarchicalConfig,
+    frontiers: Frontiers,
+    planner: PosePlanner,
+    history: Vec<(Pos, bool)>,
+    /// Goals whose drive ran out of budget this episode.
+    avoid: Vec<Pos>,
+    last: HierarchicalEpisode,
+}
+
+impl HierarchicalExplorer {
+    /// An explorer on `layout`; fails when the settings are out of range or a network does not
+    /// fit the layout's canvas.
+    pub fn new(
+        layout: Arc<dyn Layout>,
+        cfg: HierarchicalConfig,
+        driver: LocalDriver,
+        proposer: Box<dyn Proposer>,
+    ) -> Result<HierarchicalExplorer> {
+        cfg.validate()?;
+        let exec =
+            Executor::new(layout, cfg.view_size).map_err(|e| Error::Config(e.to_string()))?;
+        let side = exec.map().side();
+        driver.check_side(side)?;
+        proposer.check_side(side)?;
+        Ok(HierarchicalExplorer {
+            exec,
+            driver,
+            proposer,
+            cfg,
+            frontiers: Frontiers::new(),
+            planner: PosePlanner::new(),
+            history: Vec::with_capacity(HISTORY + 1),
+            avoid: Vec::new(),
+            last: HierarchicalEpisode::default(),
+        })
+    }
+
+    /// The settings.
+    pub fn config(&self) -> &HierarchicalConfig {
+        &self.cfg
+    }
+
+    /// The proposer's name.
+    pub fn proposer_name(&self) -> &'static str {
+        self.proposer.name()
+    }
+
+    /// The executor (env, map, coverage) of the last episode.
+    pub fn executor(&self) -> &Executor {
+        &self.exec
+    }
+
+    /// Proposal bookkeeping of the last episode.
+    pub fn last_episode(&self) -> HierarchicalEpisode {
+        self.last
+    }
+
+    /// Runs episode `seed` and returns its stats.
+    pub fn run(&mut self, seed: u64) -> EpisodeStats {
+        let mut stats = EpisodeStats::default();
+        self.run_with(seed, &mut stats, &mut NoObserver);
+        stats
+    }
+
+    /// Runs episode `seed` into `stats` (its curve buffer is reused); `observer` sees the reset,
+    /// every step, and each used proposal as a decision record whose `target` is the proposed
+    /// cell, `reach` that cell in the current heading, `plan` empty (the local policy has none)
+    /// and `chosen` the frontier cluster holding the cell (`usize::MAX` when none does, e.g. a
+    /// polar proposal onto a non-frontier cell).
+    pub fn run_with(
+        &mut self,
+        seed: u64,
+        stats: &mut EpisodeStats,
+        observer: &mut dyn EpisodeObserver,
+    ) {
+        let cfg = &self.cfg;
+        let threshold = cfg.coverage_threshold;
+        let record_curve = cfg.record_curve;
+        let limits = DriveLimits {
+            max_steps: cfg.max_steps,
+            coverage_threshold: threshold,
+            on_change: cfg.replan == Replan::OnChange,
+        };
+        self.exec.reset(seed);
+        self.proposer.reset(seed);
+        self.history.clear();
+        self.avoid.clear();
+        self.last = HierarchicalEpisode::default();
+        stats.seed = seed;
+        stats.covered = false;
+        stats.stuck = false;
+        stats.steps = 0;
+        stats.decisions = 0;
+        stats.curve.clear();
+        stats.reachable = self.exec.coverage().reachable_cells();
+        stats.initial_coverage = self.exec.coverage().fraction();
+        observer.on_reset(&self.exec);
+        let covered = |e: &Executor| e.coverage().fraction() >= threshold;
+        while !covered(&self.exec)
+            && self.exec.steps() < cfg.max_steps
+            && self.last.proposals < cfg.max_proposals
+        {
+            if self.proposer.uses_frontiers() {
+                self.frontiers.update(self.exec.map(), &mut self.planner);
+            }
+            let ctx = ProposalContext {
+                map: self.exec.map(),
+                frontiers: &self.frontiers,
+                planner: &self.planner,
+                history: &self.history,
+                step: self.exec.steps(),
+                proposals: self.last.proposals,
+                avoid: &self.avoid,
+            };
+            let Some(g) = self.proposer.propose(&ctx) else {
+                stats.stuck = true;
+                break;
+            };
+            self.last.proposals += 1;
+            let map = self.exec.map();
+            let valid = map.index(g).is_some()
+                && map.is_seen(g)
+                && map.passage_at(g).traversable()
+                && g != map.agent().pos;
+            let nav = if valid {
+                self.driver.start(map, g)
+            } else {
+                None
+            };
+            let used = nav.is_some();
+            if used {
+                let chosen = (0..self.frontiers.clusters().len())
+                    .find(|&k| {
+                        map.index(g).is_some_and(|i| {
+                            self.frontiers
+                                .cluster_cells(k)
+                                .binary_search(&(i as u32))
+                                .is_ok()
+                        })
+                    })
+                    .unwrap_or(usize::MAX);
+                observer.on_decision(&DecisionRecord {
+                    index: stats.decisions,
+                    step: self.exec.steps(),
+                    map,
+                    agent: map.agent(),
+                    frontiers: &self.frontiers,
+                    chosen,
+                    target: g,
+                    reach: Pose::new(g, map.agent().dir),
+                    plan: &[],
+                });
+                let out = self
+                    .driver
+                    .drive_started(&mut self.exec, &limits, &mut |e, rep| {
+                        let cov = e.coverage().fraction();
+                        if record_curve {
+                            stats.curve.push(cov as f32);
+                        }
+                        observer.on_step(
+                            e,
+                            &StepRecord {
+                                step: e.steps(),
+                                action: rep.action.expect("a step report carries its action"),
+                                coverage: cov,
+                                newly_seen: rep.update.newly_seen,
+                                agent: e.map().agent(),
+                            },
+                        );
+                    });
+                match out.end {
+                    DriveEnd::Reached => self.last.reached += 1,
+                    DriveEnd::Budget => {
+                        self.last.budget_ends += 1;
+                        if !self.avoid.contains(&g) {
+                            self.avoid.push(g);
+                        }
+                    }
+                    DriveEnd::TargetGone => self.last.target_gone += 1,
+                    DriveEnd::Covered | DriveEnd::EpisodeBudget | DriveEnd::Unreachable => {}
+                }
+            }
+            if used {
+                stats.decisions += 1;
+            } else {
+                self.last.wasted += 1;
+            }
+            self.history.insert(0, (g, used));
+            self.history.truncate(HISTORY);
+        }
+        stats.steps = self.exec.steps();
+        stats.coverage = self.exec.coverage().fraction();
+        stats.covered = covered(&self.exec);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::explore::NearestFrontierProposer;
+    use fnav_mapping::ObservedMap;
+    use fnav_world::make;
+    use rand::{Rng, SeedableRng};
+    use rand_chacha::ChaCha8Rng;
+
+    fn driver() -> LocalDriver {
+        let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("../../assets/local_policy.safetensors");
+        LocalDriver::load(&path, &crate::default_device()).expect("shipped local policy loads")
+    }
+
+    fn explorer(p: Box<dyn Proposer>, cfg: HierarchicalConfig) -> HierarchicalExplorer {
+        HierarchicalExplorer::new(make("MiniGrid-FourRooms-v0").unwrap(), cfg, driver(), p).unwrap()
+    }
+
+    /// Bad proposers: `Unseen` proposes unseen or off-canvas cells (always wasted), `Far`
+    /// proposes the seen free cell farthest from the agent (a long drive every time), `Random`
+    /// any canvas cell (mostly wasted, sometimes a long drive).
+    #[derive(Debug)]
+    enum Bad {
+        Unseen,
+        Far,
+        Random(ChaCha8Rng),
+    }
+
+    fn far_cell(map: &ObservedMap) -> Pos {
+        let a = map.agent().pos;
+        let side = map.side() as i32;
+        (0..side)
+            .flat_map(|x| (0..side).map(move |y| Pos::new(x, y)))
+            .filter(|&p| map.is_seen(p) && map.passage_at(p).traversable())
+            .max_by_key(|&p| ((p - a).x.abs() + (p - a).y.abs(), p.x, p.y))
+            .unwrap_or(a)
+    }
+
+    impl Proposer for Bad {
+        fn name(&self) -> &'static str {
+            "bad"
+        }
+        fn uses_frontiers(&self) -> bool {
+            false
+        }
+        fn propose(&mut self, ctx: &ProposalContext<'_>) -> Option<Pos> {
+            Some(match self {
+                Bad::Unseen if ctx.proposals % 2 == 0 => Pos::new(-3, 7),
+                Bad::Unseen => Pos::new(0, 0),
+                Bad::Far => far_cell(ctx.map),
+                Bad::Random(rng) => Pos::new(rng.random_range(-2..42), rng.random_range(-2..42)),
+            })
+        }
+    }
+
+    #[test]
+    fn the_loop_ends_within_its_budgets_even_with_bad_proposers() {
+        let cfg = HierarchicalConfig {
+            max_steps: 200,
+            max_proposals: 150,
+            ..HierarchicalConfig::default()
+        };
+        for (k, seed) in [100_000u64, 100_001].into_iter().enumerate() {
+            let bad = [
+                Bad::Unseen,
+                Bad::Far,
+                Bad::Random(ChaCha8Rng::seed_from_u64(seed)),
+            ];
+            for b in bad {
+                let name = format!("{b:?}");
+                let mut h = explorer(Box::new(b), cfg.clone());
+                let s = h.run(seed);
+                let e = h.last_episode();
+                assert!(s.steps <= 200 && e.proposals <= 150, "{name}: {s:?} {e:?}");
+                assert_eq!(s.curve.len(), s.steps as usize);
+                assert_eq!(e.proposals, s.decisions + e.wasted);
+                assert!(s.steps >= s.decisions, "a used proposal takes a step");
+                if name == "Unseen" {
+                    assert_eq!((s.steps, e.wasted, e.proposals), (0, 150, 150), "{k}");
+                } else {
+                    assert!(
+                        s.covered || s.steps == 200 || e.proposals == 150,
+                        "{name}: {s:?}"
+                    );
+                }
+            }
+        }
+    }
+
+    /// An untrained frontier-selection proposer (arbitrary but valid picks) ends in budget and
+    /// never wastes a proposal: its goals are reachable frontier cells.
+    #[test]
+    fn an_untrained_frontier_proposer_ends_in_budget_without_waste() {
+        let net = crate::nets::FrontierPolicyConfig::default()
+            .init(&crate::default_device(), 11)
+            .unwrap();
+        let p = crate::explore::FrontierProposer::new(crate::explore::FrontierScorer::new(&net));
+        let cfg = HierarchicalConfig {
+            max_steps: 300,
+            ..HierarchicalConfig::default()
+        };
+        let mut h = explorer(Box::new(p), cfg);
+        for seed in [100_000u64, 100_004] {
+            let s = h.run(seed);
+            let e = h.last_episode();
+            assert!(
+                s.steps <= 300 && (s.covered || s.steps == 300),
+                "{s:?} {e:?}"
+            );
+            assert_eq!(e.wasted, 0, "{e:?}");
+            assert!(s.decisions > 2);
+        }
+    }
+
+    /// Nearest-frontier proposals driven by the shipped local policy cover FourRooms, within a
+    /// margin of the planner-executed nearest-frontier explorer measured on the same seeds.
+    #[test]
+    fn nearest_frontier_proposals_cover_fourrooms() {
+        let mut h = explorer(
+            Box::new(NearestFrontierProposer),
+            HierarchicalConfig::default(),
+        );
+        let mut classical = fnav_mapping::EpisodeRunner::new(
+            "MiniGrid-FourRooms-v0",
+            fnav_mapping::ExploreConfig {
+                replan: Replan::Commit,
+                ..Default::default()
+            },
+        )
+        .unwrap();
+        let (mut ours, mut theirs) = (0u32, 0u32);
+        for seed in 100_000u64..100_006 {
+            let s = h.run(seed);
+            assert!(s.covered, "seed {seed}: {s:?} {:?}", h.last_episode());
+            assert!(!s.stuck && s.steps <= 2000);
+            assert_eq!(s.steps_to(1.0), Some(s.steps));
+            ours += s.steps;
+            theirs += classical.run(seed).steps;
+        }
+        // The local policy is not the planner, but it is not lost either.
+        assert!(
+            ours < 2 * theirs,
+            "hierarchical {ours} vs planner {theirs} steps"
+        );
+        // Deterministic: the same seed gives the same episode.
+        let a = h.run(100_003);
+        assert_eq!(a, h.run(100_003));
+    }
+}

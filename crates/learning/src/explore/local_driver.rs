@@ -1,0 +1,428 @@
+//! The local policy driving to a sub-goal on the live observed map.
+//!
+//! The local policy was trained on frozen submaps ([`fnav_tasks::local_task`]); here the map
+//! grows while it moves. Each step the driver builds the observation exactly as the local task
+//! does — [`LocalEpisode::write_obs`] on [`Submap::from_map`] of the current map, the submap
+//! rebuilt whenever the last step changed the map — with the agent's live pose and the
+//! sub-goal, runs the ConvLSTM at batch 1 carrying its LSTM state, takes the most likely action
+//! (left, right or forward; DESIGN.md evaluates the local policy by argmax) and steps the
+//! [`Executor`], which observes, so the map grows.
+//!
+//! A drive starts with a fresh LSTM state (the policy was trained one navigation task per
+//! episode) and ends ([`DriveEnd`]) at the goal cell in any heading, when its budget
+//! `2 * optimal + 10` is spent (optimal = the local task's pose-space shortest action count on
+//! the observed map when the goal was set: closed doors are walls to the local policy), when
+//! the map is covered, when the episode's step budget is spent, or — with the on-change rule,
+//! like the classical runner's `Replan::OnChange` — as soon as a goal that was a frontier cell
+//! is no longer one.
+
+use std::path::Path;
+
+use burn::tensor::Device;
+use fnav_mapping::{Executor, ObservedMap, PosePlanner, StepReport};
+use fnav_tasks::local_task::{LocalEpisode, LocalTaskConfig, NUM_ACTIONS};
+use fnav_tasks::{NavTask, Submap, SubmapOrigin};
+use fnav_world::{Action, Pos};
+use rand::SeedableRng;
+use rand_chacha::ChaCha8Rng;
+
+use crate::agent::{ActMode, Acted, Agent};
+use crate::checkpoint;
+use crate::env::ActionSpace;
+use crate::nets::{ConvLstmPolicy, ConvLstmPolicyConfig};
+use crate::policy::Policy;
+use crate::{Error, Result};
+
+/// Loads a `train local` checkpoint (e.g. `assets/local_policy.safetensors`) the way
+/// `eval local` does: the network shape from the metadata `policy_config`, the task settings
+/// (observation, frame) from `task_config`, then the weights. Errors name the file.
+pub fn load_local_policy(
+    path: &Path,
+    device: &Device,
+) -> Result<(ConvLstmPolicy, LocalTaskConfig)> {
+    let info = checkpoint::read_info(path)?;
+    let problem = |m: String| Error::Checkpoint {
+        path: path.to_path_buf(),
+        problem: m,
+    };
+    let get = |k: &str| {
+        info.extra.get(k).ok_or_else(|| {
+            problem(format!(
+                "metadata `{k}` is missing: not a `train local` checkpoint"
+            ))
+        })
+    };
+    let net_cfg: ConvLstmPolicyConfig = serde_json::from_str(get("policy_config")?)
+        .map_err(|e| problem(format!("metadata `policy_config`: {e}")))?;
+    let task: LocalTaskConfig = serde_json::from_str(get("task_config")?)
+        .map_err(|e| problem(format!("metadata `task_config`: {e}")))?;
+    let net = checkpoint::load_policy(path, net_cfg.init(device, 0)?)?;
+    Ok((net, task))
+}
+
+/// Bounds of one drive besides the sub-goal's own budget.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct DriveLimits {
+    /// The episode's low-level step budget: the drive stops when the executor has taken this
+    /// many steps in total.
+    pub max_steps: u32,
+    /// Coverage fraction at which the episode is covered and the drive stops.
+    pub coverage_threshold: f64,
+    /// Stop as soon as a goal that was a frontier cell when set is no longer one.
+    pub on_change: bool,
+}
+
+/// Why a drive ended.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum DriveEnd {
+    /// Standing on the goal cell.
+    Reached,
+    /// The sub-goal budget `2 * optimal + 10` was spent first.
+    Budget,
+    /// The map reached the coverage threshold.
+    Covered,
+    /// The episode's step budget was spent.
+    EpisodeBudget,
+    /// On-change rule: the goal is no longer a frontier.
+    TargetGone,
+    /// No path to the goal on the observed map (no step taken).
+    Unreachable,
+}
+
+/// What one drive did.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct DriveOutcome {
+    /// How it ended.
+    pub end: DriveEnd,
+    /// Low-level steps taken.
+    pub steps: u32,
+    /// Optimal action count when the goal was set (0 when unreachable).
+    pub optimal: u32,
+}
+
+/// The local policy as a sub-goal driver (see the module docs). Holds its own copy of the
+/// network, so one driver per thread runs episodes in parallel.
+#[derive(Clone, Debug)]
+pub struct LocalDriver {
+    agent: Agent<ConvLstmPolicy>,
+    task: LocalTaskConfig,
+    obs: Vec<f32>,
+    submap: Option<Submap>,
+    episode: Option<LocalEpisode>,
+    nav: Option<NavTask>,
+    planner: PosePlanner,
+    /// Unused by argmax; [`Agent::act`] takes one.
+    rng: ChaCha8Rng,
+    acted: Acted,
+    first: bool,
+}
+
+impl LocalDriver {
+    /// A driver for `net` trained with task settings `task` (its observation and frame).
+    pub fn new(net: &ConvLstmPolicy, task: LocalTaskConfig) -> Result<LocalDriver> {
+        task.validate().map_err(|e| Error::Config(e.to_string()))?;
+        if net.action_space() != (ActionSpace::Discrete { n: NUM_ACTIONS }) {
+            return Err(Error::Mismatch(format!(
+                "the local policy has {:?}, the local task takes {NUM_ACTIONS} actions",
+                net.action_space()
+            )));
+        }
+        Ok(LocalDriver {
+            agent: Agent::new(net, 1),
+            obs: vec![0.0; net.obs_dim()],
+            task,
+            submap: None,
+            episode: None,
+            nav: None,
+            planner: PosePlanner::new(),
+            rng: ChaCha8Rng::seed_from_u64(0),
+            acted: Acted::default(),
+            first: true,
+        })
+    }
+
+    /// Loads `path` ([`load_local_policy`]) onto `device`.
+    pub fn load(path: &Path, device: &Device) -> Result<LocalDriver> {
+        let (net, task) = load_local_policy(path, device)?;
+        LocalDriver::new(&net, task)
+    }
+
+    /// The task settings the policy was trained with.
+    pub fn task_config(&self) -> &LocalTaskConfig {
+        &self.task
+    }
+
+    /// Checks that the policy reads the observation a canvas of side `side` gives (the local
+    /// policy's conv stack is sized for one canvas).
+    pub fn check_side(&self, side: usize) -> Result<()> {
+        let want = self.agent.policy().obs_dim();
+        let got = self.task.obs_dim(side);
+        if want != got {
+            let p = self.agent.policy();
+            return Err(Error::Mismatch(format!(
+                "the local policy reads a {}x{} canvas ({want} values) but this layout's \
+                 observed map has side {side} ({got} values)",
+                p.height, p.width
+            )));
+        }
+        Ok(())
+    }
+
+    /// Starts a drive from the agent's pose on `map` to `goal`: builds the submap, computes
+    /// the optimal action count and zeroes the LSTM state. `None` when `goal` cannot be
+    /// reached on the map by left/right/forward. Panics if the map's side does not fit the
+    /// policy ([`LocalDriver::check_side`]).
+    pub fn start(&mut self, map: &ObservedMap, goal: Pos) -> Option<NavTask> {
+        let submap = Submap::from_map(map, SubmapOrigin::default());
+        let start = map.agent();
+        let optimal = submap.optimal_actions(&mut self.planner, start, goal)?;
+        let nav = NavTask {
+            start,
+            goal,
+            optimal,
+        };
+        match &mut self.episode {
+            Some(e) => e.restart(&submap, nav),
+            None => self.episode = Some(LocalEpisode::new(&self.task, &submap, nav)),
+        }
+        self.submap = Some(submap);
+        self.nav = Some(nav);
+        self.first = true;
+        Some(nav)
+    }
+
+    /// The observation the next [`LocalDriver::act`] reads (also written by it), for tests.
+    pub fn observation(&self) -> &[f32] {
+        &self.obs
+    }
+
+    /// Writes the observation of the agent's pose on `map` for the started drive into the
+    /// driver's buffer; `map_changed` says whether the map changed since the last call (or
+    /// [`LocalDriver::start`]), which rebuilds the submap.
+    pub fn observe(&mut self, map: &ObservedMap, map_changed: bool) {
+        let nav = self.nav.expect("LocalDriver::observe before start");
+        if map_changed || self.submap.is_none() {
+            let s = Submap::from_map(map, SubmapOrigin::default());
+            if let Some(e) = &mut self.episode {
+                // Restart keeps the episode's buffers; the pose is set below.
+                e.restart(&s, nav);
+            }
+            self.submap = Some(s);
+        }
+        let (Some(e), Some(s)) = (&mut self.episode, &self.submap) else {
+            unreachable!("start built the episode and the submap");
+        };
+        e.pose = map.agent();
+        e.write_obs(s, &mut self.obs);
+    }
+
+    /// Observes ([`LocalDriver::observe`]) and returns the policy's most likely action,
+    /// advancing the LSTM state.
+    pub fn act(&mut self, map: &ObservedMap, map_changed: bool) -> Action {
+        self.observe(map, map_changed);
+        let first = [self.first];
+        self.first = false;
+        self.agent.act(
+            &self.obs,
+            &first,
+            None,
+            ActMode::Deterministic,
+            &mut self.rng,
+            &mut self.acted,
+        );
+        match self.acted.discrete[0] {
+            0 => Action::Left,
+            1 => Action::Right,
+            _ => Action::Forward,
+        }
+    }
+
+    /// Drives the executor's agent to `goal` (see the module docs); `on_step` sees every step.
+    pub fn drive(
+        &mut self,
+        exec: &mut Executor,
+        goal: Pos,
+        limits: &DriveLimits,
+        on_step: &mut dyn FnMut(&Executor, &StepReport),
+    ) -> DriveOutcome {
+        if self.start(exec.map(), goal).is_none() {
+            return DriveOutcome {
+                end: DriveEnd::Unreachable,
+                steps: 0,
+                optimal: 0,
+            };
+        }
+        self.drive_started(exec, limits, on_step)
+    }
+
+    /// Drives to the goal of the last [`LocalDriver::start`], which must have been called on
+    /// the executor's current map and returned a task.
+    pub fn drive_started(
+        &mut self,
+        exec: &mut Executor,
+        limits: &DriveLimits,
+        on_step: &mut dyn FnMut(&Executor, &StepReport),
+    ) -> DriveOutcome {
+        let nav = self.nav.expect("LocalDriver::drive_started before start");
+        let goal = nav.goal;
+        let budget = nav.budget();
+        let was_frontier = exec.map().is_frontier(goal);
+        let mut steps = 0u32;
+        let mut changed = false;
+        let end = loop {
+            if exec.coverage().fraction() >= limits.coverage_threshold {
+                break DriveEnd::Covered;
+            }
+            if exec.map().agent().pos == goal {
+                break DriveEnd::Reached;
+            }
+            if exec.steps() >= limits.max_steps {
+                break DriveEnd::EpisodeBudget;
+            }
+            if steps >= budget {
+                break DriveEnd::Budget;
+            }
+            if limits.on_change && was_frontier && !exec.map().is_frontier(goal) {
+                break DriveEnd::TargetGone;
+            }
+            let a = self.act(exec.map(), changed);
+            let rep = exec.step(a);
+            steps += 1;
+            on_step(exec, &rep);
+            changed = rep.update.newly_seen > 0 || rep.update.changed > 0;
+        };
+        DriveOutcome {
+            end,
+            steps,
+            optimal: nav.optimal,
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use fnav_world::make;
+
+    pub(crate) fn shipped() -> LocalDriver {
+        let path =
+            Path::new(env!("CARGO_MANIFEST_DIR")).join("../../assets/local_policy.safetensors");
+        LocalDriver::load(&path, &crate::default_device()).expect("shipped local policy loads")
+    }
+
+    /// Drives on FourRooms and checks, before every action, that the driver's observation
+    /// (cached submap, rebuilt on change) equals a fresh `LocalEpisode::write_obs` on a fresh
+    /// `Submap::from_map` of the same map, pose and goal.
+    #[test]
+    fn observation_equals_the_local_task_on_the_live_map() {
+        let mut d = shipped();
+        let mut exec = Executor::new(make("MiniGrid-FourRooms-v0").unwrap(), 7).unwrap();
+        let mut fr = fnav_mapping::Frontiers::new();
+        let mut pl = PosePlanner::new();
+        let mut checked = 0;
+        let mut rebuilt = 0;
+        for seed in [100_000u64, 100_001, 100_002] {
+            exec.reset(seed);
+            for _ in 0..4 {
+                fr.update(exec.map(), &mut pl);
+                let Some(goal) = crate::explore::frontier_goal(exec.map(), &fr, &pl, &[]) else {
+                    break;
+                };
+                let nav = d
+                    .start(exec.map(), goal)
+                    .expect("a frontier goal is reachable");
+                let mut changed = false;
+                for _ in 0..nav.budget() {
+                    if exec.map().agent().pos == goal {
+                        break;
+                    }
+                    let a = d.act(exec.map(), changed);
+                    let sub = Submap::from_map(exec.map(), SubmapOrigin::default());
+                    let task = NavTask {
+                        start: exec.map().agent(),
+                        goal,
+                        optimal: nav.optimal,
+                    };
+                    let mut ep = LocalEpisode::new(d.task_config(), &sub, task);
+                    let mut want = vec![0.0; d.observation().len()];
+                    ep.write_obs(&sub, &mut want);
+                    assert_eq!(
+                        d.observation(),
+                        &want[..],
+                        "seed {seed}, step {}",
+                        exec.steps()
+                    );
+                    checked += 1;
+                    rebuilt += changed as u32;
+                    let rep = exec.step(a);
+                    changed = rep.update.newly_seen > 0 || rep.update.changed > 0;
+                }
+            }
+        }
+        assert!(
+            checked > 20 && rebuilt > 3,
+            "{checked} observations, {rebuilt} after changes"
+        );
+    }
+
+    #[test]
+    fn drives_reach_nearby_goals_and_respect_every_budget() {
+        let mut d = shipped();
+        d.check_side(40).unwrap();
+        assert!(
+            d.check_side(52).is_err(),
+            "a MultiRoom canvas does not fit a 40x40 net"
+        );
+        let mut exec = Executor::new(make("MiniGrid-FourRooms-v0").unwrap(), 7).unwrap();
+        let mut fr = fnav_mapping::Frontiers::new();
+        let mut pl = PosePlanner::new();
+        let (mut reached, mut drives) = (0, 0);
+        for seed in 100_000u64..100_004 {
+            exec.reset(seed);
+            let limits = DriveLimits {
+                max_steps: 300,
+                coverage_threshold: 1.0,
+                on_change: false,
+            };
+            for _ in 0..6 {
+                fr.update(exec.map(), &mut pl);
+                let Some(goal) = crate::explore::frontier_goal(exec.map(), &fr, &pl, &[]) else {
+                    break;
+                };
+                let before = exec.steps();
+                let mut seen = 0;
+                let out = d.drive(&mut exec, goal, &limits, &mut |_, _| seen += 1);
+                assert_eq!(out.steps, exec.steps() - before);
+                assert_eq!(seen, out.steps);
+                assert!(out.steps <= 2 * out.optimal + 10, "{out:?}");
+                assert!(out.optimal >= 1);
+                match out.end {
+                    DriveEnd::Reached => assert_eq!(exec.map().agent().pos, goal),
+                    DriveEnd::Budget => assert_eq!(out.steps, 2 * out.optimal + 10),
+                    DriveEnd::EpisodeBudget => assert_eq!(exec.steps(), 300),
+                    e => panic!("unexpected end {e:?}"),
+                }
+                drives += 1;
+                reached += (out.end == DriveEnd::Reached) as u32;
+            }
+        }
+        // The shipped policy reaches most nearby frontier goals (eval local: high success).
+        assert!(reached * 10 >= drives * 7, "{reached} of {drives} reached");
+        // An unseen goal is unreachable and costs nothing.
+        exec.reset(100_000);
+        let out = d.drive(
+            &mut exec,
+            Pos::new(0, 0),
+            &DriveLimits {
+                max_steps: 2000,
+                coverage_threshold: 1.0,
+                on_change: false,
+            },
+            &mut |_, _| {},
+        );
+        assert_eq!(
+            (out.end, out.steps, exec.steps()),
+            (DriveEnd::Unreachable, 0, 0)
+        );
+    }
+}
