@@ -362,6 +362,7 @@ impl GlobalPolicy {
 
 /// A learned explorer, loaded once; every thread builds its own runner from it.
 #[derive(Clone)]
+#[allow(clippy::large_enum_variant)] // one per run, never stored in bulk
 pub enum Learned {
     /// `learned-frontier`: planner-executed picks of a frontier-selection policy.
     Frontier(FrontierScorer),
@@ -449,6 +450,7 @@ impl Learned {
 }
 
 /// A learned explorer's episode runner.
+#[allow(clippy::large_enum_variant)] // one per thread, never stored in bulk
 pub enum LearnedRunner {
     /// Planner-executed (the classical runner with a learned explorer).
     Planner(EpisodeRunner),

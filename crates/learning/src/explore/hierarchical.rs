@@ -338,7 +338,7 @@ mod tests {
     enum Bad {
         Unseen,
         Far,
-        Random(ChaCha8Rng),
+        Random(Box<ChaCha8Rng>),
     }
 
     fn far_cell(map: &ObservedMap) -> Pos {
@@ -360,7 +360,7 @@ mod tests {
         }
         fn propose(&mut self, ctx: &ProposalContext<'_>) -> Option<Pos> {
             Some(match self {
-                Bad::Unseen if ctx.proposals % 2 == 0 => Pos::new(-3, 7),
+                Bad::Unseen if ctx.proposals.is_multiple_of(2) => Pos::new(-3, 7),
                 Bad::Unseen => Pos::new(0, 0),
                 Bad::Far => far_cell(ctx.map),
                 Bad::Random(rng) => Pos::new(rng.random_range(-2..42), rng.random_range(-2..42)),
@@ -375,15 +375,19 @@ mod tests {
             max_proposals: 150,
             ..HierarchicalConfig::default()
         };
+        // Loading (and building) the network is the slow part: once.
+        let d = driver();
         for (k, seed) in [100_000u64, 100_001].into_iter().enumerate() {
             let bad = [
                 Bad::Unseen,
                 Bad::Far,
-                Bad::Random(ChaCha8Rng::seed_from_u64(seed)),
+                Bad::Random(Box::new(ChaCha8Rng::seed_from_u64(seed))),
             ];
             for b in bad {
                 let name = format!("{b:?}");
-                let mut h = explorer(Box::new(b), cfg.clone());
+                let layout = make("MiniGrid-FourRooms-v0").unwrap();
+                let mut h =
+                    HierarchicalExplorer::new(layout, cfg.clone(), d.clone(), Box::new(b)).unwrap();
                 let s = h.run(seed);
                 let e = h.last_episode();
                 assert!(s.steps <= 200 && e.proposals <= 150, "{name}: {s:?} {e:?}");
