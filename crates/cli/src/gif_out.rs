@@ -163,6 +163,9 @@ pub struct EpisodeGif {
     frontiers: Frontiers,
     plan: Vec<Action>,
     plan_step: u32,
+    /// Cells the agent drove through since a decision that came without a plan (local policy).
+    trail: Vec<Pos>,
+    driven: bool,
     target: Option<Pos>,
     error: Option<anyhow::Error>,
 }
@@ -177,6 +180,8 @@ impl EpisodeGif {
             frontiers: Frontiers::new(),
             plan: Vec::new(),
             plan_step: 0,
+            trail: Vec::new(),
+            driven: false,
             target: None,
             error: None,
         }
@@ -194,6 +199,7 @@ impl EpisodeGif {
             frontiers: Some(&self.frontiers),
             target: self.target,
             plan,
+            trail: &self.trail,
             agent: true,
         };
         let seen = map_render::observed_map(&mut self.renderer, map, Window::world(map), &overlay);
@@ -242,6 +248,8 @@ impl EpisodeObserver for EpisodeGif {
         self.plan.clear();
         self.target = None;
         self.plan_step = 0;
+        self.trail.clear();
+        self.driven = false;
         // Cloning the executor once per episode keeps frame 0 until the first plan is known.
         self.first = Some(exec.clone());
     }
@@ -250,11 +258,16 @@ impl EpisodeObserver for EpisodeGif {
         self.plan.clear();
         self.plan.extend_from_slice(rec.plan);
         self.plan_step = rec.step;
+        self.trail.clear();
+        self.driven = rec.plan.is_empty();
         self.target = Some(rec.target);
         self.flush_first();
     }
 
-    fn on_step(&mut self, exec: &Executor, _rec: &StepRecord) {
+    fn on_step(&mut self, exec: &Executor, rec: &StepRecord) {
+        if self.driven && self.trail.last() != Some(&rec.agent.pos) {
+            self.trail.push(rec.agent.pos);
+        }
         self.flush_first();
         self.emit(exec);
     }

@@ -5,7 +5,8 @@
 //! The observed map is drawn on its canvas (DESIGN.md): unseen cells black, seen cells as
 //! MiniGrid tiles tinted blue-grey so known floor stands out from unseen, frontier cells tinted
 //! by cluster (a colour per cluster, keyed on its first cell so it stays put while the cluster
-//! shrinks), the current target framed in white, the plan's remaining cells dotted in yellow.
+//! shrinks), the current target framed in white, the plan's remaining cells dotted in yellow (for
+//! the local policy, which has no plan, the cells it drove through towards the target).
 
 use fnav_mapping::{Frontiers, ObservedMap, Pose};
 use fnav_world::render::{TileRenderer, render_grid};
@@ -85,6 +86,9 @@ pub struct Overlay<'a> {
     pub target: Option<Pos>,
     /// The plan still to execute, from the agent's current pose.
     pub plan: &'a [Action],
+    /// Cells driven through since the current sub-goal was set, when no plan exists (the local
+    /// policy of the hierarchical explorer), dotted like the plan.
+    pub trail: &'a [Pos],
     /// Whether to draw the agent.
     pub agent: bool,
 }
@@ -176,6 +180,12 @@ pub fn observed_map(
             if let Some((x, y)) = to_px(c) {
                 fill(&mut img, x + (t - d) / 2, y + (t - d) / 2, d, d, PATH);
             }
+        }
+    }
+    let d = (t / 4).max(2);
+    for &c in overlay.trail {
+        if let Some((x, y)) = to_px(c) {
+            fill(&mut img, x + (t - d) / 2, y + (t - d) / 2, d, d, PATH);
         }
     }
     if let Some((x, y)) = overlay.target.and_then(to_px) {
@@ -464,6 +474,7 @@ mod tests {
         let o = observed_map(&mut r, ex.map(), win, &Overlay::default());
         assert_eq!(o.dimensions(), (19 * 8, 19 * 8));
         let with_agent = Overlay {
+            trail: &[],
             agent: true,
             ..Overlay::default()
         };

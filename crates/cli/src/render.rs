@@ -96,6 +96,7 @@ fn figure2(args: &Args, layout: Arc<dyn Layout>) -> Result<ExitCode> {
     let mut f = Frontiers::new();
     f.detect(ex.map());
     let overlay = Overlay {
+        trail: &[],
         frontiers: Some(&f),
         agent: true,
         ..Overlay::default()
