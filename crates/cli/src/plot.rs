@@ -1,15 +1,20 @@
 //! `frontier-nav plot`: PNG figures. `plot explore` draws mean coverage against low-level steps
-//! for several explorers on the same seeds; `plot run RUN_DIR` (training curves) lives in
-//! [`crate::plot_run`].
+//! for several explorers on the same seeds, classical and learned (issue 6), through the same
+//! loaders and episode runners as `explore` (so a curve is what `explore` would measure); `plot
+//! run RUN_DIR` (training curves) lives in [`crate::plot_run`].
 
 use std::path::PathBuf;
 use std::process::ExitCode;
 
 use anyhow::{Context, Result, anyhow, bail};
-use fnav_mapping::Replan;
+use fnav_mapping::{ExploreSummary, ExplorerKind, Replan};
+use plotters::element::DashedPathElement;
 use plotters::prelude::*;
 
-use crate::explore::{ExploreOpts, explorer_kind, mean_coverage_after, progress, run_episodes};
+use crate::explore::{
+    ExploreOpts, GlobalKindArg, Learned, default_asset, explorer_kind, mean_coverage_after,
+    progress, run_episodes, run_learned_episodes,
+};
 
 /// Arguments of `plot`.
 #[derive(clap::Args)]
@@ -28,9 +33,10 @@ enum What {
 }
 
 #[derive(clap::Args)]
+#[command(after_help = EXPLORERS_HELP)]
 struct ExploreArgs {
-    /// Comma-separated explorers; each may end in `:commit` or `:on-change` to override
-    /// `--replan` (e.g. `nearest-frontier,nearest-frontier:commit,utility`).
+    /// Comma-separated explorers, each `NAME[/GLOBAL][:REPLAN]` (see below), e.g.
+    /// `nearest-frontier:commit,utility,learned-frontier,hierarchical/polar-sparse:commit`.
     #[arg(long, default_value = "nearest-frontier,utility,random-frontier")]
     explorers: String,
     #[command(flatten)]
@@ -54,8 +60,113 @@ pub fn run(args: Args) -> Result<ExitCode> {
     }
 }
 
-/// One curve: its label and mean coverage after 0..=steps steps.
-type Curve = (String, Vec<f64>);
+const EXPLORERS_HELP: &str = "\
+--explorers entries are NAME[/GLOBAL][:REPLAN]:
+  NAME    nearest-frontier, utility, random-frontier, random-walk (classical), learned-frontier
+          (the frontier-selection policy, sub-goals executed by the pose planner) or hierarchical
+          (a global policy proposes, the local policy assets/local_policy.safetensors drives).
+  GLOBAL  hierarchical only, its global policy: frontier (default,
+          assets/frontier_policy.safetensors), polar-sparse (assets/global_sparse.safetensors),
+          polar-dense (assets/global_dense_agent.safetensors; polar policies are sampled, seeded
+          per episode) or nearest-frontier (the classical proposer).
+  REPLAN  commit or on-change, overriding --replan for that entry.
+Every entry runs the same episodes (seeds SEED..SEED+EPISODES-1) with the same weights and rules
+as `explore --explorer NAME` (learned-frontier and hierarchical load their default assets).
+On-change curves are dashed. Each legend entry gives the episodes covered and their mean steps
+(over covered episodes, as `explore`); stderr adds the median and p90 per entry.";
+
+/// One parsed `--explorers` entry (syntax in [`EXPLORERS_HELP`]).
+#[derive(Clone, Debug, PartialEq)]
+struct Entry {
+    /// `explore --explorer` name.
+    name: String,
+    /// hierarchical's `--global` (a path or `nearest-frontier`) and its kind; `None` for the
+    /// default.
+    global: Option<(String, GlobalKindArg)>,
+    /// The GLOBAL part as written (for the label).
+    global_name: Option<String>,
+    /// REPLAN override.
+    replan: Option<Replan>,
+}
+
+/// The global policies `hierarchical/GLOBAL` names: (name, asset file or `None` for the
+/// classical proposer, kind).
+const GLOBALS: [(&str, Option<&str>, GlobalKindArg); 4] = [
+    (
+        "frontier",
+        Some("frontier_policy.safetensors"),
+        GlobalKindArg::Frontier,
+    ),
+    (
+        "polar-sparse",
+        Some("global_sparse.safetensors"),
+        GlobalKindArg::Polar,
+    ),
+    (
+        "polar-dense",
+        Some("global_dense_agent.safetensors"),
+        GlobalKindArg::Polar,
+    ),
+    ("nearest-frontier", None, GlobalKindArg::Auto),
+];
+
+/// Parses one `--explorers` entry; errors quote it and say what is allowed.
+fn parse_entry(spec: &str) -> Result<Entry> {
+    let bad = |m: String| anyhow!("--explorers {spec:?}: {m} (see `plot explore --help`)");
+    let (rest, replan) = match spec.rsplit_once(':') {
+        Some((n, "commit")) => (n, Some(Replan::Commit)),
+        Some((n, "on-change")) => (n, Some(Replan::OnChange)),
+        Some((_, r)) => return Err(bad(format!("replan {r:?} is not commit or on-change"))),
+        None => (spec, None),
+    };
+    let (name, global) = match rest.split_once('/') {
+        Some((n, g)) => (n, Some(g)),
+        None => (rest, None),
+    };
+    let learned = matches!(name, "learned-frontier" | "hierarchical");
+    if !learned {
+        ExplorerKind::from_name(name).map_err(|_| {
+            bad(format!(
+                "explorer {name:?} is unknown: known are {}, learned-frontier, hierarchical",
+                ExplorerKind::ALL.map(ExplorerKind::name).join(", ")
+            ))
+        })?;
+    }
+    let resolved = match global {
+        None => None,
+        Some(g) if name != "hierarchical" => {
+            return Err(bad(format!(
+                "/{g}: only hierarchical takes a global policy"
+            )));
+        }
+        Some(g) => {
+            let Some(&(_, file, kind)) = GLOBALS.iter().find(|(n, ..)| *n == g) else {
+                return Err(bad(format!(
+                    "global policy {g:?} is unknown: known are {}",
+                    GLOBALS.map(|(n, ..)| n).join(", ")
+                )));
+            };
+            let path = file.map_or("nearest-frontier".to_string(), |f| {
+                default_asset(f).display().to_string()
+            });
+            Some((path, kind))
+        }
+    };
+    Ok(Entry {
+        name: name.to_string(),
+        global: resolved,
+        global_name: global.map(str::to_string),
+        replan,
+    })
+}
+
+/// One curve: its label, mean coverage after 0..=steps steps, and whether it used on-change
+/// (drawn dashed).
+struct Curve {
+    label: String,
+    coverage: Vec<f64>,
+    on_change: bool,
+}
 
 fn plot_explore(a: ExploreArgs) -> Result<ExitCode> {
     if a.steps == 0 {
@@ -66,38 +177,75 @@ fn plot_explore(a: ExploreArgs) -> Result<ExitCode> {
         bail!("--size {w} {h}: width must be in 200..=8000 and height in 150..=8000");
     }
     let (layout, env_name) = a.opts.layout()?;
-    let mut curves: Vec<Curve> = Vec::new();
+    let n = a.opts.episodes;
+    if a.opts.seed.checked_add(n).is_none() {
+        bail!("--seed {} + --episodes {n} overflows", a.opts.seed);
+    }
+    // Parse every entry and load every network before the first episode, so a bad entry or a
+    // missing weights file fails at once.
+    let mut jobs = Vec::new();
     for spec in a
         .explorers
         .split(',')
         .map(str::trim)
         .filter(|s| !s.is_empty())
     {
-        let (name, replan) = match spec.split_once(':') {
-            Some((n, "commit")) => (n, Some(Replan::Commit)),
-            Some((n, "on-change")) => (n, Some(Replan::OnChange)),
-            Some((_, r)) => bail!("--explorers {spec:?}: replan {r:?} is not commit or on-change"),
-            None => (spec, None),
+        let e = parse_entry(spec)?;
+        let (global, kind) = match &e.global {
+            Some((g, k)) => (Some(g.as_str()), *k),
+            None => (None, GlobalKindArg::Auto),
         };
-        let mut cfg = a.opts.config(explorer_kind(name)?)?;
-        if let Some(r) = replan {
+        let learned = Learned::load(&e.name, global, kind, None)
+            .with_context(|| format!("--explorers {spec:?}"))?;
+        // A learned runner ignores the config's explorer field.
+        let kind = match learned {
+            Some(_) => ExplorerKind::NearestFrontier,
+            None => explorer_kind(&e.name)?,
+        };
+        let mut cfg = a.opts.config(kind)?;
+        if let Some(r) = e.replan {
             cfg.replan = r;
         }
-        let n = a.opts.episodes;
-        let stats = run_episodes(&layout, &cfg, a.opts.seed, n, &progress(n, name))?;
-        let curve: Vec<f64> = (0..=a.steps)
+        jobs.push((e, learned, cfg));
+    }
+    if jobs.is_empty() {
+        bail!("--explorers names no explorer");
+    }
+    let mut curves: Vec<Curve> = Vec::new();
+    for (e, learned, cfg) in &jobs {
+        let mut label = e.name.clone();
+        if let Some(g) = &e.global_name {
+            label = format!("{label}/{g}");
+        }
+        label = format!("{label} ({})", cfg.replan.name());
+        let pb = progress(n, &label);
+        let stats = match learned {
+            Some(l) => run_learned_episodes(l, &layout, cfg, a.opts.seed, n, &pb)?,
+            None => run_episodes(&layout, cfg, a.opts.seed, n, &pb)?,
+        };
+        let coverage: Vec<f64> = (0..=a.steps)
             .map(|k| mean_coverage_after(&stats, k))
             .collect();
-        let covered = stats.iter().filter(|s| s.covered).count();
-        let label = format!("{name} ({})", cfg.replan.name());
+        let s = ExploreSummary::from_stats(&stats);
         eprintln!(
-            "{label}: {covered}/{n} covered, mean coverage after {} steps {:.3}",
-            a.steps, curve[a.steps as usize]
+            "{label}: {}/{n} covered, steps mean {:.1} median {:.1} p90 {:.1}, mean coverage \
+             after {} steps {:.3}",
+            s.covered,
+            s.steps_mean,
+            s.steps_median,
+            s.steps_p90,
+            a.steps,
+            coverage[a.steps as usize]
         );
-        curves.push((label, curve));
-    }
-    if curves.is_empty() {
-        bail!("--explorers names no explorer");
+        let label = format!(
+            "{label}: {}/{n} covered, mean {:.0} steps",
+            s.covered, s.steps_mean
+        );
+        curves.push(Curve {
+            label,
+            coverage,
+            on_change: cfg.replan == Replan::OnChange,
+        });
     }
     let title = format!(
         "{env_name}: mean coverage, {} episodes from seed {}",
@@ -110,9 +258,24 @@ fn plot_explore(a: ExploreArgs) -> Result<ExitCode> {
     Ok(ExitCode::SUCCESS)
 }
 
-/// Draws the curves into an RGB image.
+/// Line colours (matplotlib's tab10): distinct at a glance, unlike a generated palette.
+const COLOURS: [RGBColor; 10] = [
+    RGBColor(31, 119, 180),
+    RGBColor(255, 127, 14),
+    RGBColor(44, 160, 44),
+    RGBColor(214, 39, 40),
+    RGBColor(148, 103, 189),
+    RGBColor(140, 86, 75),
+    RGBColor(227, 119, 194),
+    RGBColor(127, 127, 127),
+    RGBColor(188, 189, 34),
+    RGBColor(23, 190, 207),
+];
+
+/// Draws the curves into an RGB image: one colour per curve, dashed for on-change, solid for
+/// commit.
 fn draw(curves: &[Curve], title: &str, w: u32, h: u32) -> Result<image::RgbImage> {
-    let steps = curves[0].1.len() as u32 - 1;
+    let steps = curves[0].coverage.len() as u32 - 1;
     let mut buf = vec![0u8; (w * h * 3) as usize];
     {
         let e = |e: &dyn std::fmt::Display| anyhow!("plotters: {e}");
@@ -132,17 +295,27 @@ fn draw(curves: &[Curve], title: &str, w: u32, h: u32) -> Result<image::RgbImage
             .label_style(("sans-serif", 15))
             .draw()
             .map_err(|x| e(&x))?;
-        for (i, (label, curve)) in curves.iter().enumerate() {
-            let colour = Palette99::pick(i).to_rgba();
-            chart
-                .draw_series(LineSeries::new(
-                    curve.iter().enumerate().map(|(k, &v)| (k as u32, v)),
-                    colour.stroke_width(2),
-                ))
+        for (i, c) in curves.iter().enumerate() {
+            let colour = COLOURS[i % COLOURS.len()];
+            let points = c.coverage.iter().enumerate().map(|(k, &v)| (k as u32, v));
+            let style = colour.stroke_width(2);
+            let drawn = if c.on_change {
+                chart.draw_series(DashedLineSeries::new(points, 8, 5, style))
+            } else {
+                chart.draw_series(LineSeries::new(points, style))
+            };
+            // One legend element type for both: a dash longer than the sample is a solid line.
+            let (dash, gap) = if c.on_change { (8, 5) } else { (40, 1) };
+            drawn
                 .map_err(|x| e(&x))?
-                .label(label.as_str())
+                .label(c.label.as_str())
                 .legend(move |(x, y)| {
-                    PathElement::new(vec![(x, y), (x + 24, y)], colour.stroke_width(3))
+                    DashedPathElement::new(
+                        vec![(x, y), (x + 28, y)],
+                        dash,
+                        gap,
+                        colour.stroke_width(3),
+                    )
                 });
         }
         chart
@@ -156,4 +329,33 @@ fn draw(curves: &[Curve], title: &str, w: u32, h: u32) -> Result<image::RgbImage
         root.present().map_err(|x| e(&x))?;
     }
     image::RgbImage::from_raw(w, h, buf).context("plot buffer size")
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn entries_parse_and_bad_ones_name_the_problem() {
+        let e = parse_entry("hierarchical/polar-dense:commit").unwrap();
+        assert_eq!(
+            (e.name.as_str(), e.global_name.as_deref(), e.replan),
+            ("hierarchical", Some("polar-dense"), Some(Replan::Commit))
+        );
+        let (path, kind) = e.global.unwrap();
+        assert!(path.ends_with("global_dense_agent.safetensors") && kind == GlobalKindArg::Polar);
+        let e = parse_entry("nearest-frontier:on-change").unwrap();
+        assert_eq!((e.global, e.replan), (None, Some(Replan::OnChange)));
+        let e = parse_entry("hierarchical/nearest-frontier").unwrap();
+        assert_eq!(e.global.unwrap().0, "nearest-frontier");
+        for (spec, want) in [
+            ("nearest-frontie", "unknown"),
+            ("utility:sometimes", "commit or on-change"),
+            ("learned-frontier/polar-sparse", "only hierarchical"),
+            ("hierarchical/polar", "known are frontier, polar-sparse"),
+        ] {
+            let m = format!("{:#}", parse_entry(spec).unwrap_err());
+            assert!(m.contains(spec) && m.contains(want), "{spec}: {m}");
+        }
+    }
 }

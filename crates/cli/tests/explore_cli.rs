@@ -167,27 +167,57 @@ fn gif_frames(path: &Path) -> usize {
     n
 }
 
+/// The step count of a demo line `  NAME   N steps, ...`.
+fn demo_steps(out: &str, name: &str) -> u32 {
+    let line = out
+        .lines()
+        .find(|l| l.trim_start().starts_with(name))
+        .unwrap_or_else(|| panic!("no {name:?} line in {out}"));
+    assert!(!line.contains("not covered"), "{line}");
+    line.split(" steps,")
+        .next()
+        .and_then(|s| s.rsplit(' ').next())
+        .and_then(|s| s.parse().ok())
+        .unwrap_or_else(|| panic!("no step count in {line}"))
+}
+
 #[test]
 fn demo_writes_a_gif_with_one_frame_per_step_plus_the_start() {
     let dir = tempfile::tempdir().unwrap();
     let o = run(&["demo"], dir.path());
     assert!(o.status.success(), "{}", stderr(&o));
     let out = stdout(&o);
-    assert!(out.contains("covered the map"), "{out}");
-    // "... covered the map in N low-level steps ..."
-    let steps: usize = out
-        .split(" low-level steps")
-        .next()
-        .and_then(|s| s.rsplit(' ').next())
-        .and_then(|s| s.parse().ok())
-        .unwrap_or_else(|| panic!("no step count in {out}"));
+    let hier = demo_steps(&out, "hierarchical");
     let gif = dir.path().join("demo.gif");
-    assert_eq!(gif_frames(&gif), steps + 1);
+    assert_eq!(gif_frames(&gif) as u32, hier + 1);
     assert!(
         std::fs::metadata(&gif).unwrap().len() < 1 << 20,
         "GIF under 1 MiB"
     );
     assert!(!dir.path().join(".demo.gif.tmp").exists());
+    // The demo's numbers are the explore subcommand's on the same layout (two code paths).
+    for (name, args) in [
+        ("hierarchical", vec!["--explorer", "hierarchical"]),
+        ("learned-frontier", vec!["--explorer", "learned-frontier"]),
+        ("nearest-frontier, re-deciding", vec!["--explorer", "nearest-frontier"]),
+        (
+            "nearest-frontier, committing",
+            vec!["--explorer", "nearest-frontier", "--replan", "commit"],
+        ),
+    ] {
+        let mut a = vec!["explore", "--episodes", "1", "--seed", "100000", "--json"];
+        a.extend(args);
+        let v = run_json(&a, dir.path());
+        assert_eq!(
+            v["steps_mean"].as_f64().unwrap(),
+            demo_steps(&out, name) as f64,
+            "{name}"
+        );
+    }
+    let o = run(&["demo", "--classical", "--out", "c.gif"], dir.path());
+    assert!(o.status.success(), "{}", stderr(&o));
+    let nf = demo_steps(&stdout(&o), "nearest-frontier, re-deciding");
+    assert_eq!(gif_frames(&dir.path().join("c.gif")) as u32, nf + 1);
 }
 
 #[test]
@@ -263,8 +293,8 @@ fn figures_and_coverage_plot_are_written() {
     // Figure 2: the canvas (40 tiles of 16 px) is the tallest panel.
     let f2 = image::open(dir.path().join("f2.png")).unwrap();
     assert_eq!(f2.height(), 40 * 16 + 16);
-    let o = run(&["render", "--figure", "4"], dir.path());
-    assert!(!o.status.success() && stderr(&o).contains("--figure 4"));
+    let o = run(&["render", "--figure", "7"], dir.path());
+    assert!(!o.status.success() && stderr(&o).contains("--figure 7"));
 }
 
 /// A shipped asset of the repository.
@@ -484,4 +514,82 @@ fn learned_frontier_runs_the_shipped_frontier_policy() {
     );
     assert_eq!(h["explorer"], "hierarchical");
     assert!(h["coverage_at"]["100"].as_f64().unwrap() > 0.5, "{h}");
+}
+
+/// `plot explore` with learned entries draws what `explore` measures on the same seeds (its
+/// stderr line per curve against `explore --json`), and a bad entry fails naming itself before
+/// any file is written.
+#[test]
+fn plot_explore_draws_learned_explorers_as_explore_measures_them() {
+    let dir = tempfile::tempdir().unwrap();
+    let o = run(
+        &[
+            "plot",
+            "explore",
+            "--explorers",
+            "learned-frontier:commit,hierarchical/polar-dense:commit",
+            "--episodes",
+            "3",
+            "--steps",
+            "100",
+            "--out",
+            "cov.png",
+        ],
+        dir.path(),
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
+    let img = image::open(dir.path().join("cov.png")).unwrap();
+    assert_eq!((img.width(), img.height()), (960, 600));
+    let err = stderr(&o);
+    for (label, explorer, global) in [
+        ("learned-frontier (commit)", "learned-frontier", None),
+        (
+            "hierarchical/polar-dense (commit)",
+            "hierarchical",
+            Some(asset("global_dense_agent.safetensors")),
+        ),
+    ] {
+        let line = err
+            .lines()
+            .find(|l| l.starts_with(&format!("{label}:")))
+            .unwrap_or_else(|| panic!("no line for {label}: {err}"));
+        let plotted: f64 = line.rsplit(' ').next().unwrap().parse().unwrap();
+        let mut args = vec![
+            "explore",
+            "--explorer",
+            explorer,
+            "--replan",
+            "commit",
+            "--episodes",
+            "3",
+            "--json",
+        ];
+        if let Some(g) = &global {
+            args.extend(["--global", g.as_str()]);
+        }
+        let v = run_json(&args, dir.path());
+        let want = v["coverage_at"]["100"].as_f64().unwrap();
+        assert!(
+            (plotted - want).abs() < 6e-4,
+            "{label}: plot {plotted}, explore {want}"
+        );
+        let covered = format!("{}/3 covered", v["covered"]);
+        assert!(line.contains(&covered), "{line} vs {v}");
+    }
+    for (spec, want) in [
+        ("nearest-frontier,bogus", "\"bogus\""),
+        ("hierarchical/polar", "polar-sparse"),
+        ("utility:sometimes", "commit or on-change"),
+    ] {
+        let o = run(
+            &["plot", "explore", "--explorers", spec, "--out", "bad.png"],
+            dir.path(),
+        );
+        assert!(
+            !o.status.success() && stderr(&o).contains(want),
+            "{spec}: {}",
+            stderr(&o)
+        );
+    }
+    assert!(!dir.path().join("bad.png").exists());
 }

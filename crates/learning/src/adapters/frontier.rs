@@ -106,6 +106,9 @@ impl FrontierVecEnv {
 /// One env's step result: reward, flags, and (return, decisions, steps) when its episode ended.
 type Stepped = Result<(f32, bool, bool, u32, Option<(f32, u32, u32)>)>;
 
+/// One env's share of a step: its index, slot, observation row and action-mask row.
+type SlotRow<'a> = (usize, ((&'a mut Slot, &'a mut [f32]), &'a mut [bool]));
+
 impl VecEnv for FrontierVecEnv {
     fn spec(&self) -> EnvSpec {
         EnvSpec {
@@ -148,11 +151,7 @@ impl VecEnv for FrontierVecEnv {
             return Err(Error::Env(format!("expected {n} actions, got {}", a.len())));
         }
         let (seed, d, k) = (self.seed, self.layout.obs_dim(), self.layout.max_candidates);
-        let step_one = |(i, ((slot, obs), mask)): (
-            usize,
-            ((&mut Slot, &mut [f32]), &mut [bool]),
-        )|
-         -> Stepped {
+        let step_one = |(i, ((slot, obs), mask)): SlotRow<'_>| -> Stepped {
             let out = slot
                 .task
                 .step(a[i] as usize)

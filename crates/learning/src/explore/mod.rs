@@ -31,7 +31,7 @@ pub use frontier_proposer::FrontierProposer;
 pub use hierarchical::{HierarchicalConfig, HierarchicalEpisode, HierarchicalExplorer};
 pub use learned_frontier::{FrontierScorer, LearnedFrontier};
 pub use local_driver::{DriveEnd, DriveLimits, DriveOutcome, LocalDriver, load_local_policy};
-pub use polar_proposer::{PolarProposer, load_polar_policy, polar_cell, write_polar_obs};
+pub use polar_proposer::{PolarProposer, load_polar_policy, polar_cell};
 pub use proposer::{
     NearestFrontierProposer, ProposalContext, Proposer, cluster_goal, first_goal, frontier_goal,
 };

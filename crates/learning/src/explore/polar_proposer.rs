@@ -1,26 +1,30 @@
 //! The paper's polar global policy as a [`Proposer`]: an MLP reads the global task's
 //! observation and outputs `(u, v)`, mapped to a cell in polar coordinates around the agent.
 //!
-//! The observation is the global task's ([`fnav_tasks::global_task::GlobalObs`]: free and
-//! obstacle planes in the policy's frame, plus the last [`HISTORY`] proposals with used flags),
-//! written by [`write_polar_obs`] from the hierarchical explorer's own map and proposal history
-//! (a test proves it equals [`GlobalTask::write_obs`] in the same state); the action's cell is
-//! [`polar_cell`] (equal to [`GlobalTask::polar_target`]).
+//! The observation is the global task's ([`fnav_tasks::global_task::GlobalObs`]: the cell planes
+//! in the policy's frame and encoding, the last [`HISTORY`] proposals with used flags and, for
+//! checkpoints trained with `waste_streak`, the wasted-proposal streak), written by the task's
+//! own [`write_global_obs`] from the hierarchical explorer's map and proposal history, so a
+//! checkpoint with any [`GlobalConfig`] option reads what it read in training. The explorer's
+//! history holds only the last [`HISTORY`] proposals, so the proposer counts the streak itself
+//! (see [`PolarProposer::observe`]); a test proves the observation equals
+//! [`GlobalTask::write_obs`] in the same state. The action's cell is [`polar_cell`] (equal to
+//! [`GlobalTask::polar_target`]).
 //!
 //! Actions are *sampled* from the policy's Gaussian with a ChaCha stream seeded per episode
 //! from `mix_seed(seed, env seed)`: DESIGN.md notes that a deterministic polar policy whose
 //! proposal is wasted sees nearly the same observation again and repeats itself to the cap.
 //! Deterministic mode (the mean) is available for comparison.
 //!
+//! [`HISTORY`]: fnav_tasks::global_task::HISTORY
 //! [`GlobalTask::write_obs`]: fnav_tasks::global_task::GlobalTask::write_obs
 //! [`GlobalTask::polar_target`]: fnav_tasks::global_task::GlobalTask::polar_target
 
 use std::path::Path;
 
 use burn::tensor::Device;
-use fnav_mapping::network_input::agent_frame_cell;
-use fnav_mapping::{ObservedMap, Pose};
-use fnav_tasks::global_task::{GlobalConfig, GlobalFrame, GlobalObs, HISTORY};
+use fnav_mapping::Pose;
+use fnav_tasks::global_task::{GlobalConfig, global_obs_layout, write_global_obs};
 use fnav_world::Pos;
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
@@ -57,86 +61,6 @@ pub fn load_polar_policy(path: &Path, device: &Device) -> Result<(MlpPolicy, Glo
     Ok((policy, task))
 }
 
-/// The global task's observation layout for `cfg` on a canvas of side `side`.
-pub fn polar_layout(cfg: &GlobalConfig, side: usize) -> GlobalObs {
-    let hist = HISTORY * 4;
-    match cfg.frame {
-        GlobalFrame::World => GlobalObs {
-            side,
-            channels: 2,
-            scalars: 6 + hist,
-        },
-        GlobalFrame::Agent => GlobalObs {
-            side: 2 * cfg.r_max.ceil() as usize + 1,
-            channels: 2,
-            scalars: hist,
-        },
-    }
-}
-
-/// Writes the global task's observation ([`GlobalObs`]) of `map` with the proposal `history`
-/// (most recent first, at most [`HISTORY`]) into `out[..layout.len()]`.
-pub fn write_polar_obs(
-    cfg: &GlobalConfig,
-    map: &ObservedMap,
-    history: &[(Pos, bool)],
-    out: &mut [f32],
-) {
-    let c = map.side();
-    let lay = polar_layout(cfg, c);
-    let out = &mut out[..lay.len()];
-    out.fill(0.0);
-    let agent = map.agent();
-    let s = lay.side;
-    let plane = s * s;
-    let mut put = |k: usize, p: Pos| {
-        if map.index(p).is_some() && map.is_seen(p) {
-            let ch = if map.passage_at(p).traversable() {
-                0
-            } else {
-                1
-            };
-            out[ch * plane + k] = 1.0;
-        }
-    };
-    match cfg.frame {
-        GlobalFrame::World => {
-            for x in 0..c {
-                for y in 0..c {
-                    put(x * c + y, Pos::new(x as i32, y as i32));
-                }
-            }
-        }
-        GlobalFrame::Agent => {
-            for i in 0..s {
-                for j in 0..s {
-                    put(i * s + j, agent_frame_cell(agent, s, i, j));
-                }
-            }
-        }
-    }
-    let mut k = 2 * plane;
-    if cfg.frame == GlobalFrame::World {
-        out[k] = agent.pos.x as f32 / c as f32;
-        out[k + 1] = agent.pos.y as f32 / c as f32;
-        out[k + 2 + agent.dir as usize] = 1.0;
-        k += 6;
-    }
-    let (f, r) = (agent.dir.vec(), agent.dir.right_vec());
-    for &(p, used) in history.iter().take(HISTORY) {
-        let d = p - agent.pos;
-        let (a, b) = match cfg.frame {
-            GlobalFrame::World => (d.x, d.y),
-            GlobalFrame::Agent => (d.x * f.x + d.y * f.y, d.x * r.x + d.y * r.y),
-        };
-        out[k] = a as f32 / cfg.r_max as f32;
-        out[k + 1] = b as f32 / cfg.r_max as f32;
-        out[k + 2] = used as u8 as f32;
-        out[k + 3] = 1.0;
-        k += 4;
-    }
-}
-
 /// The cell the polar action `(u, v)` (clipped to `[-1, 1]`) proposes from `agent`: DESIGN.md's
 /// `a + r (cos(theta) F + sin(theta) R)`, `r = (u + 1) / 2 * r_max`, `theta = v * pi`, rounded
 /// half away from zero.
@@ -163,6 +87,8 @@ pub struct PolarProposer {
     rng: ChaCha8Rng,
     obs: Vec<f32>,
     acted: Acted,
+    /// Consecutive wasted proposals ending with the latest one (the global task's streak).
+    streak: u32,
 }
 
 impl PolarProposer {
@@ -183,12 +109,28 @@ impl PolarProposer {
             seed,
             rng: ChaCha8Rng::seed_from_u64(seed),
             acted: Acted::default(),
+            streak: 0,
         })
     }
 
     /// The task settings the policy was trained with.
     pub fn config(&self) -> &GlobalConfig {
         &self.cfg
+    }
+
+    /// Updates the wasted-proposal streak from `ctx` and writes the policy's observation of it
+    /// (what [`Proposer::propose`] feeds the network). Call once per proposal, in order: the
+    /// streak is the global task's (reset by the first proposal of an episode and by a used one,
+    /// one more for each wasted one), read from the previous proposal's flag `ctx.history[0]`,
+    /// because the history itself stops at [`HISTORY`](fnav_tasks::global_task::HISTORY)
+    /// proposals while a streak does not.
+    pub fn observe(&mut self, ctx: &ProposalContext<'_>) -> &[f32] {
+        self.streak = match ctx.history.first() {
+            Some(&(_, false)) if ctx.proposals > 0 => self.streak + 1,
+            _ => 0,
+        };
+        write_global_obs(&self.cfg, ctx.map, ctx.history, self.streak, &mut self.obs);
+        &self.obs
     }
 }
 
@@ -203,7 +145,7 @@ impl Proposer for PolarProposer {
 
     fn check_side(&self, side: usize) -> Result<()> {
         let want = self.agent.policy().obs_dim();
-        let got = polar_layout(&self.cfg, side).len();
+        let got = global_obs_layout(&self.cfg, side).len();
         if want != got {
             return Err(Error::Mismatch(format!(
                 "the polar policy reads {want} values but its {:?}-frame observation of a canvas \
@@ -216,10 +158,11 @@ impl Proposer for PolarProposer {
 
     fn reset(&mut self, env_seed: u64) {
         self.rng = ChaCha8Rng::seed_from_u64(fnav_mapping::explorer::mix_seed(self.seed, env_seed));
+        self.streak = 0;
     }
 
     fn propose(&mut self, ctx: &ProposalContext<'_>) -> Option<Pos> {
-        write_polar_obs(&self.cfg, ctx.map, ctx.history, &mut self.obs);
+        self.observe(ctx);
         self.agent.act(
             &self.obs,
             &[false],
@@ -241,52 +184,104 @@ impl Proposer for PolarProposer {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use fnav_tasks::global_task::GlobalTask;
+    use fnav_tasks::global_task::{GlobalTask, HISTORY};
     use rand::Rng;
 
-    /// In the same state (the task's own map, the same proposals), the observation and the
-    /// polar cells equal the global task's, in both frames.
+    /// In the same state (the task's own map, the same proposals), the proposer's observation
+    /// (streak counted by the proposer itself) and its polar cells equal the global task's, in
+    /// both frames, both cell encodings, with and without the streak. Runs of own-cell proposals
+    /// (`u = -1`: radius 0) make streaks longer than the history.
     #[test]
     fn observation_and_cells_equal_the_global_task() {
-        for frame in [GlobalFrame::World, GlobalFrame::Agent] {
+        use fnav_tasks::global_task::{CellEncoding, GlobalFrame};
+        let device = crate::default_device();
+        for (frame, cells, waste_streak) in [
+            (GlobalFrame::World, CellEncoding::TwoChannel, false),
+            (GlobalFrame::Agent, CellEncoding::TwoChannel, true),
+            (GlobalFrame::Agent, CellEncoding::Signed, true),
+            (GlobalFrame::World, CellEncoding::Signed, true),
+        ] {
             let cfg = GlobalConfig {
                 frame,
+                cells,
+                waste_streak,
                 ..GlobalConfig::default()
             };
+            let what = format!("{frame:?} {cells:?} streak {waste_streak}");
             let mut task = GlobalTask::new(cfg.clone()).unwrap();
             task.reset(100_003);
+            let lay = task.obs_layout();
+            let net = MlpPolicyConfig {
+                obs_dim: lay.len(),
+                ..MlpPolicyConfig::default()
+            }
+            .init(&device, 0)
+            .unwrap();
+            let mut p = PolarProposer::new(&net, cfg.clone(), ActMode::Sample, 0).unwrap();
+            p.check_side(task.executor().map().side()).unwrap();
+            p.reset(100_003);
+            let (fr, pl) = (
+                fnav_mapping::Frontiers::new(),
+                fnav_mapping::PosePlanner::new(),
+            );
             let mut rng = ChaCha8Rng::seed_from_u64(5);
             let mut history: Vec<(Pos, bool)> = Vec::new();
-            let lay = task.obs_layout();
-            assert_eq!(lay, polar_layout(&cfg, task.executor().map().side()));
-            let (mut want, mut got) = (vec![0.0; lay.len()], vec![9.0; lay.len()]);
-            let mut used = 0;
-            for n in 0..60 {
+            let mut want = vec![0.0; lay.len()];
+            let (mut used, mut longest) = (0, 0);
+            for n in 0..80u32 {
                 task.write_obs(&mut want);
-                write_polar_obs(&cfg, task.executor().map(), &history, &mut got);
-                assert_eq!(got, want, "{frame:?}, proposal {n}");
-                let (u, v) = (rng.random_range(-1.2..1.2), rng.random_range(-1.2..1.2));
+                let ctx = ProposalContext {
+                    map: task.executor().map(),
+                    frontiers: &fr,
+                    planner: &pl,
+                    history: &history,
+                    step: task.steps(),
+                    proposals: task.proposals(),
+                    avoid: &[],
+                };
+                assert_eq!(p.observe(&ctx), &want[..], "{what}, proposal {n}");
+                let (u, v) = if n % 20 < 7 {
+                    (-1.0, 0.0)
+                } else {
+                    (rng.random_range(-1.2..1.2), rng.random_range(-1.2..1.2))
+                };
                 let g = polar_cell(task.executor().map().agent(), cfg.r_max, u, v);
                 assert_eq!(g, task.polar_target(u, v));
                 let out = task.step_polar(u, v);
                 history.insert(0, (g, out.waste.is_none()));
                 history.truncate(HISTORY);
                 used += out.waste.is_none() as u32;
+                longest = longest.max(task.waste_streak());
                 if out.covered {
                     break;
                 }
             }
             assert!(
-                used >= 3 && history.iter().any(|h| !h.1),
-                "used and wasted both seen"
+                used >= 3 && longest as usize > HISTORY,
+                "{what}: used {used}, longest streak {longest}"
             );
         }
     }
 
     #[test]
     fn the_shipped_polar_policy_loads_and_samples_per_episode_streams() {
-        let path =
-            Path::new(env!("CARGO_MANIFEST_DIR")).join("../../assets/global_sparse.safetensors");
+        let asset = |name: &str| {
+            Path::new(env!("CARGO_MANIFEST_DIR"))
+                .join("../../assets")
+                .join(name)
+        };
+        // The dense agent-frame policy reads the waste streak: its observation fits too.
+        let (dense, dcfg) = load_polar_policy(
+            &asset("global_dense_agent.safetensors"),
+            &crate::default_device(),
+        )
+        .unwrap();
+        assert!(dcfg.waste_streak);
+        PolarProposer::new(&dense, dcfg, ActMode::Sample, 0)
+            .unwrap()
+            .check_side(40)
+            .unwrap();
+        let path = asset("global_sparse.safetensors");
         let (net, cfg) = load_polar_policy(&path, &crate::default_device()).unwrap();
         let mut p = PolarProposer::new(&net, cfg, ActMode::Sample, 0).unwrap();
         p.check_side(40).unwrap();
