@@ -104,10 +104,7 @@ pub fn run(args: Args) -> Result<ExitCode> {
             "{env} seed {}: {} reachable cells, low-level steps to cover them",
             args.seed, s.reachable
         );
-        line(
-            "hierarchical (frontier policy + local policy)",
-            &s,
-        );
+        line("hierarchical (frontier policy + local policy)", &s);
         line("learned-frontier (frontier policy + planner)", &lf);
         (s, frames, bytes)
     };

@@ -199,7 +199,10 @@ fn demo_writes_a_gif_with_one_frame_per_step_plus_the_start() {
     for (name, args) in [
         ("hierarchical", vec!["--explorer", "hierarchical"]),
         ("learned-frontier", vec!["--explorer", "learned-frontier"]),
-        ("nearest-frontier, re-deciding", vec!["--explorer", "nearest-frontier"]),
+        (
+            "nearest-frontier, re-deciding",
+            vec!["--explorer", "nearest-frontier"],
+        ),
         (
             "nearest-frontier, committing",
             vec!["--explorer", "nearest-frontier", "--replan", "commit"],
