@@ -20,7 +20,9 @@
 //! ([`ProposalContext::avoid`]); the frontier proposers then take another cell of the same
 //! cluster or their next choice, and come back to it only when nothing else is left (without this, nearest-frontier proposals
 //! re-drive one goal the policy cannot reach — typically around a wall — until the step budget
-//! is gone).
+//! is gone). When the proposer does come back to an avoided goal, that drive samples the local
+//! policy's actions (seeded by the env seed and the proposal index) instead of taking the
+//! argmax, so it does not replay the loop that failed.
 //!
 //! Results are the classical explorers' [`EpisodeStats`] (coverage curve included when asked),
 //! so `explore --json` reports them the same way; [`HierarchicalExplorer::last_episode`] adds
@@ -240,6 +242,13 @@ impl HierarchicalExplorer {
                 && map.is_seen(g)
                 && map.passage_at(g).traversable()
                 && g != map.agent().pos;
+            // A goal whose argmax drive ran out of budget is retried with sampled actions.
+            let retry = self.avoid.contains(&g);
+            self.driver.set_sampling(
+                retry.then(|| {
+                    fnav_mapping::explorer::mix_seed(seed, u64::from(self.last.proposals))
+                }),
+            );
             let nav = if valid {
                 self.driver.start(map, g)
             } else {

@@ -111,8 +111,9 @@ pub struct LocalDriver {
     episode: Option<LocalEpisode>,
     nav: Option<NavTask>,
     planner: PosePlanner,
-    /// Unused by argmax; [`Agent::act`] takes one.
+    /// Draws the actions of a sampled drive ([`LocalDriver::set_sampling`]); unused by argmax.
     rng: ChaCha8Rng,
+    mode: ActMode,
     acted: Acted,
     first: bool,
 }
@@ -136,6 +137,7 @@ impl LocalDriver {
             nav: None,
             planner: PosePlanner::new(),
             rng: ChaCha8Rng::seed_from_u64(0),
+            mode: ActMode::Deterministic,
             acted: Acted::default(),
             first: true,
         })
@@ -145,6 +147,21 @@ impl LocalDriver {
     pub fn load(path: &Path, device: &Device) -> Result<LocalDriver> {
         let (net, task) = load_local_policy(path, device)?;
         LocalDriver::new(&net, task)
+    }
+
+    /// `None`: the following drives take the most likely action (DESIGN.md's evaluation rule);
+    /// `Some(seed)`: they sample the policy's actions from a stream seeded by `seed`. The
+    /// hierarchical explorer samples only when it retries a goal whose argmax drive ran out of
+    /// budget: the argmax policy, started from the same pose with the same map, would repeat
+    /// the same loop, and sampling is what breaks it.
+    pub fn set_sampling(&mut self, seed: Option<u64>) {
+        match seed {
+            Some(s) => {
+                self.rng = ChaCha8Rng::seed_from_u64(s);
+                self.mode = ActMode::Sample;
+            }
+            None => self.mode = ActMode::Deterministic,
+        }
     }
 
     /// The task settings the policy was trained with.
@@ -216,8 +233,8 @@ impl LocalDriver {
         e.write_obs(s, &mut self.obs);
     }
 
-    /// Observes ([`LocalDriver::observe`]) and returns the policy's most likely action,
-    /// advancing the LSTM state.
+    /// Observes ([`LocalDriver::observe`]) and returns the policy's action (the most likely one
+    /// unless sampling is on, [`LocalDriver::set_sampling`]), advancing the LSTM state.
     pub fn act(&mut self, map: &ObservedMap, map_changed: bool) -> Action {
         self.observe(map, map_changed);
         let first = [self.first];
@@ -226,7 +243,7 @@ impl LocalDriver {
             &self.obs,
             &first,
             None,
-            ActMode::Deterministic,
+            self.mode,
             &mut self.rng,
             &mut self.acted,
         );
@@ -423,6 +440,44 @@ mod tests {
         assert_eq!(
             (out.end, out.steps, exec.steps()),
             (DriveEnd::Unreachable, 0, 0)
+        );
+    }
+
+    #[test]
+    fn sampled_drives_are_seeded_and_argmax_comes_back_when_sampling_is_off() {
+        let mut d = shipped();
+        let limits = DriveLimits {
+            max_steps: 2000,
+            coverage_threshold: 1.0,
+            on_change: false,
+        };
+        // The actions of one drive from seed 100000's start to its nearest frontier goal.
+        let mut run = |d: &mut LocalDriver, sampling: Option<u64>| -> Vec<Action> {
+            let mut exec = Executor::new(make("MiniGrid-FourRooms-v0").unwrap(), 7).unwrap();
+            exec.reset(100_000);
+            let mut fr = fnav_mapping::Frontiers::new();
+            let mut pl = PosePlanner::new();
+            fr.update(exec.map(), &mut pl);
+            let goal = crate::explore::frontier_goal(exec.map(), &fr, &pl, &[]).unwrap();
+            d.set_sampling(sampling);
+            let mut acts = Vec::new();
+            d.drive(&mut exec, goal, &limits, &mut |_, rep| {
+                acts.push(rep.action.unwrap())
+            });
+            acts
+        };
+        let argmax = run(&mut d, None);
+        let a = run(&mut d, Some(1));
+        assert_eq!(a, run(&mut d, Some(1)), "same seed, same sampled drive");
+        let others: Vec<Vec<Action>> = (2..8).map(|s| run(&mut d, Some(s))).collect();
+        assert!(
+            others.iter().any(|o| *o != a),
+            "different seeds never changed a sampled drive"
+        );
+        assert_eq!(
+            argmax,
+            run(&mut d, None),
+            "argmax after sampling is argmax again"
         );
     }
 }
