@@ -452,7 +452,7 @@ mod tests {
             on_change: false,
         };
         // The actions of one drive from seed 100000's start to its nearest frontier goal.
-        let mut run = |d: &mut LocalDriver, sampling: Option<u64>| -> Vec<Action> {
+        let run = |d: &mut LocalDriver, sampling: Option<u64>| -> Vec<Action> {
             let mut exec = Executor::new(make("MiniGrid-FourRooms-v0").unwrap(), 7).unwrap();
             exec.reset(100_000);
             let mut fr = fnav_mapping::Frontiers::new();
