@@ -18,8 +18,8 @@ use std::process::ExitCode;
 
 use anyhow::{Context, Result, anyhow, bail};
 use fnav_learning::adapters::global::{Budget, Choice, ProtocolSummary, evaluate};
-use fnav_learning::checkpoint;
-use fnav_learning::nets::{MlpPolicy, MlpPolicyConfig};
+use fnav_learning::nets::MlpPolicy;
+use fnav_learning::policy::Policy;
 use fnav_learning::ppo::{derive_seed, streams};
 use fnav_tasks::global_task::{GlobalConfig, GlobalTask};
 use plotters::prelude::*;
@@ -186,33 +186,15 @@ pub fn load_global_policy(
     path: &Path,
     device: &fnav_learning::burn::tensor::Device,
 ) -> Result<(MlpPolicy, GlobalConfig)> {
-    let info = checkpoint::read_info(path)?;
-    let net_json = info.extra.get("policy_config").ok_or_else(|| {
-        anyhow!(
-            "{}: no policy_config: not a `train global` checkpoint",
-            path.display()
-        )
-    })?;
-    let task_json = info.extra.get("task_config").ok_or_else(|| {
-        anyhow!(
-            "{}: no task_config: not a `train global` checkpoint",
-            path.display()
-        )
-    })?;
-    let net: MlpPolicyConfig = serde_json::from_str(net_json)
-        .with_context(|| format!("{}: policy_config", path.display()))?;
-    let task: GlobalConfig = serde_json::from_str(task_json)
-        .with_context(|| format!("{}: task_config", path.display()))?;
+    let (policy, task) = fnav_learning::explore::load_polar_policy(path, device)?;
     let obs_dim = GlobalTask::new(task.clone())?.obs_layout().len();
-    if net.obs_dim != obs_dim {
+    if policy.obs_dim() != obs_dim {
         bail!(
             "{}: the network reads {} values but its task writes {obs_dim}",
             path.display(),
-            net.obs_dim
+            policy.obs_dim()
         );
     }
-    let template = net.init(device, 0)?;
-    let policy = checkpoint::load_policy(path, template)?;
     Ok((policy, task))
 }
 

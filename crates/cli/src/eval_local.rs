@@ -22,7 +22,7 @@
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
-use anyhow::{Context, Result, anyhow};
+use anyhow::{Result, anyhow};
 use fnav_learning::adapters::local::evaluate;
 use fnav_learning::agent::{ActMode, Acted, Agent};
 use fnav_learning::checkpoint;
@@ -83,17 +83,9 @@ pub struct LoadedPolicy {
 /// Loads a `train local` checkpoint; errors name the file.
 pub fn load_policy(path: &Path) -> Result<LoadedPolicy> {
     let info = checkpoint::read_info(path)?;
-    let get = |k: &str| {
-        info.extra
-            .get(k)
-            .ok_or_else(|| anyhow!("{}: metadata `{k}` is missing", path.display()))
-    };
-    let net_cfg: ConvLstmPolicyConfig = serde_json::from_str(get("policy_config")?)
-        .with_context(|| format!("{}: policy_config", path.display()))?;
-    let task: LocalTaskConfig = serde_json::from_str(get("task_config")?)
-        .with_context(|| format!("{}: task_config", path.display()))?;
-    let data: DataConfig = serde_json::from_str(get("data_config")?)
-        .with_context(|| format!("{}: data_config", path.display()))?;
+    let net_cfg: ConvLstmPolicyConfig = info.extra_json(path, "policy_config", "train local")?;
+    let task: LocalTaskConfig = info.extra_json(path, "task_config", "train local")?;
+    let data: DataConfig = info.extra_json(path, "data_config", "train local")?;
     let device = fnav_learning::default_device();
     let net = checkpoint::load_policy(path, net_cfg.init(&device, 0)?)?;
     Ok(LoadedPolicy { net, task, data })

@@ -40,6 +40,29 @@ pub struct CheckpointInfo {
     pub extra: BTreeMap<String, String>,
 }
 
+impl CheckpointInfo {
+    /// Decodes the JSON extra `key` of the checkpoint at `path` (e.g. `policy_config`); `kind`
+    /// names the run that writes it (`train local`) for the missing-key error. Errors name the
+    /// file and the key.
+    pub fn extra_json<T: serde::de::DeserializeOwned>(
+        &self,
+        path: &Path,
+        key: &str,
+        kind: &str,
+    ) -> Result<T> {
+        let problem = |m: String| Error::Checkpoint {
+            path: path.to_path_buf(),
+            problem: m,
+        };
+        let json = self.extra.get(key).ok_or_else(|| {
+            problem(format!(
+                "metadata `{key}` is missing: not a `{kind}` checkpoint"
+            ))
+        })?;
+        serde_json::from_str(json).map_err(|e| problem(format!("metadata `{key}`: {e}")))
+    }
+}
+
 struct Owned {
     name: String,
     dtype: Dtype,

@@ -765,26 +765,12 @@ fn prefixed(
 mod tests {
     use super::*;
     use crate::adapters::local::evaluate;
+    use crate::adapters::local::learning_test::two_rooms;
     use crate::nets::ConvLstmPolicyConfig;
     use fnav_mapping::Frame;
     use fnav_tasks::local_task::{CurriculumConfig, EvalSummary, LocalTaskConfig};
-    use fnav_tasks::submap::SubmapOrigin;
-    use fnav_tasks::{Submap, SubmapConfig, SubmapSource};
+    use fnav_tasks::{SubmapConfig, SubmapSource};
     use std::sync::Arc;
-
-    /// A 10x10 canvas: two 4x8 rooms split by a wall at x = 5 with one gap at y = 7.
-    fn two_rooms() -> Submap {
-        let side = 10;
-        let mut cells = vec![[2u8, 5, 0]; side * side];
-        for x in 1..9 {
-            for y in 1..9 {
-                if x != 5 || y == 7 {
-                    cells[x * side + y] = [1, 0, 0];
-                }
-            }
-        }
-        Submap::from_cells(side, &cells, SubmapOrigin::default()).unwrap()
-    }
 
     fn greedy(
         policy: &crate::nets::ConvLstmPolicy,

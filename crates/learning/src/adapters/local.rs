@@ -475,7 +475,7 @@ mod tests {
 }
 
 #[cfg(test)]
-mod learning_test {
+pub(crate) mod learning_test {
     use super::*;
     use crate::agent::{ActMode, Acted, Agent};
     use crate::nets::ConvLstmPolicyConfig;
@@ -489,7 +489,7 @@ mod learning_test {
 
     /// A 10x10 canvas: two 4x8 rooms split by a wall at x = 5 with one gap at y = 7; walls
     /// around, nothing unseen inside.
-    fn two_rooms() -> Submap {
+    pub(crate) fn two_rooms() -> Submap {
         let side = 10;
         let mut cells = vec![[2u8, 5, 0]; side * side];
         for x in 1..9 {

@@ -41,21 +41,8 @@ pub fn load_local_policy(
     device: &Device,
 ) -> Result<(ConvLstmPolicy, LocalTaskConfig)> {
     let info = checkpoint::read_info(path)?;
-    let problem = |m: String| Error::Checkpoint {
-        path: path.to_path_buf(),
-        problem: m,
-    };
-    let get = |k: &str| {
-        info.extra.get(k).ok_or_else(|| {
-            problem(format!(
-                "metadata `{k}` is missing: not a `train local` checkpoint"
-            ))
-        })
-    };
-    let net_cfg: ConvLstmPolicyConfig = serde_json::from_str(get("policy_config")?)
-        .map_err(|e| problem(format!("metadata `policy_config`: {e}")))?;
-    let task: LocalTaskConfig = serde_json::from_str(get("task_config")?)
-        .map_err(|e| problem(format!("metadata `task_config`: {e}")))?;
+    let net_cfg: ConvLstmPolicyConfig = info.extra_json(path, "policy_config", "train local")?;
+    let task: LocalTaskConfig = info.extra_json(path, "task_config", "train local")?;
     let net = checkpoint::load_policy(path, net_cfg.init(device, 0)?)?;
     Ok((net, task))
 }

@@ -42,21 +42,8 @@ use crate::{Error, Result};
 /// `r_max`) from `task_config`, then the weights. Errors name the file.
 pub fn load_polar_policy(path: &Path, device: &Device) -> Result<(MlpPolicy, GlobalConfig)> {
     let info = checkpoint::read_info(path)?;
-    let problem = |m: String| Error::Checkpoint {
-        path: path.to_path_buf(),
-        problem: m,
-    };
-    let get = |k: &str| {
-        info.extra.get(k).ok_or_else(|| {
-            problem(format!(
-                "metadata `{k}` is missing: not a `train global` checkpoint"
-            ))
-        })
-    };
-    let net: MlpPolicyConfig = serde_json::from_str(get("policy_config")?)
-        .map_err(|e| problem(format!("metadata `policy_config`: {e}")))?;
-    let task: GlobalConfig = serde_json::from_str(get("task_config")?)
-        .map_err(|e| problem(format!("metadata `task_config`: {e}")))?;
+    let net: MlpPolicyConfig = info.extra_json(path, "policy_config", "train global")?;
+    let task: GlobalConfig = info.extra_json(path, "task_config", "train global")?;
     let policy = checkpoint::load_policy(path, net.init(device, 0)?)?;
     Ok((policy, task))
 }
