@@ -107,6 +107,15 @@ pub struct NetConfig {
     /// PPO optimises become those of the mean action, the deterministic mode's (default: none,
     /// learned).
     pub log_std_final: Option<f32>,
+    /// Log-std added per consecutive stalled proposal, read from the observation's streak
+    /// (needs `task.waste_streak`; counts up to 32), capped at `streak_log_std_max`. `ln 2`
+    /// (0.693) doubles the spread with every repeat. Why: a deterministic policy fails by
+    /// repeating a stalled proposal, and a narrow policy cannot find a way out there; a wide one
+    /// can, and PPO then moves the *mean* of such states off the loop. The mean ignores the
+    /// spread, so the deterministic mode is the policy's mean as always (default: 0, off).
+    pub streak_log_std: f32,
+    /// Cap of the streak-widened log-std (default: 0, a standard deviation of 1).
+    pub streak_log_std_max: f32,
 }
 
 impl Default for NetConfig {
@@ -115,18 +124,26 @@ impl Default for NetConfig {
             hidden: vec![64, 64],
             init_log_std: 0.0,
             log_std_final: None,
+            streak_log_std: 0.0,
+            streak_log_std_max: 0.0,
         }
     }
 }
 
 impl NetConfig {
-    /// The MLP config for observations of `obs_dim` values and the polar action.
+    /// The MLP config for observations of `obs_dim` values and the polar action; with
+    /// `streak_log_std`, the log-std reads the streak's saturating value `min(k, 32) / 32`, the
+    /// observation's last value when the task has `waste_streak`.
     pub fn mlp(&self, obs_dim: usize) -> MlpPolicyConfig {
+        let streak = self.streak_log_std != 0.0;
         MlpPolicyConfig {
             obs_dim,
             action_space: ActionSpace::Continuous { dim: 2 },
             hidden: self.hidden.clone(),
             init_log_std: self.init_log_std,
+            log_std_input: streak.then(|| obs_dim.saturating_sub(1)),
+            log_std_gain: 32.0 * self.streak_log_std,
+            log_std_max: self.streak_log_std_max,
         }
     }
 
@@ -311,6 +328,9 @@ impl GlobalTrainConfig {
             .validate_for(self.num_envs, false)
             .context("[ppo]")?;
         self.net.mlp(1).validate().context("[net]")?;
+        if self.net.streak_log_std != 0.0 && !self.task.waste_streak {
+            bail!("[net] streak_log_std reads the streak: it needs [task] waste_streak = true");
+        }
         let e = &self.eval;
         if e.every_updates == 0 || self.checkpoint.every_updates == 0 {
             bail!("eval.every_updates and checkpoint.every_updates must be at least 1");

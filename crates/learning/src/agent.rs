@@ -12,12 +12,32 @@ use crate::env::ActionSpace;
 use crate::policy::{DistParams, Policy, RecurrentState};
 
 /// How actions are chosen.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, PartialEq)]
 pub enum ActMode {
     /// Draw from the policy's distribution (training, sampled evaluation).
     Sample,
     /// Take the most likely action: the argmax or the Gaussian mean.
     Deterministic,
+    /// Per env and step, take the most likely action with probability `mode_prob`, else a
+    /// sample (one extra uniform draw per env and step). PPO rollouts use it so that the
+    /// states a deterministic policy reaches, its repeated wasted proposals included, appear
+    /// in training: a mode action's log-probability gradient is zero, but the clipped ratio
+    /// of a mode action with a negative advantage moves the mean away from it.
+    Mixed {
+        /// Probability of the most likely action, in `[0, 1]`.
+        mode_prob: f32,
+    },
+}
+
+impl ActMode {
+    /// Whether this env's action at this step is the most likely one.
+    fn take_mode<R: Rng + ?Sized>(self, rng: &mut R) -> bool {
+        match self {
+            ActMode::Sample => false,
+            ActMode::Deterministic => true,
+            ActMode::Mixed { mode_prob } => rng.random::<f32>() < mode_prob,
+        }
+    }
 }
 
 /// The result of one [`Agent::act`] call, reused between calls.
@@ -150,9 +170,10 @@ impl<P: Policy> Agent<P> {
                 for i in 0..n {
                     let row = &logits[i * a..(i + 1) * a];
                     let mask = masks.map(|m| &m[i * a..(i + 1) * a]);
-                    let (action, lp) = match mode {
-                        ActMode::Sample => sample_categorical(row, mask, rng),
-                        ActMode::Deterministic => categorical_argmax(row, mask),
+                    let (action, lp) = if mode.take_mode(rng) {
+                        categorical_argmax(row, mask)
+                    } else {
+                        sample_categorical(row, mask, rng)
                     };
                     out.discrete.push(action);
                     out.log_probs.push(lp);
@@ -160,23 +181,85 @@ impl<P: Policy> Agent<P> {
             }
             (DistParams::Gaussian { mean, log_std }, ActionSpace::Continuous { dim }) => {
                 let mean = mean.into_data().try_to_vec::<f32>().unwrap_or_default();
+                // One row for all envs, or one per env.
+                let per_env = log_std.dims()[0] > 1;
                 let log_std = log_std.into_data().try_to_vec::<f32>().unwrap_or_default();
                 out.discrete.clear();
                 out.continuous.resize(n * dim, 0.0);
                 for i in 0..n {
                     let m = &mean[i * dim..(i + 1) * dim];
+                    let row = if per_env { i } else { 0 };
+                    let log_std = &log_std[row * dim..(row + 1) * dim];
                     let slot = &mut out.continuous[i * dim..(i + 1) * dim];
-                    let lp = match mode {
-                        ActMode::Sample => sample_gaussian(m, &log_std, rng, slot),
-                        ActMode::Deterministic => {
-                            slot.copy_from_slice(m);
-                            gaussian_log_prob_host(m, &log_std, slot)
-                        }
+                    let lp = if mode.take_mode(rng) {
+                        slot.copy_from_slice(m);
+                        gaussian_log_prob_host(m, log_std, slot)
+                    } else {
+                        sample_gaussian(m, log_std, rng, slot)
                     };
                     out.log_probs.push(lp);
                 }
             }
             _ => panic!("policy head does not match its action space"),
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use rand::SeedableRng;
+    use rand_chacha::ChaCha8Rng;
+
+    use super::*;
+    use crate::nets::mlp::MlpPolicyConfig;
+
+    fn act_all(agent: &mut Agent<crate::nets::mlp::MlpPolicy>, mode: ActMode, seed: u64) -> Acted {
+        let n = 400;
+        let obs: Vec<f32> = (0..n * 3)
+            .map(|i| ((i * 7919) % 13) as f32 / 13.0)
+            .collect();
+        let mut rng = ChaCha8Rng::seed_from_u64(seed);
+        let mut out = Acted::default();
+        agent.act(&obs, &vec![true; n], None, mode, &mut rng, &mut out);
+        out
+    }
+
+    #[test]
+    fn mixed_mode_takes_the_mean_at_its_rate_and_is_seeded() {
+        let dev = crate::default_device();
+        let cfg = MlpPolicyConfig {
+            obs_dim: 3,
+            ..Default::default()
+        };
+        let policy = cfg.init(&dev, 3).unwrap();
+        let mut agent = Agent::new(&policy, 400);
+        let mean = act_all(&mut agent, ActMode::Deterministic, 0);
+        let all = act_all(&mut agent, ActMode::Mixed { mode_prob: 1.0 }, 0);
+        assert_eq!(all.continuous, mean.continuous);
+        assert_eq!(all.log_probs, mean.log_probs);
+        let none = act_all(&mut agent, ActMode::Mixed { mode_prob: 0.0 }, 0);
+        let half = act_all(&mut agent, ActMode::Mixed { mode_prob: 0.5 }, 0);
+        let is_mean = |a: &Acted, i: usize| {
+            a.continuous[2 * i..2 * i + 2] == mean.continuous[2 * i..2 * i + 2]
+        };
+        assert_eq!((0..400).filter(|&i| is_mean(&none, i)).count(), 0);
+        // Binomial(400, 0.5): 4.5 standard deviations either side.
+        let k = (0..400).filter(|&i| is_mean(&half, i)).count();
+        assert!(
+            (155..=245).contains(&k),
+            "{k} of 400 mean actions at mode_prob 0.5"
+        );
+        // A mean action carries the mean's log-probability, a sample its own.
+        for i in 0..400 {
+            if is_mean(&half, i) {
+                assert_eq!(half.log_probs[i], mean.log_probs[i]);
+            } else {
+                assert!(half.log_probs[i] < mean.log_probs[i]);
+            }
+        }
+        let again = act_all(&mut agent, ActMode::Mixed { mode_prob: 0.5 }, 0);
+        assert_eq!(again.continuous, half.continuous);
+        let other = act_all(&mut agent, ActMode::Mixed { mode_prob: 0.5 }, 1);
+        assert_ne!(other.continuous, half.continuous);
     }
 }

@@ -112,19 +112,22 @@ pub fn categorical_argmax(logits: &[f32], mask: Option<&[bool]>) -> (u32, f32) {
 }
 
 /// Log-densities `[batch]` of `actions` `[batch, dim]` under the diagonal Gaussian with
-/// `mean` `[batch, dim]` and state-independent `log_std` `[dim]`.
-pub fn gaussian_log_prob(mean: Tensor<2>, log_std: Tensor<1>, actions: Tensor<2>) -> Tensor<1> {
-    let [batch, dim] = mean.dims();
-    let log_std = log_std.reshape([1, dim]);
+/// `mean` `[batch, dim]` and `log_std` `[1, dim]` (the same for every row) or `[batch, dim]`.
+pub fn gaussian_log_prob(mean: Tensor<2>, log_std: Tensor<2>, actions: Tensor<2>) -> Tensor<1> {
+    let [batch, _] = mean.dims();
     let z = (actions - mean) * log_std.clone().neg().exp();
     let per_dim = z.powi_scalar(2).mul_scalar(-0.5) - log_std - LN_2PI * 0.5;
     per_dim.sum_dim(1).reshape([batch])
 }
 
-/// Entropy of the diagonal Gaussian with `log_std` `[dim]` (the same for every state):
-/// `sum_j (0.5 + 0.5 ln(2 pi) + log_std_j)`, as a one-element tensor.
-pub fn gaussian_entropy(log_std: Tensor<1>) -> Tensor<1> {
-    log_std.add_scalar(0.5 + 0.5 * LN_2PI).sum()
+/// Mean entropy of the diagonal Gaussian over the rows of `log_std` (`[1, dim]` or
+/// `[batch, dim]`): `sum_j (0.5 + 0.5 ln(2 pi) + log_std_j)`, as a one-element tensor.
+pub fn gaussian_entropy(log_std: Tensor<2>) -> Tensor<1> {
+    let [rows, _] = log_std.dims();
+    log_std
+        .add_scalar(0.5 + 0.5 * LN_2PI)
+        .sum()
+        .div_scalar(rows as f32)
 }
 
 /// One standard-normal draw (Box-Muller) from the trainer's RNG.
@@ -244,9 +247,16 @@ mod tests {
         let actions = [0.0f32, 0.0, 1.0, 2.5];
         let lp = to_vec(gaussian_log_prob(
             Tensor::from_data(TensorData::new(mean.to_vec(), [2, 2]), &dev),
-            Tensor::from_data(TensorData::new(log_std.to_vec(), [2]), &dev),
+            Tensor::from_data(TensorData::new(log_std.to_vec(), [1, 2]), &dev),
             Tensor::from_data(TensorData::new(actions.to_vec(), [2, 2]), &dev),
         ));
+        // Per-row log-stds: the same rows given explicitly give the same densities.
+        let rows = to_vec(gaussian_log_prob(
+            Tensor::from_data(TensorData::new(mean.to_vec(), [2, 2]), &dev),
+            Tensor::from_data(TensorData::new([log_std, log_std].concat(), [2, 2]), &dev),
+            Tensor::from_data(TensorData::new(actions.to_vec(), [2, 2]), &dev),
+        ));
+        assert_eq!(rows, lp);
         for row in 0..2 {
             let mut expected = 0.0f64;
             for j in 0..2 {
@@ -264,9 +274,18 @@ mod tests {
             assert!((host as f64 - expected).abs() < 1e-5);
         }
         let ent = to_vec(gaussian_entropy(Tensor::from_data(
-            TensorData::new(log_std.to_vec(), [2]),
+            TensorData::new(log_std.to_vec(), [1, 2]),
             &dev,
         )));
+        // Two rows: the mean of their entropies.
+        let two = to_vec(gaussian_entropy(Tensor::from_data(
+            TensorData::new(
+                vec![log_std[0], log_std[1], log_std[0] + 1.0, log_std[1] + 1.0],
+                [2, 2],
+            ),
+            &dev,
+        )));
+        assert!((two[0] - ent[0] - 1.0).abs() < 1e-5, "{two:?} vs {ent:?}");
         let expected: f64 = log_std
             .iter()
             .map(|&ls| 0.5 * (2.0 * std::f64::consts::PI * std::f64::consts::E).ln() + ls as f64)

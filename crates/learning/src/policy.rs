@@ -28,12 +28,13 @@ pub enum DistParams {
         /// Unnormalised log-probabilities.
         logits: Tensor<2>,
     },
-    /// Diagonal Gaussian with state-independent log-std.
+    /// Diagonal Gaussian.
     Gaussian {
         /// Means `[frames, dim]`.
         mean: Tensor<2>,
-        /// Log standard deviations `[dim]`.
-        log_std: Tensor<1>,
+        /// Log standard deviations: `[1, dim]` when the same for every frame, else
+        /// `[frames, dim]`.
+        log_std: Tensor<2>,
     },
 }
 

@@ -68,6 +68,11 @@ pub struct PpoConfig {
     pub seq_len: usize,
     /// Adam's epsilon (default: 1e-5).
     pub adam_epsilon: f32,
+    /// Probability that a rollout step takes the policy's most likely action (Gaussian mean,
+    /// argmax) instead of a sample (default: 0, plain PPO). See [`ActMode::Mixed`]: it puts
+    /// the deterministic policy's own failure states, such as a wasted proposal about to be
+    /// repeated, into the training data.
+    pub mode_action_prob: f32,
 }
 
 impl Default for PpoConfig {
@@ -91,6 +96,7 @@ impl Default for PpoConfig {
             target_kl: None,
             seq_len: 16,
             adam_epsilon: 1e-5,
+            mode_action_prob: 0.0,
         }
     }
 }
@@ -132,6 +138,12 @@ impl PpoConfig {
         }
         if self.seq_len == 0 {
             return bad("seq_len must be positive".into());
+        }
+        if !(0.0..=1.0).contains(&self.mode_action_prob) {
+            return bad(format!(
+                "mode_action_prob must lie in [0, 1], got {}",
+                self.mode_action_prob
+            ));
         }
         Ok(())
     }
@@ -361,6 +373,13 @@ impl<P: Policy, E: VecEnv> Trainer<P, E> {
 
         // Rollout: batched inference for all envs, one step at a time.
         self.agent.set_policy(&self.policy);
+        let rollout_mode = if cfg.mode_action_prob > 0.0 {
+            ActMode::Mixed {
+                mode_prob: cfg.mode_action_prob,
+            }
+        } else {
+            ActMode::Sample
+        };
         let mut returns_sum = 0.0f64;
         let mut lengths_sum = 0.0f64;
         let mut episodes = 0usize;
@@ -377,7 +396,7 @@ impl<P: Policy, E: VecEnv> Trainer<P, E> {
                 &self.buffers.obs,
                 &self.next_starts,
                 masks,
-                ActMode::Sample,
+                rollout_mode,
                 &mut self.rng,
                 &mut self.acted,
             );

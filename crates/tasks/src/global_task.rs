@@ -83,6 +83,12 @@ pub struct GlobalConfig {
     /// observation keeps changing while the streak lasts, so a policy can learn to move on
     /// (default: false, as older checkpoints).
     pub waste_streak: bool,
+    /// With `waste_streak`: the streak counts every proposal after which no canvas cell was
+    /// newly seen (the wasted ones, and used ones that revealed nothing), not only wasted ones.
+    /// A deterministic policy can also loop through *used* proposals, shuttling between seen
+    /// cells (measured: about half of its stuck episodes); this keeps its observation changing
+    /// then too (default: false).
+    pub streak_no_gain: bool,
 }
 
 /// Cell encoding of the observation (DESIGN.md "Network input": one value or a few one-hot
@@ -110,6 +116,7 @@ impl Default for GlobalConfig {
             dense_waste_penalty: 0.1,
             cells: CellEncoding::TwoChannel,
             waste_streak: false,
+            streak_no_gain: false,
         }
     }
 }
@@ -132,6 +139,12 @@ impl GlobalConfig {
         }
         if !self.dense_bonus.is_finite() || !self.dense_waste_penalty.is_finite() {
             return bad("dense_bonus and dense_waste_penalty must be finite".into());
+        }
+        if self.streak_no_gain && !self.waste_streak {
+            return bad(
+                "streak_no_gain needs waste_streak = true (it changes what the streak counts)"
+                    .into(),
+            );
         }
         fnav_world::make(&self.env_id).map_err(|e| Error::Config(e.to_string()))?;
         Ok(())
@@ -342,6 +355,7 @@ impl GlobalTask {
         };
         let reachable = self.exec.coverage().reachable_cells().max(1) as f64;
         let seen_before = self.exec.coverage().seen_cells();
+        let canvas_seen_before = self.exec.map().seen_count();
         let steps_before = self.exec.steps();
         let mut waste = waste;
         if waste.is_none() {
@@ -367,7 +381,12 @@ impl GlobalTask {
         self.history.copy_within(0..HISTORY - 1, 1);
         self.history[0] = (g, waste.is_none());
         self.history_len = (self.history_len + 1).min(HISTORY);
-        self.streak = if waste.is_some() { self.streak + 1 } else { 0 };
+        let stalled = if self.cfg.streak_no_gain {
+            self.exec.map().seen_count() == canvas_seen_before
+        } else {
+            waste.is_some()
+        };
+        self.streak = if stalled { self.streak + 1 } else { 0 };
         let covered = self.covered();
         let truncated = !covered && self.proposals >= self.cfg.max_proposals;
         let frac = self.proposals as f64 / self.cfg.max_proposals as f64;
@@ -735,5 +754,59 @@ mod tests {
                 (0, vec![0.0; STREAK_SCALARS])
             );
         }
+    }
+
+    #[test]
+    fn the_no_gain_streak_counts_proposals_that_revealed_nothing() {
+        use rand::{Rng, SeedableRng};
+        let cfg = GlobalConfig {
+            frame: GlobalFrame::Agent,
+            waste_streak: true,
+            streak_no_gain: true,
+            ..GlobalConfig::default()
+        };
+        let mut t = GlobalTask::new(cfg.clone()).unwrap();
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(9);
+        let (mut used_no_gain, mut wasted, mut gains) = (0, 0, 0);
+        for seed in 100_000..100_010u64 {
+            t.reset(seed);
+            let mut want = 0u32;
+            for _ in 0..150 {
+                // Count seen cells from the mask itself, not through seen_count().
+                let seen =
+                    |t: &GlobalTask| t.executor().map().mask().iter().filter(|&&m| m).count();
+                let before = seen(&t);
+                let out = t.step_polar(rng.random_range(-1.0..1.0), rng.random_range(-1.0..1.0));
+                let gained = seen(&t) > before;
+                want = if gained { 0 } else { want + 1 };
+                assert_eq!(t.waste_streak(), want, "seed {seed}");
+                match (out.waste, gained) {
+                    (Some(_), g) => {
+                        assert!(!g, "a wasted proposal revealed cells");
+                        wasted += 1
+                    }
+                    (None, false) => used_no_gain += 1,
+                    (None, true) => gains += 1,
+                }
+                if out.covered || out.truncated {
+                    break;
+                }
+            }
+        }
+        assert!(
+            used_no_gain > 10 && wasted > 10 && gains > 10,
+            "used without gain {used_no_gain}, wasted {wasted}, gains {gains}"
+        );
+        // The option is meaningless without the streak in the observation.
+        let bad = GlobalConfig {
+            waste_streak: false,
+            ..cfg
+        };
+        assert!(
+            bad.validate()
+                .unwrap_err()
+                .to_string()
+                .contains("streak_no_gain")
+        );
     }
 }

@@ -74,8 +74,11 @@ pub struct PolarProposer {
     rng: ChaCha8Rng,
     obs: Vec<f32>,
     acted: Acted,
-    /// Consecutive wasted proposals ending with the latest one (the global task's streak).
+    /// Consecutive wasted proposals ending with the latest one (the global task's streak;
+    /// with `streak_no_gain`, proposals after which no canvas cell was newly seen).
     streak: u32,
+    /// The map's seen-cell count at the previous proposal (for `streak_no_gain`).
+    last_seen: u32,
 }
 
 impl PolarProposer {
@@ -97,6 +100,7 @@ impl PolarProposer {
             rng: ChaCha8Rng::seed_from_u64(seed),
             acted: Acted::default(),
             streak: 0,
+            last_seen: 0,
         })
     }
 
@@ -112,10 +116,19 @@ impl PolarProposer {
     /// because the history itself stops at [`HISTORY`](fnav_tasks::global_task::HISTORY)
     /// proposals while a streak does not.
     pub fn observe(&mut self, ctx: &ProposalContext<'_>) -> &[f32] {
-        self.streak = match ctx.history.first() {
-            Some(&(_, false)) if ctx.proposals > 0 => self.streak + 1,
-            _ => 0,
+        let seen = ctx.map.seen_count();
+        let stalled = match ctx.history.first() {
+            Some(&(_, used)) if ctx.proposals > 0 => {
+                if self.cfg.streak_no_gain {
+                    seen == self.last_seen
+                } else {
+                    !used
+                }
+            }
+            _ => false,
         };
+        self.streak = if stalled { self.streak + 1 } else { 0 };
+        self.last_seen = seen;
         write_global_obs(&self.cfg, ctx.map, ctx.history, self.streak, &mut self.obs);
         &self.obs
     }
@@ -146,6 +159,7 @@ impl Proposer for PolarProposer {
     fn reset(&mut self, env_seed: u64) {
         self.rng = ChaCha8Rng::seed_from_u64(fnav_mapping::explorer::mix_seed(self.seed, env_seed));
         self.streak = 0;
+        self.last_seen = 0;
     }
 
     fn propose(&mut self, ctx: &ProposalContext<'_>) -> Option<Pos> {
@@ -187,14 +201,18 @@ mod tests {
             (GlobalFrame::Agent, CellEncoding::TwoChannel, true),
             (GlobalFrame::Agent, CellEncoding::Signed, true),
             (GlobalFrame::World, CellEncoding::Signed, true),
+            (GlobalFrame::Agent, CellEncoding::Signed, false),
         ] {
+            // The last configuration counts proposals without new cells.
+            let no_gain = !waste_streak && cells == CellEncoding::Signed;
             let cfg = GlobalConfig {
                 frame,
                 cells,
-                waste_streak,
+                waste_streak: waste_streak || no_gain,
+                streak_no_gain: no_gain,
                 ..GlobalConfig::default()
             };
-            let what = format!("{frame:?} {cells:?} streak {waste_streak}");
+            let what = format!("{frame:?} {cells:?} streak {waste_streak} no-gain {no_gain}");
             let mut task = GlobalTask::new(cfg.clone()).unwrap();
             task.reset(100_003);
             let lay = task.obs_layout();

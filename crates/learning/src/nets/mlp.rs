@@ -25,6 +25,17 @@ pub struct MlpPolicyConfig {
     pub hidden: Vec<usize>,
     /// Initial log standard deviation of the Gaussian head (default: 0.0).
     pub init_log_std: f32,
+    /// Makes the Gaussian's log-std depend on the state: observation value `log_std_input`
+    /// times `log_std_gain` is added to it, and the sum is capped at `log_std_max`. The global
+    /// task's saturating streak value `min(k, 32) / 32` with gain `32 ln 2` doubles the spread
+    /// with every consecutive stalled proposal, so the policy explores most where its mean
+    /// is stuck, and PPO learns there where the *mean* should go instead (default: none, a
+    /// state-independent log-std).
+    pub log_std_input: Option<usize>,
+    /// Gain of `log_std_input` (default: 0).
+    pub log_std_gain: f32,
+    /// Cap of the state-dependent log-std (default: 0, a standard deviation of 1).
+    pub log_std_max: f32,
 }
 
 impl Default for MlpPolicyConfig {
@@ -34,6 +45,9 @@ impl Default for MlpPolicyConfig {
             action_space: ActionSpace::Continuous { dim: 2 },
             hidden: vec![64, 64],
             init_log_std: 0.0,
+            log_std_input: None,
+            log_std_gain: 0.0,
+            log_std_max: 0.0,
         }
     }
 }
@@ -52,6 +66,24 @@ impl MlpPolicyConfig {
         if self.hidden.contains(&0) {
             return Err(Error::Config(
                 "mlp policy: a hidden layer has width 0".into(),
+            ));
+        }
+        if let Some(i) = self.log_std_input {
+            if i >= self.obs_dim {
+                return Err(Error::Config(format!(
+                    "mlp policy: log_std_input {i} is outside the observation ({} values)",
+                    self.obs_dim
+                )));
+            }
+            if !matches!(self.action_space, ActionSpace::Continuous { .. }) {
+                return Err(Error::Config(
+                    "mlp policy: log_std_input needs a Gaussian head".into(),
+                ));
+            }
+        }
+        if !self.log_std_gain.is_finite() || !self.log_std_max.is_finite() {
+            return Err(Error::Config(
+                "mlp policy: log_std_gain and log_std_max must be finite".into(),
             ));
         }
         Ok(())
@@ -88,6 +120,9 @@ impl MlpPolicyConfig {
             log_std,
             obs_dim: self.obs_dim,
             action_space: self.action_space,
+            log_std_input: self
+                .log_std_input
+                .map(|i| (i, self.log_std_gain, self.log_std_max)),
         })
     }
 }
@@ -111,6 +146,9 @@ pub struct MlpPolicy {
     /// Action space.
     #[module(skip)]
     pub action_space: ActionSpace,
+    /// `(index, gain, cap)` of a state-dependent log-std ([`MlpPolicyConfig::log_std_input`]).
+    #[module(skip)]
+    pub log_std_input: Option<(usize, f32, f32)>,
 }
 
 impl MlpPolicy {
@@ -156,12 +194,25 @@ impl Policy for MlpPolicy {
     ) -> PolicyOutput {
         let [batch, time, dim] = obs.dims();
         let x = obs.reshape([batch * time, dim]);
+        let frames = batch * time;
         let head = Self::tower(&self.actor, &self.actor_out, x.clone());
-        let value = Self::tower(&self.critic, &self.critic_out, x).reshape([batch * time]);
-        let dist = match &self.log_std {
+        let log_std = self.log_std.as_ref().map(|p| {
+            let base = p.val();
+            let [d] = base.dims();
+            let base = base.reshape([1, d]);
+            match self.log_std_input {
+                Some((i, gain, cap)) => {
+                    let input = x.clone().slice([0..frames, i..i + 1]).detach();
+                    (base + input.mul_scalar(gain)).clamp_max(cap)
+                }
+                None => base,
+            }
+        });
+        let value = Self::tower(&self.critic, &self.critic_out, x).reshape([frames]);
+        let dist = match log_std {
             Some(log_std) => DistParams::Gaussian {
                 mean: head,
-                log_std: log_std.val(),
+                log_std,
             },
             None => DistParams::Categorical { logits: head },
         };
@@ -194,7 +245,7 @@ mod tests {
             panic!("gaussian")
         };
         assert_eq!(mean.dims(), [3, 2]);
-        assert_eq!(log_std.dims(), [2]);
+        assert_eq!(log_std.dims(), [1, 2]);
         let v = |p: &MlpPolicy| {
             p.forward(obs.clone(), Tensor::zeros([3, 1], &dev), None)
                 .value
@@ -220,5 +271,43 @@ mod tests {
                 x.tanh()
             );
         }
+    }
+
+    #[test]
+    fn the_log_std_can_follow_one_observation_value_up_to_its_cap() {
+        let dev = crate::default_device();
+        let cfg = MlpPolicyConfig {
+            obs_dim: 4,
+            init_log_std: -3.0,
+            log_std_input: Some(2),
+            log_std_gain: 2.0,
+            log_std_max: -0.5,
+            ..Default::default()
+        };
+        let net = cfg.init(&dev, 1).unwrap();
+        let xs = [0.0f32, 0.5, 1.0, 2.0];
+        let obs: Vec<f32> = xs.iter().flat_map(|&x| [0.3, -0.2, x, 0.1]).collect();
+        let obs = Tensor::<3>::from_data(burn::tensor::TensorData::new(obs, [4, 1, 4]), &dev);
+        let out = net.forward(obs, Tensor::zeros([4, 1], &dev), None);
+        let DistParams::Gaussian { log_std, .. } = out.dist else {
+            panic!("gaussian")
+        };
+        assert_eq!(log_std.dims(), [4, 2]);
+        let got = log_std.into_data().try_to_vec::<f32>().unwrap();
+        for (row, &x) in xs.iter().enumerate() {
+            let want = (-3.0 + 2.0 * x).min(-0.5);
+            assert_eq!(&got[2 * row..2 * row + 2], &[want, want], "input {x}");
+        }
+        let outside = MlpPolicyConfig {
+            log_std_input: Some(4),
+            ..cfg
+        };
+        assert!(
+            outside
+                .validate()
+                .unwrap_err()
+                .to_string()
+                .contains("log_std_input 4")
+        );
     }
 }
