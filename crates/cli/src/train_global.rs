@@ -107,6 +107,10 @@ pub struct NetConfig {
     /// PPO optimises become those of the mean action, the deterministic mode's (default: none,
     /// learned).
     pub log_std_final: Option<f32>,
+    /// Fraction of the run over which `log_std_final` is reached; the log-std then stays
+    /// there, so the narrow policy still trains while the learning rate is high (default: 1,
+    /// the whole run).
+    pub log_std_anneal_frac: f32,
     /// Log-std added per consecutive stalled proposal, read from the observation's streak
     /// (needs `task.waste_streak`; counts up to 32), capped at `streak_log_std_max`. `ln 2`
     /// (0.693) doubles the spread with every repeat. Why: a deterministic policy fails by
@@ -124,6 +128,7 @@ impl Default for NetConfig {
             hidden: vec![64, 64],
             init_log_std: 0.0,
             log_std_final: None,
+            log_std_anneal_frac: 1.0,
             streak_log_std: 0.0,
             streak_log_std_max: 0.0,
         }
@@ -155,6 +160,7 @@ impl NetConfig {
             } else {
                 1.0
             };
+            let frac = (frac / self.log_std_anneal_frac).min(1.0);
             self.init_log_std + (end - self.init_log_std) * frac
         })
     }
@@ -328,6 +334,12 @@ impl GlobalTrainConfig {
             .validate_for(self.num_envs, false)
             .context("[ppo]")?;
         self.net.mlp(1).validate().context("[net]")?;
+        if !(self.net.log_std_anneal_frac > 0.0 && self.net.log_std_anneal_frac <= 1.0) {
+            bail!(
+                "[net] log_std_anneal_frac must lie in (0, 1], got {}",
+                self.net.log_std_anneal_frac
+            );
+        }
         if self.net.streak_log_std != 0.0 && !self.task.waste_streak {
             bail!("[net] streak_log_std reads the streak: it needs [task] waste_streak = true");
         }
@@ -698,5 +710,29 @@ mod tests {
         assert_eq!(score_of(&v(40, 5).to_json(3)), v(40, 5).score());
         let old = json!({"episodes_covered": 12, "mean_reward": 0.8, "update": 5});
         assert_eq!(score_of(&old), (12, 12, 0.8));
+    }
+
+    #[test]
+    fn the_log_std_schedule_reaches_its_end_at_the_anneal_fraction_and_stays() {
+        let net = |frac: f32| NetConfig {
+            init_log_std: 0.0,
+            log_std_final: Some(-3.0),
+            log_std_anneal_frac: frac,
+            ..Default::default()
+        };
+        // 11 updates: update u is u/10 of the way.
+        for u in 0..11u64 {
+            let whole = net(1.0).scheduled_log_std(u, 11).unwrap();
+            assert!((whole - (-0.3 * u as f32)).abs() < 1e-6, "update {u}: {whole}");
+            let half = net(0.5).scheduled_log_std(u, 11).unwrap();
+            let want = -3.0 * (u as f32 / 5.0).min(1.0);
+            assert!((half - want).abs() < 1e-6, "update {u}: {half} vs {want}");
+        }
+        assert_eq!(NetConfig::default().scheduled_log_std(3, 11), None);
+        let bad = GlobalTrainConfig {
+            net: net(0.0),
+            ..Default::default()
+        };
+        assert!(bad.validate().unwrap_err().to_string().contains("log_std_anneal_frac"));
     }
 }
