@@ -322,6 +322,9 @@ fn draw_fig6(path: &Path, bars: &[(String, f64, f64)], budget: u64) -> Result<()
         let panels = root.split_evenly((1, 2));
         let n = bars.len().max(1);
         let names: Vec<String> = bars.iter().map(|b| b.0.clone()).collect();
+        // Room for the longest policy name (about 7 px a character at this font size).
+        let longest = names.iter().map(|n| n.chars().count()).max().unwrap_or(0) as u32;
+        let label_area = (longest * 7 + 24).clamp(120, 420);
         for (p, (area, (title, pick))) in panels
             .iter()
             .zip([
@@ -342,7 +345,7 @@ fn draw_fig6(path: &Path, bars: &[(String, f64, f64)], budget: u64) -> Result<()
                 .caption(title, ("sans-serif", 18))
                 .margin(12)
                 .x_label_area_size(36)
-                .y_label_area_size(230)
+                .y_label_area_size(label_area)
                 .build_cartesian_2d(0f64..top, -0.5f64..(n as f64 - 0.5))
                 .map_err(perr)?;
             let names = names.clone();

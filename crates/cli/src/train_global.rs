@@ -723,7 +723,10 @@ mod tests {
         // 11 updates: update u is u/10 of the way.
         for u in 0..11u64 {
             let whole = net(1.0).scheduled_log_std(u, 11).unwrap();
-            assert!((whole - (-0.3 * u as f32)).abs() < 1e-6, "update {u}: {whole}");
+            assert!(
+                (whole - (-0.3 * u as f32)).abs() < 1e-6,
+                "update {u}: {whole}"
+            );
             let half = net(0.5).scheduled_log_std(u, 11).unwrap();
             let want = -3.0 * (u as f32 / 5.0).min(1.0);
             assert!((half - want).abs() < 1e-6, "update {u}: {half} vs {want}");
@@ -733,6 +736,11 @@ mod tests {
             net: net(0.0),
             ..Default::default()
         };
-        assert!(bad.validate().unwrap_err().to_string().contains("log_std_anneal_frac"));
+        assert!(
+            bad.validate()
+                .unwrap_err()
+                .to_string()
+                .contains("log_std_anneal_frac")
+        );
     }
 }

@@ -98,6 +98,56 @@ fn read_f32s(view: &TensorView<'_>) -> Option<Vec<f32>> {
     })
 }
 
+/// `safetensors::serialize` with the header's keys in sorted order. safetensors keeps the
+/// metadata in a `HashMap`, whose iteration order changes from process to process: two runs
+/// with the same seed wrote identical tensors and metadata under differently ordered headers.
+/// Sorted, the same run gives the same file byte for byte. Every safetensors file this crate
+/// writes goes through here.
+pub fn serialize<S, V, I>(
+    data: I,
+    meta: Option<HashMap<String, String>>,
+) -> std::result::Result<Vec<u8>, String>
+where
+    S: AsRef<str> + Ord + std::fmt::Display,
+    V: safetensors::View,
+    I: IntoIterator<Item = (S, V)>,
+{
+    let bytes = safetensors::serialize(data, &meta).map_err(|e| e.to_string())?;
+    sort_header(&bytes)
+}
+
+/// Rewrites a serialised safetensors buffer with its header keys sorted (tensor offsets are
+/// relative to the data, so the data section is copied as is).
+fn sort_header(bytes: &[u8]) -> std::result::Result<Vec<u8>, String> {
+    #[derive(serde::Serialize, serde::Deserialize)]
+    struct Header {
+        #[serde(
+            rename = "__metadata__",
+            default,
+            skip_serializing_if = "Option::is_none"
+        )]
+        meta: Option<BTreeMap<String, String>>,
+        #[serde(flatten)]
+        tensors: BTreeMap<String, serde_json::Value>,
+    }
+    let n = bytes
+        .get(..8)
+        .map(|b| u64::from_le_bytes(b.try_into().expect("8 bytes")) as usize)
+        .ok_or("buffer shorter than its header length")?;
+    let json = bytes.get(8..8 + n).ok_or("header longer than the buffer")?;
+    let header: Header = serde_json::from_slice(json).map_err(|e| e.to_string())?;
+    let mut out = serde_json::to_vec(&header).map_err(|e| e.to_string())?;
+    // safetensors pads the header with spaces so the data starts 8-byte aligned.
+    while out.len() % 8 != 0 {
+        out.push(b' ');
+    }
+    let mut all = Vec::with_capacity(8 + out.len() + bytes.len() - 8 - n);
+    all.extend_from_slice(&(out.len() as u64).to_le_bytes());
+    all.extend_from_slice(&out);
+    all.extend_from_slice(&bytes[8 + n..]);
+    Ok(all)
+}
+
 /// Writes `bytes` to `path` atomically: a temporary file in the same directory, synced, then
 /// renamed over the target, so a crash never leaves a half-written checkpoint.
 pub fn write_atomically(path: &Path, bytes: &[u8]) -> Result<()> {
@@ -302,7 +352,7 @@ impl<P: Policy, E: VecEnv> Trainer<P, E> {
                     .map_err(|e| problem(path, format!("tensor `{}`: {e}", o.name)))
             })
             .collect::<Result<_>>()?;
-        let bytes = safetensors::serialize(views, &Some(meta))
+        let bytes = serialize(views, Some(meta))
             .map_err(|e| problem(path, format!("cannot serialise: {e}")))?;
         write_atomically(path, &bytes)
     }
@@ -419,5 +469,65 @@ impl<P: Policy, E: VecEnv> Trainer<P, E> {
         trainer.global_step = global_step;
         trainer.update = update;
         Ok(trainer)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn serialized_headers_are_sorted_so_equal_content_gives_equal_bytes() {
+        let data: Vec<f32> = (0..12).map(|i| i as f32 * 0.5).collect();
+        let raw: Vec<u8> = data.iter().flat_map(|x| x.to_le_bytes()).collect();
+        let file = |keys: &[usize]| {
+            // Each HashMap has its own random iteration order.
+            let meta: HashMap<String, String> = keys
+                .iter()
+                .map(|k| (format!("key{k}"), format!("value {k}")))
+                .collect();
+            let views = vec![
+                (
+                    "b",
+                    TensorView::new(Dtype::F32, vec![3, 2], &raw[..24]).unwrap(),
+                ),
+                (
+                    "a",
+                    TensorView::new(Dtype::F32, vec![6], &raw[24..]).unwrap(),
+                ),
+            ];
+            serialize(views, Some(meta)).unwrap()
+        };
+        let keys: Vec<usize> = (0..40).collect();
+        let reversed: Vec<usize> = keys.iter().rev().copied().collect();
+        let first = file(&keys);
+        for _ in 0..5 {
+            assert_eq!(file(&reversed), first);
+        }
+        // Still a valid file: same tensors, same metadata, data 8-byte aligned.
+        let n = u64::from_le_bytes(first[..8].try_into().unwrap()) as usize;
+        assert_eq!(n % 8, 0);
+        let (_, meta) = SafeTensors::read_metadata(&first).unwrap();
+        let meta = meta.metadata().clone().unwrap();
+        let tensors = SafeTensors::deserialize(&first).unwrap();
+        assert_eq!(meta.len(), 40);
+        assert_eq!(meta["key7"], "value 7");
+        assert_eq!(tensors.tensor("b").unwrap().data(), &raw[..24]);
+        assert_eq!(tensors.tensor("a").unwrap().shape(), &[6]);
+        assert_eq!(tensors.tensor("a").unwrap().data(), &raw[24..]);
+        // Without metadata too.
+        let plain = serialize(
+            vec![("x", TensorView::new(Dtype::F32, vec![12], &raw).unwrap())],
+            None,
+        )
+        .unwrap();
+        assert_eq!(
+            SafeTensors::deserialize(&plain)
+                .unwrap()
+                .tensor("x")
+                .unwrap()
+                .data(),
+            &raw[..]
+        );
     }
 }

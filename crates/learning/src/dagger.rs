@@ -714,7 +714,7 @@ fn serialise(
                 .map_err(|e| problem(path, format!("tensor `{name}`: {e}")))
         })
         .collect::<Result<_>>()?;
-    let bytes = safetensors::serialize(views, &Some(meta))
+    let bytes = crate::checkpoint::serialize(views, Some(meta))
         .map_err(|e| problem(path, format!("cannot serialise: {e}")))?;
     write_atomically(path, &bytes)
 }

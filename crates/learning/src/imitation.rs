@@ -357,7 +357,7 @@ impl Imitation {
         for (k, v) in extra {
             meta.insert(format!("extra.{k}"), v.clone());
         }
-        let bytes = safetensors::serialize(views, &Some(meta))
+        let bytes = crate::checkpoint::serialize(views, Some(meta))
             .map_err(|e| problem(format!("cannot serialise: {e}")))?;
         crate::checkpoint::write_atomically(path, &bytes)
     }

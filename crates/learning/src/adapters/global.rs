@@ -244,7 +244,7 @@ pub fn resume_with_total<P: Policy, E: VecEnv>(
         serde_json::to_string(&config).map_err(|e| bad(e.to_string()))?,
     );
     let views: Vec<(String, TensorView<'_>)> = tensors.tensors();
-    let rewritten = safetensors::serialize(views, &Some(meta)).map_err(|e| bad(e.to_string()))?;
+    let rewritten = crate::checkpoint::serialize(views, Some(meta)).map_err(bad)?;
     let tmp = path.with_extension(format!("resume-{}.tmp", std::process::id()));
     crate::checkpoint::write_atomically(&tmp, &rewritten)?;
     let trainer = Trainer::resume(&tmp, policy, env, device);
@@ -274,7 +274,7 @@ pub fn export_policy(src: &Path, dst: &Path) -> Result<()> {
         .into_iter()
         .filter(|(name, _)| name.starts_with("policy."))
         .collect();
-    let out = safetensors::serialize(views, &meta).map_err(|e| bad(e.to_string()))?;
+    let out = crate::checkpoint::serialize(views, meta).map_err(bad)?;
     crate::checkpoint::write_atomically(dst, &out)
 }
 

@@ -432,7 +432,18 @@ mod tests {
 
     #[test]
     fn sampled_drives_are_seeded_and_argmax_comes_back_when_sampling_is_off() {
-        let mut d = shipped();
+        // A freshly initialised network of the shipped shape: its action distribution is wide,
+        // so different seeds must give different drives (the shipped policy is so sure of
+        // itself that its samples are nearly always its argmax).
+        let path =
+            Path::new(env!("CARGO_MANIFEST_DIR")).join("../../assets/local_policy.safetensors");
+        let info = checkpoint::read_info(&path).unwrap();
+        let net_cfg: ConvLstmPolicyConfig = info
+            .extra_json(&path, "policy_config", "train local")
+            .unwrap();
+        let (_, task) = load_local_policy(&path, &crate::default_device()).unwrap();
+        let net = net_cfg.init(&crate::default_device(), 3).unwrap();
+        let mut d = LocalDriver::new(&net, task).unwrap();
         let limits = DriveLimits {
             max_steps: 2000,
             coverage_threshold: 1.0,

@@ -300,7 +300,7 @@ impl FrontierPolicy {
         for (k, v) in extra {
             meta.insert(format!("extra.{k}"), v.clone());
         }
-        let out = safetensors::serialize(views, &Some(meta))
+        let out = crate::checkpoint::serialize(views, Some(meta))
             .map_err(|e| problem(format!("cannot serialise: {e}")))?;
         crate::checkpoint::write_atomically(path, &out)
     }
