@@ -116,7 +116,8 @@ pub struct NetConfig {
     /// (0.693) doubles the spread with every repeat. Why: a deterministic policy fails by
     /// repeating a stalled proposal, and a narrow policy cannot find a way out there; a wide one
     /// can, and PPO then moves the *mean* of such states off the loop. The mean ignores the
-    /// spread, so the deterministic mode is the policy's mean as always (default: 0, off).
+    /// spread, so the deterministic mode is the policy's mean as always. Measured: worse in
+    /// both modes at ln 2 and 0.35 (README) (default: 0, off).
     pub streak_log_std: f32,
     /// Cap of the streak-widened log-std (default: 0, a standard deviation of 1).
     pub streak_log_std_max: f32,

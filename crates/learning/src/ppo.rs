@@ -71,7 +71,8 @@ pub struct PpoConfig {
     /// Probability that a rollout step takes the policy's most likely action (Gaussian mean,
     /// argmax) instead of a sample (default: 0, plain PPO). See [`ActMode::Mixed`]: it puts
     /// the deterministic policy's own failure states, such as a wasted proposal about to be
-    /// repeated, into the training data.
+    /// repeated, into the training data. Measured on the global task: 0.5 and 0.8 made both
+    /// modes worse than plain sampling (README).
     pub mode_action_prob: f32,
 }
 

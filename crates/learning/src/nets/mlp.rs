@@ -29,8 +29,9 @@ pub struct MlpPolicyConfig {
     /// times `log_std_gain` is added to it, and the sum is capped at `log_std_max`. The global
     /// task's saturating streak value `min(k, 32) / 32` with gain `32 ln 2` doubles the spread
     /// with every consecutive stalled proposal, so the policy explores most where its mean
-    /// is stuck, and PPO learns there where the *mean* should go instead (default: none, a
-    /// state-independent log-std).
+    /// is stuck, and PPO can learn there where the *mean* should go instead. Measured on
+    /// FourRooms it did not help: both modes got worse (README, global policy table)
+    /// (default: none, a state-independent log-std).
     pub log_std_input: Option<usize>,
     /// Gain of `log_std_input` (default: 0).
     pub log_std_gain: f32,
