@@ -63,14 +63,17 @@ impl CheckpointInfo {
     }
 }
 
-struct Owned {
-    name: String,
-    dtype: Dtype,
-    shape: Vec<usize>,
-    bytes: Vec<u8>,
+/// One tensor to write: name, dtype, shape and its little-endian bytes. Every safetensors
+/// file of this crate is written from these through [`write_tensors`].
+pub(crate) struct Owned {
+    pub(crate) name: String,
+    pub(crate) dtype: Dtype,
+    pub(crate) shape: Vec<usize>,
+    pub(crate) bytes: Vec<u8>,
 }
 
-fn f32s(name: String, shape: Vec<usize>, values: &[f32]) -> Owned {
+/// An f32 tensor.
+pub(crate) fn f32s(name: String, shape: Vec<usize>, values: &[f32]) -> Owned {
     let bytes = values.iter().flat_map(|v| v.to_le_bytes()).collect();
     Owned {
         name,
@@ -80,7 +83,8 @@ fn f32s(name: String, shape: Vec<usize>, values: &[f32]) -> Owned {
     }
 }
 
-fn bools(name: String, values: &[bool]) -> Owned {
+/// A bool tensor, stored as u8.
+pub(crate) fn bools(name: String, values: &[bool]) -> Owned {
     Owned {
         name,
         dtype: Dtype::U8,
@@ -89,7 +93,7 @@ fn bools(name: String, values: &[bool]) -> Owned {
     }
 }
 
-fn read_f32s(view: &TensorView<'_>) -> Option<Vec<f32>> {
+pub(crate) fn read_f32s(view: &TensorView<'_>) -> Option<Vec<f32>> {
     (view.dtype() == Dtype::F32).then(|| {
         view.data()
             .chunks_exact(4)
@@ -148,6 +152,26 @@ fn sort_header(bytes: &[u8]) -> std::result::Result<Vec<u8>, String> {
     Ok(all)
 }
 
+/// Serialises `tensors` with `meta` (header sorted, [`serialize`]) and writes the file to
+/// `path` atomically; errors name the file.
+pub(crate) fn write_tensors(
+    path: &Path,
+    tensors: &[Owned],
+    meta: HashMap<String, String>,
+) -> Result<()> {
+    let views: Vec<(String, TensorView<'_>)> = tensors
+        .iter()
+        .map(|o| {
+            TensorView::new(o.dtype, o.shape.clone(), &o.bytes)
+                .map(|v| (o.name.clone(), v))
+                .map_err(|e| problem(path, format!("tensor `{}`: {e}", o.name)))
+        })
+        .collect::<Result<_>>()?;
+    let bytes = serialize(views, Some(meta))
+        .map_err(|e| problem(path, format!("cannot serialise: {e}")))?;
+    write_atomically(path, &bytes)
+}
+
 /// Writes `bytes` to `path` atomically: a temporary file in the same directory, synced, then
 /// renamed over the target, so a crash never leaves a half-written checkpoint.
 pub fn write_atomically(path: &Path, bytes: &[u8]) -> Result<()> {
@@ -178,26 +202,38 @@ pub fn write_atomically(path: &Path, bytes: &[u8]) -> Result<()> {
     result.map_err(io)
 }
 
-fn problem(path: &Path, what: impl Into<String>) -> Error {
+pub(crate) fn problem(path: &Path, what: impl Into<String>) -> Error {
     Error::Checkpoint {
         path: path.to_path_buf(),
         problem: what.into(),
     }
 }
 
-fn read_file(path: &Path) -> Result<Vec<u8>> {
+pub(crate) fn read_file(path: &Path) -> Result<Vec<u8>> {
     std::fs::read(path).map_err(|source| Error::Io {
         path: path.to_path_buf(),
         source,
     })
 }
 
-fn parse<'a>(path: &Path, bytes: &'a [u8]) -> Result<(SafeTensors<'a>, HashMap<String, String>)> {
+/// The tensors and metadata of any safetensors file (`bytes` read from `path`).
+pub(crate) fn read_safetensors<'a>(
+    path: &Path,
+    bytes: &'a [u8],
+) -> Result<(SafeTensors<'a>, HashMap<String, String>)> {
     let tensors = SafeTensors::deserialize(bytes)
         .map_err(|e| problem(path, format!("not a readable safetensors file ({e})")))?;
     let (_, meta) = SafeTensors::read_metadata(bytes)
         .map_err(|e| problem(path, format!("unreadable header ({e})")))?;
-    let meta = meta.metadata().clone().unwrap_or_default();
+    Ok((tensors, meta.metadata().clone().unwrap_or_default()))
+}
+
+/// Like [`read_safetensors`], for files of this crate's checkpoint [`FORMAT`] only.
+pub(crate) fn parse<'a>(
+    path: &Path,
+    bytes: &'a [u8],
+) -> Result<(SafeTensors<'a>, HashMap<String, String>)> {
+    let (tensors, meta) = read_safetensors(path, bytes)?;
     match meta.get("format").map(String::as_str) {
         Some(FORMAT) => Ok((tensors, meta)),
         Some(other) => Err(problem(
@@ -245,7 +281,8 @@ pub fn read_info(path: impl AsRef<Path>) -> Result<CheckpointInfo> {
     info_from(path, &meta)
 }
 
-fn prefixed_params(
+/// The f32 tensors whose names start with `prefix`, as parameters named without it.
+pub(crate) fn prefixed_params(
     path: &Path,
     tensors: &SafeTensors<'_>,
     prefix: &str,
@@ -344,17 +381,7 @@ impl<P: Policy, E: VecEnv> Trainer<P, E> {
             meta.insert(format!("extra.{k}"), v.clone());
         }
 
-        let views: Vec<(String, TensorView<'_>)> = owned
-            .iter()
-            .map(|o| {
-                TensorView::new(o.dtype, o.shape.clone(), &o.bytes)
-                    .map(|v| (o.name.clone(), v))
-                    .map_err(|e| problem(path, format!("tensor `{}`: {e}", o.name)))
-            })
-            .collect::<Result<_>>()?;
-        let bytes = serialize(views, Some(meta))
-            .map_err(|e| problem(path, format!("cannot serialise: {e}")))?;
-        write_atomically(path, &bytes)
+        write_tensors(path, &owned, meta)
     }
 
     /// Rebuilds a trainer from a checkpoint: `policy` must be a network of the saved shape

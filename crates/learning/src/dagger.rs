@@ -45,12 +45,15 @@ use burn::optim::GradientsParams;
 use burn::tensor::{Device, Tensor, TensorData};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
-use safetensors::tensor::{Dtype, SafeTensors, TensorView};
+use safetensors::tensor::Dtype;
 use serde::{Deserialize, Serialize};
 
 use crate::adapters::local::LocalVecEnv;
 use crate::agent::{ActMode, Acted, Agent};
-use crate::checkpoint::{FORMAT, write_atomically};
+use crate::checkpoint::{
+    FORMAT, Owned, bools, f32s, parse, prefixed_params, problem, read_f32s, read_file,
+    write_tensors,
+};
 use crate::env::{Actions, StepBuffers, VecEnv};
 use crate::gae::gae;
 use crate::grad_clip::clip_global_norm;
@@ -516,50 +519,32 @@ impl<P: Policy> Imitator<P> {
         ppo: &PpoConfig,
         extra: &BTreeMap<String, String>,
     ) -> Result<()> {
-        let mut tensors: Vec<(String, Dtype, Vec<usize>, Vec<u8>)> = Vec::new();
-        let f32s = |v: &[f32]| v.iter().flat_map(|x| x.to_le_bytes()).collect::<Vec<u8>>();
+        let mut tensors = Vec::new();
         for p in named_params(&self.policy) {
-            tensors.push((
-                format!("policy.{}", p.name),
-                Dtype::F32,
-                p.shape,
-                f32s(&p.values),
-            ));
+            tensors.push(f32s(format!("policy.{}", p.name), p.shape, &p.values));
         }
         let adam = self.optimizer.state();
         for (name, m, v) in &adam.moments {
-            tensors.push((format!("adam.m.{name}"), Dtype::F32, vec![m.len()], f32s(m)));
-            tensors.push((format!("adam.v.{name}"), Dtype::F32, vec![v.len()], f32s(v)));
+            tensors.push(f32s(format!("adam.m.{name}"), vec![m.len()], m));
+            tensors.push(f32s(format!("adam.v.{name}"), vec![v.len()], v));
         }
-        tensors.push((
+        tensors.push(f32s(
             "imitation.obs".into(),
-            Dtype::F32,
             vec![self.buffers.obs.len()],
-            f32s(&self.buffers.obs),
+            &self.buffers.obs,
         ));
-        let starts: Vec<u8> = self.next_starts.iter().map(|&b| b as u8).collect();
-        tensors.push((
-            "imitation.next_starts".into(),
-            Dtype::U8,
-            vec![starts.len()],
-            starts,
-        ));
+        tensors.push(bools("imitation.next_starts".into(), &self.next_starts));
         if let Some((h, c)) = self.agent.state_host() {
-            tensors.push((
-                "imitation.lstm_h".into(),
-                Dtype::F32,
-                vec![h.len()],
-                f32s(&h),
-            ));
-            tensors.push((
-                "imitation.lstm_c".into(),
-                Dtype::F32,
-                vec![c.len()],
-                f32s(&c),
-            ));
+            tensors.push(f32s("imitation.lstm_h".into(), vec![h.len()], &h));
+            tensors.push(f32s("imitation.lstm_c".into(), vec![c.len()], &c));
         }
         if let Some(state) = self.env.save_state() {
-            tensors.push(("env.state".into(), Dtype::U8, vec![state.len()], state));
+            tensors.push(Owned {
+                name: "env.state".into(),
+                dtype: Dtype::U8,
+                shape: vec![state.len()],
+                bytes: state,
+            });
         }
         let mut meta = base_meta(path, ppo, self.frames, self.iteration, extra)?;
         meta.insert("adam_step".into(), adam.step.to_string());
@@ -567,16 +552,13 @@ impl<P: Policy> Imitator<P> {
         let config = serde_json::to_string(&self.config)
             .map_err(|e| problem(path, format!("cannot encode the imitation config: {e}")))?;
         meta.insert("imitation_config".into(), config);
-        serialise(path, &tensors, meta)
+        write_tensors(path, &tensors, meta)
     }
 
     /// Continues the run saved at `path`: `policy` must have the saved shape and `env` be a
     /// fresh env of the same settings. Errors name the file.
     pub fn resume(path: &Path, policy: P, env: LocalVecEnv, device: Device) -> Result<Self> {
-        let bytes = std::fs::read(path).map_err(|source| Error::Io {
-            path: path.to_path_buf(),
-            source,
-        })?;
+        let bytes = read_file(path)?;
         let (tensors, meta) = parse(path, &bytes)?;
         let config: ImitationConfig = meta
             .get("imitation_config")
@@ -585,15 +567,15 @@ impl<P: Policy> Imitator<P> {
                 serde_json::from_str(j)
                     .map_err(|e| problem(path, format!("`imitation_config` is invalid: {e}")))
             })?;
-        let policy = load_named_params(policy, prefixed(path, &tensors, "policy.")?)
+        let policy = load_named_params(policy, prefixed_params(path, &tensors, "policy.")?)
             .map_err(|e| problem(path, e))?;
         let mut me = Imitator::new(config, policy, env, device.clone())?;
-        let mut v: BTreeMap<String, Vec<f32>> = prefixed(path, &tensors, "adam.v.")?
+        let mut v: BTreeMap<String, Vec<f32>> = prefixed_params(path, &tensors, "adam.v.")?
             .into_iter()
             .map(|p| (p.name, p.values))
             .collect();
         let mut moments = Vec::new();
-        for p in prefixed(path, &tensors, "adam.m.")? {
+        for p in prefixed_params(path, &tensors, "adam.m.")? {
             let vv = v
                 .remove(&p.name)
                 .ok_or_else(|| problem(path, format!("`adam.v.{}` is missing", p.name)))?;
@@ -663,22 +645,12 @@ pub fn write_policy<M: Module>(
     update: u64,
     extra: &BTreeMap<String, String>,
 ) -> Result<()> {
-    let tensors: Vec<(String, Dtype, Vec<usize>, Vec<u8>)> = named_params(policy)
+    let tensors: Vec<Owned> = named_params(policy)
         .into_iter()
-        .map(|p| {
-            let bytes = p.values.iter().flat_map(|x| x.to_le_bytes()).collect();
-            (format!("policy.{}", p.name), Dtype::F32, p.shape, bytes)
-        })
+        .map(|p| f32s(format!("policy.{}", p.name), p.shape, &p.values))
         .collect();
     let meta = base_meta(path, ppo, step, update, extra)?;
-    serialise(path, &tensors, meta)
-}
-
-fn problem(path: &Path, what: impl Into<String>) -> Error {
-    Error::Checkpoint {
-        path: path.to_path_buf(),
-        problem: what.into(),
-    }
+    write_tensors(path, &tensors, meta)
 }
 
 fn base_meta(
@@ -699,66 +671,6 @@ fn base_meta(
         meta.insert(format!("extra.{k}"), v.clone());
     }
     Ok(meta)
-}
-
-fn serialise(
-    path: &Path,
-    tensors: &[(String, Dtype, Vec<usize>, Vec<u8>)],
-    meta: HashMap<String, String>,
-) -> Result<()> {
-    let views: Vec<(String, TensorView<'_>)> = tensors
-        .iter()
-        .map(|(name, dtype, shape, bytes)| {
-            TensorView::new(*dtype, shape.clone(), bytes)
-                .map(|v| (name.clone(), v))
-                .map_err(|e| problem(path, format!("tensor `{name}`: {e}")))
-        })
-        .collect::<Result<_>>()?;
-    let bytes = crate::checkpoint::serialize(views, Some(meta))
-        .map_err(|e| problem(path, format!("cannot serialise: {e}")))?;
-    write_atomically(path, &bytes)
-}
-
-fn parse<'a>(path: &Path, bytes: &'a [u8]) -> Result<(SafeTensors<'a>, HashMap<String, String>)> {
-    let tensors = SafeTensors::deserialize(bytes)
-        .map_err(|e| problem(path, format!("not a readable safetensors file ({e})")))?;
-    let (_, meta) = SafeTensors::read_metadata(bytes)
-        .map_err(|e| problem(path, format!("unreadable header ({e})")))?;
-    let meta = meta.metadata().clone().unwrap_or_default();
-    if meta.get("format").map(String::as_str) != Some(FORMAT) {
-        return Err(problem(path, format!("not a `{FORMAT}` file")));
-    }
-    Ok((tensors, meta))
-}
-
-fn read_f32s(view: &TensorView<'_>) -> Option<Vec<f32>> {
-    (view.dtype() == Dtype::F32).then(|| {
-        view.data()
-            .chunks_exact(4)
-            .map(|c| f32::from_le_bytes([c[0], c[1], c[2], c[3]]))
-            .collect()
-    })
-}
-
-fn prefixed(
-    path: &Path,
-    tensors: &SafeTensors<'_>,
-    prefix: &str,
-) -> Result<Vec<crate::params::NamedParam>> {
-    let mut out = Vec::new();
-    for (name, view) in tensors.tensors() {
-        let Some(param) = name.strip_prefix(prefix) else {
-            continue;
-        };
-        let values =
-            read_f32s(&view).ok_or_else(|| problem(path, format!("tensor `{name}` is not f32")))?;
-        out.push(crate::params::NamedParam {
-            name: param.to_string(),
-            shape: view.shape().to_vec(),
-            values,
-        });
-    }
-    Ok(out)
 }
 
 #[cfg(test)]

@@ -29,10 +29,9 @@ use rand::SeedableRng;
 use rand::seq::SliceRandom;
 use rand_chacha::ChaCha8Rng;
 use rayon::prelude::*;
-use safetensors::SafeTensors;
-use safetensors::tensor::{Dtype, TensorView};
 use serde::{Deserialize, Serialize};
 
+use crate::checkpoint::{f32s, read_file, read_safetensors, write_tensors};
 use crate::distributions::{categorical_argmax, mask_logits};
 use crate::grad_clip::clip_global_norm;
 use crate::nets::frontier_net::{FORMAT, FrontierPolicy, FrontierPolicyConfig};
@@ -323,24 +322,15 @@ impl Imitation {
             path: path.to_path_buf(),
             problem: p,
         };
-        let mut owned: Vec<(String, Vec<usize>, Vec<u8>)> = Vec::new();
-        let le = |v: &[f32]| v.iter().flat_map(|x| x.to_le_bytes()).collect::<Vec<u8>>();
+        let mut owned = Vec::new();
         for p in named_params(&self.policy) {
-            owned.push((format!("policy.{}", p.name), p.shape, le(&p.values)));
+            owned.push(f32s(format!("policy.{}", p.name), p.shape, &p.values));
         }
         let state = self.adam.state();
         for (name, m, v) in &state.moments {
-            owned.push((format!("adam.m.{name}"), vec![m.len()], le(m)));
-            owned.push((format!("adam.v.{name}"), vec![v.len()], le(v)));
+            owned.push(f32s(format!("adam.m.{name}"), vec![m.len()], m));
+            owned.push(f32s(format!("adam.v.{name}"), vec![v.len()], v));
         }
-        let views: Vec<(String, TensorView<'_>)> = owned
-            .iter()
-            .map(|(n, s, b)| {
-                TensorView::new(Dtype::F32, s.clone(), b)
-                    .map(|v| (n.clone(), v))
-                    .map_err(|e| problem(format!("tensor `{n}`: {e}")))
-            })
-            .collect::<Result<_>>()?;
         let mut meta = std::collections::HashMap::new();
         meta.insert("format".to_string(), FORMAT.to_string());
         meta.insert(
@@ -357,9 +347,7 @@ impl Imitation {
         for (k, v) in extra {
             meta.insert(format!("extra.{k}"), v.clone());
         }
-        let bytes = crate::checkpoint::serialize(views, Some(meta))
-            .map_err(|e| problem(format!("cannot serialise: {e}")))?;
-        crate::checkpoint::write_atomically(path, &bytes)
+        write_tensors(path, &owned, meta)
     }
 
     /// Continues a run saved by [`save_checkpoint`](Imitation::save_checkpoint) on the same
@@ -375,15 +363,8 @@ impl Imitation {
             problem: p,
         };
         let policy = FrontierPolicy::load(path, &device)?;
-        let bytes = std::fs::read(path).map_err(|source| Error::Io {
-            path: path.to_path_buf(),
-            source,
-        })?;
-        let tensors = SafeTensors::deserialize(&bytes)
-            .map_err(|e| problem(format!("not a readable safetensors file ({e})")))?;
-        let (_, header) = SafeTensors::read_metadata(&bytes)
-            .map_err(|e| problem(format!("unreadable header ({e})")))?;
-        let meta = header.metadata().clone().unwrap_or_default();
+        let bytes = read_file(path)?;
+        let (tensors, meta) = read_safetensors(path, &bytes)?;
         if meta.get("imitation").map(String::as_str) != Some(CHECKPOINT_KIND) {
             return Err(problem("not an imitation checkpoint".into()));
         }

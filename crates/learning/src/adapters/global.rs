@@ -31,7 +31,6 @@ use serde::Serialize;
 use std::path::Path;
 
 use burn::tensor::Device;
-use safetensors::SafeTensors;
 use safetensors::tensor::TensorView;
 
 use crate::env::{ActionSpace, Actions, EnvSpec, EpisodeEnd, StepBuffers, VecEnv};
@@ -224,17 +223,9 @@ pub fn resume_with_total<P: Policy, E: VecEnv>(
     if info.config.total_timesteps == total_timesteps {
         return Trainer::resume(path, policy, env, device);
     }
-    let bytes = std::fs::read(path).map_err(|source| Error::Io {
-        path: path.to_path_buf(),
-        source,
-    })?;
-    let bad = |e: String| Error::Checkpoint {
-        path: path.to_path_buf(),
-        problem: e,
-    };
-    let tensors = SafeTensors::deserialize(&bytes).map_err(|e| bad(e.to_string()))?;
-    let (_, meta) = SafeTensors::read_metadata(&bytes).map_err(|e| bad(e.to_string()))?;
-    let mut meta = meta.metadata().clone().unwrap_or_default();
+    let bytes = crate::checkpoint::read_file(path)?;
+    let bad = |e: String| crate::checkpoint::problem(path, e);
+    let (tensors, mut meta) = crate::checkpoint::read_safetensors(path, &bytes)?;
     let config = PpoConfig {
         total_timesteps,
         ..info.config
@@ -257,24 +248,16 @@ pub fn resume_with_total<P: Policy, E: VecEnv>(
 /// trainer state). The result loads with [`load_policy`](crate::checkpoint::load_policy) and
 /// [`read_info`](crate::checkpoint::read_info), not with [`Trainer::resume`].
 pub fn export_policy(src: &Path, dst: &Path) -> Result<()> {
-    let bytes = std::fs::read(src).map_err(|source| Error::Io {
-        path: src.to_path_buf(),
-        source,
-    })?;
-    let bad = |e: String| Error::Checkpoint {
-        path: src.to_path_buf(),
-        problem: e,
-    };
     crate::checkpoint::read_info(src)?;
-    let tensors = SafeTensors::deserialize(&bytes).map_err(|e| bad(e.to_string()))?;
-    let (_, meta) = SafeTensors::read_metadata(&bytes).map_err(|e| bad(e.to_string()))?;
-    let meta = meta.metadata().clone();
+    let bytes = crate::checkpoint::read_file(src)?;
+    let (tensors, meta) = crate::checkpoint::read_safetensors(src, &bytes)?;
+    let bad = |e: String| crate::checkpoint::problem(src, e);
     let views: Vec<(String, TensorView<'_>)> = tensors
         .tensors()
         .into_iter()
         .filter(|(name, _)| name.starts_with("policy."))
         .collect();
-    let out = crate::checkpoint::serialize(views, meta).map_err(bad)?;
+    let out = crate::checkpoint::serialize(views, Some(meta)).map_err(bad)?;
     crate::checkpoint::write_atomically(dst, &out)
 }
 

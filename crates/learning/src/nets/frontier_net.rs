@@ -42,13 +42,13 @@ use burn::tensor::{Device, Tensor};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use safetensors::SafeTensors;
-use safetensors::tensor::{Dtype, TensorView};
 use serde::{Deserialize, Serialize};
 
+use crate::checkpoint::{Owned, f32s, prefixed_params, read_file, read_safetensors, write_tensors};
 use crate::distributions::MASKED_LOGIT;
 use crate::env::ActionSpace;
 use crate::nets::init;
-use crate::params::{NamedParam, load_named_params, named_params};
+use crate::params::{load_named_params, named_params};
 use crate::policy::{DistParams, Policy, PolicyOutput, RecurrentState};
 use crate::{Error, Result};
 
@@ -276,22 +276,10 @@ impl FrontierPolicy {
             path: path.to_path_buf(),
             problem: p,
         };
-        let params = named_params(self);
-        let bytes: Vec<(String, Vec<usize>, Vec<u8>)> = params
+        let tensors: Vec<Owned> = named_params(self)
             .into_iter()
-            .map(|p| {
-                let b = p.values.iter().flat_map(|v| v.to_le_bytes()).collect();
-                (format!("policy.{}", p.name), p.shape, b)
-            })
+            .map(|p| f32s(format!("policy.{}", p.name), p.shape, &p.values))
             .collect();
-        let views: Vec<(String, TensorView<'_>)> = bytes
-            .iter()
-            .map(|(name, shape, b)| {
-                TensorView::new(Dtype::F32, shape.clone(), b)
-                    .map(|v| (name.clone(), v))
-                    .map_err(|e| problem(format!("tensor `{name}`: {e}")))
-            })
-            .collect::<Result<_>>()?;
         let mut meta = HashMap::new();
         meta.insert("format".to_string(), FORMAT.to_string());
         let cfg = serde_json::to_string(&self.config)
@@ -300,9 +288,7 @@ impl FrontierPolicy {
         for (k, v) in extra {
             meta.insert(format!("extra.{k}"), v.clone());
         }
-        let out = crate::checkpoint::serialize(views, Some(meta))
-            .map_err(|e| problem(format!("cannot serialise: {e}")))?;
-        crate::checkpoint::write_atomically(path, &out)
+        write_tensors(path, &tensors, meta)
     }
 
     /// Loads a file written by [`save`](FrontierPolicy::save), or a PPO training checkpoint
@@ -323,15 +309,8 @@ impl FrontierPolicy {
             path: path.to_path_buf(),
             problem: p,
         };
-        let bytes = std::fs::read(path).map_err(|source| Error::Io {
-            path: path.to_path_buf(),
-            source,
-        })?;
-        let tensors = SafeTensors::deserialize(&bytes)
-            .map_err(|e| problem(format!("not a readable safetensors file ({e})")))?;
-        let (_, header) = SafeTensors::read_metadata(&bytes)
-            .map_err(|e| problem(format!("unreadable header ({e})")))?;
-        let meta = header.metadata().clone().unwrap_or_default();
+        let bytes = read_file(path)?;
+        let (tensors, meta) = read_safetensors(path, &bytes)?;
         let config_json = match meta.get("format").map(String::as_str) {
             Some(FORMAT) => meta.get("policy_config"),
             Some(crate::checkpoint::FORMAT) => meta.get("extra.policy_config"),
@@ -351,25 +330,7 @@ impl FrontierPolicy {
         let net = config
             .init(device, 0)
             .map_err(|e| problem(format!("policy_config: {e}")))?;
-        let mut params = Vec::new();
-        for (name, view) in tensors.tensors() {
-            let Some(p) = name.strip_prefix("policy.") else {
-                continue;
-            };
-            if view.dtype() != Dtype::F32 {
-                return Err(problem(format!("tensor `{name}` is not f32")));
-            }
-            let values = view
-                .data()
-                .chunks_exact(4)
-                .map(|c| f32::from_le_bytes([c[0], c[1], c[2], c[3]]))
-                .collect();
-            params.push(NamedParam {
-                name: p.to_string(),
-                shape: view.shape().to_vec(),
-                values,
-            });
-        }
+        let params = prefixed_params(path, &tensors, "policy.")?;
         if params.is_empty() {
             return Err(problem("it holds no network parameters".into()));
         }
