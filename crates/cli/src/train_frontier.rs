@@ -38,6 +38,9 @@ use fnav_tasks::frontier_task::{FrontierTask, FrontierTaskConfig, ImitationSet};
 use serde::{Deserialize, Serialize};
 use serde_json::{Value, json};
 
+// The PPO stage checkpoints like `train global`.
+use crate::train_global::CheckpointConfig;
+
 /// Arguments of `train frontier`.
 #[derive(clap::Args)]
 pub struct Args {
@@ -125,20 +128,6 @@ impl Default for ValidationConfig {
             episodes: 200,
             parallel: 25,
         }
-    }
-}
-
-/// Checkpointing of the PPO stage.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(default, deny_unknown_fields)]
-pub struct CheckpointConfig {
-    /// Write last.safetensors every this many updates, and after the last one (default: 10).
-    pub every_updates: u64,
-}
-
-impl Default for CheckpointConfig {
-    fn default() -> Self {
-        CheckpointConfig { every_updates: 10 }
     }
 }
 
@@ -247,10 +236,7 @@ impl FrontierTrainConfig {
 
     /// Reads and validates a TOML file; errors name the file.
     pub fn load(path: &Path) -> Result<Self> {
-        let text =
-            std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
-        let cfg: FrontierTrainConfig =
-            toml::from_str(&text).with_context(|| format!("config {}", path.display()))?;
+        let cfg: FrontierTrainConfig = crate::util::read_toml(path)?;
         cfg.validate()
             .with_context(|| format!("config {}", path.display()))?;
         Ok(cfg)

@@ -364,10 +364,7 @@ impl GlobalTrainConfig {
 
     /// Reads and validates a TOML file; errors name the file.
     pub fn load(path: &Path) -> Result<Self> {
-        let text =
-            std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
-        let cfg: GlobalTrainConfig =
-            toml::from_str(&text).with_context(|| format!("config {}", path.display()))?;
+        let cfg: GlobalTrainConfig = crate::util::read_toml(path)?;
         cfg.validate()
             .with_context(|| format!("config {}", path.display()))?;
         Ok(cfg)

@@ -221,10 +221,7 @@ impl Default for TrainLocalConfig {
 impl TrainLocalConfig {
     /// Reads a TOML file; errors name the file.
     pub fn load(path: &Path) -> Result<TrainLocalConfig> {
-        let text = std::fs::read_to_string(path)
-            .with_context(|| format!("reading config {}", path.display()))?;
-        let mut c: TrainLocalConfig =
-            toml::from_str(&text).with_context(|| format!("config {}", path.display()))?;
+        let mut c: TrainLocalConfig = crate::util::read_toml(path)?;
         c.fill_net();
         c.validate()
             .with_context(|| format!("config {}", path.display()))?;
