@@ -441,7 +441,9 @@ mod tests {
         let net_cfg: ConvLstmPolicyConfig = info
             .extra_json(&path, "policy_config", "train local")
             .unwrap();
-        let (_, task) = load_local_policy(&path, &crate::default_device()).unwrap();
+        let task: LocalTaskConfig = info
+            .extra_json(&path, "task_config", "train local")
+            .unwrap();
         let net = net_cfg.init(&crate::default_device(), 3).unwrap();
         let mut d = LocalDriver::new(&net, task).unwrap();
         let limits = DriveLimits {
