@@ -1,4 +1,5 @@
-//! The environment core: state, MiniGrid's step rules, reset through a [`Layout`].
+//! The environment core: MiniGrid's step rules, reset through a [`Layout`]; the [`State`] it
+//! holds is defined in [`crate::state`] and re-exported here.
 
 use std::sync::Arc;
 
@@ -9,6 +10,8 @@ use crate::grid::{Dir, Grid, Pos};
 use crate::layout::Layout;
 use crate::np_rng::NpRandom;
 use crate::view::{self, CodeGrid, MAX_VIEW};
+
+pub use crate::state::State;
 
 /// What one [`Env::step`] returns, exactly MiniGrid's `(reward, terminated, truncated)`.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -27,25 +30,6 @@ impl StepOutcome {
     pub fn done(&self) -> bool {
         self.terminated || self.truncated
     }
-}
-
-/// A complete environment state, as recorded in MiniGrid traces; see [`Env::from_state`].
-#[derive(Clone, Debug, PartialEq)]
-pub struct State {
-    /// The grid (without the agent).
-    pub grid: Grid,
-    /// Agent position.
-    pub agent_pos: Pos,
-    /// Agent heading.
-    pub agent_dir: Dir,
-    /// Carried object, if any.
-    pub carrying: Option<Cell>,
-    /// Steps taken so far in the episode.
-    pub step_count: u32,
-    /// Truncation limit.
-    pub max_steps: u32,
-    /// MiniGrid's `see_through_walls`.
-    pub see_through_walls: bool,
 }
 
 /// A MiniGrid environment: one layout, the agent, and MiniGrid's rules.
@@ -131,7 +115,7 @@ impl Env {
     /// Replaces the whole state (e.g. from a MiniGrid trace or a map file), keeping the layout
     /// for later resets. Fails if the agent is outside the grid or on a cell it cannot occupy.
     pub fn set_state(&mut self, state: State) -> Result<()> {
-        validate_state(&state)?;
+        state.validate()?;
         self.grid = state.grid;
         self.agent_pos = state.agent_pos;
         self.agent_dir = state.agent_dir;
@@ -145,7 +129,7 @@ impl Env {
 
     /// An environment holding exactly `state`, whose resets restore that state (a fixed map).
     pub fn from_state(state: State, view_size: usize) -> Result<Env> {
-        validate_state(&state)?;
+        state.validate()?;
         let layout: Arc<dyn Layout> = Arc::new(crate::layout::FixedLayout::new(state.clone()));
         let mut env = Env::new(layout, view_size)?;
         env.set_state(state)?;
@@ -340,36 +324,6 @@ fn check_view_size(view_size: usize) -> Result<()> {
         return Err(Error::Env(format!(
             "agent view size {view_size} must be odd and in 3..={MAX_VIEW}"
         )));
-    }
-    Ok(())
-}
-
-fn validate_state(s: &State) -> Result<()> {
-    if !s.grid.contains(s.agent_pos) {
-        return Err(Error::State(format!(
-            "agent position ({}, {}) is outside the {}x{} grid",
-            s.agent_pos.x,
-            s.agent_pos.y,
-            s.grid.width(),
-            s.grid.height()
-        )));
-    }
-    let c = s.grid.get(s.agent_pos);
-    if !c.can_overlap() {
-        return Err(Error::State(format!(
-            "agent at ({}, {}) stands on a {} the agent cannot occupy",
-            s.agent_pos.x,
-            s.agent_pos.y,
-            c.object.name()
-        )));
-    }
-    if let Some(c) = s.carrying
-        && !c.object.can_pickup()
-    {
-        return Err(Error::State(format!("cannot carry a {}", c.object.name())));
-    }
-    if s.max_steps == 0 {
-        return Err(Error::State("max_steps must be at least 1".into()));
     }
     Ok(())
 }

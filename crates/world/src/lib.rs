@@ -16,6 +16,7 @@ pub mod grid;
 pub mod layout;
 pub mod np_rng;
 pub mod render;
+pub mod state;
 pub mod textmap;
 pub mod trace;
 pub mod vec_env;
@@ -23,8 +24,9 @@ pub mod view;
 
 pub use action::Action;
 pub use cell::{Cell, Color, DoorState, Object};
-pub use env::{Env, State, StepOutcome};
+pub use env::{Env, StepOutcome};
 pub use error::{Error, Result};
 pub use grid::{Dir, Grid, Pos};
 pub use layout::{Layout, make};
+pub use state::State;
 pub use vec_env::VecEnv;

@@ -17,9 +17,9 @@ pub use multiroom::MultiRoom;
 pub use registry::{make, parse_env_id};
 
 use crate::cell::Cell;
-use crate::env::State;
 use crate::grid::{Dir, Grid, Pos};
 use crate::np_rng::NpRandom;
+use crate::state::State;
 
 /// A generator of grids and start poses, MiniGrid's `_gen_grid`.
 pub trait Layout: Send + Sync + std::fmt::Debug {
