@@ -16,7 +16,7 @@ use std::sync::Arc;
 use fnav_world::{Action, Layout, Pos, make};
 
 use crate::error::Result;
-use crate::executor::{Control, Executor, FollowEnd, StepReport};
+use crate::executor::{Control, Executor, StepReport};
 use crate::explorer::{Choice, DecisionContext, ExploreConfig, Explorer, Replan};
 use crate::frontier::Frontiers;
 use crate::observed_map::ObservedMap;
@@ -272,7 +272,10 @@ impl EpisodeRunner {
                         plan: &self.plan,
                     });
                     stats.decisions += 1;
-                    let (end, _) = self.exec.follow(&self.plan, |e, rep| {
+                    // However the plan ends (done, stopped, or blocked by what its steps
+                    // revealed), the loop decides again, so a blocked plan re-decides in both
+                    // replan modes.
+                    self.exec.follow(&self.plan, |e, rep| {
                         record(e, rep, stats, record_curve, observer);
                         if covered(e)
                             || e.steps() >= max_steps
@@ -283,7 +286,6 @@ impl EpisodeRunner {
                             Control::Continue
                         }
                     });
-                    let _ = end == FollowEnd::Blocked;
                 }
             }
         }
