@@ -6,96 +6,134 @@
 
 use crate::error::{Error, Result};
 
-/// Object type, with MiniGrid's `OBJECT_TO_IDX` values.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
-#[repr(u8)]
-pub enum Object {
-    /// Never observed (only in observations and observed maps).
-    Unseen = 0,
-    /// Empty cell (MiniGrid's `None`).
-    Empty = 1,
-    /// Wall: opaque, blocks movement.
-    Wall = 2,
-    /// Floor tile: walkable, coloured.
-    Floor = 3,
-    /// Door: open, closed or locked (see [`DoorState`]).
-    Door = 4,
-    /// Key: can be picked up, unlocks the door of its colour.
-    Key = 5,
-    /// Ball: can be picked up, blocks movement.
-    Ball = 6,
-    /// Box: can be picked up, blocks movement; toggling replaces it with its (empty) contents.
-    Box = 7,
-    /// Goal: walkable, ends the MiniGrid task with a reward.
-    Goal = 8,
-    /// Lava: walkable, ends the MiniGrid task with no reward.
-    Lava = 9,
-    /// The agent (MiniGrid has the index; it never appears in a grid or an observation).
-    Agent = 10,
+/// Declares one of MiniGrid's integer encodings as a `repr(u8)` enum from one table of rows
+/// `Variant = index` (optionally `=> "name"`, MiniGrid's key for it): the discriminants are
+/// MiniGrid's indices, `ALL` lists every value in index order (checked when compiling), and
+/// `from_index` is the checked decode, whose error names `$what` and the valid range. With
+/// names, `name()` returns them.
+macro_rules! minigrid_enum {
+    (
+        $(#[$meta:meta])*
+        $vis:vis enum $name:ident ($index:ty, $what:literal) {
+            $($(#[$vmeta:meta])* $variant:ident = $value:literal => $label:literal,)+
+        }
+    ) => {
+        $crate::cell::minigrid_enum! {
+            $(#[$meta])*
+            $vis enum $name ($index, $what) {
+                $($(#[$vmeta])* $variant = $value,)+
+            }
+        }
+
+        impl $name {
+            /// MiniGrid's name for the value (its key in MiniGrid's `*_TO_IDX` table).
+            pub fn name(self) -> &'static str {
+                [$($label),+][self as usize]
+            }
+        }
+    };
+    (
+        $(#[$meta:meta])*
+        $vis:vis enum $name:ident ($index:ty, $what:literal) {
+            $($(#[$vmeta:meta])* $variant:ident = $value:literal,)+
+        }
+    ) => {
+        $(#[$meta])*
+        #[repr(u8)]
+        $vis enum $name {
+            $($(#[$vmeta])* $variant = $value,)+
+        }
+
+        impl $name {
+            /// Every value in index order.
+            pub const ALL: [$name; [$($name::$variant),+].len()] = [$($name::$variant),+];
+
+            /// Decodes MiniGrid's index (an error names the valid range).
+            pub fn from_index(i: $index) -> $crate::error::Result<Self> {
+                Self::ALL.get(i as usize).copied().ok_or_else(|| {
+                    $crate::error::Error::Encoding(format!(
+                        concat!($what, " {} is not in 0..={}"),
+                        i,
+                        Self::ALL.len() - 1
+                    ))
+                })
+            }
+        }
+
+        // `ALL[k]` has index `k`, so decoding and naming may index by the discriminant.
+        const _: () = {
+            let mut k = 0;
+            while k < $name::ALL.len() {
+                assert!($name::ALL[k] as usize == k, "rows out of index order");
+                k += 1;
+            }
+        };
+    };
+}
+pub(crate) use minigrid_enum;
+
+minigrid_enum! {
+    /// Object type, with MiniGrid's `OBJECT_TO_IDX` values.
+    #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
+    pub enum Object (u8, "object index") {
+        /// Never observed (only in observations and observed maps).
+        Unseen = 0 => "unseen",
+        /// Empty cell (MiniGrid's `None`).
+        Empty = 1 => "empty",
+        /// Wall: opaque, blocks movement.
+        Wall = 2 => "wall",
+        /// Floor tile: walkable, coloured.
+        Floor = 3 => "floor",
+        /// Door: open, closed or locked (see [`DoorState`]).
+        Door = 4 => "door",
+        /// Key: can be picked up, unlocks the door of its colour.
+        Key = 5 => "key",
+        /// Ball: can be picked up, blocks movement.
+        Ball = 6 => "ball",
+        /// Box: can be picked up, blocks movement; toggling replaces it with its (empty) contents.
+        Box = 7 => "box",
+        /// Goal: walkable, ends the MiniGrid task with a reward.
+        Goal = 8 => "goal",
+        /// Lava: walkable, ends the MiniGrid task with no reward.
+        Lava = 9 => "lava",
+        /// The agent (MiniGrid has the index; it never appears in a grid or an observation).
+        Agent = 10 => "agent",
+    }
 }
 
-/// Colour, with MiniGrid's `COLOR_TO_IDX` values.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
-#[repr(u8)]
-pub enum Color {
-    /// `red` = 0
-    Red = 0,
-    /// `green` = 1
-    Green = 1,
-    /// `blue` = 2
-    Blue = 2,
-    /// `purple` = 3
-    Purple = 3,
-    /// `yellow` = 4
-    Yellow = 4,
-    /// `grey` = 5
-    Grey = 5,
+minigrid_enum! {
+    /// Colour, with MiniGrid's `COLOR_TO_IDX` values.
+    #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
+    pub enum Color (u8, "colour index") {
+        /// `red` = 0
+        Red = 0 => "red",
+        /// `green` = 1
+        Green = 1 => "green",
+        /// `blue` = 2
+        Blue = 2 => "blue",
+        /// `purple` = 3
+        Purple = 3 => "purple",
+        /// `yellow` = 4
+        Yellow = 4 => "yellow",
+        /// `grey` = 5
+        Grey = 5 => "grey",
+    }
 }
 
-/// Door state, with MiniGrid's `STATE_TO_IDX` values. Non-door cells always encode state 0.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
-#[repr(u8)]
-pub enum DoorState {
-    /// `open` = 0 (also the state of every non-door cell)
-    Open = 0,
-    /// `closed` = 1
-    Closed = 1,
-    /// `locked` = 2
-    Locked = 2,
+minigrid_enum! {
+    /// Door state, with MiniGrid's `STATE_TO_IDX` values. Non-door cells always encode state 0.
+    #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
+    pub enum DoorState (u8, "state index") {
+        /// `open` = 0 (also the state of every non-door cell)
+        Open = 0 => "open",
+        /// `closed` = 1
+        Closed = 1 => "closed",
+        /// `locked` = 2
+        Locked = 2 => "locked",
+    }
 }
 
 impl Object {
-    /// All objects in index order.
-    pub const ALL: [Object; 11] = [
-        Object::Unseen,
-        Object::Empty,
-        Object::Wall,
-        Object::Floor,
-        Object::Door,
-        Object::Key,
-        Object::Ball,
-        Object::Box,
-        Object::Goal,
-        Object::Lava,
-        Object::Agent,
-    ];
-
-    /// MiniGrid's name for the object (the key in `OBJECT_TO_IDX`).
-    pub fn name(self) -> &'static str {
-        [
-            "unseen", "empty", "wall", "floor", "door", "key", "ball", "box", "goal", "lava",
-            "agent",
-        ][self as usize]
-    }
-
-    /// Decodes an object index.
-    pub fn from_index(i: u8) -> Result<Self> {
-        Self::ALL
-            .get(i as usize)
-            .copied()
-            .ok_or_else(|| Error::Encoding(format!("object index {i} is not in 0..=10")))
-    }
-
     /// Whether the object can be picked up (key, ball, box).
     pub fn can_pickup(self) -> bool {
         matches!(self, Object::Key | Object::Ball | Object::Box)
@@ -103,29 +141,6 @@ impl Object {
 }
 
 impl Color {
-    /// All colours in index order.
-    pub const ALL: [Color; 6] = [
-        Color::Red,
-        Color::Green,
-        Color::Blue,
-        Color::Purple,
-        Color::Yellow,
-        Color::Grey,
-    ];
-
-    /// MiniGrid's name for the colour (the key in `COLOR_TO_IDX`).
-    pub fn name(self) -> &'static str {
-        ["red", "green", "blue", "purple", "yellow", "grey"][self as usize]
-    }
-
-    /// Decodes a colour index.
-    pub fn from_index(i: u8) -> Result<Self> {
-        Self::ALL
-            .get(i as usize)
-            .copied()
-            .ok_or_else(|| Error::Encoding(format!("colour index {i} is not in 0..=5")))
-    }
-
     /// MiniGrid's RGB value for the colour (`COLORS` in `minigrid/core/constants.py`).
     pub fn rgb(self) -> [u8; 3] {
         match self {
@@ -136,24 +151,6 @@ impl Color {
             Color::Yellow => [255, 255, 0],
             Color::Grey => [100, 100, 100],
         }
-    }
-}
-
-impl DoorState {
-    /// All states in index order.
-    pub const ALL: [DoorState; 3] = [DoorState::Open, DoorState::Closed, DoorState::Locked];
-
-    /// MiniGrid's name for the state (the key in `STATE_TO_IDX`).
-    pub fn name(self) -> &'static str {
-        ["open", "closed", "locked"][self as usize]
-    }
-
-    /// Decodes a state index.
-    pub fn from_index(i: u8) -> Result<Self> {
-        Self::ALL
-            .get(i as usize)
-            .copied()
-            .ok_or_else(|| Error::Encoding(format!("state index {i} is not in 0..=2")))
     }
 }
 
@@ -280,6 +277,42 @@ mod tests {
         assert!(Cell::decode([2, 6, 0]).is_err());
         assert!(Cell::decode([4, 0, 3]).is_err());
         assert!(Cell::decode([10, 0, 0]).is_err());
+    }
+
+    /// `ALL`, `from_index` and `name` agree with the discriminants, and a bad index names the
+    /// valid range.
+    #[test]
+    fn encoding_tables_round_trip() {
+        for (k, o) in Object::ALL.into_iter().enumerate() {
+            assert_eq!((o as usize, Object::from_index(k as u8).unwrap()), (k, o));
+        }
+        for (k, c) in Color::ALL.into_iter().enumerate() {
+            assert_eq!((c as usize, Color::from_index(k as u8).unwrap()), (k, c));
+        }
+        for (k, s) in DoorState::ALL.into_iter().enumerate() {
+            assert_eq!(
+                (s as usize, DoorState::from_index(k as u8).unwrap()),
+                (k, s)
+            );
+        }
+        assert_eq!(
+            (
+                Object::Box.name(),
+                Color::Purple.name(),
+                DoorState::Locked.name()
+            ),
+            ("box", "purple", "locked")
+        );
+        let err = |r: Result<Object>| r.unwrap_err().to_string();
+        assert!(err(Object::from_index(11)).contains("object index 11 is not in 0..=10"));
+        let err = Color::from_index(6).unwrap_err().to_string();
+        assert!(err.contains("colour index 6 is not in 0..=5"), "{err}");
+        let err = DoorState::from_index(3).unwrap_err().to_string();
+        assert!(err.contains("state index 3 is not in 0..=2"), "{err}");
+        let err = crate::Action::from_index(7).unwrap_err().to_string();
+        assert!(err.contains("action 7 is not in 0..=6"), "{err}");
+        let err = crate::Dir::from_index(4).unwrap_err().to_string();
+        assert!(err.contains("direction 4 is not in 0..=3"), "{err}");
     }
 
     #[test]

@@ -1,6 +1,6 @@
 //! Positions, headings and the grid of cells.
 
-use crate::cell::Cell;
+use crate::cell::{Cell, minigrid_enum};
 use crate::error::{Error, Result};
 
 /// A cell position; `x` is the column (right), `y` the row (down), as in MiniGrid.
@@ -16,6 +16,13 @@ impl Pos {
     /// A position.
     pub const fn new(x: i32, y: i32) -> Pos {
         Pos { x, y }
+    }
+
+    /// Whether `0 <= x < width` and `0 <= y < height`: the bounds test of every `[x][y]` array
+    /// (one unsigned compare per axis, a negative coordinate wraps to a huge value).
+    #[inline]
+    pub const fn in_bounds(self, width: usize, height: usize) -> bool {
+        (self.x as u32 as usize) < width && (self.y as u32 as usize) < height
     }
 }
 
@@ -33,33 +40,23 @@ impl std::ops::Sub for Pos {
     }
 }
 
-/// A heading, MiniGrid's `agent_dir`: 0 = +x (right), 1 = +y (down), 2 = -x, 3 = -y.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord, Default)]
-#[repr(u8)]
-pub enum Dir {
-    /// 0: +x.
-    #[default]
-    Right = 0,
-    /// 1: +y.
-    Down = 1,
-    /// 2: -x.
-    Left = 2,
-    /// 3: -y.
-    Up = 3,
+minigrid_enum! {
+    /// A heading, MiniGrid's `agent_dir`: 0 = +x (right), 1 = +y (down), 2 = -x, 3 = -y.
+    #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord, Default)]
+    pub enum Dir (u8, "direction") {
+        /// 0: +x.
+        #[default]
+        Right = 0,
+        /// 1: +y.
+        Down = 1,
+        /// 2: -x.
+        Left = 2,
+        /// 3: -y.
+        Up = 3,
+    }
 }
 
 impl Dir {
-    /// All headings in index order.
-    pub const ALL: [Dir; 4] = [Dir::Right, Dir::Down, Dir::Left, Dir::Up];
-
-    /// Decodes MiniGrid's direction index.
-    pub fn from_index(i: u8) -> Result<Dir> {
-        Dir::ALL
-            .get(i as usize)
-            .copied()
-            .ok_or_else(|| Error::Encoding(format!("direction {i} is not in 0..=3")))
-    }
-
     /// MiniGrid's `DIR_TO_VEC[dir]`.
     #[inline]
     pub fn vec(self) -> Pos {
@@ -131,7 +128,7 @@ impl Grid {
     /// Whether `p` lies inside the grid.
     #[inline]
     pub fn contains(&self, p: Pos) -> bool {
-        (p.x as u32 as usize) < self.width && (p.y as u32 as usize) < self.height
+        p.in_bounds(self.width, self.height)
     }
 
     /// The cell at `p`; outside the grid reads as a wall, as MiniGrid's slices do.

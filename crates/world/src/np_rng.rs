@@ -32,10 +32,12 @@ const POOL_SIZE: usize = 4;
 /// PCG's default 128-bit LCG multiplier (`PCG_DEFAULT_MULTIPLIER_128`).
 const PCG_MULT: u128 = 0x2360_ed05_1fc6_5da4_4385_df64_9fcc_f645;
 
+/// numpy's `hashmix` with multiplier `mult`: `MULT_A` while mixing entropy into the pool,
+/// `MULT_B` in `generate_state` (which numpy writes out inline with the same four steps).
 #[inline]
-fn hashmix(value: u32, hash_const: &mut u32) -> u32 {
+fn hashmix(value: u32, hash_const: &mut u32, mult: u32) -> u32 {
     let mut v = value ^ *hash_const;
-    *hash_const = hash_const.wrapping_mul(MULT_A);
+    *hash_const = hash_const.wrapping_mul(mult);
     v = v.wrapping_mul(*hash_const);
     v ^ (v >> XSHIFT)
 }
@@ -70,12 +72,12 @@ impl SeedSequence {
         let mut pool = [0u32; POOL_SIZE];
         for (i, slot) in pool.iter_mut().enumerate() {
             let e = entropy.get(i).copied().unwrap_or(0);
-            *slot = hashmix(e, &mut hash_const);
+            *slot = hashmix(e, &mut hash_const, MULT_A);
         }
         for i_src in 0..POOL_SIZE {
             for i_dst in 0..POOL_SIZE {
                 if i_src != i_dst {
-                    let h = hashmix(pool[i_src], &mut hash_const);
+                    let h = hashmix(pool[i_src], &mut hash_const, MULT_A);
                     pool[i_dst] = mix(pool[i_dst], h);
                 }
             }
@@ -83,7 +85,7 @@ impl SeedSequence {
         // Entropy longer than the pool (never for a u64 seed) would be mixed in here.
         for &e in entropy.iter().skip(POOL_SIZE) {
             for slot in pool.iter_mut() {
-                let h = hashmix(e, &mut hash_const);
+                let h = hashmix(e, &mut hash_const, MULT_A);
                 *slot = mix(*slot, h);
             }
         }
@@ -94,12 +96,7 @@ impl SeedSequence {
     pub fn generate_state_u32(&self, out: &mut [u32]) {
         let mut hash_const = INIT_B;
         for (i, o) in out.iter_mut().enumerate() {
-            let mut v = self.pool[i % POOL_SIZE];
-            v ^= hash_const;
-            hash_const = hash_const.wrapping_mul(MULT_B);
-            v = v.wrapping_mul(hash_const);
-            v ^= v >> XSHIFT;
-            *o = v;
+            *o = hashmix(self.pool[i % POOL_SIZE], &mut hash_const, MULT_B);
         }
     }
 
