@@ -48,8 +48,7 @@ impl Coverage {
     /// Whether world cell `p` is in the reachable area.
     #[inline]
     pub fn is_reachable(&self, p: Pos) -> bool {
-        (p.x as u32 as usize) < self.width
-            && (p.y as u32 as usize) < self.height
+        p.in_bounds(self.width, self.height)
             && self.reachable[p.x as usize * self.height + p.y as usize]
     }
 

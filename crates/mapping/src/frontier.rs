@@ -272,20 +272,18 @@ impl Frontiers {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use fnav_world::{Env, make};
+    use crate::executor::Executor;
+    use fnav_world::make;
 
     #[test]
     fn start_cell_is_a_reachable_frontier_revealed_by_turning_round() {
-        let mut env = Env::new(make("MiniGrid-FourRooms-v0").unwrap(), 7).unwrap();
-        env.reset(100000);
-        let mut obs = [0u8; 147];
-        env.observe(&mut obs);
-        let mut m = ObservedMap::new(19, 19).unwrap();
-        m.reset(19, 19, env.agent_pos(), env.agent_dir());
-        m.integrate(&obs, env.visibility(), env.agent_pos(), env.agent_dir(), 7);
+        // The map after the first observation of FourRooms seed 100000.
+        let mut exec = Executor::new(make("MiniGrid-FourRooms-v0").unwrap(), 7).unwrap();
+        exec.reset(100000);
+        let m = exec.map();
         let mut f = Frontiers::new();
         let mut pl = PosePlanner::new();
-        f.update(&m, &mut pl);
+        f.update(m, &mut pl);
         let a = m.agent();
         let k = (0..f.clusters().len())
             .find(|&k| {

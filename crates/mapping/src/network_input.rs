@@ -26,7 +26,7 @@
 use fnav_world::Pos;
 
 use crate::error::{Error, Result};
-use crate::observed_map::ObservedMap;
+use crate::observed_map::{ObservedMap, canvas_index};
 use crate::pose::Pose;
 use crate::traversable::Passage;
 
@@ -92,11 +92,7 @@ pub fn crop_agent_frame<T: Copy>(
     for i in 0..s {
         for j in 0..s {
             let p = agent_frame_cell(agent, s, i, j);
-            out[i * s + j] = if (p.x as u32 as usize) < side && (p.y as u32 as usize) < side {
-                src[p.x as usize * side + p.y as usize]
-            } else {
-                fill
-            };
+            out[i * s + j] = canvas_index(side, p).map_or(fill, |k| src[k]);
         }
     }
     Ok(())
@@ -171,17 +167,14 @@ pub fn write_input(map: &ObservedMap, frame: Frame, window: usize, out: &mut [f3
 #[cfg(test)]
 mod tests {
     use super::*;
-    use fnav_world::{Dir, Env, make};
+    use crate::executor::Executor;
+    use fnav_world::{Dir, make};
 
+    /// The map after the first observation of FourRooms seed 100003.
     fn fourrooms_map() -> ObservedMap {
-        let mut env = Env::new(make("MiniGrid-FourRooms-v0").unwrap(), 7).unwrap();
-        env.reset(100003);
-        let mut obs = [0u8; 147];
-        env.observe(&mut obs);
-        let mut m = ObservedMap::new(19, 19).unwrap();
-        m.reset(19, 19, env.agent_pos(), env.agent_dir());
-        m.integrate(&obs, env.visibility(), env.agent_pos(), env.agent_dir(), 7);
-        m
+        let mut exec = Executor::new(make("MiniGrid-FourRooms-v0").unwrap(), 7).unwrap();
+        exec.reset(100003);
+        exec.map().clone()
     }
 
     #[test]

@@ -81,7 +81,7 @@ impl PosePlanner {
 
     #[inline]
     fn state(&self, p: Pos, d: Dir) -> Option<usize> {
-        if (p.x as u32 as usize) < self.width && (p.y as u32 as usize) < self.height {
+        if p.in_bounds(self.width, self.height) {
             Some(((p.x as usize * self.height + p.y as usize) << 2) | d as usize)
         } else {
             None

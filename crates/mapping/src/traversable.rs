@@ -103,7 +103,7 @@ impl<'a> PlanGrid<'a> {
     /// Flat index of `p`, or `None` outside.
     #[inline]
     pub fn index(&self, p: Pos) -> Option<usize> {
-        if (p.x as u32 as usize) < self.width && (p.y as u32 as usize) < self.height {
+        if p.in_bounds(self.width, self.height) {
             Some(p.x as usize * self.height + p.y as usize)
         } else {
             None
