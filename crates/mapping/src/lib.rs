@@ -4,6 +4,7 @@
 //! - [`observed_map`]: DESIGN.md's canvas (start at the centre, world-aligned), integrated from
 //!   each observation through the view's visibility mask; [`network_input`] encodes it for the
 //!   networks in the `world` and `agent` frames.
+//! - [`map_view`]: the [`MapView`] trait over every square canvas (observed maps, submaps).
 //! - [`traversable`]: the one-byte passage classes every planner reads.
 //! - [`frontier`]: frontier cells, 8-connected clusters, targets and reach poses.
 //! - planners: [`distance_field`] (BFS), [`astar`] (cell space) and [`pose_planner`]
@@ -32,6 +33,7 @@ pub mod error;
 pub mod executor;
 pub mod explorer;
 pub mod frontier;
+pub mod map_view;
 pub mod network_input;
 pub mod observed_map;
 pub mod pose;
@@ -52,6 +54,7 @@ pub use explorer::{
     RandomFrontier, RandomWalk, Replan, Utility,
 };
 pub use frontier::{Cluster, Frontiers};
+pub use map_view::MapView;
 pub use network_input::Frame;
 pub use observed_map::{ObservedMap, Update};
 pub use pose::Pose;

@@ -11,6 +11,7 @@
 use fnav_world::{Dir, Pos, view::view_to_world};
 
 use crate::error::{Error, Result};
+use crate::map_view::MapView;
 use crate::pose::Pose;
 use crate::traversable::{Passage, PlanGrid};
 
@@ -18,7 +19,7 @@ use crate::traversable::{Passage, PlanGrid};
 /// `None` off the canvas. Shared by every canvas-shaped array (observed maps, submaps).
 #[inline]
 pub fn canvas_index(side: usize, p: Pos) -> Option<usize> {
-    if (p.x as u32 as usize) < side && (p.y as u32 as usize) < side {
+    if p.in_bounds(side, side) {
         Some(p.x as usize * side + p.y as usize)
     } else {
         None
@@ -360,6 +361,18 @@ impl ObservedMap {
             }
         }
         bits
+    }
+}
+
+impl MapView for ObservedMap {
+    #[inline]
+    fn side(&self) -> usize {
+        self.side
+    }
+
+    #[inline]
+    fn is_seen_at(&self, i: usize) -> bool {
+        self.seen[i]
     }
 }
 

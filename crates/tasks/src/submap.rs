@@ -9,7 +9,7 @@
 //! shortest path (left/right/forward, each 1, any final heading) and the budget
 //! `2 * optimal + 10`.
 
-use fnav_mapping::{DistanceField, ObservedMap, Passage, PlanGrid, Pose, PosePlanner};
+use fnav_mapping::{DistanceField, MapView, ObservedMap, Passage, PlanGrid, Pose, PosePlanner};
 use fnav_world::{Dir, Pos};
 use rand::Rng;
 
@@ -301,6 +301,19 @@ impl Submap {
             goal,
             optimal,
         })
+    }
+}
+
+impl MapView for Submap {
+    #[inline]
+    fn side(&self) -> usize {
+        self.side
+    }
+
+    /// Known cells are the seen ones.
+    #[inline]
+    fn is_seen_at(&self, i: usize) -> bool {
+        self.mask[i]
     }
 }
 

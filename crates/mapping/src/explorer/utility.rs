@@ -3,14 +3,15 @@
 use fnav_world::view::view_to_world;
 
 use super::{Choice, DecisionContext, Explorer};
-use crate::observed_map::ObservedMap;
+use crate::map_view::MapView;
 use crate::pose::Pose;
 
 /// The gain of standing at `pose`: the number of unseen canvas cells inside the `view x view`
 /// footprint of the egocentric view there (the agent's own cell excluded). Occlusion is ignored,
 /// on purpose: what a wall hides is unknown before going, so the footprint is an optimistic,
-/// cheap upper bound of what the view can reveal (cells off the canvas do not count).
-pub fn view_gain(map: &ObservedMap, pose: Pose, view: usize) -> u32 {
+/// cheap upper bound of what the view can reveal (cells off the canvas do not count). Works on
+/// any canvas: the observed map, a submap, the frontier task's rebuilt snapshots.
+pub fn view_gain(map: &impl MapView, pose: Pose, view: usize) -> u32 {
     let mut n = 0;
     for i in 0..view {
         for j in 0..view {
@@ -18,9 +19,7 @@ pub fn view_gain(map: &ObservedMap, pose: Pose, view: usize) -> u32 {
                 continue;
             }
             let p = view_to_world(pose.pos, pose.dir, view, i, j);
-            if map.index(p).is_some() && !map.is_seen(p) {
-                n += 1;
-            }
+            n += map.is_unseen(p) as u32;
         }
     }
     n

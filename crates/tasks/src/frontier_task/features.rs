@@ -3,9 +3,9 @@
 //! task (an [`ObservedMap`]) and the imitation set (u8 codes rebuilt from a shard snapshot)
 //! share one implementation and agree bit for bit.
 
-use fnav_mapping::{Frontiers, ObservedMap, Pose};
+use fnav_mapping::explorer::view_gain;
+use fnav_mapping::{Frontiers, MapView, ObservedMap, Pose};
 use fnav_world::Pos;
-use fnav_world::view::view_to_world;
 
 use super::{
     CAND_FEATURES, COST_SCALE, DIST_SCALE, GAIN_VIEW, MAP_CHANNELS, NEAR_RADIUS, SIZE_SCALE,
@@ -19,26 +19,20 @@ pub(crate) const TRAVERSABLE: u8 = 1;
 /// Cell code: seen and not traversable (wall, locked door, object, lava).
 pub(crate) const BLOCKED: u8 = 2;
 
-/// A square canvas of cell codes ([`UNSEEN`], [`TRAVERSABLE`], [`BLOCKED`]), `[x][y]`.
-pub(crate) trait CodeMap {
-    /// Canvas side.
-    fn side(&self) -> usize;
+/// A square canvas of cell codes ([`UNSEEN`], [`TRAVERSABLE`], [`BLOCKED`]), `[x][y]`; its
+/// [`MapView`] side and seen mask agree with the codes (seen = not [`UNSEEN`]).
+pub(crate) trait CodeMap: MapView {
     /// Code of flat index `i` (`x * side + y`).
     fn code(&self, i: usize) -> u8;
 
     /// Code of a cell, `None` off the canvas.
     #[inline]
     fn code_at(&self, p: Pos) -> Option<u8> {
-        fnav_mapping::observed_map::canvas_index(self.side(), p).map(|i| self.code(i))
+        self.index(p).map(|i| self.code(i))
     }
 }
 
 impl CodeMap for ObservedMap {
-    #[inline]
-    fn side(&self) -> usize {
-        ObservedMap::side(self)
-    }
-
     #[inline]
     fn code(&self, i: usize) -> u8 {
         if !self.mask()[i] {
@@ -57,12 +51,19 @@ pub(crate) struct Codes<'a> {
     pub codes: &'a [u8],
 }
 
-impl CodeMap for Codes<'_> {
+impl MapView for Codes<'_> {
     #[inline]
     fn side(&self) -> usize {
         self.side
     }
 
+    #[inline]
+    fn is_seen_at(&self, i: usize) -> bool {
+        self.codes[i] != UNSEEN
+    }
+}
+
+impl CodeMap for Codes<'_> {
     #[inline]
     fn code(&self, i: usize) -> u8 {
         self.codes[i]
@@ -99,25 +100,9 @@ pub(crate) fn write_planes(map: &impl CodeMap, agent: Pos, out: &mut [f32]) {
         };
         out[ch * n + i] = 1.0;
     }
-    if let Some(i) = fnav_mapping::observed_map::canvas_index(side, agent) {
+    if let Some(i) = map.index(agent) {
         out[3 * n + i] = 1.0;
     }
-}
-
-/// [`fnav_mapping::explorer::view_gain`] on codes: on-canvas unseen cells in the `view x view`
-/// footprint at `pose`, the agent's own cell excluded (a test checks the two agree).
-pub(crate) fn view_gain(map: &impl CodeMap, pose: Pose, view: usize) -> u32 {
-    let mut n = 0;
-    for i in 0..view {
-        for j in 0..view {
-            if i == view / 2 && j == view - 1 {
-                continue;
-            }
-            let p = view_to_world(pose.pos, pose.dir, view, i, j);
-            n += (map.code_at(p) == Some(UNSEEN)) as u32;
-        }
-    }
-    n
 }
 
 /// Whether an on-canvas cell is a frontier by the definition (seen traversable, 4-adjacent to
