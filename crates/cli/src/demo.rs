@@ -11,7 +11,8 @@ use std::process::ExitCode;
 use anyhow::{Context, Result};
 use fnav_mapping::{EpisodeRunner, EpisodeStats, ExploreConfig, ExplorerKind, Replan};
 
-use crate::explore::{GlobalKindArg, Learned};
+use fnav_agents::explore::GlobalKind;
+use fnav_agents::explore::registry::{ExplorerOptions, ExplorerSpec, LoadedExplorer};
 use crate::gif_out::EpisodeGif;
 
 /// Arguments of `demo` (none needed).
@@ -66,27 +67,30 @@ pub fn run(args: Args) -> Result<ExitCode> {
     };
     let (shown, frames, bytes) = if args.classical {
         let (s, frames, bytes) =
-            crate::explore::write_gif(&layout, &on_change, args.seed, args.tile, &args.out)?;
+            crate::explore_opts::write_gif(
+                &LoadedExplorer::Classical(ExplorerKind::NearestFrontier),
+                &layout,
+                &on_change,
+                args.seed,
+                args.tile,
+                &args.out,
+            )?;
         println!(
             "{env} seed {}: {} reachable cells, low-level steps to cover them",
             args.seed, s.reachable
         );
         (s, frames, bytes)
     } else {
-        let hier = Learned::load(
-            "hierarchical",
-            args.global.as_deref(),
-            GlobalKindArg::Frontier,
-            args.local.as_deref(),
-        )?
-        .context("the hierarchical explorer")?;
-        let planner = Learned::load(
-            "learned-frontier",
-            args.global.as_deref(),
-            GlobalKindArg::Frontier,
-            None,
-        )?
-        .context("the learned-frontier explorer")?;
+        let opts = ExplorerOptions {
+            global: args.global.clone(),
+            global_kind: GlobalKind::Frontier,
+            local: args.local.clone(),
+        };
+        let hier = ExplorerSpec::Learned("hierarchical").load(&opts)?;
+        let planner = ExplorerSpec::Learned("learned-frontier").load(&ExplorerOptions {
+            local: None,
+            ..opts
+        })?;
         let mut rec = EpisodeGif::new(args.tile);
         let mut s = EpisodeStats::default();
         hier.runner(&layout, &on_change)?

@@ -23,19 +23,13 @@ use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
 use anyhow::{Result, anyhow};
-use fnav_learning::adapters::local::evaluate;
-use fnav_learning::agent::{ActMode, Acted, Agent};
-use fnav_learning::checkpoint;
-use fnav_learning::nets::{ConvLstmPolicy, ConvLstmPolicyConfig};
+use fnav_agents::RunConfig;
+use fnav_agents::local::TrainLocalConfig;
+use fnav_agents::local::eval::{load_policy, play, report};
 use fnav_tasks::Submap;
-use fnav_tasks::local_task::{EvalSummary, LocalEpisode, LocalTaskConfig, NUM_ACTIONS};
+use fnav_tasks::local_task::{EvalSummary, LocalEpisode};
 use fnav_world::render::TileRenderer;
 use image::RgbImage;
-use rand::{Rng, SeedableRng};
-use rand_chacha::ChaCha8Rng;
-use serde_json::json;
-
-use crate::train_local::{DataConfig, TrainLocalConfig};
 
 /// Arguments of `eval local`.
 #[derive(clap::Args)]
@@ -70,27 +64,6 @@ pub struct Args {
     gif_episodes: u64,
 }
 
-/// A loaded local policy: the network and the settings it was trained with.
-pub struct LoadedPolicy {
-    /// The network.
-    pub net: ConvLstmPolicy,
-    /// Its task settings.
-    pub task: LocalTaskConfig,
-    /// Its data settings (env id, submap selection).
-    pub data: DataConfig,
-}
-
-/// Loads a `train local` checkpoint; errors name the file.
-pub fn load_policy(path: &Path) -> Result<LoadedPolicy> {
-    let info = checkpoint::read_info(path)?;
-    let net_cfg: ConvLstmPolicyConfig = info.extra_json(path, "policy_config", "train local")?;
-    let task: LocalTaskConfig = info.extra_json(path, "task_config", "train local")?;
-    let data: DataConfig = info.extra_json(path, "data_config", "train local")?;
-    let device = fnav_learning::default_device();
-    let net = checkpoint::load_policy(path, net_cfg.init(&device, 0)?)?;
-    Ok(LoadedPolicy { net, task, data })
-}
-
 /// Runs `eval local`.
 pub fn run(args: Args) -> Result<ExitCode> {
     if args.episodes == 0 {
@@ -115,32 +88,17 @@ pub fn run(args: Args) -> Result<ExitCode> {
         args.seed + args.expert_episodes
     );
     let n = args.batch.clamp(1, args.episodes as usize);
-    let mut agent = net.as_ref().map(|p| Agent::new(p, n));
-    let mut rng = ChaCha8Rng::seed_from_u64(args.seed);
-    let mut acted = Acted::default();
     let mut gif = args
         .gif
         .as_ref()
         .map(|_| GifBuilder::new(args.gif_episodes));
-    let outcomes = evaluate(
+    let outcomes = play(
+        net.as_ref(),
         &source,
         &task,
         args.episodes,
         n,
-        |obs, starts, acts| match agent.as_mut() {
-            Some(a) => {
-                a.act(
-                    obs,
-                    starts,
-                    None,
-                    ActMode::Deterministic,
-                    &mut rng,
-                    &mut acted,
-                );
-                acts.extend_from_slice(&acted.discrete);
-            }
-            None => acts.extend((0..n).map(|_| rng.random_range(0..NUM_ACTIONS as u32))),
-        },
+        args.seed,
         |i, submap, e| {
             if let Some(g) = gif.as_mut() {
                 g.watch(i, submap, e);
@@ -152,14 +110,7 @@ pub fn run(args: Args) -> Result<ExitCode> {
         let (frames, bytes) = g.save(path)?;
         eprintln!("wrote {} ({frames} frames, {bytes} bytes)", path.display());
     }
-    let v = json!({
-        "policy": args.policy,
-        "episodes": sum.episodes,
-        "success_rate": sum.success_rate,
-        "spl": sum.spl,
-        "mean_return": sum.mean_return,
-        "by_size": sum.by_size,
-    });
+    let v = report(&args.policy, &sum);
     if args.json {
         println!("{v}");
     } else {

@@ -8,20 +8,18 @@ mod bench;
 mod conformance;
 mod demo;
 mod eval;
-mod eval_frontier;
 mod eval_global;
 mod eval_local;
 mod explore;
+mod explore_opts;
 mod generate;
 mod gif_out;
+mod global_figures;
 mod map_render;
 mod plot;
 mod plot_run;
 mod render;
 mod train;
-mod train_frontier;
-mod train_global;
-mod train_local;
 mod util;
 
 /// mimalloc keeps big tensor buffers cached instead of returning them to the OS each step.

@@ -11,10 +11,10 @@ use fnav_mapping::{ExploreSummary, ExplorerKind, Replan};
 use plotters::element::DashedPathElement;
 use plotters::prelude::*;
 
-use crate::explore::{
-    ExploreOpts, GlobalKindArg, Learned, default_asset, explorer_kind, mean_coverage_after,
-    progress, run_episodes, run_learned_episodes,
-};
+use fnav_agents::default_asset;
+use fnav_agents::explore::registry::{ExplorerOptions, ExplorerSpec, LoadedExplorer};
+
+use crate::explore_opts::{ExploreOpts, GlobalKindArg, mean_coverage_after, progress, run_episodes};
 
 /// Arguments of `plot`.
 #[derive(clap::Args)]
@@ -195,12 +195,17 @@ fn plot_explore(a: ExploreArgs) -> Result<ExitCode> {
             Some((g, k)) => (Some(g.as_str()), *k),
             None => (None, GlobalKindArg::Auto),
         };
-        let learned = Learned::load(&e.name, global, kind, None)
+        let learned = ExplorerSpec::parse(&e.name)?
+            .load(&ExplorerOptions {
+                global: global.map(str::to_string),
+                global_kind: kind.into(),
+                local: None,
+            })
             .with_context(|| format!("--explorers {spec:?}"))?;
         // A learned runner ignores the config's explorer field.
         let kind = match learned {
-            Some(_) => ExplorerKind::NearestFrontier,
-            None => explorer_kind(&e.name)?,
+            LoadedExplorer::Classical(k) => k,
+            _ => ExplorerKind::NearestFrontier,
         };
         let mut cfg = a.opts.config(kind)?;
         if let Some(r) = e.replan {
@@ -219,10 +224,7 @@ fn plot_explore(a: ExploreArgs) -> Result<ExitCode> {
         }
         label = format!("{label} ({})", cfg.replan.name());
         let pb = progress(n, &label);
-        let stats = match learned {
-            Some(l) => run_learned_episodes(l, &layout, cfg, a.opts.seed, n, &pb)?,
-            None => run_episodes(&layout, cfg, a.opts.seed, n, &pb)?,
-        };
+        let stats = run_episodes(learned, &layout, cfg, a.opts.seed, n, &pb)?;
         let coverage: Vec<f64> = (0..=a.steps)
             .map(|k| mean_coverage_after(&stats, k))
             .collect();

@@ -1,8 +1,12 @@
-//! `frontier-nav train global|local|frontier`.
+//! `frontier-nav train {global,local,frontier}`: flags to a [`RunOptions`] and the agents
+//! layer's training run (`fnav_agents::{global,local,frontier}::train`), which documents the
+//! run folder each writes.
 
+use std::path::PathBuf;
 use std::process::ExitCode;
 
 use anyhow::Result;
+use fnav_agents::RunOptions;
 
 /// Arguments of `train`.
 #[derive(clap::Args)]
@@ -13,19 +17,98 @@ pub struct Args {
 
 #[derive(clap::Subcommand)]
 enum What {
-    /// Train the global (frontier-proposal) policy with PPO.
-    Global(crate::train_global::Args),
-    /// Train the local (goal-conditioned navigation) policy with recurrent PPO.
-    Local(crate::train_local::Args),
-    /// Train the frontier-selection global policy: imitation of the expert, then PPO.
-    Frontier(crate::train_frontier::Args),
+    /// PPO on the global frontier-proposal task (configs/global_*.toml).
+    Global(GlobalArgs),
+    /// The local navigation policy on expert submaps (configs/local_*.toml).
+    Local(LocalArgs),
+    /// The frontier-selection policy: imitation of the expert, then PPO (configs/frontier*.toml).
+    Frontier(FrontierArgs),
+}
+
+/// Arguments of `train global`.
+#[derive(clap::Args)]
+struct GlobalArgs {
+    /// Run config (TOML; e.g. configs/global_sparse.toml). Without it, the built-in defaults.
+    #[arg(long)]
+    config: Option<PathBuf>,
+    /// Run directory (created; must not hold a run unless --resume).
+    #[arg(long)]
+    out: PathBuf,
+    /// Continue the run in --out from its last.safetensors and config.toml.
+    #[arg(long)]
+    resume: bool,
+    /// Proposals to train for in total (overrides ppo.total_timesteps; may extend a resumed run).
+    #[arg(long)]
+    total_steps: Option<u64>,
+    /// Master seed (overrides ppo.seed; not allowed with --resume).
+    #[arg(long)]
+    seed: Option<u64>,
+}
+
+/// Arguments of `train local`.
+#[derive(clap::Args)]
+struct LocalArgs {
+    /// Run config (TOML; e.g. configs/local_shortest_path.toml). Without it, the defaults.
+    #[arg(long)]
+    config: Option<PathBuf>,
+    /// Run directory (created; must not hold a run unless --resume).
+    #[arg(long)]
+    out: PathBuf,
+    /// Continue the run in --out from its last.safetensors.
+    #[arg(long)]
+    resume: bool,
+    /// Stop this session after this many env steps over both phases (the schedules keep the
+    /// configured totals).
+    #[arg(long)]
+    total_steps: Option<u64>,
+    /// Master seed (overrides ppo.seed).
+    #[arg(long)]
+    seed: Option<u64>,
+}
+
+/// Arguments of `train frontier`.
+#[derive(clap::Args)]
+struct FrontierArgs {
+    /// Run config (TOML; e.g. configs/frontier.toml). Without it, the built-in defaults.
+    #[arg(long)]
+    config: Option<PathBuf>,
+    /// Run directory (created; must not hold a run unless --resume).
+    #[arg(long)]
+    out: PathBuf,
+    /// Continue the run in --out from the stage it reached, with its config.toml.
+    #[arg(long)]
+    resume: bool,
+    /// An existing expert directory (`generate expert`) to imitate instead of `[data]`'s.
+    #[arg(long)]
+    expert: Option<PathBuf>,
 }
 
 /// Runs `train`.
 pub fn run(args: Args) -> Result<ExitCode> {
     match args.what {
-        What::Global(a) => crate::train_global::run(a),
-        What::Local(a) => crate::train_local::run(a),
-        What::Frontier(a) => crate::train_frontier::run(a),
+        What::Global(a) => fnav_agents::global::train::train(&RunOptions {
+            config: a.config,
+            out: a.out,
+            resume: a.resume,
+            seed: a.seed,
+            total_steps: a.total_steps,
+        })?,
+        What::Local(a) => fnav_agents::local::train::train(&RunOptions {
+            config: a.config,
+            out: a.out,
+            resume: a.resume,
+            seed: a.seed,
+            total_steps: a.total_steps,
+        })?,
+        What::Frontier(a) => {
+            let opts = RunOptions {
+                config: a.config,
+                out: a.out,
+                resume: a.resume,
+                ..RunOptions::default()
+            };
+            fnav_agents::frontier::train::train(&opts, a.expert.as_deref())?
+        }
     }
+    Ok(ExitCode::SUCCESS)
 }

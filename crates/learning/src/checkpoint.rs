@@ -65,15 +65,19 @@ impl CheckpointInfo {
 
 /// One tensor to write: name, dtype, shape and its little-endian bytes. Every safetensors
 /// file of this crate is written from these through [`write_tensors`].
-pub(crate) struct Owned {
-    pub(crate) name: String,
-    pub(crate) dtype: Dtype,
-    pub(crate) shape: Vec<usize>,
-    pub(crate) bytes: Vec<u8>,
+pub struct Owned {
+    /// Tensor name.
+    pub name: String,
+    /// Element type.
+    pub dtype: Dtype,
+    /// Shape.
+    pub shape: Vec<usize>,
+    /// Little-endian element bytes.
+    pub bytes: Vec<u8>,
 }
 
 /// An f32 tensor.
-pub(crate) fn f32s(name: String, shape: Vec<usize>, values: &[f32]) -> Owned {
+pub fn f32s(name: String, shape: Vec<usize>, values: &[f32]) -> Owned {
     let bytes = values.iter().flat_map(|v| v.to_le_bytes()).collect();
     Owned {
         name,
@@ -84,7 +88,7 @@ pub(crate) fn f32s(name: String, shape: Vec<usize>, values: &[f32]) -> Owned {
 }
 
 /// A bool tensor, stored as u8.
-pub(crate) fn bools(name: String, values: &[bool]) -> Owned {
+pub fn bools(name: String, values: &[bool]) -> Owned {
     Owned {
         name,
         dtype: Dtype::U8,
@@ -93,7 +97,8 @@ pub(crate) fn bools(name: String, values: &[bool]) -> Owned {
     }
 }
 
-pub(crate) fn read_f32s(view: &TensorView<'_>) -> Option<Vec<f32>> {
+/// The values of an f32 tensor view, `None` for another dtype.
+pub fn read_f32s(view: &TensorView<'_>) -> Option<Vec<f32>> {
     (view.dtype() == Dtype::F32).then(|| {
         view.data()
             .chunks_exact(4)
@@ -154,7 +159,7 @@ fn sort_header(bytes: &[u8]) -> std::result::Result<Vec<u8>, String> {
 
 /// Serialises `tensors` with `meta` (header sorted, [`serialize`]) and writes the file to
 /// `path` atomically; errors name the file.
-pub(crate) fn write_tensors(
+pub fn write_tensors(
     path: &Path,
     tensors: &[Owned],
     meta: HashMap<String, String>,
@@ -202,14 +207,16 @@ pub fn write_atomically(path: &Path, bytes: &[u8]) -> Result<()> {
     result.map_err(io)
 }
 
-pub(crate) fn problem(path: &Path, what: impl Into<String>) -> Error {
+/// A [`Error::Checkpoint`] naming `path`.
+pub fn problem(path: &Path, what: impl Into<String>) -> Error {
     Error::Checkpoint {
         path: path.to_path_buf(),
         problem: what.into(),
     }
 }
 
-pub(crate) fn read_file(path: &Path) -> Result<Vec<u8>> {
+/// The bytes of `path`; the error names it.
+pub fn read_file(path: &Path) -> Result<Vec<u8>> {
     std::fs::read(path).map_err(|source| Error::Io {
         path: path.to_path_buf(),
         source,
@@ -217,7 +224,7 @@ pub(crate) fn read_file(path: &Path) -> Result<Vec<u8>> {
 }
 
 /// The tensors and metadata of any safetensors file (`bytes` read from `path`).
-pub(crate) fn read_safetensors<'a>(
+pub fn read_safetensors<'a>(
     path: &Path,
     bytes: &'a [u8],
 ) -> Result<(SafeTensors<'a>, HashMap<String, String>)> {
@@ -229,7 +236,7 @@ pub(crate) fn read_safetensors<'a>(
 }
 
 /// Like [`read_safetensors`], for files of this crate's checkpoint [`FORMAT`] only.
-pub(crate) fn parse<'a>(
+pub fn parse<'a>(
     path: &Path,
     bytes: &'a [u8],
 ) -> Result<(SafeTensors<'a>, HashMap<String, String>)> {
@@ -282,7 +289,7 @@ pub fn read_info(path: impl AsRef<Path>) -> Result<CheckpointInfo> {
 }
 
 /// The f32 tensors whose names start with `prefix`, as parameters named without it.
-pub(crate) fn prefixed_params(
+pub fn prefixed_params(
     path: &Path,
     tensors: &SafeTensors<'_>,
     prefix: &str,
@@ -557,4 +564,22 @@ mod tests {
             &raw[..]
         );
     }
+}
+
+/// Copies checkpoint `src` to `dst` with only the network (`policy.*` tensors) and the
+/// metadata: what evaluation and shipping need (about a third of the size: no Adam moments, no
+/// trainer state). The result loads with [`load_policy`] and [`read_info`], not with
+/// [`Trainer::resume`](crate::ppo::Trainer::resume).
+pub fn export_policy(src: &Path, dst: &Path) -> Result<()> {
+    read_info(src)?;
+    let bytes = read_file(src)?;
+    let (tensors, meta) = read_safetensors(src, &bytes)?;
+    let bad = |e: String| problem(src, e);
+    let views: Vec<(String, TensorView<'_>)> = tensors
+        .tensors()
+        .into_iter()
+        .filter(|(name, _)| name.starts_with("policy."))
+        .collect();
+    let out = serialize(views, Some(meta)).map_err(bad)?;
+    write_atomically(dst, &out)
 }

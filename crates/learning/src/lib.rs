@@ -1,7 +1,9 @@
 //! Networks, PPO, rollouts, checkpoints and metric logs for frontier-nav, on burn.
 //!
-//! The crate knows nothing about grids or maps: tasks plug in through the [`env::VecEnv`] trait
-//! and pick a network that implements [`policy::Policy`]. The PPO trainer ([`ppo::Trainer`])
+//! The crate knows nothing about grids or maps (it depends on no other frontier-nav crate but
+//! `fnav-base`): tasks plug in through the [`env::VecEnv`] trait and pick a network that
+//! implements [`policy::Policy`]; the agents layer (`fnav-agents`) builds each trained problem
+//! from these parts. The PPO trainer ([`ppo::Trainer`])
 //! reads CleanRL's order top to bottom: seeding, envs, agent, storage, rollout, GAE, epochs,
 //! logging.
 //!
@@ -12,17 +14,13 @@
 
 #![warn(missing_docs)]
 
-pub mod adapters;
 pub mod agent;
 pub mod checkpoint;
-pub mod dagger;
 pub mod distributions;
 pub mod env;
 mod error;
-pub mod explore;
 pub mod gae;
 pub mod grad_clip;
-pub mod imitation;
 pub mod metrics;
 pub mod nets;
 pub mod optimizer;

@@ -201,11 +201,7 @@ pub mod streams {
 /// A seed for stream `stream` of the run with master seed `seed` (SplitMix64 of both), so
 /// streams never overlap and none is `thread_rng`.
 pub fn derive_seed(seed: u64, stream: u64) -> u64 {
-    let mut z = seed ^ stream.wrapping_mul(0x9E37_79B9_7F4A_7C15);
-    z = z.wrapping_add(0x9E37_79B9_7F4A_7C15);
-    z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-    z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-    z ^ (z >> 31)
+    fnav_base::mix_seed(seed, stream)
 }
 
 /// What one update did, for logs: CleanRL's charts and losses.
@@ -669,4 +665,39 @@ mod tests {
         assert_ne!(derive_seed(1, 1), derive_seed(2, 1));
         assert_eq!(derive_seed(5, 3), derive_seed(5, 3));
     }
+}
+
+/// Resumes a run from `path` like [`Trainer::resume`], but with `total_timesteps` replacing
+/// the saved value (to extend a finished run). The learning rate schedule then anneals over the
+/// new total from the update reached, so it steps up once when the total grows.
+pub fn resume_with_total<P: Policy, E: VecEnv>(
+    path: &std::path::Path,
+    total_timesteps: u64,
+    policy: P,
+    env: E,
+    device: Device,
+) -> Result<Trainer<P, E>> {
+    use crate::checkpoint;
+    let info = checkpoint::read_info(path)?;
+    if info.config.total_timesteps == total_timesteps {
+        return Trainer::resume(path, policy, env, device);
+    }
+    let bytes = checkpoint::read_file(path)?;
+    let bad = |e: String| checkpoint::problem(path, e);
+    let (tensors, mut meta) = checkpoint::read_safetensors(path, &bytes)?;
+    let config = PpoConfig {
+        total_timesteps,
+        ..info.config
+    };
+    meta.insert(
+        "ppo_config".into(),
+        serde_json::to_string(&config).map_err(|e| bad(e.to_string()))?,
+    );
+    let views: Vec<(String, safetensors::tensor::TensorView<'_>)> = tensors.tensors();
+    let rewritten = checkpoint::serialize(views, Some(meta)).map_err(bad)?;
+    let tmp = path.with_extension(format!("resume-{}.tmp", std::process::id()));
+    checkpoint::write_atomically(&tmp, &rewritten)?;
+    let trainer = Trainer::resume(&tmp, policy, env, device);
+    let _ = std::fs::remove_file(&tmp);
+    trainer
 }

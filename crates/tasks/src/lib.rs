@@ -6,6 +6,9 @@
 //!   generated in parallel, written in seed order (same bytes for any thread count).
 //! - [`frontier_task`]: the frontier-selection global task (candidates = frontier clusters,
 //!   executed like nearest-frontier's sub-goals) and its imitation set from expert shards.
+//! - [`task`]: the [`Task`](task::Task) interface a vectorised env steps (implemented by the
+//!   global task, the frontier task and the local task's [`local_train::CurriculumSlot`]);
+//!   [`seeds`]: the training / validation / evaluation seed ranges.
 //! - [`submap`] and [`submap_source`]: the local task's submaps (observed-map snapshots of the
 //!   expert), start/goal sampling among mutually reachable known free cells, optimal action
 //!   counts, and the curriculum order by known-area size.
@@ -27,9 +30,12 @@ pub mod expert;
 pub mod frontier_task;
 pub mod global_task;
 pub mod local_task;
+pub mod local_train;
 pub mod npz;
+pub mod seeds;
 pub mod submap;
 pub mod submap_source;
+pub mod task;
 
 pub use error::{Error, Result};
 pub use expert::{ExpertConfig, ExpertSummary, Manifest};

@@ -7,11 +7,11 @@
 
 use std::path::Path;
 
-use burn::tensor::Device;
+use fnav_learning::burn::tensor::Device;
 use fnav_world::Pos;
 
-use super::learned_frontier::FrontierScorer;
-use super::proposer::{ProposalContext, Proposer, cluster_goal, first_goal};
+use super::learned::FrontierScorer;
+use crate::explore::proposer::{ProposalContext, Proposer, cluster_goal, first_goal};
 use crate::Result;
 
 /// The frontier-selection policy proposing cells (see the module docs).

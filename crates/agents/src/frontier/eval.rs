@@ -8,7 +8,8 @@
 //! task's `-(low-level steps) / step_scale`, so the return is minus the normalised steps to
 //! coverage. An episode ends *terminated* when covered and *truncated* at the step budget (or
 //! stuck); the env then resets itself on its next training seed, exactly the schedule of
-//! [`train_layout_seed`] (never a validation or evaluation seed). The env does not save its
+//! [`train_layout_seed`](fnav_tasks::seeds::train_layout_seed) (never a validation or
+//! evaluation seed). The env does not save its
 //! state: a resumed run restarts episodes from a derived seed.
 //!
 //! **Steps to coverage.** [`evaluate_explore`] runs one episode per seed with the policy's
@@ -16,14 +17,14 @@
 //! `parallel`) and summarises them like `explore --json` ([`ExploreSummary`]).
 //!
 //! **Paper protocol.** [`evaluate_protocol`] runs the 20,000-proposal protocol of
-//! [`global::evaluate_tasks`] with one proposal per decision: the chosen candidate's target
+//! [`protocol::evaluate_tasks`] with one proposal per decision: the chosen candidate's target
 //! cell, through [`GlobalTask::propose`] (the way the nearest-frontier proposer runs, so both
 //! sit in the same table).
 
 use std::ops::Range;
 
-use burn::module::Module;
-use burn::tensor::{Device, Tensor, TensorData};
+use fnav_learning::burn::module::Module;
+use fnav_learning::burn::tensor::{Device, Tensor, TensorData};
 use fnav_mapping::{EpisodeStats, ExploreSummary, Frontiers, PosePlanner};
 use fnav_tasks::frontier_task::{
     CAND_FEATURES, FrontierObsLayout, FrontierTask, FrontierTaskConfig, MAP_CHANNELS,
@@ -33,173 +34,35 @@ use fnav_tasks::global_task::{GlobalConfig, GlobalTask};
 use fnav_world::Pos;
 use rayon::prelude::*;
 
-use crate::adapters::global::{self, Budget, Choice, ProtocolSummary, train_layout_seed};
-use crate::distributions::categorical_argmax;
-use crate::env::{ActionSpace, Actions, EnvSpec, EpisodeEnd, StepBuffers, VecEnv};
-use crate::nets::frontier_net::FrontierPolicy;
+use crate::global::protocol::{self, Budget, Choice, ProtocolSummary};
+use crate::vec_env::TaskVecEnv;
+use fnav_learning::distributions::categorical_argmax;
+use fnav_learning::nets::frontier_net::FrontierPolicy;
 use crate::{Error, Result};
 
-struct Slot {
-    task: FrontierTask,
-    /// Episodes started since the last reset (the current one included).
-    episodes: u64,
-    ret: f64,
-}
-
 /// `N` frontier tasks stepped together for PPO; see the module docs.
-pub struct FrontierVecEnv {
-    slots: Vec<Slot>,
-    layout: FrontierObsLayout,
-    seed: u64,
-    parallel: bool,
-    /// Episodes that ended since construction.
-    pub episodes_ended: u64,
-    /// Of those, covered ones.
-    pub episodes_covered: u64,
-    /// Sum of low-level steps over the covered episodes.
-    pub covered_steps: u64,
-    /// Low-level steps taken since construction, over all envs.
-    pub low_level_steps: u64,
+pub type FrontierVecEnv = TaskVecEnv<FrontierTask>;
+
+/// The training env: `num_envs` frontier tasks with settings `cfg` (validated), stepped over
+/// rayon's threads; call [`VecEnv::reset`](fnav_learning::env::VecEnv::reset) first (the
+/// trainer does).
+pub fn frontier_env(cfg: &FrontierTaskConfig, num_envs: usize) -> Result<FrontierVecEnv> {
+    if num_envs == 0 {
+        return Err(Error::Config(
+            "frontier env: num_envs must be at least 1".into(),
+        ));
+    }
+    let task = FrontierTask::new(cfg.clone()).map_err(|e| Error::Config(e.to_string()))?;
+    TaskVecEnv::new(vec![task; num_envs], true, 1.0)
 }
 
-impl FrontierVecEnv {
-    /// `num_envs` tasks with settings `cfg` (validated); call [`VecEnv::reset`] first (the
-    /// trainer does).
-    pub fn new(cfg: &FrontierTaskConfig, num_envs: usize) -> Result<Self> {
-        if num_envs == 0 {
-            return Err(Error::Config(
-                "frontier env: num_envs must be at least 1".into(),
-            ));
-        }
-        let task = FrontierTask::new(cfg.clone()).map_err(|e| Error::Config(e.to_string()))?;
-        let layout = task.layout();
-        let slots = (0..num_envs)
-            .map(|_| Slot {
-                task: task.clone(),
-                episodes: 0,
-                ret: 0.0,
-            })
-            .collect();
-        Ok(FrontierVecEnv {
-            slots,
-            layout,
-            seed: 0,
-            parallel: num_envs > 1,
-            episodes_ended: 0,
-            episodes_covered: 0,
-            covered_steps: 0,
-            low_level_steps: 0,
-        })
-    }
-
+impl TaskVecEnv<FrontierTask> {
     /// The observation layout.
     pub fn layout(&self) -> FrontierObsLayout {
-        self.layout
-    }
-
-    /// Steps envs one after another instead of with rayon (for timing comparisons).
-    pub fn set_parallel(&mut self, parallel: bool) {
-        self.parallel = parallel;
-    }
-}
-
-/// One env's step result: reward, flags, and (return, decisions, steps) when its episode ended.
-type Stepped = Result<(f32, bool, bool, u32, Option<(f32, u32, u32)>)>;
-
-/// One env's share of a step: its index, slot, observation row and action-mask row.
-type SlotRow<'a> = (usize, ((&'a mut Slot, &'a mut [f32]), &'a mut [bool]));
-
-impl VecEnv for FrontierVecEnv {
-    fn spec(&self) -> EnvSpec {
-        EnvSpec {
-            num_envs: self.slots.len(),
-            obs_dim: self.layout.obs_dim(),
-            action_space: ActionSpace::Discrete {
-                n: self.layout.max_candidates,
-            },
-            action_masks: true,
-        }
-    }
-
-    fn reset(&mut self, seed: u64, buf: &mut StepBuffers) -> Result<()> {
-        self.seed = seed;
-        let n = self.slots.len();
-        let (d, k) = (self.layout.obs_dim(), self.layout.max_candidates);
-        for (i, ((slot, obs), mask)) in self
-            .slots
-            .iter_mut()
-            .zip(buf.obs.chunks_mut(d))
-            .zip(buf.action_masks.chunks_mut(k))
-            .enumerate()
-        {
-            slot.task.reset(train_layout_seed(seed, i, 0, n));
-            slot.episodes = 1;
-            slot.ret = 0.0;
-            slot.task.write_obs(obs, mask);
-        }
-        Ok(())
-    }
-
-    fn step(&mut self, actions: Actions<'_>, buf: &mut StepBuffers) -> Result<()> {
-        let Actions::Discrete(a) = actions else {
-            return Err(Error::Env(
-                "the frontier task takes discrete actions".into(),
-            ));
-        };
-        let n = self.slots.len();
-        if a.len() != n {
-            return Err(Error::Env(format!("expected {n} actions, got {}", a.len())));
-        }
-        let (seed, d, k) = (self.seed, self.layout.obs_dim(), self.layout.max_candidates);
-        let step_one = |(i, ((slot, obs), mask)): SlotRow<'_>| -> Stepped {
-            let out = slot
-                .task
-                .step(a[i] as usize)
-                .map_err(|e| Error::Env(format!("env {i}: {e}")))?;
-            slot.ret += out.reward as f64;
-            let ended = (out.covered || out.truncated)
-                .then(|| (slot.ret as f32, slot.task.decisions(), slot.task.steps()));
-            if ended.is_some() {
-                slot.task
-                    .reset(train_layout_seed(seed, i, slot.episodes, n));
-                slot.episodes += 1;
-                slot.ret = 0.0;
-            }
-            slot.task.write_obs(obs, mask);
-            Ok((out.reward, out.covered, out.truncated, out.steps, ended))
-        };
-        let items: Vec<_> = self
-            .slots
-            .iter_mut()
-            .zip(buf.obs.chunks_mut(d))
-            .zip(buf.action_masks.chunks_mut(k))
-            .enumerate()
-            .collect();
-        let results: Vec<Stepped> = if self.parallel {
-            items.into_par_iter().map(step_one).collect()
-        } else {
-            items.into_iter().map(step_one).collect()
-        };
-        for (i, r) in results.into_iter().enumerate() {
-            let (reward, covered, truncated, steps, ended) = r?;
-            buf.rewards[i] = reward;
-            buf.terminated[i] = covered;
-            buf.truncated[i] = truncated;
-            self.low_level_steps += steps as u64;
-            if let Some((ret, decisions, ep_steps)) = ended {
-                self.episodes_ended += 1;
-                if covered {
-                    self.episodes_covered += 1;
-                    self.covered_steps += ep_steps as u64;
-                }
-                buf.episodes.push(EpisodeEnd {
-                    env: i,
-                    episode_return: ret,
-                    length: decisions,
-                });
-            }
-        }
-        Ok(())
+        self.tasks()
+            .next()
+            .expect("a vectorised env has at least one env")
+            .layout()
     }
 }
 
@@ -244,7 +107,7 @@ fn inference(policy: &FrontierPolicy) -> (FrontierPolicy, Device) {
         .devices()
         .first()
         .cloned()
-        .unwrap_or_else(crate::default_device)
+        .unwrap_or_else(fnav_learning::default_device)
         .inner();
     (net, device)
 }
@@ -388,7 +251,7 @@ pub fn evaluate_protocol(
     let mut obs = vec![0.0f32; parallel * d];
     let mut masks = vec![false; parallel * k];
     let mut picks = Vec::new();
-    global::evaluate_tasks(task, seed, budget, parallel, |tasks, _starts, out| {
+    protocol::evaluate_tasks(task, seed, budget, parallel, |tasks, _starts, out| {
         let n = tasks.len();
         let counts: Vec<usize> = tasks
             .par_iter()
@@ -444,7 +307,9 @@ pub fn evaluate_protocol(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::nets::FrontierPolicyConfig;
+    use fnav_learning::env::{Actions, StepBuffers, VecEnv};
+    use fnav_learning::nets::FrontierPolicyConfig;
+    use fnav_tasks::seeds::train_layout_seed;
 
     fn small_cfg() -> FrontierTaskConfig {
         FrontierTaskConfig {
@@ -456,7 +321,7 @@ mod tests {
     #[test]
     fn vec_env_masks_rewards_and_resets_on_training_seeds() {
         let cfg = small_cfg();
-        let mut env = FrontierVecEnv::new(&cfg, 3).unwrap();
+        let mut env = frontier_env(&cfg, 3).unwrap();
         let spec = env.spec();
         assert!(spec.action_masks);
         let mut buf = StepBuffers::new(&spec);
@@ -472,15 +337,13 @@ mod tests {
             ended += buf.episodes.len();
         }
         assert!(ended >= 3, "{ended}");
-        assert!(env.episodes_covered > 0);
+        assert!(env.episodes_terminated > 0);
         // Rewards are minus the low-level steps / step_scale.
         assert!((steps_sum * -cfg.step_scale - env.low_level_steps as f32).abs() < 1.0);
-        assert_eq!(
-            env.slots[1].task.executor().seed(),
-            train_layout_seed(11, 1, env.slots[1].episodes - 1, 3)
-        );
+        let slot1 = env.tasks().nth(1).unwrap().executor().seed();
+        assert_eq!(slot1, train_layout_seed(11, 1, env.finished_in(1), 3));
         // A missing candidate is an error, not a panic.
-        let mut env = FrontierVecEnv::new(&cfg, 1).unwrap();
+        let mut env = frontier_env(&cfg, 1).unwrap();
         let mut buf = StepBuffers::new(&env.spec());
         env.reset(0, &mut buf).unwrap();
         let missing = buf.action_masks.iter().position(|&m| !m).unwrap() as u32;
@@ -489,7 +352,7 @@ mod tests {
 
     #[test]
     fn explore_eval_is_independent_of_parallelism_and_protocol_runs() {
-        let dev = crate::default_device();
+        let dev = fnav_learning::default_device();
         let cfg = small_cfg();
         let net = FrontierPolicyConfig {
             max_candidates: 8,
@@ -512,4 +375,18 @@ mod tests {
         .unwrap();
         assert_eq!(s.episodes.len(), 2);
     }
+}
+
+/// `eval global` on a frontier-selection policy file: the paper's protocol from layout `seed`
+/// on the file's own env ([`FrontierMeta::protocol_task`]), deterministic picks.
+pub fn evaluate_file(
+    path: &std::path::Path,
+    seed: u64,
+    budget: Budget,
+    parallel: usize,
+) -> Result<ProtocolSummary> {
+    let device = fnav_learning::default_device();
+    let (policy, extras) = FrontierPolicy::load_with_extras(path, &device)?;
+    let task = super::meta::FrontierMeta::protocol_task(path, &extras)?;
+    evaluate_protocol(&policy, &task, seed, budget, parallel)
 }

@@ -1,9 +1,9 @@
-//! `frontier-nav train local`: the local (goal-conditioned navigation) policy on expert
+//! `train local`: the local (goal-conditioned navigation) policy on expert
 //! submaps with the known-area curriculum (DESIGN.md, "Local policy task"), in up to two
 //! phases:
 //!
 //! 1. imitation, when the config has an `[imitation]` section
-//!    ([`fnav_learning::dagger`]): DAgger from the pose-space oracle, the student's own states
+//!    ([`super::dagger`]): DAgger from the pose-space oracle, the student's own states
 //!    labelled with every optimal action, recurrent BPTT on a set cross-entropy plus a value
 //!    warm-up;
 //! 2. recurrent PPO ([`fnav_learning::ppo`]) from the resulting weights, unless `[loop] ppo =
@@ -13,7 +13,7 @@
 //!
 //! `train local --config configs/local_shortest_path.toml --out runs/local-sp-dagger
 //! [--resume] [--total-steps N]`. Settings layer as everywhere: built-in defaults, then the
-//! TOML file ([`TrainLocalConfig`]), then the flags; `--total-steps` stops the session after
+//! TOML file ([`TrainLocalConfig`](super::config::TrainLocalConfig)), then the flags; `--total-steps` stops the session after
 //! that many env steps over both phases (the schedules keep the configured totals). The run
 //! directory receives:
 //!
@@ -38,297 +38,28 @@
 //! Every file carries `policy_config`, `task_config` and `data_config` (JSON) so `eval local`
 //! rebuilds the network and the task from the file alone.
 
-use std::collections::BTreeMap;
-use std::io::IsTerminal;
-use std::path::{Path, PathBuf};
-use std::process::ExitCode;
+use std::path::PathBuf;
 use std::sync::Arc;
 use std::time::Instant;
 
-use anyhow::{Context, Result, bail};
-use fnav_learning::adapters::local::{LocalVecEnv, evaluate};
-use fnav_learning::agent::{ActMode, Acted, Agent};
 use fnav_learning::checkpoint;
-use fnav_learning::dagger::{ImitationConfig, ImitationStats, Imitator, write_policy};
-use fnav_learning::metrics::MetricsLog;
-use fnav_learning::nets::{ConvLstmPolicy, ConvLstmPolicyConfig};
-use fnav_learning::ppo::{PpoConfig, Trainer, UpdateStats, derive_seed, streams};
-use fnav_tasks::expert::ExpertConfig;
-use fnav_tasks::local_task::{
-    CurriculumConfig, EvalSummary, LocalObservation, LocalOutcome, LocalTaskConfig,
-};
-use fnav_tasks::{SubmapConfig, SubmapSource};
-use indicatif::{ProgressBar, ProgressStyle};
-use rand::SeedableRng;
-use rand_chacha::ChaCha8Rng;
-use serde::{Deserialize, Serialize};
+use fnav_learning::nets::ConvLstmPolicy;
+use fnav_learning::ppo::{Trainer, UpdateStats, derive_seed, streams};
+use fnav_tasks::local_task::EvalSummary;
 use serde_json::{Value, json};
 
-/// Arguments of `train local`.
-#[derive(clap::Args)]
-pub struct Args {
-    /// TOML settings (see `TrainLocalConfig`; presets in configs/local_*.toml).
-    #[arg(long)]
-    config: Option<PathBuf>,
-    /// Run directory (config.toml, metrics.jsonl, last/best.safetensors).
-    #[arg(long)]
-    out: PathBuf,
-    /// Continue from OUT/last.safetensors.
-    #[arg(long)]
-    resume: bool,
-    /// Stop this session after this many env steps, imitation frames and PPO steps together
-    /// (the schedules keep the configured totals; `--resume` continues).
-    #[arg(long)]
-    total_steps: Option<u64>,
-    /// Master seed (overrides ppo.seed).
-    #[arg(long)]
-    seed: Option<u64>,
-}
+use super::config::TrainLocalConfig;
+use super::dagger::{ImitationStats, Imitator, write_policy};
+use super::env::{LocalVecEnv, local_env};
+use super::eval::greedy_eval;
+use super::meta::LocalMeta;
+use crate::error::ResultExt;
+use crate::run::{RunConfig, RunOptions, TrainingRun, write_toml};
+use crate::Result;
 
-/// Where the submaps come from.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(default, deny_unknown_fields)]
-pub struct DataConfig {
-    /// MiniGrid env id of the expert episodes (default: MiniGrid-FourRooms-v0).
-    pub env: String,
-    /// First expert seed of the training submaps (default: 0).
-    pub train_seed: u64,
-    /// Expert episodes of the training submaps; about 15 submaps each in FourRooms
-    /// (default: 200).
-    pub train_episodes: u64,
-    /// First expert seed of the validation submaps, disjoint from training (default: 90000).
-    pub val_seed: u64,
-    /// Expert episodes of the validation submaps (default: 20).
-    pub val_episodes: u64,
-    /// Which snapshots become submaps (default: every decision and the final map).
-    pub submaps: SubmapConfig,
-}
-
-impl Default for DataConfig {
-    fn default() -> Self {
-        DataConfig {
-            env: "MiniGrid-FourRooms-v0".into(),
-            train_seed: 0,
-            train_episodes: 200,
-            val_seed: 90_000,
-            val_episodes: 20,
-            submaps: SubmapConfig::default(),
-        }
-    }
-}
-
-impl DataConfig {
-    /// The submaps of `episodes` expert episodes from `seed`.
-    pub fn source(&self, seed: u64, episodes: u64) -> Result<SubmapSource> {
-        let expert = ExpertConfig {
-            env: self.env.clone(),
-            episodes,
-            seed,
-            ..ExpertConfig::default()
-        };
-        let s = SubmapSource::generate(&expert, self.submaps.clone())
-            .with_context(|| format!("expert submaps of seeds {seed}..{}", seed + episodes))?;
-        if s.is_empty() {
-            bail!("expert seeds {seed}..{} gave no submaps", seed + episodes);
-        }
-        Ok(s)
-    }
-}
-
-/// Training-loop settings.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(default, deny_unknown_fields)]
-pub struct LoopConfig {
-    /// Factor on the task's rewards before PPO sees them (+100 becomes +1) (default: 0.01).
-    pub reward_scale: f32,
-    /// Validate every this many updates, 0 never (default: 10).
-    pub eval_every: u64,
-    /// Validation episodes (default: 200).
-    pub val_tasks: u64,
-    /// Write last.safetensors at least this often, seconds (default: 120).
-    pub checkpoint_secs: u64,
-    /// Run the PPO phase (after the imitation phase when `[imitation]` is set); false stops
-    /// after imitation (default: true).
-    pub ppo: bool,
-    /// Start the network from this checkpoint's weights (a `train local` file of the same
-    /// network shape, e.g. a PPO run's best.safetensors) instead of a random draw; ignored on
-    /// `--resume` (default: none).
-    #[serde(skip_serializing_if = "Option::is_none")]
-    pub init: Option<PathBuf>,
-}
-
-impl Default for LoopConfig {
-    fn default() -> Self {
-        LoopConfig {
-            reward_scale: 0.01,
-            eval_every: 10,
-            val_tasks: 200,
-            checkpoint_secs: 120,
-            ppo: true,
-            init: None,
-        }
-    }
-}
-
-/// Everything `train local` reads from its TOML file.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(default, deny_unknown_fields)]
-pub struct TrainLocalConfig {
-    /// The task: reward, observation (default: shortest-path reward, global view).
-    pub task: LocalTaskConfig,
-    /// Envs and submap repeats (default: 16 envs, 20 episodes per submap).
-    pub curriculum: CurriculumConfig,
-    /// Expert data (default: FourRooms, train seeds 0.., validation 90000..).
-    pub data: DataConfig,
-    /// PPO (default: recurrent, 128 steps per env, 16-step sequences, minibatches of 64
-    /// sequences, 2 epochs, no value clipping).
-    pub ppo: PpoConfig,
-    /// The conv-LSTM; channels, height, width and goal_dim are set from the task (default: 4
-    /// convs of 64 2x2 filters with strides [2, 2, 2, 1], LSTM 128).
-    pub net: ConvLstmPolicyConfig,
-    /// Validation and checkpoint cadence, reward scale.
-    #[serde(rename = "loop")]
-    pub train: LoopConfig,
-    /// The DAgger warm start from the pose-space oracle before PPO
-    /// ([`fnav_learning::dagger::ImitationConfig`]); absent: PPO alone.
-    #[serde(skip_serializing_if = "Option::is_none")]
-    pub imitation: Option<ImitationConfig>,
-}
-
-impl Default for TrainLocalConfig {
-    fn default() -> Self {
-        TrainLocalConfig {
-            task: LocalTaskConfig::default(),
-            curriculum: CurriculumConfig::default(),
-            data: DataConfig::default(),
-            ppo: PpoConfig {
-                total_timesteps: 500_000,
-                num_steps: 128,
-                num_minibatches: 2,
-                update_epochs: 2,
-                clip_vloss: false,
-                seq_len: 16,
-                learning_rate: 5e-4,
-                ..PpoConfig::default()
-            },
-            net: ConvLstmPolicyConfig::default(),
-            train: LoopConfig::default(),
-            imitation: None,
-        }
-    }
-}
-
-impl TrainLocalConfig {
-    /// Reads a TOML file; errors name the file.
-    pub fn load(path: &Path) -> Result<TrainLocalConfig> {
-        let mut c: TrainLocalConfig = crate::util::read_toml(path)?;
-        c.fill_net();
-        c.validate()
-            .with_context(|| format!("config {}", path.display()))?;
-        Ok(c)
-    }
-
-    /// Sets the network's input shape from the task (canvas side of the env's layout).
-    pub fn fill_net(&mut self) {
-        let side = canvas_side(&self.data.env).unwrap_or(40);
-        let (c, h, w) = self.task.planes(side);
-        self.net.channels = c;
-        self.net.height = h;
-        self.net.width = w;
-        self.net.goal_dim = self.task.goal_dim();
-        self.net.num_actions = fnav_tasks::local_task::NUM_ACTIONS;
-        if self.task.observation == LocalObservation::View && self.net.strides == [2, 2, 2, 1] {
-            // A 7x7 view cannot take three stride-2 layers: stride 1 keeps 7 -> 3.
-            self.net.strides = vec![1, 1, 1, 1];
-        }
-    }
-
-    /// Checks every section.
-    pub fn validate(&self) -> Result<()> {
-        self.task.validate().context("[task]")?;
-        self.curriculum.validate().context("[curriculum]")?;
-        self.data.submaps.validate().context("[data.submaps]")?;
-        self.ppo.validate().context("[ppo]")?;
-        self.ppo
-            .validate_for(self.curriculum.num_envs, true)
-            .context("[ppo] with [curriculum] num_envs")?;
-        self.net.validate().context("[net]")?;
-        if self.data.train_episodes == 0 || self.data.val_episodes == 0 {
-            bail!("[data] train_episodes and val_episodes must be positive");
-        }
-        let (a, b) = (self.data.train_seed, self.data.val_seed);
-        if a < b + self.data.val_episodes && b < a + self.data.train_episodes {
-            bail!("[data] training and validation expert seeds overlap");
-        }
-        if let Some(im) = &self.imitation {
-            im.validate().context("[imitation]")?;
-        }
-        if !self.train.ppo && self.imitation.as_ref().is_none_or(|i| i.total_frames == 0) {
-            bail!("[loop] ppo = false needs an [imitation] phase with total_frames > 0");
-        }
-        if !(self.train.reward_scale > 0.0 && self.train.reward_scale.is_finite()) {
-            bail!("[loop] reward_scale must be positive");
-        }
-        Ok(())
-    }
-}
-
-/// `C = 2 * max(W, H) + 2` of an env id's layout (DESIGN.md, "Observed map").
-fn canvas_side(env: &str) -> Option<usize> {
-    let layout = fnav_world::make(env).ok()?;
-    let mut e = fnav_world::Env::new(layout, 7).ok()?;
-    e.reset(0);
-    let g = e.grid();
-    Some(2 * g.width().max(g.height()) + 2)
-}
-
-/// Checkpoint extras that let `eval local` rebuild network and task.
-fn extras(cfg: &TrainLocalConfig, val: Option<&EvalSummary>) -> BTreeMap<String, String> {
-    let mut m = BTreeMap::new();
-    m.insert("policy_config".into(), js(&cfg.net));
-    m.insert("task_config".into(), js(&cfg.task));
-    m.insert("data_config".into(), js(&cfg.data));
-    if let Some(v) = val {
-        m.insert("val_success_rate".into(), v.success_rate.to_string());
-        m.insert("val_spl".into(), v.spl.to_string());
-    }
-    m
-}
-
-/// JSON of a config section, for checkpoint metadata.
-fn js<T: Serialize>(v: &T) -> String {
-    serde_json::to_string(v).unwrap_or_default()
-}
-
-/// Evaluates `policy` greedily (argmax) on `tasks` episodes of `source`, 16 at a time.
-pub fn greedy_eval(
-    policy: &ConvLstmPolicy,
-    source: &SubmapSource,
-    task: &LocalTaskConfig,
-    tasks: u64,
-) -> Result<Vec<LocalOutcome>> {
-    let n = 16usize.min(tasks.max(1) as usize);
-    let mut agent = Agent::new(policy, n);
-    let mut rng = ChaCha8Rng::seed_from_u64(0);
-    let mut acted = Acted::default();
-    Ok(evaluate(
-        source,
-        task,
-        tasks,
-        n,
-        |obs, starts, acts| {
-            agent.act(
-                obs,
-                starts,
-                None,
-                ActMode::Deterministic,
-                &mut rng,
-                &mut acted,
-            );
-            acts.extend_from_slice(&acted.discrete);
-        },
-        |_, _, _| {},
-    )?)
+/// The metadata of a run's files with validation `val`.
+fn meta(cfg: &TrainLocalConfig, val: Option<&EvalSummary>) -> LocalMeta {
+    LocalMeta::new(&cfg.net, &cfg.task, &cfg.data, val)
 }
 
 fn better(a: &EvalSummary, b: Option<(f64, f64)>) -> bool {
@@ -365,13 +96,12 @@ impl Best {
             return Ok(false);
         }
         self.score = Some((v.success_rate, v.spl));
-        let mut ex = extras(cfg, Some(v));
-        ex.insert("phase".into(), phase.into());
-        ex.insert("total_steps".into(), step.to_string());
+        let mut meta = meta(cfg, Some(v));
+        meta.phase = Some(phase.into());
+        meta.total_steps = Some(step);
         let weights = self.dir.join("best_policy.safetensors");
-        write_policy(&weights, policy, &cfg.ppo, step, update, &ex)?;
-        let toml = toml::to_string_pretty(cfg).context("encoding the resolved config")?;
-        crate::util::write_atomic(&self.dir.join("best_policy.toml"), toml.as_bytes())?;
+        write_policy(&weights, policy, &cfg.ppo, step, update, &meta.extras())?;
+        write_toml(&self.dir.join("best_policy.toml"), cfg)?;
         std::fs::copy(&weights, self.dir.join(".best.safetensors.tmp"))
             .and_then(|_| {
                 std::fs::rename(
@@ -384,35 +114,20 @@ impl Best {
     }
 }
 
-/// Runs `train local`.
-pub fn run(args: Args) -> Result<ExitCode> {
-    let mut cfg = match &args.config {
-        Some(p) => TrainLocalConfig::load(p)?,
-        None => {
-            let mut c = TrainLocalConfig::default();
-            c.fill_net();
-            c
-        }
-    };
-    if let Some(s) = args.seed {
+/// Runs `train local` (see the module docs); `opts.total_steps` caps this session's env
+/// steps over both phases.
+pub fn train(opts: &RunOptions) -> Result<()> {
+    let (run, mut cfg) = TrainingRun::open_with_config::<TrainLocalConfig>(opts)?;
+    if let Some(s) = opts.seed {
         cfg.ppo.seed = s;
     }
     cfg.validate()
         .context("settings after the command-line flags")?;
-    let out = &args.out;
-    std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
-    let last = out.join("last.safetensors");
-    if args.resume && !last.exists() {
-        bail!("--resume: {} does not exist", last.display());
-    }
-    if !args.resume && last.exists() {
-        bail!(
-            "{} already holds a run (last.safetensors); pass --resume or pick another --out",
-            out.display()
-        );
-    }
-    let resolved = toml::to_string_pretty(&cfg).context("encoding the resolved config")?;
-    crate::util::write_atomic(&out.join("config.toml"), resolved.as_bytes())?;
+    let out = run.dir().to_path_buf();
+    run.create_dir()?;
+    let last = run.last();
+    run.check_last()?;
+    run.save_config(&cfg)?;
 
     let t0 = Instant::now();
     let train = Arc::new(
@@ -433,7 +148,7 @@ pub fn run(args: Args) -> Result<ExitCode> {
 
     let device = fnav_learning::default_device();
     let make_env = || {
-        LocalVecEnv::new(
+        local_env(
             train.clone(),
             cfg.task.clone(),
             &cfg.curriculum,
@@ -443,7 +158,7 @@ pub fn run(args: Args) -> Result<ExitCode> {
     let policy = cfg
         .net
         .init(&device, derive_seed(cfg.ppo.seed, streams::NETWORK))?;
-    let policy = match (&cfg.train.init, args.resume) {
+    let policy = match (&cfg.train.init, run.resuming()) {
         (Some(p), false) => {
             eprintln!("network initialised from {}", p.display());
             checkpoint::load_policy(p, policy)
@@ -451,28 +166,23 @@ pub fn run(args: Args) -> Result<ExitCode> {
         }
         _ => policy,
     };
-    let saved_phase = if args.resume {
+    let saved_phase = if run.resuming() {
         checkpoint::read_info(&last)?.extra.get("phase").cloned()
     } else {
         None
     };
     let best_file = out.join("best.safetensors");
     let mut best = Best {
-        score: if args.resume && best_file.exists() {
-            checkpoint::read_info(&best_file).ok().and_then(|i| {
-                Some((
-                    i.extra.get("val_success_rate")?.parse().ok()?,
-                    i.extra.get("val_spl")?.parse().ok()?,
-                ))
-            })
+        score: if run.resuming() && best_file.exists() {
+            LocalMeta::read(&best_file).ok().and_then(|m| m.val)
         } else {
             None
         },
         dir: out.clone(),
     };
-    let mut log = MetricsLog::open(out.join("metrics.jsonl"))?;
+    let mut log = run.metrics()?;
     // --total-steps caps this session's env steps over both phases.
-    let stop_at = args.total_steps.unwrap_or(u64::MAX);
+    let stop_at = opts.total_steps.unwrap_or(u64::MAX);
     let mut session_steps = 0u64;
 
     // Phase 1: imitation (DAgger from the pose-space oracle).
@@ -482,8 +192,8 @@ pub fn run(args: Args) -> Result<ExitCode> {
     if let Some(icfg) = &imitation
         && saved_phase.as_deref().is_none_or(|p| p == "imitation")
     {
-        let p = policy.take().context("network")?;
-        let mut im = if args.resume {
+        let p = policy.take().ok_or_else(|| crate::msg!("network"))?;
+        let mut im = if run.resuming() {
             Imitator::resume(&last, p, make_env()?, device.clone())?
         } else {
             Imitator::new(icfg.clone(), p, make_env()?, device.clone())?
@@ -491,7 +201,7 @@ pub fn run(args: Args) -> Result<ExitCode> {
         let mut last_ckpt = Instant::now();
         let mut last_val: Option<EvalSummary> = None;
         let ckpt = |im: &Imitator<ConvLstmPolicy>, v: Option<&EvalSummary>| -> Result<()> {
-            im.save(&last, &cfg.ppo, &extras(&cfg, v))?;
+            im.save(&last, &cfg.ppo, &meta(&cfg, v).extras())?;
             Ok(())
         };
         let start_frames = im.frames();
@@ -560,7 +270,7 @@ pub fn run(args: Args) -> Result<ExitCode> {
                 best.score.map_or("-".into(), |b| format!("{:.3}", b.1)),
                 out.display()
             );
-            return Ok(ExitCode::SUCCESS);
+            return Ok(());
         }
         let (p, _) = im.into_parts();
         policy = Some(p);
@@ -569,18 +279,14 @@ pub fn run(args: Args) -> Result<ExitCode> {
     }
     if !cfg.train.ppo {
         println!("nothing left to train in {}", out.display());
-        return Ok(ExitCode::SUCCESS);
+        return Ok(());
     }
 
     // Phase 2: recurrent PPO (from the imitated weights when phase 1 ran).
     let p = policy.take().unwrap_or_else(|| unreachable!());
-    let mut trainer = if args.resume && saved_phase.as_deref() != Some("imitation") {
+    let mut trainer = if run.resuming() && saved_phase.as_deref() != Some("imitation") {
         let t = Trainer::resume(&last, p, make_env()?, device.clone())?;
-        if let Some(f) = checkpoint::read_info(&last)?
-            .extra
-            .get("imitation_frames")
-            .and_then(|f| f.parse().ok())
-        {
+        if let Some(f) = LocalMeta::read(&last)?.imitation_frames {
             imitation_frames = f;
         }
         t
@@ -588,23 +294,16 @@ pub fn run(args: Args) -> Result<ExitCode> {
         Trainer::new(cfg.ppo.clone(), p, make_env()?, device.clone())?
     };
     let ppo_extras = |v: Option<&EvalSummary>| {
-        let mut e = extras(&cfg, v);
-        e.insert("phase".into(), "ppo".into());
-        e.insert("imitation_frames".into(), imitation_frames.to_string());
-        e
+        let mut m = meta(&cfg, v);
+        m.phase = Some("ppo".into());
+        m.imitation_frames = Some(imitation_frames);
+        m.extras()
     };
-    let bar = ProgressBar::new(trainer.config().total_timesteps);
-    if std::io::stderr().is_terminal() {
-        bar.set_style(
-            ProgressStyle::with_template(
-                "{elapsed_precise} [{bar:30}] {pos}/{len} steps {per_sec} {msg}",
-            )
-            .unwrap_or_else(|_| ProgressStyle::default_bar()),
-        );
-    } else {
-        bar.set_draw_target(indicatif::ProgressDrawTarget::hidden());
-    }
-    bar.set_position(trainer.global_step());
+    let bar = run.progress(
+        trainer.config().total_timesteps,
+        trainer.global_step(),
+        "{elapsed_precise} [{bar:30}] {pos}/{len} steps {per_sec} {msg}",
+    );
     let mut last_ckpt = Instant::now();
     let mut last_val: Option<EvalSummary> = None;
     let ppo_start = trainer.global_step();
@@ -681,7 +380,7 @@ pub fn run(args: Args) -> Result<ExitCode> {
         best.score.map_or("-".into(), |b| format!("{:.3}", b.1)),
         out.display()
     );
-    Ok(ExitCode::SUCCESS)
+    Ok(())
 }
 
 /// The per-update chart values both phases log.

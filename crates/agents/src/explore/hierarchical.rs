@@ -38,7 +38,7 @@ use fnav_tasks::global_task::HISTORY;
 use fnav_world::{Layout, Pos};
 use serde::{Deserialize, Serialize};
 
-use super::local_driver::{DriveEnd, DriveLimits, LocalDriver};
+use crate::local::driver::{DriveEnd, DriveLimits, LocalDriver};
 use super::proposer::{ProposalContext, Proposer};
 use crate::{Error, Result};
 
@@ -333,7 +333,7 @@ mod tests {
     fn driver() -> LocalDriver {
         let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
             .join("../../assets/local_policy.safetensors");
-        LocalDriver::load(&path, &crate::default_device()).expect("shipped local policy loads")
+        LocalDriver::load(&path, &fnav_learning::default_device()).expect("shipped local policy loads")
     }
 
     fn explorer(p: Box<dyn Proposer>, cfg: HierarchicalConfig) -> HierarchicalExplorer {
@@ -419,8 +419,8 @@ mod tests {
     /// never wastes a proposal: its goals are reachable frontier cells.
     #[test]
     fn an_untrained_frontier_proposer_ends_in_budget_without_waste() {
-        let net = crate::nets::FrontierPolicyConfig::default()
-            .init(&crate::default_device(), 11)
+        let net = fnav_learning::nets::FrontierPolicyConfig::default()
+            .init(&fnav_learning::default_device(), 11)
             .unwrap();
         let p = crate::explore::FrontierProposer::new(crate::explore::FrontierScorer::new(&net));
         let cfg = HierarchicalConfig {

@@ -18,7 +18,7 @@
 
 use std::path::Path;
 
-use burn::tensor::Device;
+use fnav_learning::burn::tensor::Device;
 use fnav_mapping::{Executor, ObservedMap, PosePlanner, StepReport};
 use fnav_tasks::local_task::{LocalEpisode, LocalTaskConfig, NUM_ACTIONS};
 use fnav_tasks::{NavTask, Submap, SubmapOrigin};
@@ -26,11 +26,11 @@ use fnav_world::{Action, Pos};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 
-use crate::agent::{ActMode, Acted, Agent};
-use crate::checkpoint;
-use crate::env::ActionSpace;
-use crate::nets::{ConvLstmPolicy, ConvLstmPolicyConfig};
-use crate::policy::Policy;
+use fnav_learning::agent::{ActMode, Acted, Agent};
+use fnav_learning::checkpoint;
+use fnav_learning::env::ActionSpace;
+use fnav_learning::nets::ConvLstmPolicy;
+use fnav_learning::policy::Policy;
 use crate::{Error, Result};
 
 /// Loads a `train local` checkpoint (e.g. `assets/local_policy.safetensors`) the way
@@ -41,8 +41,7 @@ pub fn load_local_policy(
     device: &Device,
 ) -> Result<(ConvLstmPolicy, LocalTaskConfig)> {
     let info = checkpoint::read_info(path)?;
-    let net_cfg: ConvLstmPolicyConfig = info.extra_json(path, "policy_config", "train local")?;
-    let task: LocalTaskConfig = info.extra_json(path, "task_config", "train local")?;
+    let (net_cfg, task) = super::meta::LocalMeta::policy_and_task(path, &info)?;
     let net = checkpoint::load_policy(path, net_cfg.init(device, 0)?)?;
     Ok((net, task))
 }
@@ -311,7 +310,7 @@ mod tests {
     pub(crate) fn shipped() -> LocalDriver {
         let path =
             Path::new(env!("CARGO_MANIFEST_DIR")).join("../../assets/local_policy.safetensors");
-        LocalDriver::load(&path, &crate::default_device()).expect("shipped local policy loads")
+        LocalDriver::load(&path, &fnav_learning::default_device()).expect("shipped local policy loads")
     }
 
     /// Drives on FourRooms and checks, before every action, that the driver's observation
@@ -444,7 +443,7 @@ mod tests {
         let task: LocalTaskConfig = info
             .extra_json(&path, "task_config", "train local")
             .unwrap();
-        let net = net_cfg.init(&crate::default_device(), 3).unwrap();
+        let net = net_cfg.init(&fnav_learning::default_device(), 3).unwrap();
         let mut d = LocalDriver::new(&net, task).unwrap();
         let limits = DriveLimits {
             max_steps: 2000,

@@ -22,30 +22,28 @@
 
 use std::path::Path;
 
-use burn::tensor::Device;
+use fnav_learning::burn::tensor::Device;
 use fnav_mapping::Pose;
 use fnav_tasks::global_task::{GlobalConfig, global_obs_layout, write_global_obs};
 use fnav_world::Pos;
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 
-use super::proposer::{ProposalContext, Proposer};
-use crate::agent::{ActMode, Acted, Agent};
-use crate::checkpoint;
-use crate::env::ActionSpace;
-use crate::nets::{MlpPolicy, MlpPolicyConfig};
-use crate::policy::Policy;
+use crate::explore::proposer::{ProposalContext, Proposer};
+use fnav_learning::agent::{ActMode, Acted, Agent};
+use fnav_learning::checkpoint;
+use fnav_learning::env::ActionSpace;
+use fnav_learning::nets::MlpPolicy;
+use fnav_learning::policy::Policy;
 use crate::{Error, Result};
 
 /// Loads a `train global` checkpoint (e.g. `assets/global_sparse.safetensors`) the way
 /// `eval global` does: the network from metadata `policy_config`, its task settings (frame,
 /// `r_max`) from `task_config`, then the weights. Errors name the file.
 pub fn load_polar_policy(path: &Path, device: &Device) -> Result<(MlpPolicy, GlobalConfig)> {
-    let info = checkpoint::read_info(path)?;
-    let net: MlpPolicyConfig = info.extra_json(path, "policy_config", "train global")?;
-    let task: GlobalConfig = info.extra_json(path, "task_config", "train global")?;
-    let policy = checkpoint::load_policy(path, net.init(device, 0)?)?;
-    Ok((policy, task))
+    let meta = super::meta::GlobalMeta::read(path)?;
+    let policy = checkpoint::load_policy(path, meta.policy.init(device, 0)?)?;
+    Ok((policy, meta.task))
 }
 
 /// The cell the polar action `(u, v)` (clipped to `[-1, 1]`) proposes from `agent`: DESIGN.md's
@@ -195,7 +193,7 @@ mod tests {
     #[test]
     fn observation_and_cells_equal_the_global_task() {
         use fnav_tasks::global_task::{CellEncoding, GlobalFrame};
-        let device = crate::default_device();
+        let device = fnav_learning::default_device();
         for (frame, cells, waste_streak) in [
             (GlobalFrame::World, CellEncoding::TwoChannel, false),
             (GlobalFrame::Agent, CellEncoding::TwoChannel, true),
@@ -278,7 +276,7 @@ mod tests {
         // The dense agent-frame policy reads the waste streak: its observation fits too.
         let (dense, dcfg) = load_polar_policy(
             &asset("global_dense_agent.safetensors"),
-            &crate::default_device(),
+            &fnav_learning::default_device(),
         )
         .unwrap();
         assert!(dcfg.waste_streak);
@@ -287,7 +285,7 @@ mod tests {
             .check_side(40)
             .unwrap();
         let path = asset("global_sparse.safetensors");
-        let (net, cfg) = load_polar_policy(&path, &crate::default_device()).unwrap();
+        let (net, cfg) = load_polar_policy(&path, &fnav_learning::default_device()).unwrap();
         let mut p = PolarProposer::new(&net, cfg, ActMode::Sample, 0).unwrap();
         p.check_side(40).unwrap();
         let mut exec =
@@ -314,7 +312,7 @@ mod tests {
         assert_ne!(a, draw(100_001), "another episode, another stream");
         assert!(a.windows(2).any(|w| w[0] != w[1]), "sampling varies: {a:?}");
         let missing = Path::new("no/such/weights.safetensors");
-        let e = load_polar_policy(missing, &crate::default_device()).unwrap_err();
+        let e = load_polar_policy(missing, &fnav_learning::default_device()).unwrap_err();
         assert!(e.to_string().contains("no/such/weights.safetensors"), "{e}");
     }
 }

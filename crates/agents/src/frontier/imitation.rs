@@ -21,25 +21,25 @@
 use std::collections::BTreeMap;
 use std::path::Path;
 
-use burn::module::Module;
-use burn::optim::GradientsParams;
-use burn::tensor::activation::log_softmax;
-use burn::tensor::{Bool, Device, Int, Tensor, TensorData};
+use fnav_learning::burn::module::Module;
+use fnav_learning::burn::optim::GradientsParams;
+use fnav_learning::burn::tensor::activation::log_softmax;
+use fnav_learning::burn::tensor::{Bool, Device, Int, Tensor, TensorData};
 use rand::SeedableRng;
 use rand::seq::SliceRandom;
 use rand_chacha::ChaCha8Rng;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
-use crate::checkpoint::{f32s, read_file, read_safetensors, write_tensors};
-use crate::distributions::{categorical_argmax, mask_logits};
-use crate::grad_clip::clip_global_norm;
-use crate::nets::frontier_net::{FORMAT, FrontierPolicy, FrontierPolicyConfig};
-use crate::optimizer::{Adam, AdamState};
-use crate::params::named_params;
-use crate::policy::Policy;
-use crate::ppo::derive_seed;
-use crate::{Error, Result};
+use fnav_learning::checkpoint::{f32s, read_file, read_safetensors, write_tensors};
+use fnav_learning::distributions::{categorical_argmax, mask_logits};
+use fnav_learning::grad_clip::clip_global_norm;
+use fnav_learning::nets::frontier_net::{FORMAT, FrontierPolicy, FrontierPolicyConfig};
+use fnav_learning::optimizer::{Adam, AdamState};
+use fnav_learning::params::named_params;
+use fnav_learning::policy::Policy;
+use fnav_learning::ppo::derive_seed;
+use fnav_learning::{Error, Result};
 
 /// Labelled expert decisions in the frontier-task observation layout.
 pub trait Decisions: Sync {
@@ -283,7 +283,7 @@ impl Imitation {
             let out = self
                 .policy
                 .forward(obs, Tensor::zeros([chunk.len(), 1], &self.device), None);
-            let crate::policy::DistParams::Categorical { logits } = out.dist else {
+            let fnav_learning::policy::DistParams::Categorical { logits } = out.dist else {
                 unreachable!("the frontier policy is categorical")
             };
             let loss = smoothed_cross_entropy(logits, mask, labels, self.cfg.label_smoothing);
@@ -513,7 +513,7 @@ pub fn agreement(
         .devices()
         .first()
         .cloned()
-        .unwrap_or_else(crate::default_device);
+        .unwrap_or_else(fnav_learning::default_device);
     let k = data.max_candidates();
     let (mut hits, mut uniform, mut loss) = (0usize, 0.0f64, 0.0f64);
     let mut b = Batch::default();
@@ -521,7 +521,7 @@ pub fn agreement(
         b.fill(data, chunk);
         let (obs, mask, labels) = b.tensors(&device);
         let out = net.forward(obs, Tensor::zeros([chunk.len(), 1], &device), None);
-        let crate::policy::DistParams::Categorical { logits } = out.dist else {
+        let fnav_learning::policy::DistParams::Categorical { logits } = out.dist else {
             unreachable!("the frontier policy is categorical")
         };
         loss += cross_entropy(logits.clone(), mask, labels).into_scalar::<f32>() as f64

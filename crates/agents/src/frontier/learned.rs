@@ -13,13 +13,13 @@
 
 use std::path::Path;
 
-use burn::module::Module;
-use burn::tensor::{Device, Tensor, TensorData};
+use fnav_learning::burn::module::Module;
+use fnav_learning::burn::tensor::{Device, Tensor, TensorData};
 use fnav_mapping::{Choice, DecisionContext, Explorer, Frontiers, ObservedMap};
 use fnav_tasks::frontier_task::{CAND_FEATURES, MAP_CHANNELS, write_candidates, write_map_planes};
 
 use crate::Result;
-use crate::nets::FrontierPolicy;
+use fnav_learning::nets::FrontierPolicy;
 
 /// Scores the frontier clusters of a map with a [`FrontierPolicy`] (see the module docs).
 #[derive(Clone, Debug)]
@@ -43,7 +43,7 @@ impl FrontierScorer {
             .devices()
             .first()
             .cloned()
-            .unwrap_or_else(crate::default_device)
+            .unwrap_or_else(fnav_learning::default_device)
             .inner();
         let max_candidates = net.config().max_candidates;
         FrontierScorer {
@@ -146,7 +146,7 @@ impl Explorer for LearnedFrontier {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::nets::FrontierPolicyConfig;
+    use fnav_learning::nets::FrontierPolicyConfig;
     use fnav_mapping::{EpisodeRunner, ExploreConfig, Replan};
     use fnav_world::make;
 
@@ -154,7 +154,7 @@ mod tests {
     /// cluster, the episode ends within the budget, and the runner's decision loop works.
     #[test]
     fn picks_are_reachable_clusters_and_episodes_end_in_budget() {
-        let dev = crate::default_device();
+        let dev = fnav_learning::default_device();
         let net = FrontierPolicyConfig::default().init(&dev, 3).unwrap();
         let mut scorer = FrontierScorer::new(&net);
         let mut exec =

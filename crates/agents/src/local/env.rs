@@ -1,8 +1,9 @@
 //! The local navigation task (`fnav_tasks::local_task`) as a [`VecEnv`], and the batched
 //! evaluation driver on held-out submaps.
 //!
-//! **Training env.** [`LocalVecEnv`] steps `N` [`LocalEpisode`]s on submaps of one shared
-//! [`SubmapSource`], handed out by the task's [`Curriculum`] (known-area order, each submap
+//! **Training env.** [`LocalVecEnv`] steps `N` [`CurriculumSlot`]s (a [`LocalEpisode`] each)
+//! on submaps of one shared [`SubmapSource`], handed out by the task's
+//! [`Curriculum`](fnav_tasks::local_task::Curriculum) (known-area order, each submap
 //! `repeats` episodes per env, then uniform draws). Actions are discrete (left, right,
 //! forward); an episode ends *terminated* at the goal and *truncated* when its budget
 //! `2 * optimal + 10` is spent, and the env starts the curriculum's next episode at once.
@@ -18,131 +19,73 @@
 
 use std::sync::Arc;
 
-use fnav_mapping::{Pose, PosePlanner};
+use fnav_learning::env::VecEnv;
+use fnav_mapping::PosePlanner;
 use fnav_tasks::local_task::{
-    Curriculum, CurriculumConfig, LocalEpisode, LocalOutcome, LocalTaskConfig, NUM_ACTIONS,
-    eval_task, pose_from_parts, pose_parts,
+    CurriculumConfig, LocalEpisode, LocalOutcome, LocalTaskConfig, NUM_ACTIONS, eval_task,
 };
-use fnav_tasks::{NavTask, Submap, SubmapSource};
-use serde::{Deserialize, Serialize};
+use fnav_tasks::local_train::CurriculumSlot;
+use fnav_tasks::{Submap, SubmapSource};
 
-use crate::env::{ActionSpace, Actions, EnvSpec, EpisodeEnd, StepBuffers, VecEnv};
+use crate::vec_env::TaskVecEnv;
 use crate::{Error, Result};
 
-struct Slot {
-    episode: LocalEpisode,
-    submap: usize,
-    /// Index of the current episode (per env, 0-based).
-    count: u64,
-}
-
 /// `N` local-task episodes stepped together for PPO; see the module docs.
-pub struct LocalVecEnv {
+pub type LocalVecEnv = TaskVecEnv<CurriculumSlot>;
+
+/// The training env: `curriculum.num_envs` slots over `source` (in its curriculum order),
+/// stepped one after another (a step is microseconds), PPO's rewards scaled by
+/// `reward_scale`.
+pub fn local_env(
     source: Arc<SubmapSource>,
     config: LocalTaskConfig,
-    curriculum: Curriculum,
-    base_seed: u64,
-    slots: Vec<Slot>,
-    planner: PosePlanner,
-    obs_dim: usize,
+    curriculum: &CurriculumConfig,
     reward_scale: f32,
-    finished: std::sync::Mutex<Vec<LocalOutcome>>,
+) -> Result<LocalVecEnv> {
+    let slots = CurriculumSlot::slots(source, config, curriculum)
+        .map_err(|e| Error::Config(e.to_string()))?;
+    TaskVecEnv::new(slots, false, reward_scale)
 }
 
-impl LocalVecEnv {
-    /// `curriculum.num_envs` envs over `source` (in its curriculum order).
-    pub fn new(
-        source: Arc<SubmapSource>,
-        config: LocalTaskConfig,
-        curriculum: &CurriculumConfig,
-        reward_scale: f32,
-    ) -> Result<LocalVecEnv> {
-        config
-            .validate()
-            .map_err(|e| Error::Config(e.to_string()))?;
-        curriculum
-            .validate()
-            .map_err(|e| Error::Config(e.to_string()))?;
-        if source.is_empty() {
-            return Err(Error::Config("the local task has no submaps".into()));
-        }
-        let side = source.get(0).side();
-        let mut planner = PosePlanner::new();
-        let cur = Curriculum {
-            num_envs: curriculum.num_envs,
-            repeats: curriculum.repeats,
-            len: source.len(),
-            seed: curriculum.seed,
-        };
-        let slots = (0..curriculum.num_envs)
-            .map(|k| {
-                let (i, rep) = cur.pick(k, 0);
-                let task = source.task(i, rep, &mut planner);
-                Slot {
-                    episode: LocalEpisode::new(&config, source.get(i), task),
-                    submap: i,
-                    count: 0,
-                }
-            })
-            .collect();
-        Ok(LocalVecEnv {
-            obs_dim: config.obs_dim(side),
-            source,
-            config,
-            curriculum: cur,
-            base_seed: curriculum.seed,
-            slots,
-            planner,
-            reward_scale,
-            finished: Default::default(),
-        })
+impl TaskVecEnv<CurriculumSlot> {
+    fn first(&self) -> &CurriculumSlot {
+        self.tasks().next().expect("a vectorised env has at least one env")
     }
 
     /// The submaps.
     pub fn source(&self) -> &SubmapSource {
-        &self.source
+        self.first().source()
     }
 
     /// The task settings.
     pub fn config(&self) -> &LocalTaskConfig {
-        &self.config
-    }
-
-    /// Takes the outcomes of the episodes that ended since the last call (through `&self`, so
-    /// that it works on the trainer's shared reference to its env).
-    pub fn drain_finished(&self) -> Vec<LocalOutcome> {
-        self.finished
-            .lock()
-            .map(|mut f| std::mem::take(&mut *f))
-            .unwrap_or_default()
+        self.first().config()
     }
 
     /// Mean fraction of the curriculum the envs have passed (1 after its end).
     pub fn curriculum_progress(&self) -> f64 {
-        let n = self.slots.len().max(1) as f64;
-        self.slots
-            .iter()
+        let n = self.spec().num_envs.max(1) as f64;
+        self.tasks()
             .enumerate()
-            .map(|(k, s)| self.curriculum.progress(k, s.count))
+            .map(|(k, s)| s.curriculum().progress(k, self.finished_in(k)))
             .sum::<f64>()
             / n
     }
 
     /// Curriculum stage: the smallest number of submaps any env has finished (its slot index).
     pub fn curriculum_stage(&self) -> u64 {
-        self.slots
-            .iter()
-            .map(|s| s.count / self.curriculum.repeats as u64)
+        self.tasks()
+            .enumerate()
+            .map(|(k, s)| self.finished_in(k) / s.curriculum().repeats as u64)
             .min()
             .unwrap_or(0)
     }
 
     /// Mean known-area size of the envs' current submaps.
     pub fn mean_known_cells(&self) -> f64 {
-        let n = self.slots.len().max(1) as f64;
-        self.slots
-            .iter()
-            .map(|s| self.source.get(s.submap).known_cells() as f64)
+        let n = self.spec().num_envs.max(1) as f64;
+        self.tasks()
+            .map(|s| s.submap().known_cells() as f64)
             .sum::<f64>()
             / n
     }
@@ -150,147 +93,7 @@ impl LocalVecEnv {
     /// The oracle's labels for env `k`'s current pose (see
     /// [`LocalEpisode::oracle_actions`]): every action that starts a shortest way to the goal.
     pub fn oracle_actions(&mut self, k: usize) -> [bool; NUM_ACTIONS] {
-        let s = &mut self.slots[k];
-        s.episode.oracle_actions(self.source.get(s.submap))
-    }
-
-    fn start(&mut self, k: usize) {
-        let (i, rep) = self.curriculum.pick(k, self.slots[k].count);
-        let task = self.source.task(i, rep, &mut self.planner);
-        let s = &mut self.slots[k];
-        s.submap = i;
-        s.episode.restart(self.source.get(i), task);
-    }
-
-    fn write_all(&mut self, buf: &mut StepBuffers) {
-        let d = self.obs_dim;
-        for (k, s) in self.slots.iter_mut().enumerate() {
-            s.episode
-                .write_obs(self.source.get(s.submap), &mut buf.obs[k * d..(k + 1) * d]);
-        }
-    }
-}
-
-#[derive(Serialize, Deserialize)]
-struct SlotState {
-    submap: usize,
-    count: u64,
-    start: (i32, i32, u8),
-    goal: (i32, i32),
-    optimal: u32,
-    pose: (i32, i32, u8),
-    actions: u32,
-    episode_return: f64,
-}
-
-fn pose_of(p: (i32, i32, u8)) -> Result<Pose> {
-    pose_from_parts(p.0, p.1, p.2).ok_or_else(|| Error::Env(format!("bad heading {}", p.2)))
-}
-
-impl VecEnv for LocalVecEnv {
-    fn spec(&self) -> EnvSpec {
-        EnvSpec {
-            num_envs: self.slots.len(),
-            obs_dim: self.obs_dim,
-            action_space: ActionSpace::Discrete { n: NUM_ACTIONS },
-            action_masks: false,
-        }
-    }
-
-    fn reset(&mut self, seed: u64, buf: &mut StepBuffers) -> Result<()> {
-        self.curriculum.seed = fnav_mapping::explorer::mix_seed(self.base_seed, seed);
-        for k in 0..self.slots.len() {
-            self.slots[k].count = 0;
-            self.start(k);
-        }
-        self.drain_finished();
-        self.write_all(buf);
-        Ok(())
-    }
-
-    fn step(&mut self, actions: Actions<'_>, buf: &mut StepBuffers) -> Result<()> {
-        let Actions::Discrete(actions) = actions else {
-            return Err(Error::Env("the local task takes discrete actions".into()));
-        };
-        let d = self.obs_dim;
-        for k in 0..self.slots.len() {
-            let submap = self.slots[k].submap;
-            let r = self.slots[k]
-                .episode
-                .step(self.source.get(submap), actions[k]);
-            buf.rewards[k] = r.reward * self.reward_scale;
-            buf.terminated[k] = r.reached;
-            buf.truncated[k] = r.timed_out;
-            if r.reached || r.timed_out {
-                let o = self.slots[k].episode.outcome();
-                buf.episodes.push(EpisodeEnd {
-                    env: k,
-                    episode_return: o.episode_return as f32,
-                    length: o.actions,
-                });
-                if let Ok(mut f) = self.finished.lock() {
-                    f.push(o);
-                }
-                self.slots[k].count += 1;
-                self.start(k);
-            }
-            let s = &mut self.slots[k];
-            s.episode
-                .write_obs(self.source.get(s.submap), &mut buf.obs[k * d..(k + 1) * d]);
-        }
-        Ok(())
-    }
-
-    fn save_state(&self) -> Option<Vec<u8>> {
-        let states: Vec<SlotState> = self
-            .slots
-            .iter()
-            .map(|s| {
-                let e = &s.episode;
-                let p = pose_parts;
-                SlotState {
-                    submap: s.submap,
-                    count: s.count,
-                    start: p(e.task.start),
-                    goal: (e.task.goal.x, e.task.goal.y),
-                    optimal: e.task.optimal,
-                    pose: p(e.pose),
-                    actions: e.actions,
-                    episode_return: e.episode_return,
-                }
-            })
-            .collect();
-        serde_json::to_vec(&(self.curriculum.seed, states)).ok()
-    }
-
-    fn load_state(&mut self, state: &[u8]) -> Result<()> {
-        let (seed, states): (u64, Vec<SlotState>) = serde_json::from_slice(state)
-            .map_err(|e| Error::Env(format!("local env state: {e}")))?;
-        if states.len() != self.slots.len() {
-            return Err(Error::Env(format!(
-                "local env state holds {} envs, this env has {}",
-                states.len(),
-                self.slots.len()
-            )));
-        }
-        self.curriculum.seed = seed;
-        for (slot, st) in self.slots.iter_mut().zip(states) {
-            if st.submap >= self.source.len() {
-                return Err(Error::Env("local env state names a missing submap".into()));
-            }
-            let task = NavTask {
-                start: pose_of(st.start)?,
-                goal: pose_of((st.goal.0, st.goal.1, 0))?.pos,
-                optimal: st.optimal,
-            };
-            slot.submap = st.submap;
-            slot.count = st.count;
-            slot.episode.restart(self.source.get(st.submap), task);
-            slot.episode.pose = pose_of(st.pose)?;
-            slot.episode.actions = st.actions;
-            slot.episode.episode_return = st.episode_return;
-        }
-        Ok(())
+        self.task_mut(k).oracle_actions()
     }
 }
 
@@ -381,6 +184,7 @@ pub fn evaluate(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use fnav_learning::env::{Actions, StepBuffers};
     use fnav_tasks::SubmapConfig;
     use fnav_tasks::expert::ExpertConfig;
 
@@ -402,7 +206,7 @@ mod tests {
             seed: 0,
         };
         let cfg = LocalTaskConfig::default();
-        let mut env = LocalVecEnv::new(src.clone(), cfg.clone(), &cur, 0.01).unwrap();
+        let mut env = local_env(src.clone(), cfg.clone(), &cur, 0.01).unwrap();
         let spec = env.spec();
         assert_eq!(spec.obs_dim, 4 * 40 * 40 + 7);
         let mut buf = StepBuffers::new(&spec);
@@ -429,7 +233,7 @@ mod tests {
         assert_eq!(env.drain_finished().len(), ended);
         // Save, step both, compare.
         let state = env.save_state().unwrap();
-        let mut other = LocalVecEnv::new(src, cfg, &cur, 0.01).unwrap();
+        let mut other = local_env(src, cfg, &cur, 0.01).unwrap();
         let mut buf2 = StepBuffers::new(&spec);
         other.load_state(&state).unwrap();
         for _ in 0..50 {
@@ -477,9 +281,9 @@ mod tests {
 #[cfg(test)]
 pub(crate) mod learning_test {
     use super::*;
-    use crate::agent::{ActMode, Acted, Agent};
-    use crate::nets::ConvLstmPolicyConfig;
-    use crate::ppo::{PpoConfig, Trainer};
+    use fnav_learning::agent::{ActMode, Acted, Agent};
+    use fnav_learning::nets::ConvLstmPolicyConfig;
+    use fnav_learning::ppo::{PpoConfig, Trainer};
     use fnav_mapping::Frame;
     use fnav_tasks::SubmapConfig;
     use fnav_tasks::local_task::EvalSummary;
@@ -518,7 +322,7 @@ pub(crate) mod learning_test {
             repeats: 20,
             seed: 0,
         };
-        let env = LocalVecEnv::new(source.clone(), task.clone(), &cur, 0.01).unwrap();
+        let env = local_env(source.clone(), task.clone(), &cur, 0.01).unwrap();
         let net = ConvLstmPolicyConfig {
             channels: 4,
             height: 10,
@@ -529,7 +333,7 @@ pub(crate) mod learning_test {
             lstm_hidden: 32,
             ..Default::default()
         };
-        let device = crate::default_device();
+        let device = fnav_learning::default_device();
         let policy = net.init(&device, 3).unwrap();
         let ppo = PpoConfig {
             total_timesteps: 80_000,

@@ -33,35 +33,35 @@
 //! window is not saved (it would be hundreds of MB): a resumed run refills it from fresh
 //! rollouts, so it is a faithful continuation but not bit-identical to an uninterrupted one.
 //!
-//! Files use the checkpoint format of [`crate::checkpoint`] (format tag, `ppo_config`,
-//! `policy.*` tensors, `extra.*` metadata), so [`crate::checkpoint::load_policy`] and
-//! [`crate::checkpoint::read_info`] read them; [`write_policy`] writes the weights alone.
+//! Files use the checkpoint format of [`fnav_learning::checkpoint`] (format tag, `ppo_config`,
+//! `policy.*` tensors, `extra.*` metadata), so [`fnav_learning::checkpoint::load_policy`] and
+//! [`fnav_learning::checkpoint::read_info`] read them; [`write_policy`] writes the weights alone.
 
 use std::collections::{BTreeMap, HashMap, VecDeque};
 use std::path::Path;
 
-use burn::module::Module;
-use burn::optim::GradientsParams;
-use burn::tensor::{Device, Tensor, TensorData};
+use fnav_learning::burn::module::Module;
+use fnav_learning::burn::optim::GradientsParams;
+use fnav_learning::burn::tensor::{Device, Tensor, TensorData};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use safetensors::tensor::Dtype;
 use serde::{Deserialize, Serialize};
 
-use crate::adapters::local::LocalVecEnv;
-use crate::agent::{ActMode, Acted, Agent};
-use crate::checkpoint::{
+use crate::local::env::LocalVecEnv;
+use fnav_learning::agent::{ActMode, Acted, Agent};
+use fnav_learning::checkpoint::{
     FORMAT, Owned, bools, f32s, parse, prefixed_params, problem, read_f32s, read_file,
     write_tensors,
 };
-use crate::env::{Actions, StepBuffers, VecEnv};
-use crate::gae::gae;
-use crate::grad_clip::clip_global_norm;
-use crate::optimizer::{Adam, AdamState};
-use crate::params::{load_named_params, named_params};
-use crate::policy::{DistParams, Policy, RecurrentState};
-use crate::ppo::PpoConfig;
-use crate::{Error, Result};
+use fnav_learning::env::{Actions, StepBuffers, VecEnv};
+use fnav_learning::gae::gae;
+use fnav_learning::grad_clip::clip_global_norm;
+use fnav_learning::optimizer::{Adam, AdamState};
+use fnav_learning::params::{load_named_params, named_params};
+use fnav_learning::policy::{DistParams, Policy, RecurrentState};
+use fnav_learning::ppo::PpoConfig;
+use fnav_learning::{Error, Result};
 
 /// Settings of the imitation phase (`[imitation]` of `train local`).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -634,7 +634,7 @@ impl<P: Policy> Imitator<P> {
 }
 
 /// Writes `policy`'s weights alone to `path` atomically, in the checkpoint format (so
-/// [`crate::checkpoint::load_policy`] and `read_info` read it): `policy.*` tensors, the
+/// [`fnav_learning::checkpoint::load_policy`] and `read_info` read it): `policy.*` tensors, the
 /// format tag, `ppo_config`, `global_step`, `update` and `extra.*` metadata. For shipping a
 /// trained network: a few MB instead of the whole training state.
 pub fn write_policy<M: Module>(
@@ -676,16 +676,16 @@ fn base_meta(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::adapters::local::evaluate;
-    use crate::adapters::local::learning_test::two_rooms;
-    use crate::nets::ConvLstmPolicyConfig;
+    use crate::local::env::evaluate;
+    use crate::local::env::learning_test::two_rooms;
+    use fnav_learning::nets::ConvLstmPolicyConfig;
     use fnav_mapping::Frame;
     use fnav_tasks::local_task::{CurriculumConfig, EvalSummary, LocalTaskConfig};
     use fnav_tasks::{SubmapConfig, SubmapSource};
     use std::sync::Arc;
 
     fn greedy(
-        policy: &crate::nets::ConvLstmPolicy,
+        policy: &fnav_learning::nets::ConvLstmPolicy,
         src: &SubmapSource,
         task: &LocalTaskConfig,
     ) -> EvalSummary {
@@ -744,7 +744,7 @@ mod tests {
             lstm_hidden: 32,
             ..Default::default()
         };
-        let device = crate::default_device();
+        let device = fnav_learning::default_device();
         let cfg = ImitationConfig {
             total_frames: 40_960,
             num_steps: 32,
@@ -808,9 +808,9 @@ mod tests {
         assert_eq!(a, named_params(back.policy()));
         let w = dir.path().join("w.safetensors");
         write_policy(&w, im.policy(), &ppo, 7, 1, &BTreeMap::new()).unwrap();
-        let loaded = crate::checkpoint::load_policy(&w, net.init(&device, 9).unwrap()).unwrap();
+        let loaded = fnav_learning::checkpoint::load_policy(&w, net.init(&device, 9).unwrap()).unwrap();
         assert_eq!(a, named_params(&loaded));
-        assert_eq!(crate::checkpoint::read_info(&w).unwrap().global_step, 7);
+        assert_eq!(fnav_learning::checkpoint::read_info(&w).unwrap().global_step, 7);
         assert!(Imitator::resume(&w, net.init(&device, 9).unwrap(), env(), device).is_err());
     }
 }

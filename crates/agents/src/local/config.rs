@@ -1,0 +1,206 @@
+//! The settings of a `train local` run: the task, the curriculum, the expert data, PPO, the
+//! conv-LSTM, the loop and the optional DAgger phase. Documented serde structs with defaults;
+//! [`RunConfig::validate`] names the field that is wrong.
+
+use std::path::PathBuf;
+
+use fnav_learning::nets::ConvLstmPolicyConfig;
+use fnav_learning::ppo::PpoConfig;
+use fnav_tasks::expert::ExpertConfig;
+use fnav_tasks::local_task::{CurriculumConfig, LocalObservation, LocalTaskConfig};
+use fnav_tasks::{SubmapConfig, SubmapSource};
+use serde::{Deserialize, Serialize};
+
+use super::dagger::ImitationConfig;
+use crate::error::ResultExt;
+use crate::run::RunConfig;
+use crate::{Result, bail};
+
+/// Where the submaps come from.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct DataConfig {
+    /// MiniGrid env id of the expert episodes (default: MiniGrid-FourRooms-v0).
+    pub env: String,
+    /// First expert seed of the training submaps (default: 0).
+    pub train_seed: u64,
+    /// Expert episodes of the training submaps; about 15 submaps each in FourRooms
+    /// (default: 200).
+    pub train_episodes: u64,
+    /// First expert seed of the validation submaps, disjoint from training (default: 90000).
+    pub val_seed: u64,
+    /// Expert episodes of the validation submaps (default: 20).
+    pub val_episodes: u64,
+    /// Which snapshots become submaps (default: every decision and the final map).
+    pub submaps: SubmapConfig,
+}
+
+impl Default for DataConfig {
+    fn default() -> Self {
+        DataConfig {
+            env: "MiniGrid-FourRooms-v0".into(),
+            train_seed: 0,
+            train_episodes: 200,
+            val_seed: 90_000,
+            val_episodes: 20,
+            submaps: SubmapConfig::default(),
+        }
+    }
+}
+
+impl DataConfig {
+    /// The submaps of `episodes` expert episodes from `seed`.
+    pub fn source(&self, seed: u64, episodes: u64) -> Result<SubmapSource> {
+        let expert = ExpertConfig {
+            env: self.env.clone(),
+            episodes,
+            seed,
+            ..ExpertConfig::default()
+        };
+        let s = SubmapSource::generate(&expert, self.submaps.clone())
+            .with_context(|| format!("expert submaps of seeds {seed}..{}", seed + episodes))?;
+        if s.is_empty() {
+            bail!("expert seeds {seed}..{} gave no submaps", seed + episodes);
+        }
+        Ok(s)
+    }
+}
+
+/// Training-loop settings.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct LoopConfig {
+    /// Factor on the task's rewards before PPO sees them (+100 becomes +1) (default: 0.01).
+    pub reward_scale: f32,
+    /// Validate every this many updates, 0 never (default: 10).
+    pub eval_every: u64,
+    /// Validation episodes (default: 200).
+    pub val_tasks: u64,
+    /// Write last.safetensors at least this often, seconds (default: 120).
+    pub checkpoint_secs: u64,
+    /// Run the PPO phase (after the imitation phase when `[imitation]` is set); false stops
+    /// after imitation (default: true).
+    pub ppo: bool,
+    /// Start the network from this checkpoint's weights (a `train local` file of the same
+    /// network shape, e.g. a PPO run's best.safetensors) instead of a random draw; ignored on
+    /// `--resume` (default: none).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub init: Option<PathBuf>,
+}
+
+impl Default for LoopConfig {
+    fn default() -> Self {
+        LoopConfig {
+            reward_scale: 0.01,
+            eval_every: 10,
+            val_tasks: 200,
+            checkpoint_secs: 120,
+            ppo: true,
+            init: None,
+        }
+    }
+}
+
+/// Everything `train local` reads from its TOML file.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct TrainLocalConfig {
+    /// The task: reward, observation (default: shortest-path reward, global view).
+    pub task: LocalTaskConfig,
+    /// Envs and submap repeats (default: 16 envs, 20 episodes per submap).
+    pub curriculum: CurriculumConfig,
+    /// Expert data (default: FourRooms, train seeds 0.., validation 90000..).
+    pub data: DataConfig,
+    /// PPO (default: recurrent, 128 steps per env, 16-step sequences, minibatches of 64
+    /// sequences, 2 epochs, no value clipping).
+    pub ppo: PpoConfig,
+    /// The conv-LSTM; channels, height, width and goal_dim are set from the task (default: 4
+    /// convs of 64 2x2 filters with strides [2, 2, 2, 1], LSTM 128).
+    pub net: ConvLstmPolicyConfig,
+    /// Validation and checkpoint cadence, reward scale.
+    #[serde(rename = "loop")]
+    pub train: LoopConfig,
+    /// The DAgger warm start from the pose-space oracle before PPO
+    /// ([`fnav_learning::dagger::ImitationConfig`]); absent: PPO alone.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub imitation: Option<ImitationConfig>,
+}
+
+impl Default for TrainLocalConfig {
+    fn default() -> Self {
+        TrainLocalConfig {
+            task: LocalTaskConfig::default(),
+            curriculum: CurriculumConfig::default(),
+            data: DataConfig::default(),
+            ppo: PpoConfig {
+                total_timesteps: 500_000,
+                num_steps: 128,
+                num_minibatches: 2,
+                update_epochs: 2,
+                clip_vloss: false,
+                seq_len: 16,
+                learning_rate: 5e-4,
+                ..PpoConfig::default()
+            },
+            net: ConvLstmPolicyConfig::default(),
+            train: LoopConfig::default(),
+            imitation: None,
+        }
+    }
+}
+
+impl RunConfig for TrainLocalConfig {
+    /// Sets the network's input shape from the task (canvas side of the env's layout).
+    fn complete(&mut self) {
+        let side = canvas_side(&self.data.env).unwrap_or(40);
+        let (c, h, w) = self.task.planes(side);
+        self.net.channels = c;
+        self.net.height = h;
+        self.net.width = w;
+        self.net.goal_dim = self.task.goal_dim();
+        self.net.num_actions = fnav_tasks::local_task::NUM_ACTIONS;
+        if self.task.observation == LocalObservation::View && self.net.strides == [2, 2, 2, 1] {
+            // A 7x7 view cannot take three stride-2 layers: stride 1 keeps 7 -> 3.
+            self.net.strides = vec![1, 1, 1, 1];
+        }
+    }
+
+    /// Checks every section.
+    fn validate(&self) -> Result<()> {
+        self.task.validate().context("[task]")?;
+        self.curriculum.validate().context("[curriculum]")?;
+        self.data.submaps.validate().context("[data.submaps]")?;
+        self.ppo.validate().context("[ppo]")?;
+        self.ppo
+            .validate_for(self.curriculum.num_envs, true)
+            .context("[ppo] with [curriculum] num_envs")?;
+        self.net.validate().context("[net]")?;
+        if self.data.train_episodes == 0 || self.data.val_episodes == 0 {
+            bail!("[data] train_episodes and val_episodes must be positive");
+        }
+        let (a, b) = (self.data.train_seed, self.data.val_seed);
+        if a < b + self.data.val_episodes && b < a + self.data.train_episodes {
+            bail!("[data] training and validation expert seeds overlap");
+        }
+        if let Some(im) = &self.imitation {
+            im.validate().context("[imitation]")?;
+        }
+        if !self.train.ppo && self.imitation.as_ref().is_none_or(|i| i.total_frames == 0) {
+            bail!("[loop] ppo = false needs an [imitation] phase with total_frames > 0");
+        }
+        if !(self.train.reward_scale > 0.0 && self.train.reward_scale.is_finite()) {
+            bail!("[loop] reward_scale must be positive");
+        }
+        Ok(())
+    }
+}
+
+/// `C = 2 * max(W, H) + 2` of an env id's layout (DESIGN.md, "Observed map").
+pub fn canvas_side(env: &str) -> Option<usize> {
+    let layout = fnav_world::make(env).ok()?;
+    let mut e = fnav_world::Env::new(layout, 7).ok()?;
+    e.reset(0);
+    let g = e.grid();
+    Some(2 * g.width().max(g.height()) + 2)
+}
+

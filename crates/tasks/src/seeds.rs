@@ -1,0 +1,39 @@
+//! The seed ranges of DESIGN.md ("Conventions for numbers") and the training layout schedule.
+//!
+//! Training uses layout seeds `0..90000` ([`TRAIN_SEEDS`]), validation (model choice, best
+//! checkpoints) `90000..100000` ([`VALIDATION_SEED`]..[`EVAL_SEED`]), evaluation and benchmarks
+//! `100000` and above ([`EVAL_SEED`]).
+
+/// Layout seeds reserved for training: `0..TRAIN_SEEDS` (validation starts at 90000).
+pub const TRAIN_SEEDS: u64 = 90_000;
+
+/// First validation seed (best-checkpoint selection; training never uses 90000-99999).
+pub const VALIDATION_SEED: u64 = 90_000;
+
+/// First evaluation seed.
+pub const EVAL_SEED: u64 = 100_000;
+
+/// The layout seed of env `env`'s `episode`-th episode (0-based) after a reset with `seed`, for
+/// `num_envs` envs: `(seed + env + episode * num_envs) mod 90000`.
+pub fn train_layout_seed(seed: u64, env: usize, episode: u64, num_envs: usize) -> u64 {
+    let k = (env as u64).wrapping_add(episode.wrapping_mul(num_envs as u64));
+    (seed % TRAIN_SEEDS + k % TRAIN_SEEDS) % TRAIN_SEEDS
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn training_seeds_stay_below_validation() {
+        for (s, i, k) in [
+            (1u64, 0usize, 0u64),
+            (89_999, 7, 3),
+            (u64::MAX, 3, u64::MAX / 2),
+        ] {
+            assert!(train_layout_seed(s, i, k, 8) < VALIDATION_SEED);
+        }
+        assert_eq!(train_layout_seed(5, 2, 1, 8), 15);
+        assert_eq!(train_layout_seed(89_999, 1, 0, 8), 0);
+    }
+}
