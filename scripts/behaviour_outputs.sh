@@ -5,10 +5,11 @@
 # the demo's text and GIF, generate expert shard bytes, plot explore's PNG, and tiny train runs
 # of all three trainers (checkpoint bytes, and metrics with wall-clock fields removed).
 #
-#   scripts/behaviour_outputs.sh BIN OUT_DIR [quick]
+#   scripts/behaviour_outputs.sh BIN OUT_DIR [quick|train]
 #
 # `scripts/behaviour_diff.sh` runs it for a base revision and for the working tree and diffs
-# the two folders. `quick` runs 40 seeds instead of 200 and skips the training runs.
+# the two folders. `quick` runs 40 seeds instead of 200 and skips the training runs; `train`
+# runs only the training runs.
 set -euo pipefail
 BIN=$(realpath "$1")
 OUT=$(realpath -m "$2")
@@ -31,6 +32,7 @@ run() { # name, command...: stdout to OUT/name.txt; stderr dropped (it carries t
   fi
 }
 
+if [ "$QUICK" != train ]; then
 for replan in on-change commit; do
   for ex in nearest-frontier utility random-frontier random-walk learned-frontier; do
     run "explore-$ex-$replan" "$BIN" explore --explorer "$ex" --replan "$replan" \
@@ -84,6 +86,7 @@ run plot-explore "$BIN" plot explore \
   --explorers nearest-frontier:commit,utility,learned-frontier,hierarchical --episodes 30 \
   --out "$WORK/coverage.png"
 cp "$WORK/coverage.png" "$OUT/plot-explore.png"
+fi
 
 [ "$QUICK" = quick ] && exit 0
 
@@ -94,7 +97,8 @@ import json, sys
 for line in open(sys.argv[1]):
     row = json.loads(line)
     row = {k: v for k, v in row.items()
-           if not (k.startswith("perf/") or "SPS" in k or "seconds" in k or k.endswith("time"))}
+           if not (k.startswith("perf/") or "sps" in k.lower() or "seconds" in k
+                   or "elapsed" in k or k.endswith("_s") or k.endswith("time"))}
     print(json.dumps(row, sort_keys=True))' "$1"
 }
 train() { # name, args...
