@@ -3,18 +3,31 @@
 //! This mirrors MiniGrid (one env core, each env only writes `_gen_grid`). Generation draws from
 //! [`NpRandom`] in exactly MiniGrid's order, so `reset(seed)` gives MiniGrid's layout for the
 //! same seed. [`registry`] maps MiniGrid ids such as `MiniGrid-FourRooms-v0` to layouts.
+//!
+//! Beyond MiniGrid, procedural families of any size are registered under `FrontierNav-` ids
+//! (see [`registry`]): [`Floorplan`] (rooms, corridors and doors), [`Maze`] (perfect and
+//! braided) and [`MultiRoom`] at any number of rooms and grid size. Each has a documented serde
+//! parameter struct whose fields can be set in the id itself ([`params`]).
 
 mod doorkey;
 mod empty;
+pub mod floorplan;
 mod fourrooms;
+pub mod maze;
 mod multiroom;
+pub mod params;
 pub mod registry;
+#[cfg(test)]
+pub(crate) mod testutil;
 
 pub use doorkey::DoorKey;
 pub use empty::Empty;
+pub use floorplan::{Floorplan, FloorplanParams};
 pub use fourrooms::FourRooms;
-pub use multiroom::MultiRoom;
-pub use registry::{make, parse_env_id};
+pub use maze::{Maze, MazeParams};
+pub use multiroom::{MultiRoom, MultiRoomParams};
+pub use params::FamilyParams;
+pub use registry::{make, parse_env_id, registered_ids};
 
 use crate::cell::Cell;
 use crate::grid::{Dir, Grid, Pos};
@@ -112,4 +125,25 @@ pub(crate) fn place_agent(
     let pos = place_obj(rng, grid, None, top, size, Pos::new(-1, -1), |_| false);
     let dir = Dir::ALL[rng.integers(0, 4) as usize];
     (pos, dir)
+}
+
+/// A uniformly drawn empty cell (by its rank among the empty cells, row-major) and a uniform
+/// heading: the start pose of the procedural families. Two draws; `(1, 1)` facing right if the
+/// grid has no empty cell (parameter validation rules that out).
+pub(crate) fn random_free_pose(rng: &mut NpRandom, grid: &Grid) -> (Pos, Dir) {
+    let free = grid.cells().iter().filter(|&&c| c == Cell::EMPTY).count();
+    if free == 0 {
+        return (Pos::new(1, 1), Dir::Right);
+    }
+    let k = rng.integers(0, free as i64) as usize;
+    let i = grid
+        .cells()
+        .iter()
+        .enumerate()
+        .filter(|(_, c)| **c == Cell::EMPTY)
+        .nth(k)
+        .map_or(0, |(i, _)| i);
+    let w = grid.width();
+    let dir = Dir::ALL[rng.integers(0, 4) as usize];
+    (Pos::new((i % w) as i32, (i / w) as i32), dir)
 }
