@@ -153,7 +153,7 @@ minibatch_seqs = 8
 expert_mix_frames = 256
 EOF
 train local local --config "$WORK/local.toml" --total-steps 256
-"$BIN" train local --out "$WORK/run-local" --resume >/dev/null 2>&1 || true
+"$BIN" train local --config "$WORK/local.toml" --out "$WORK/run-local" --resume >/dev/null 2>&1 || true
 for f in last.safetensors best.safetensors best_policy.safetensors; do
   if [ -f "$WORK/run-local/$f" ]; then cp "$WORK/run-local/$f" "$OUT/train-local-resumed-$f"; fi
 done
