@@ -3,9 +3,11 @@
 //! [`Env`] holds one environment and MiniGrid 3.2.0's rules cell for cell: the seven actions,
 //! reward, termination and truncation, the egocentric view with MiniGrid's occlusion sweep
 //! ([`view`]). [`layout`] generates grids exactly as MiniGrid does for the same seed (numpy's
-//! SeedSequence + PCG64 in [`np_rng`]). [`vec_env`] steps many envs in parallel into caller-owned
-//! buffers. [`render`] draws MiniGrid-like RGB images, [`textmap`] reads plain-text maps and
-//! [`trace`] replays MiniGrid's recorded episodes (the conformance check).
+//! SeedSequence + PCG64 in [`np_rng`]); beyond MiniGrid it generates procedural floorplans,
+//! mazes and MultiRoom chains of any size under `FrontierNav-<Family>-<size>-v0` ids that take
+//! parameters after a `:` ([`layout::registry`]). [`vec_env`] steps many envs in parallel into
+//! caller-owned buffers. [`render`] draws MiniGrid-like RGB images, [`textmap`] reads plain-text
+//! maps and [`trace`] replays MiniGrid's recorded episodes (the conformance check).
 #![warn(missing_docs)]
 
 pub mod action;

@@ -8,13 +8,18 @@ use fnav_world::view::view_to_world;
 use fnav_world::{Action, Cell, Env, make};
 use proptest::prelude::*;
 
-const IDS: [&str; 6] = [
+const IDS: [&str; 11] = [
     "MiniGrid-FourRooms-v0",
     "MiniGrid-Empty-8x8-v0",
     "MiniGrid-Empty-Random-6x6-v0",
     "MiniGrid-DoorKey-8x8-v0",
     "MiniGrid-MultiRoom-N4-S5-v0",
     "MiniGrid-MultiRoom-N2-S4-v0",
+    "FrontierNav-Floorplan-32x32-v0",
+    "FrontierNav-Floorplan-v0:width=20,height=14,closed_door_prob=0.3",
+    "FrontierNav-Maze-31x31-v0",
+    "FrontierNav-BraidMaze-31x31-v0:corridor_width=2",
+    "FrontierNav-MultiRoom-N8-S10-v0",
 ];
 
 /// Hash of a whole trajectory: every observation, pose, reward and flag.
@@ -120,5 +125,44 @@ fn same_seed_same_hash_different_seed_different_hash() {
                 "{id}: seed changed nothing"
             );
         }
+    }
+}
+
+/// Layout hashes of consecutive seeds, generated on a rayon pool of `threads` threads.
+fn layout_hashes(id: &str, threads: usize) -> Vec<u64> {
+    use rayon::prelude::*;
+    let layout = make(id).unwrap();
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .unwrap();
+    pool.install(|| {
+        (100_000u64..100_048)
+            .into_par_iter()
+            .map(|seed| {
+                let mut env = Env::new(layout.clone(), 7).unwrap();
+                env.reset(seed);
+                let mut h = DefaultHasher::new();
+                (env.grid(), env.agent_pos(), env.agent_dir()).hash(&mut h);
+                h.finish()
+            })
+            .collect()
+    })
+}
+
+#[test]
+fn procedural_layouts_do_not_depend_on_the_thread_count() {
+    for id in fnav_world::layout::registered_ids()
+        .iter()
+        .filter(|id| !id.contains("-511x") && !id.contains("-512x"))
+    {
+        let one = layout_hashes(id, 1);
+        assert_eq!(one, layout_hashes(id, 4), "{id}");
+        let distinct: std::collections::HashSet<_> = one.iter().collect();
+        assert_eq!(
+            distinct.len(),
+            one.len(),
+            "{id}: every seed gives its own layout"
+        );
     }
 }

@@ -30,6 +30,10 @@ fn to_map<P: Serialize>(p: &P) -> Map<String, Value> {
 /// Parses one override value as the JSON type of the field it replaces.
 fn parse_value(key: &str, old: &Value, raw: &str) -> Result<Value> {
     let bad = |what: &str| Error::Env(format!("key `{key}`: expected {what}, got {raw:?}"));
+    if raw == "none" {
+        // Unsets an optional field; any other field rejects it when deserialised.
+        return Ok(Value::Null);
+    }
     Ok(match old {
         Value::Bool(_) => match raw {
             "true" => Value::Bool(true),
@@ -54,9 +58,7 @@ fn parse_value(key: &str, old: &Value, raw: &str) -> Result<Value> {
         Value::String(_) => Value::String(raw.to_string()),
         // An optional field that is unset: `none`, or a value of the field's inner type.
         Value::Null => {
-            if raw == "none" {
-                Value::Null
-            } else if let Ok(v) = raw.parse::<u64>() {
+            if let Ok(v) = raw.parse::<u64>() {
                 Value::from(v)
             } else if let Ok(v) = raw.parse::<i64>() {
                 Value::from(v)

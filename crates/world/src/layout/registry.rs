@@ -349,7 +349,8 @@ mod tests {
             assert_eq!(layout_at(&*l, 3), layout_at(&*again, 3), "{id}");
         }
         let closed =
-            make("FrontierNav-Floorplan-48x48-v0:closed_door_prob=1,max_steps=none").unwrap();
+            make("FrontierNav-Floorplan-48x48-v0:max_steps=9,closed_door_prob=1,max_steps=none")
+                .unwrap();
         assert_eq!(closed.max_steps(), 4 * 48 * 48);
     }
 
@@ -382,6 +383,10 @@ mod tests {
                 "`max_room_size`",
             ),
             ("FrontierNav-Floorplan-v0:max_steps=many", "key `max_steps`"),
+            (
+                "FrontierNav-Floorplan-v0:width=none",
+                "key `width`: invalid type: null",
+            ),
             ("FrontierNav-Floorplan-12-v0", "size \"12\""),
             ("FrontierNav-Floorplan-8x8-v0", "`width`"),
             ("FrontierNav-Floorplan-2000x2000-v0", "`width`"),
