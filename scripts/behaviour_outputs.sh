@@ -23,12 +23,20 @@ EPS=200
 [ "$QUICK" = quick ] && EPS=40
 A=assets
 
+# Wall-clock figures and the temporary folder's name, which differ from run to run.
+normalise() {
+  sed -E -e "s|$WORK|WORK|g" -e 's/ in [0-9.]+ s/ in T s/g' -e 's/, [0-9.]+ s \([0-9.]+ episodes\/s/, T s (R episodes\/s/g'
+}
+
 run() { # name, command...: stdout to OUT/name.txt; stderr dropped (it carries timings)
   local name=$1
   shift
-  if ! "$@" >"$OUT/$name.txt" 2>"$WORK/stderr"; then
-    echo "exit $?" >>"$OUT/$name.txt"
-    grep -v ' in [0-9.]* s\|episodes/s\|SPS' "$WORK/stderr" >>"$OUT/$name.txt" || true
+  local rc=0
+  "$@" >"$WORK/stdout" 2>"$WORK/stderr" || rc=$?
+  normalise <"$WORK/stdout" >"$OUT/$name.txt"
+  if [ "$rc" != 0 ]; then
+    echo "exit $rc" >>"$OUT/$name.txt"
+    grep -v 'episodes/s\|SPS' "$WORK/stderr" | normalise >>"$OUT/$name.txt" || true
   fi
 }
 

@@ -9,7 +9,7 @@ use std::path::Path;
 use std::process::ExitCode;
 
 use fnav_learning::agent::{ActMode, Acted, Agent};
-use fnav_learning::explore::load_polar_policy;
+use fnav_agents::global::load_polar_policy;
 use fnav_tasks::global_task::GlobalTask;
 use rand::SeedableRng;
 

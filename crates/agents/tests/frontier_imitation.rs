@@ -10,7 +10,7 @@
 
 use std::collections::BTreeMap;
 
-use fnav_learning::imitation::{Decisions, Imitation, ImitationConfig, agreement};
+use fnav_agents::frontier::imitation::{Decisions, Imitation, ImitationConfig, agreement};
 use fnav_learning::nets::{FrontierPolicy, FrontierPolicyConfig};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -128,7 +128,7 @@ fn imitation_learns_a_hidden_rule_and_never_picks_missing_candidates() {
     .unwrap();
     let mut run = Imitation::new(cfg.clone(), net, &data, dev.clone()).unwrap();
     let held: Vec<usize> = (0..data.len())
-        .filter(|&i| fnav_learning::imitation::held_out(&cfg, data.episode(i)))
+        .filter(|&i| fnav_agents::frontier::imitation::held_out(&cfg, data.episode(i)))
         .collect();
     assert!(held.len() > 300, "{}", held.len());
     let before = agreement(run.policy(), &data, &held, 256);

@@ -422,7 +422,7 @@ mod tests {
         let net = fnav_learning::nets::FrontierPolicyConfig::default()
             .init(&fnav_learning::default_device(), 11)
             .unwrap();
-        let p = crate::explore::FrontierProposer::new(crate::explore::FrontierScorer::new(&net));
+        let p = crate::frontier::FrontierProposer::new(crate::frontier::FrontierScorer::new(&net));
         let cfg = HierarchicalConfig {
             max_steps: 300,
             ..HierarchicalConfig::default()

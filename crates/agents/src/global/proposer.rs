@@ -183,6 +183,7 @@ impl Proposer for PolarProposer {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use fnav_learning::nets::MlpPolicyConfig;
     use fnav_tasks::global_task::{GlobalTask, HISTORY};
     use rand::Rng;
 

@@ -733,7 +733,7 @@ mod tests {
             repeats: 20,
             seed: 0,
         };
-        let env = || LocalVecEnv::new(source.clone(), task.clone(), &cur, 0.01).unwrap();
+        let env = || crate::local::env::local_env(source.clone(), task.clone(), &cur, 0.01).unwrap();
         let net = ConvLstmPolicyConfig {
             channels: 4,
             height: 10,

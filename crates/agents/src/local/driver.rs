@@ -305,6 +305,7 @@ impl LocalDriver {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use fnav_learning::nets::ConvLstmPolicyConfig;
     use fnav_world::make;
 
     pub(crate) fn shipped() -> LocalDriver {
