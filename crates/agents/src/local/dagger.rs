@@ -689,29 +689,8 @@ mod tests {
         src: &SubmapSource,
         task: &LocalTaskConfig,
     ) -> EvalSummary {
-        let mut agent = Agent::new(policy, 16);
-        let mut rng = ChaCha8Rng::seed_from_u64(5);
-        let mut acted = Acted::default();
         EvalSummary::of(
-            &evaluate(
-                src,
-                task,
-                200,
-                16,
-                |obs, starts, acts| {
-                    agent.act(
-                        obs,
-                        starts,
-                        None,
-                        ActMode::Deterministic,
-                        &mut rng,
-                        &mut acted,
-                    );
-                    acts.extend_from_slice(&acted.discrete);
-                },
-                |_, _, _| {},
-            )
-            .unwrap(),
+            &crate::local::eval::play(Some(policy), src, task, 200, 16, 5, |_, _, _| {}).unwrap(),
         )
     }
 

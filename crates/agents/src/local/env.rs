@@ -281,15 +281,12 @@ mod tests {
 #[cfg(test)]
 pub(crate) mod learning_test {
     use super::*;
-    use fnav_learning::agent::{ActMode, Acted, Agent};
     use fnav_learning::nets::ConvLstmPolicyConfig;
     use fnav_learning::ppo::{PpoConfig, Trainer};
     use fnav_mapping::Frame;
     use fnav_tasks::SubmapConfig;
     use fnav_tasks::local_task::EvalSummary;
     use fnav_tasks::submap::SubmapOrigin;
-    use rand::{Rng, SeedableRng};
-    use rand_chacha::ChaCha8Rng;
 
     /// A 10x10 canvas: two 4x8 rooms split by a wall at x = 5 with one gap at y = 7; walls
     /// around, nothing unseen inside.
@@ -352,41 +349,12 @@ pub(crate) mod learning_test {
             trainer.train_update().unwrap();
         }
         let episodes = 200;
-        let mut agent = Agent::new(trainer.policy(), 16);
-        let mut rng = ChaCha8Rng::seed_from_u64(5);
-        let mut acted = Acted::default();
-        let learned = EvalSummary::of(
-            &evaluate(
-                &source,
-                &task,
-                episodes,
-                16,
-                |obs, starts, acts| {
-                    agent.act(
-                        obs,
-                        starts,
-                        None,
-                        ActMode::Deterministic,
-                        &mut rng,
-                        &mut acted,
-                    );
-                    acts.extend_from_slice(&acted.discrete);
-                },
-                |_, _, _| {},
-            )
-            .unwrap(),
-        );
-        let random = EvalSummary::of(
-            &evaluate(
-                &source,
-                &task,
-                episodes,
-                16,
-                |_, _, acts| acts.extend((0..16).map(|_| rng.random_range(0..3u32))),
-                |_, _, _| {},
-            )
-            .unwrap(),
-        );
+        let play = |policy| {
+            crate::local::eval::play(policy, &source, &task, episodes, 16, 5, |_, _, _| {})
+                .unwrap()
+        };
+        let learned = EvalSummary::of(&play(Some(trainer.policy())));
+        let random = EvalSummary::of(&play(None));
         eprintln!(
             "after {} steps in {:.1} s: learned success {:.3} spl {:.3}, random success {:.3} spl {:.3}",
             trainer.global_step(),

@@ -215,14 +215,8 @@ impl ExploreConfig {
 }
 
 /// SplitMix64 of `a` and `b`: the per-episode stream seed of a random explorer, so episodes are
-/// independent of each other and of the order they run in.
-pub fn mix_seed(a: u64, b: u64) -> u64 {
-    let mut z = a ^ b.wrapping_mul(0x9E37_79B9_7F4A_7C15);
-    z = z.wrapping_add(0x9E37_79B9_7F4A_7C15);
-    z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-    z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-    z ^ (z >> 31)
-}
+/// independent of each other and of the order they run in (one home: [`fnav_base::mix_seed`]).
+pub use fnav_base::mix_seed;
 
 #[cfg(test)]
 mod tests {
