@@ -48,8 +48,9 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> io::Result<()> {
     write_atomic_with(path, |w| w.write_all(bytes))
 }
 
-/// Writes `path` atomically: `write` fills a buffered temporary file beside it, which is then
-/// flushed, synced and renamed over `path`. On any error the temporary file is removed and
+/// Writes `path` atomically: `write` fills a temporary file beside it (buffered by 1 MiB, so
+/// streamed archives write in large blocks), which is then flushed, synced and renamed over
+/// `path`. On any error the temporary file is removed and
 /// `path` is left as it was.
 pub fn write_atomic_with(
     path: &Path,
@@ -57,7 +58,7 @@ pub fn write_atomic_with(
 ) -> io::Result<()> {
     let tmp = tmp_path(path);
     let result = (|| {
-        let mut w = BufWriter::new(File::create(&tmp)?);
+        let mut w = BufWriter::with_capacity(1 << 20, File::create(&tmp)?);
         write(&mut w)?;
         let f = w.into_inner().map_err(|e| e.into_error())?;
         f.sync_all()?;

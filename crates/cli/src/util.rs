@@ -27,8 +27,5 @@ pub fn env(layout: Arc<dyn Layout>, seed: u64) -> Result<Env> {
 /// Writes bytes atomically: a temp file beside `path`, then a rename, so a crash never leaves
 /// a half-written output.
 pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
-    let tmp = fnav_world::render::tmp_path(path);
-    std::fs::write(&tmp, bytes).with_context(|| format!("writing {}", tmp.display()))?;
-    std::fs::rename(&tmp, path).with_context(|| format!("renaming to {}", path.display()))?;
-    Ok(())
+    fnav_base::write_atomic(path, bytes).with_context(|| format!("writing {}", path.display()))
 }

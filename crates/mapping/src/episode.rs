@@ -47,6 +47,19 @@ pub struct EpisodeStats {
 }
 
 impl EpisodeStats {
+    /// Starts the stats of episode `seed` on `exec` just reset to it (the curve buffer is
+    /// kept, emptied): every explorer's episode loop begins with this.
+    pub fn begin(&mut self, seed: u64, exec: &Executor) {
+        self.seed = seed;
+        self.covered = false;
+        self.stuck = false;
+        self.steps = 0;
+        self.decisions = 0;
+        self.curve.clear();
+        self.reachable = exec.coverage().reachable_cells();
+        self.initial_coverage = exec.coverage().fraction();
+    }
+
     /// Coverage after `step` steps (0 = before any step; after the end, the final coverage).
     /// Needs the curve.
     pub fn coverage_after(&self, step: u32) -> f64 {
@@ -216,14 +229,7 @@ impl EpisodeRunner {
         let on_change = cfg.replan == Replan::OnChange;
         self.exec.reset(seed);
         self.explorer.reset(seed);
-        stats.seed = seed;
-        stats.covered = false;
-        stats.stuck = false;
-        stats.steps = 0;
-        stats.decisions = 0;
-        stats.curve.clear();
-        stats.reachable = self.exec.coverage().reachable_cells();
-        stats.initial_coverage = self.exec.coverage().fraction();
+        stats.begin(seed, &self.exec);
         observer.on_reset(&self.exec);
         let covered = |e: &Executor| e.coverage().fraction() >= threshold;
         while !covered(&self.exec) && self.exec.steps() < max_steps {
@@ -248,7 +254,7 @@ impl EpisodeRunner {
                 }
                 Choice::Action(a) => {
                     let rep = self.exec.step(a);
-                    record(&self.exec, &rep, stats, record_curve, observer);
+                    record_step(&self.exec, &rep, stats, record_curve, observer);
                 }
                 Choice::Cluster(k) => {
                     let c = self.frontiers.clusters()[k];
@@ -276,7 +282,7 @@ impl EpisodeRunner {
                     // revealed), the loop decides again, so a blocked plan re-decides in both
                     // replan modes.
                     self.exec.follow(&self.plan, |e, rep| {
-                        record(e, rep, stats, record_curve, observer);
+                        record_step(e, rep, stats, record_curve, observer);
                         if covered(e)
                             || e.steps() >= max_steps
                             || (on_change && !e.map().is_frontier(target))
@@ -295,8 +301,9 @@ impl EpisodeRunner {
     }
 }
 
-/// Books one step: the coverage curve and the observer.
-fn record(
+/// Books one step of any explorer's episode: the coverage curve (when `record_curve`) and the
+/// observer's step record.
+pub fn record_step(
     e: &Executor,
     rep: &StepReport,
     stats: &mut EpisodeStats,

@@ -19,7 +19,7 @@
 use std::sync::Arc;
 
 use fnav_mapping::network_input::agent_frame_cell;
-use fnav_mapping::{Control, Executor, NavEnd, ObservedMap, Passage, PosePlanner};
+use fnav_mapping::{Control, Executor, NavEnd, ObservedMap, Passage, Pose, PosePlanner};
 use fnav_world::{Action, Layout, Pos};
 use serde::{Deserialize, Serialize};
 
@@ -184,6 +184,23 @@ pub struct ProposalOutcome {
     pub truncated: bool,
 }
 
+/// The cell the polar action `(u, v)` (clipped to `[-1, 1]`) proposes from `agent`: DESIGN.md's
+/// `a + r (cos(theta) F + sin(theta) R)`, `r = (u + 1) / 2 * r_max`, `theta = v * pi`, rounded
+/// half away from zero (`f64::round`). The one home of the polar geometry: the task and the
+/// polar proposer of the hierarchical explorer both use it.
+pub fn polar_cell(agent: Pose, r_max: f64, u: f64, v: f64) -> Pos {
+    let (u, v) = (u.clamp(-1.0, 1.0), v.clamp(-1.0, 1.0));
+    let r = (u + 1.0) / 2.0 * r_max;
+    let theta = v * std::f64::consts::PI;
+    let (f, rv) = (agent.dir.vec(), agent.dir.right_vec());
+    let dx = r * (theta.cos() * f.x as f64 + theta.sin() * rv.x as f64);
+    let dy = r * (theta.cos() * f.y as f64 + theta.sin() * rv.y as f64);
+    Pos::new(
+        agent.pos.x + dx.round() as i32,
+        agent.pos.y + dy.round() as i32,
+    )
+}
+
 /// One global-task episode: the world, the observed map, and the proposal bookkeeping.
 #[derive(Clone, Debug)]
 pub struct GlobalTask {
@@ -313,21 +330,10 @@ impl GlobalTask {
         self.streak
     }
 
-    /// The canvas cell a polar action `(u, v)` proposes (inputs clipped to `[-1, 1]`).
+    /// The canvas cell a polar action `(u, v)` proposes (inputs clipped to `[-1, 1]`):
+    /// [`polar_cell`] from the agent's pose.
     pub fn polar_target(&self, u: f64, v: f64) -> Pos {
-        let (u, v) = (u.clamp(-1.0, 1.0), v.clamp(-1.0, 1.0));
-        let r = (u + 1.0) / 2.0 * self.cfg.r_max;
-        let theta = v * std::f64::consts::PI;
-        let agent = self.exec.map().agent();
-        let f = agent.dir.vec();
-        let rv = agent.dir.right_vec();
-        let dx = r * (theta.cos() * f.x as f64 + theta.sin() * rv.x as f64);
-        let dy = r * (theta.cos() * f.y as f64 + theta.sin() * rv.y as f64);
-        // f64::round rounds half away from zero, as DESIGN.md specifies.
-        Pos::new(
-            agent.pos.x + dx.round() as i32,
-            agent.pos.y + dy.round() as i32,
-        )
+        polar_cell(self.exec.map().agent(), self.cfg.r_max, u, v)
     }
 
     /// Proposes the polar action `(u, v)`.

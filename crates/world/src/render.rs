@@ -303,22 +303,21 @@ pub fn render_view(r: &mut TileRenderer, env: &mut Env) -> RgbImage {
 
 /// Writes an image as PNG atomically (temp file beside the target, then rename).
 pub fn save_png(img: &RgbImage, path: &Path) -> Result<()> {
-    let tmp = tmp_path(path);
-    img.save_with_format(&tmp, image::ImageFormat::Png)
-        .map_err(|e| Error::Render(format!("{}: {e}", path.display())))?;
-    std::fs::rename(&tmp, path).map_err(|source| Error::Io {
-        path: path.to_path_buf(),
-        source,
+    let mut encoded: Option<image::ImageError> = None;
+    fnav_base::write_atomic_with(path, |w| {
+        img.write_to(w, image::ImageFormat::Png).map_err(|e| {
+            let io = std::io::Error::other(e.to_string());
+            encoded = Some(e);
+            io
+        })
     })
-}
-
-/// `dir/.name.tmp` beside `path`, for atomic writes.
-pub fn tmp_path(path: &Path) -> std::path::PathBuf {
-    let name = path
-        .file_name()
-        .map(|n| n.to_string_lossy().into_owned())
-        .unwrap_or_default();
-    path.with_file_name(format!(".{name}.tmp"))
+    .map_err(|source| match encoded.take() {
+        Some(e) => Error::Render(format!("{}: {e}", path.display())),
+        None => Error::Io {
+            path: path.to_path_buf(),
+            source,
+        },
+    })
 }
 
 #[cfg(test)]

@@ -31,8 +31,8 @@
 use std::sync::Arc;
 
 use fnav_mapping::{
-    DecisionRecord, EpisodeObserver, EpisodeStats, Executor, Frontiers, NoObserver, Pose,
-    PosePlanner, Replan, StepRecord,
+    DecisionRecord, EpisodeObserver, EpisodeStats, ExploreConfig, Executor, Frontiers,
+    NoObserver, Pose, PosePlanner, Replan, record_step,
 };
 use fnav_tasks::global_task::HISTORY;
 use fnav_world::{Layout, Pos};
@@ -42,58 +42,52 @@ use crate::local::driver::{DriveEnd, DriveLimits, LocalDriver};
 use super::proposer::{ProposalContext, Proposer};
 use crate::{Error, Result};
 
-/// Settings of the hierarchical explorer.
+/// Settings of the hierarchical explorer: the classical explorers' episode settings (budget,
+/// coverage threshold, replan rule, view, curve), so both run under one set of rules, plus
+/// the proposal cap.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct HierarchicalConfig {
-    /// Low-level step budget per episode (default: 2000).
-    pub max_steps: u32,
+    /// `max_steps` (low-level step budget, default 2000), `coverage_threshold` (default 1.0),
+    /// `replan` (`commit`: drive until the goal or the drive budget; `on-change`: also stop
+    /// when a frontier goal stops being a frontier; default here: commit), `view_size` and
+    /// `record_curve`; the explorer, lambda and seed fields are not used.
+    pub explore: ExploreConfig,
     /// Proposals per episode at most, used or wasted (default: 1000).
     pub max_proposals: u32,
-    /// Coverage fraction at which an episode is covered and ends, in (0, 1] (default: 1.0).
-    pub coverage_threshold: f64,
-    /// `commit`: drive until the goal or the drive budget; `on-change`: also stop when a
-    /// frontier goal stops being a frontier (default: commit).
-    pub replan: Replan,
-    /// Egocentric view side, odd, 3..=31 (default: 7).
-    pub view_size: usize,
-    /// Whether episode stats keep coverage after every step (default: true).
-    pub record_curve: bool,
 }
 
 impl Default for HierarchicalConfig {
     fn default() -> Self {
         HierarchicalConfig {
-            max_steps: 2000,
+            explore: ExploreConfig {
+                replan: Replan::Commit,
+                ..ExploreConfig::default()
+            },
             max_proposals: 1000,
-            coverage_threshold: 1.0,
-            replan: Replan::Commit,
-            view_size: 7,
-            record_curve: true,
         }
     }
 }
 
 impl HierarchicalConfig {
+    /// The settings of a hierarchical episode under the classical rules `explore`.
+    pub fn with(explore: &ExploreConfig) -> HierarchicalConfig {
+        HierarchicalConfig {
+            explore: explore.clone(),
+            ..HierarchicalConfig::default()
+        }
+    }
+
     /// Checks every field's range, naming the field on failure.
     pub fn validate(&self) -> Result<()> {
-        let bad = |m: String| Err(Error::Config(format!("hierarchical explorer: {m}")));
-        if self.max_steps == 0 || self.max_proposals == 0 {
-            return bad("max_steps and max_proposals must be at least 1".into());
-        }
-        if !(self.coverage_threshold > 0.0 && self.coverage_threshold <= 1.0) {
-            return bad(format!(
-                "coverage_threshold = {} must be in (0, 1]",
-                self.coverage_threshold
+        if self.max_proposals == 0 {
+            return Err(Error::Config(
+                "hierarchical explorer: max_proposals must be at least 1".into(),
             ));
         }
-        if self.view_size.is_multiple_of(2) || !(3..=31).contains(&self.view_size) {
-            return bad(format!(
-                "view_size = {} must be odd and in 3..=31",
-                self.view_size
-            ));
-        }
-        Ok(())
+        self.explore
+            .validate()
+            .map_err(|e| Error::Config(format!("hierarchical explorer: {e}")))
     }
 }
 
@@ -138,7 +132,7 @@ impl HierarchicalExplorer {
     ) -> Result<HierarchicalExplorer> {
         cfg.validate()?;
         let exec =
-            Executor::new(layout, cfg.view_size).map_err(|e| Error::Config(e.to_string()))?;
+            Executor::new(layout, cfg.explore.view_size).map_err(|e| Error::Config(e.to_string()))?;
         let side = exec.map().side();
         driver.check_side(side)?;
         proposer.check_side(side)?;
@@ -194,30 +188,23 @@ impl HierarchicalExplorer {
         observer: &mut dyn EpisodeObserver,
     ) {
         let cfg = &self.cfg;
-        let threshold = cfg.coverage_threshold;
-        let record_curve = cfg.record_curve;
+        let threshold = cfg.explore.coverage_threshold;
+        let record_curve = cfg.explore.record_curve;
         let limits = DriveLimits {
-            max_steps: cfg.max_steps,
+            max_steps: cfg.explore.max_steps,
             coverage_threshold: threshold,
-            on_change: cfg.replan == Replan::OnChange,
+            on_change: cfg.explore.replan == Replan::OnChange,
         };
         self.exec.reset(seed);
         self.proposer.reset(seed);
         self.history.clear();
         self.avoid.clear();
         self.last = HierarchicalEpisode::default();
-        stats.seed = seed;
-        stats.covered = false;
-        stats.stuck = false;
-        stats.steps = 0;
-        stats.decisions = 0;
-        stats.curve.clear();
-        stats.reachable = self.exec.coverage().reachable_cells();
-        stats.initial_coverage = self.exec.coverage().fraction();
+        stats.begin(seed, &self.exec);
         observer.on_reset(&self.exec);
         let covered = |e: &Executor| e.coverage().fraction() >= threshold;
         while !covered(&self.exec)
-            && self.exec.steps() < cfg.max_steps
+            && self.exec.steps() < cfg.explore.max_steps
             && self.last.proposals < cfg.max_proposals
         {
             if self.proposer.uses_frontiers() {
@@ -280,20 +267,7 @@ impl HierarchicalExplorer {
                 let out = self
                     .driver
                     .drive_started(&mut self.exec, &limits, &mut |e, rep| {
-                        let cov = e.coverage().fraction();
-                        if record_curve {
-                            stats.curve.push(cov as f32);
-                        }
-                        observer.on_step(
-                            e,
-                            &StepRecord {
-                                step: e.steps(),
-                                action: rep.action.expect("a step report carries its action"),
-                                coverage: cov,
-                                newly_seen: rep.update.newly_seen,
-                                agent: e.map().agent(),
-                            },
-                        );
+                        record_step(e, rep, stats, record_curve, observer)
                     });
                 match out.end {
                     DriveEnd::Reached => self.last.reached += 1,
@@ -379,11 +353,11 @@ mod tests {
 
     #[test]
     fn the_loop_ends_within_its_budgets_even_with_bad_proposers() {
-        let cfg = HierarchicalConfig {
-            max_steps: 200,
+        let mut cfg = HierarchicalConfig {
             max_proposals: 150,
             ..HierarchicalConfig::default()
         };
+        cfg.explore.max_steps = 200;
         // Loading (and building) the network is the slow part: once.
         let d = driver();
         for (k, seed) in [100_000u64, 100_001].into_iter().enumerate() {
@@ -423,10 +397,8 @@ mod tests {
             .init(&fnav_learning::default_device(), 11)
             .unwrap();
         let p = crate::frontier::FrontierProposer::new(crate::frontier::FrontierScorer::new(&net));
-        let cfg = HierarchicalConfig {
-            max_steps: 300,
-            ..HierarchicalConfig::default()
-        };
+        let mut cfg = HierarchicalConfig::default();
+        cfg.explore.max_steps = 300;
         let mut h = explorer(Box::new(p), cfg);
         for seed in [100_000u64, 100_004] {
             let s = h.run(seed);

@@ -302,14 +302,7 @@ impl LoadedExplorer {
                 Box::new(LearnedFrontier::new(s.clone())),
             )?),
             LoadedExplorer::Hierarchical(g, d) => {
-                let cfg = HierarchicalConfig {
-                    max_steps: config.max_steps,
-                    coverage_threshold: config.coverage_threshold,
-                    replan: config.replan,
-                    view_size: config.view_size,
-                    record_curve: config.record_curve,
-                    ..HierarchicalConfig::default()
-                };
+                let cfg = HierarchicalConfig::with(&config);
                 Runner::Hierarchical(Box::new(HierarchicalExplorer::new(
                     layout.clone(),
                     cfg,

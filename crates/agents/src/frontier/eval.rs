@@ -31,10 +31,10 @@ use fnav_tasks::frontier_task::{
     write_candidates, write_map_planes,
 };
 use fnav_tasks::global_task::{GlobalConfig, GlobalTask};
-use fnav_world::Pos;
 use rayon::prelude::*;
 
 use crate::global::protocol::{self, Budget, Choice, ProtocolSummary};
+use crate::explore::proposer::cluster_goal;
 use crate::vec_env::TaskVecEnv;
 use fnav_learning::distributions::categorical_argmax;
 use fnav_learning::nets::frontier_net::FrontierPolicy;
@@ -101,7 +101,7 @@ pub fn argmax_batch(
 }
 
 /// The inference copy of `policy` (no autodiff) and its device.
-fn inference(policy: &FrontierPolicy) -> (FrontierPolicy, Device) {
+pub(crate) fn inference(policy: &FrontierPolicy) -> (FrontierPolicy, Device) {
     let net = policy.valid();
     let device = net
         .devices()
@@ -277,22 +277,11 @@ pub fn evaluate_protocol(
             let map = tasks[j].executor().map();
             let own = map.agent().pos;
             let s = &scratch[j];
-            // A usable cell of candidate `c`: its target, or (target on the agent's own cell)
-            // the cluster's cheapest other cell.
-            let usable = |c: usize| -> Option<Pos> {
-                let ci = s.cluster_index[c];
-                match s.frontiers.clusters()[ci].target {
-                    Some(t) if t != own => Some(t),
-                    _ => s
-                        .frontiers
-                        .cluster_cells(ci)
-                        .iter()
-                        .map(|&i| map.pos(i as usize))
-                        .filter(|&p| p != own)
-                        .filter_map(|p| s.planner.cell_cost(p).map(|(cost, _)| (cost, p.x, p.y)))
-                        .min()
-                        .map(|(_, x, y)| Pos::new(x, y)),
-                }
+            // A usable cell of candidate `c` (candidates are clusters with a target): the
+            // proposer's own rule, its target or, on the agent's own cell, the cluster's
+            // cheapest other cell.
+            let usable = |c: usize| {
+                cluster_goal(map, &s.frontiers, &s.planner, s.cluster_index[c], &[])
             };
             // The pick; if it has no usable cell, the first candidate (nearest-frontier order)
             // that has one, as the nearest-frontier proposer skips such clusters.

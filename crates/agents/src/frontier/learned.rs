@@ -13,7 +13,6 @@
 
 use std::path::Path;
 
-use fnav_learning::burn::module::Module;
 use fnav_learning::burn::tensor::{Device, Tensor, TensorData};
 use fnav_mapping::{Choice, DecisionContext, Explorer, Frontiers, ObservedMap};
 use fnav_tasks::frontier_task::{CAND_FEATURES, MAP_CHANNELS, write_candidates, write_map_planes};
@@ -38,13 +37,7 @@ impl FrontierScorer {
     /// A scorer with a non-autodiff copy of `net`; candidates per decision are the network's
     /// `max_candidates` (the cheapest clusters, as in training).
     pub fn new(net: &FrontierPolicy) -> FrontierScorer {
-        let net = net.valid();
-        let device = net
-            .devices()
-            .first()
-            .cloned()
-            .unwrap_or_else(fnav_learning::default_device)
-            .inner();
+        let (net, device) = super::eval::inference(net);
         let max_candidates = net.config().max_candidates;
         FrontierScorer {
             net,

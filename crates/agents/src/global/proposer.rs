@@ -23,7 +23,6 @@
 use std::path::Path;
 
 use fnav_learning::burn::tensor::Device;
-use fnav_mapping::Pose;
 use fnav_tasks::global_task::{GlobalConfig, global_obs_layout, write_global_obs};
 use fnav_world::Pos;
 use rand::SeedableRng;
@@ -46,21 +45,9 @@ pub fn load_polar_policy(path: &Path, device: &Device) -> Result<(MlpPolicy, Glo
     Ok((policy, meta.task))
 }
 
-/// The cell the polar action `(u, v)` (clipped to `[-1, 1]`) proposes from `agent`: DESIGN.md's
-/// `a + r (cos(theta) F + sin(theta) R)`, `r = (u + 1) / 2 * r_max`, `theta = v * pi`, rounded
-/// half away from zero.
-pub fn polar_cell(agent: Pose, r_max: f64, u: f64, v: f64) -> Pos {
-    let (u, v) = (u.clamp(-1.0, 1.0), v.clamp(-1.0, 1.0));
-    let r = (u + 1.0) / 2.0 * r_max;
-    let theta = v * std::f64::consts::PI;
-    let (f, rv) = (agent.dir.vec(), agent.dir.right_vec());
-    let dx = r * (theta.cos() * f.x as f64 + theta.sin() * rv.x as f64);
-    let dy = r * (theta.cos() * f.y as f64 + theta.sin() * rv.y as f64);
-    Pos::new(
-        agent.pos.x + dx.round() as i32,
-        agent.pos.y + dy.round() as i32,
-    )
-}
+/// The polar geometry ([`fnav_tasks::global_task::polar_cell`]), re-exported here where the
+/// proposer uses it.
+pub use fnav_tasks::global_task::polar_cell;
 
 /// The polar policy as a proposer (see the module docs).
 #[derive(Clone, Debug)]

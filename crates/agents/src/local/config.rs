@@ -11,7 +11,7 @@ use fnav_tasks::local_task::{CurriculumConfig, LocalObservation, LocalTaskConfig
 use fnav_tasks::{SubmapConfig, SubmapSource};
 use serde::{Deserialize, Serialize};
 
-use super::dagger::ImitationConfig;
+use super::dagger::DaggerConfig;
 use crate::error::ResultExt;
 use crate::run::RunConfig;
 use crate::{Result, bail};
@@ -121,9 +121,9 @@ pub struct TrainLocalConfig {
     #[serde(rename = "loop")]
     pub train: LoopConfig,
     /// The DAgger warm start from the pose-space oracle before PPO
-    /// ([`fnav_learning::dagger::ImitationConfig`]); absent: PPO alone.
+    /// ([`fnav_learning::dagger::DaggerConfig`]); absent: PPO alone.
     #[serde(skip_serializing_if = "Option::is_none")]
-    pub imitation: Option<ImitationConfig>,
+    pub imitation: Option<DaggerConfig>,
 }
 
 impl Default for TrainLocalConfig {

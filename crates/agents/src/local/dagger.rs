@@ -66,7 +66,7 @@ use fnav_learning::{Error, Result};
 /// Settings of the imitation phase (`[imitation]` of `train local`).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
-pub struct ImitationConfig {
+pub struct DaggerConfig {
     /// Env frames to roll out and label; 0 skips the phase (default: 600000).
     pub total_frames: u64,
     /// Steps per env per iteration (default: 64; with 16 envs, 1024 frames).
@@ -99,9 +99,9 @@ pub struct ImitationConfig {
     pub seed: u64,
 }
 
-impl Default for ImitationConfig {
+impl Default for DaggerConfig {
     fn default() -> Self {
-        ImitationConfig {
+        DaggerConfig {
             total_frames: 600_000,
             num_steps: 64,
             seq_len: 16,
@@ -121,7 +121,7 @@ impl Default for ImitationConfig {
     }
 }
 
-impl ImitationConfig {
+impl DaggerConfig {
     /// Checks the settings.
     pub fn validate(&self) -> Result<()> {
         let bad = |m: &str| Err(Error::Config(format!("imitation: {m}")));
@@ -191,7 +191,7 @@ pub struct ImitationStats {
 
 /// The DAgger trainer of a recurrent local policy; see the module docs.
 pub struct Imitator<P: Policy> {
-    config: ImitationConfig,
+    config: DaggerConfig,
     policy: P,
     env: LocalVecEnv,
     device: Device,
@@ -212,7 +212,7 @@ fn derive(seed: u64, stream: u64) -> u64 {
 impl<P: Policy> Imitator<P> {
     /// A fresh run: resets `env` from the config's seed.
     pub fn new(
-        config: ImitationConfig,
+        config: DaggerConfig,
         policy: P,
         mut env: LocalVecEnv,
         device: Device,
@@ -251,7 +251,7 @@ impl<P: Policy> Imitator<P> {
     }
 
     /// The settings.
-    pub fn config(&self) -> &ImitationConfig {
+    pub fn config(&self) -> &DaggerConfig {
         &self.config
     }
 
@@ -560,7 +560,7 @@ impl<P: Policy> Imitator<P> {
     pub fn resume(path: &Path, policy: P, env: LocalVecEnv, device: Device) -> Result<Self> {
         let bytes = read_file(path)?;
         let (tensors, meta) = parse(path, &bytes)?;
-        let config: ImitationConfig = meta
+        let config: DaggerConfig = meta
             .get("imitation_config")
             .ok_or_else(|| problem(path, "not an imitation checkpoint (no `imitation_config`)"))
             .and_then(|j| {
@@ -724,7 +724,7 @@ mod tests {
             ..Default::default()
         };
         let device = fnav_learning::default_device();
-        let cfg = ImitationConfig {
+        let cfg = DaggerConfig {
             total_frames: 40_960,
             num_steps: 32,
             seq_len: 16,
@@ -733,7 +733,7 @@ mod tests {
             replay_iters: 4,
             learning_rate: 3e-3,
             expert_mix_frames: 8_000,
-            ..ImitationConfig::default()
+            ..DaggerConfig::default()
         };
         let started = std::time::Instant::now();
         let mut im =

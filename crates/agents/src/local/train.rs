@@ -54,7 +54,7 @@ use super::env::{LocalVecEnv, local_env};
 use super::eval::greedy_eval;
 use super::meta::LocalMeta;
 use crate::error::ResultExt;
-use crate::run::{RunConfig, RunOptions, TrainingRun, write_toml};
+use crate::run::{RunConfig, RunOptions, TrainingRun, write_atomic, write_toml};
 use crate::Result;
 
 /// The metadata of a run's files with validation `val`.
@@ -102,14 +102,8 @@ impl Best {
         let weights = self.dir.join("best_policy.safetensors");
         write_policy(&weights, policy, &cfg.ppo, step, update, &meta.extras())?;
         write_toml(&self.dir.join("best_policy.toml"), cfg)?;
-        std::fs::copy(&weights, self.dir.join(".best.safetensors.tmp"))
-            .and_then(|_| {
-                std::fs::rename(
-                    self.dir.join(".best.safetensors.tmp"),
-                    self.dir.join("best.safetensors"),
-                )
-            })
-            .with_context(|| format!("writing {}", self.dir.join("best.safetensors").display()))?;
+        let bytes = std::fs::read(&weights).with_context(|| format!("reading {}", weights.display()))?;
+        write_atomic(&self.dir.join("best.safetensors"), &bytes)?;
         Ok(true)
     }
 }

@@ -109,14 +109,12 @@ impl Manifest {
     /// Writes `dir/manifest.json` atomically (temp file, then rename); returns its size.
     pub fn write(&self, dir: &Path) -> Result<u64> {
         let path = dir.join(MANIFEST_FILE);
-        let tmp = dir.join(format!(".{MANIFEST_FILE}.tmp"));
         let mut text = serde_json::to_string_pretty(self).map_err(|e| Error::Json {
             path: path.clone(),
             source: e,
         })?;
         text.push('\n');
-        std::fs::write(&tmp, &text).map_err(|e| Error::io(&tmp, e))?;
-        std::fs::rename(&tmp, &path).map_err(|e| Error::io(&path, e))?;
+        fnav_base::write_atomic(&path, text.as_bytes()).map_err(|e| Error::io(&path, e))?;
         Ok(text.len() as u64)
     }
 

@@ -6,8 +6,6 @@
 //! `grid.encode()` order): `cells[d, x, y]` is the encoding of canvas cell `(x, y)`. Row indices
 //! stored in one array (`step_decision`, `decision_episode`, offsets) are rows of this shard.
 
-use std::fs::File;
-use std::io::BufWriter;
 use std::path::Path;
 
 use serde::{Deserialize, Serialize};
@@ -325,23 +323,28 @@ impl ShardBuilder {
             .file_name()
             .map(|n| n.to_string_lossy().into_owned())
             .unwrap_or_default();
-        let tmp = path.with_file_name(format!(".{name}.tmp"));
-        let file = File::create(&tmp).map_err(|e| Error::io(&tmp, e))?;
-        let mut w = NpzWriter::new(BufWriter::with_capacity(1 << 20, file), compression);
-        let info = self.write_arrays(&mut w).map_err(|e| match e {
-            Error::Io { source, .. } => Error::io(&tmp, source),
-            e => e,
-        })?;
-        let buf = w.finish().map_err(|e| match e {
-            Error::Io { source, .. } => Error::io(&tmp, source),
-            e => e,
-        })?;
-        let file = buf
-            .into_inner()
-            .map_err(|e| Error::io(&tmp, e.into_error()))?;
-        file.sync_all().map_err(|e| Error::io(&tmp, e))?;
-        drop(file);
-        std::fs::rename(&tmp, path).map_err(|e| Error::io(path, e))?;
+        // The task error of a failed write (an I/O error travels as itself).
+        let mut failure: Option<Error> = None;
+        let mut written: Option<ShardInfo> = None;
+        fnav_base::write_atomic_with(path, |file| {
+            let mut w = NpzWriter::new(file, compression);
+            let done = self
+                .write_arrays(&mut w)
+                .and_then(|info| w.finish().map(|_| info));
+            match done {
+                Ok(info) => {
+                    written = Some(info);
+                    Ok(())
+                }
+                Err(Error::Io { source, .. }) => Err(source),
+                Err(e) => {
+                    failure = Some(e);
+                    Err(std::io::Error::other("shard not written"))
+                }
+            }
+        })
+        .map_err(|e| failure.take().unwrap_or_else(|| Error::io(path, e)))?;
+        let info = written.ok_or_else(|| Error::Format("shard not written".into()))?;
         let bytes = std::fs::metadata(path)
             .map_err(|e| Error::io(path, e))?
             .len();
