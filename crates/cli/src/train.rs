@@ -25,18 +25,37 @@ enum What {
     Frontier(FrontierArgs),
 }
 
-/// Arguments of `train global`.
+/// The flags every trainer takes.
 #[derive(clap::Args)]
-struct GlobalArgs {
-    /// Run config (TOML; e.g. configs/global_sparse.toml). Without it, the built-in defaults.
+struct RunArgs {
+    /// Run config (TOML; presets in configs/). Without it, the built-in defaults.
     #[arg(long)]
     config: Option<PathBuf>,
     /// Run directory (created; must not hold a run unless --resume).
     #[arg(long)]
     out: PathBuf,
-    /// Continue the run in --out from its last.safetensors and config.toml.
+    /// Continue the run in --out from its last checkpoint.
     #[arg(long)]
     resume: bool,
+}
+
+impl RunArgs {
+    fn options(self, seed: Option<u64>, total_steps: Option<u64>) -> RunOptions {
+        RunOptions {
+            config: self.config,
+            out: self.out,
+            resume: self.resume,
+            seed,
+            total_steps,
+        }
+    }
+}
+
+/// Arguments of `train global`.
+#[derive(clap::Args)]
+struct GlobalArgs {
+    #[command(flatten)]
+    run: RunArgs,
     /// Proposals to train for in total (overrides ppo.total_timesteps; may extend a resumed run).
     #[arg(long)]
     total_steps: Option<u64>,
@@ -48,15 +67,8 @@ struct GlobalArgs {
 /// Arguments of `train local`.
 #[derive(clap::Args)]
 struct LocalArgs {
-    /// Run config (TOML; e.g. configs/local_shortest_path.toml). Without it, the defaults.
-    #[arg(long)]
-    config: Option<PathBuf>,
-    /// Run directory (created; must not hold a run unless --resume).
-    #[arg(long)]
-    out: PathBuf,
-    /// Continue the run in --out from its last.safetensors.
-    #[arg(long)]
-    resume: bool,
+    #[command(flatten)]
+    run: RunArgs,
     /// Stop this session after this many env steps over both phases (the schedules keep the
     /// configured totals).
     #[arg(long)]
@@ -69,15 +81,8 @@ struct LocalArgs {
 /// Arguments of `train frontier`.
 #[derive(clap::Args)]
 struct FrontierArgs {
-    /// Run config (TOML; e.g. configs/frontier.toml). Without it, the built-in defaults.
-    #[arg(long)]
-    config: Option<PathBuf>,
-    /// Run directory (created; must not hold a run unless --resume).
-    #[arg(long)]
-    out: PathBuf,
-    /// Continue the run in --out from the stage it reached, with its config.toml.
-    #[arg(long)]
-    resume: bool,
+    #[command(flatten)]
+    run: RunArgs,
     /// An existing expert directory (`generate expert`) to imitate instead of `[data]`'s.
     #[arg(long)]
     expert: Option<PathBuf>,
@@ -86,28 +91,13 @@ struct FrontierArgs {
 /// Runs `train`.
 pub fn run(args: Args) -> Result<ExitCode> {
     match args.what {
-        What::Global(a) => fnav_agents::global::train::train(&RunOptions {
-            config: a.config,
-            out: a.out,
-            resume: a.resume,
-            seed: a.seed,
-            total_steps: a.total_steps,
-        })?,
-        What::Local(a) => fnav_agents::local::train::train(&RunOptions {
-            config: a.config,
-            out: a.out,
-            resume: a.resume,
-            seed: a.seed,
-            total_steps: a.total_steps,
-        })?,
+        What::Global(a) => {
+            fnav_agents::global::train::train(&a.run.options(a.seed, a.total_steps))?
+        }
+        What::Local(a) => fnav_agents::local::train::train(&a.run.options(a.seed, a.total_steps))?,
         What::Frontier(a) => {
-            let opts = RunOptions {
-                config: a.config,
-                out: a.out,
-                resume: a.resume,
-                ..RunOptions::default()
-            };
-            fnav_agents::frontier::train::train(&opts, a.expert.as_deref())?
+            let expert = a.expert;
+            fnav_agents::frontier::train::train(&a.run.options(None, None), expert.as_deref())?
         }
     }
     Ok(ExitCode::SUCCESS)

@@ -57,8 +57,10 @@ pub trait Policy: Module + Sized {
     /// The action space its head serves.
     fn action_space(&self) -> ActionSpace;
 
-    /// The LSTM width for recurrent policies, `None` for feed-forward ones.
-    fn hidden_size(&self) -> Option<usize>;
+    /// The LSTM width for recurrent policies, `None` (the default) for feed-forward ones.
+    fn hidden_size(&self) -> Option<usize> {
+        None
+    }
 
     /// Runs the network over `obs` `[batch, time, obs_dim]`. `starts` `[batch, time]` is 1.0
     /// where a new episode begins (a recurrent policy zeroes its state before that step);

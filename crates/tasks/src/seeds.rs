@@ -20,6 +20,19 @@ pub fn train_layout_seed(seed: u64, env: usize, episode: u64, num_envs: usize) -
     (seed % TRAIN_SEEDS + k % TRAIN_SEEDS) % TRAIN_SEEDS
 }
 
+/// Checks that validation seeds `seed..seed + n` lie in `90000..100000`; the message says
+/// which ranges are which.
+pub fn check_validation_range(seed: u64, n: u64) -> Result<(), String> {
+    let end = seed.saturating_add(n);
+    if seed < VALIDATION_SEED || end > EVAL_SEED {
+        return Err(format!(
+            "validation seeds {seed}..{end} must lie in 90000..100000 (evaluation seeds are \
+             100000 and above, training seeds below 90000)"
+        ));
+    }
+    Ok(())
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -35,5 +48,14 @@ mod tests {
         }
         assert_eq!(train_layout_seed(5, 2, 1, 8), 15);
         assert_eq!(train_layout_seed(89_999, 1, 0, 8), 0);
+    }
+
+    #[test]
+    fn validation_ranges_are_checked_without_overflow() {
+        assert!(check_validation_range(90_000, 10_000).is_ok());
+        for (s, n) in [(89_999, 1), (99_999, 2), (100_000, 1), (95_000, u64::MAX)] {
+            let e = check_validation_range(s, n).unwrap_err();
+            assert!(e.contains("90000..100000"), "{e}");
+        }
     }
 }

@@ -8,12 +8,13 @@ use fnav_learning::nets::FrontierPolicyConfig;
 use fnav_learning::ppo::PpoConfig;
 use fnav_mapping::Replan;
 use fnav_tasks::frontier_task::FrontierTaskConfig;
+use fnav_tasks::seeds::check_validation_range;
 use serde::{Deserialize, Serialize};
 
 use super::imitation::ImitationConfig;
 use crate::error::ResultExt;
 use crate::run::{CheckpointConfig, RunConfig};
-use crate::{Result, bail};
+use crate::{Result, bail, msg};
 
 /// Network settings; the canvas side and the candidate rows come from the task.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -183,14 +184,7 @@ impl RunConfig for FrontierTrainConfig {
         if e.episodes == 0 || e.parallel == 0 {
             bail!("eval.episodes and eval.parallel must be at least 1");
         }
-        if e.seed < 90_000 || e.seed.saturating_add(e.episodes) > 100_000 {
-            bail!(
-                "eval: validation seeds {}..{} must lie in 90000..100000 (evaluation seeds are \
-                 100000 and above, training seeds below 90000)",
-                e.seed,
-                e.seed.saturating_add(e.episodes)
-            );
-        }
+        check_validation_range(e.seed, e.episodes).map_err(|m| msg!("eval: {m}"))?;
         Ok(())
     }
 
@@ -204,32 +198,21 @@ mod tests {
     fn defaults_validate_and_bad_values_are_named() {
         FrontierTrainConfig::default().validate().unwrap();
         assert!(toml::from_str::<FrontierTrainConfig>("[imitation]\nepochz = 1\n").is_err());
-        let bad = FrontierTrainConfig {
-            eval: ValidationConfig {
-                seed: 100_000,
-                ..Default::default()
-            },
+        let eval = ValidationConfig {
+            seed: 100_000,
             ..Default::default()
         };
-        assert!(
-            bad.validate()
-                .unwrap_err()
-                .to_string()
-                .contains("validation seeds")
-        );
-        let bad = FrontierTrainConfig {
-            data: DataConfig {
-                seed: 89_999,
-                episodes: 2,
-                ..Default::default()
-            },
+        let data = DataConfig {
+            seed: 89_999,
+            episodes: 2,
             ..Default::default()
         };
-        assert!(
-            bad.validate()
-                .unwrap_err()
-                .to_string()
-                .contains("below 90000")
-        );
+        for (bad, needle) in [
+            (FrontierTrainConfig { eval, ..Default::default() }, "validation seeds"),
+            (FrontierTrainConfig { data, ..Default::default() }, "below 90000"),
+        ] {
+            let e = bad.validate().unwrap_err().to_string();
+            assert!(e.contains(needle), "{e}");
+        }
     }
 }

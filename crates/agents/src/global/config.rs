@@ -7,12 +7,12 @@ use fnav_learning::nets::MlpPolicyConfig;
 use fnav_learning::ppo::PpoConfig;
 use fnav_learning::agent::ActMode;
 use fnav_tasks::global_task::GlobalConfig;
-use fnav_tasks::seeds::VALIDATION_SEED;
+use fnav_tasks::seeds::{VALIDATION_SEED, check_validation_range};
 use serde::{Deserialize, Serialize};
 
 use crate::error::ResultExt;
 use crate::run::{CheckpointConfig, RunConfig};
-use crate::{Result, bail};
+use crate::{Result, bail, msg};
 
 /// How a learned policy acts during evaluation.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
@@ -247,14 +247,7 @@ impl RunConfig for GlobalTrainConfig {
         if e.proposals == 0 || e.parallel == 0 {
             bail!("eval.proposals and eval.parallel must be at least 1");
         }
-        if e.seed < VALIDATION_SEED || e.seed + e.proposals > 100_000 {
-            bail!(
-                "eval: validation seeds {}..{} must lie in 90000..100000 (evaluation seeds are \
-                 100000 and above, training seeds below 90000)",
-                e.seed,
-                e.seed + e.proposals
-            );
-        }
+        check_validation_range(e.seed, e.proposals).map_err(|m| msg!("eval: {m}"))?;
         Ok(())
     }
 

@@ -369,10 +369,6 @@ impl Policy for FrontierPolicy {
         }
     }
 
-    fn hidden_size(&self) -> Option<usize> {
-        None
-    }
-
     fn forward(
         &self,
         obs: Tensor<3>,

@@ -183,10 +183,6 @@ impl Policy for MlpPolicy {
         self.action_space
     }
 
-    fn hidden_size(&self) -> Option<usize> {
-        None
-    }
-
     fn forward(
         &self,
         obs: Tensor<3>,
