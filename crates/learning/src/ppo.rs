@@ -515,47 +515,17 @@ impl<P: Policy, E: VecEnv> Trainer<P, E> {
             ),
             _ => unreachable!("checked at construction: head and action space agree"),
         };
-        let log_ratio = new_log_probs - mb.old_log_probs;
-        let ratio = log_ratio.clone().exp();
-
-        // Diagnostics, outside the graph.
-        let r = ratio.clone().inner();
-        let approx_kl = (r.clone().sub_scalar(1.0) - log_ratio.inner()).mean();
-        let clipfrac = r
-            .sub_scalar(1.0)
-            .abs()
-            .greater_elem(cfg.clip_coef)
-            .float()
-            .mean();
-
-        // Clipped surrogate objective.
-        let pg1 = mb.advantages.clone().neg() * ratio.clone();
-        let pg2 = mb.advantages.neg() * ratio.clamp(1.0 - cfg.clip_coef, 1.0 + cfg.clip_coef);
-        let policy_loss = pg1.max_pair(pg2).mean();
-
-        // Value loss, optionally clipped around the rollout's values.
-        let value = out.value;
-        let unclipped = (value.clone() - mb.returns.clone()).powi_scalar(2);
-        let value_loss = if cfg.clip_vloss {
-            let clipped = mb.old_values.clone()
-                + (value - mb.old_values).clamp(-cfg.clip_coef, cfg.clip_coef);
-            let clipped = (clipped - mb.returns).powi_scalar(2);
-            unclipped.max_pair(clipped).mean().mul_scalar(0.5)
-        } else {
-            unclipped.mean().mul_scalar(0.5)
-        };
-
-        let loss = policy_loss.clone() - entropy.clone().mul_scalar(cfg.ent_coef)
-            + value_loss.clone().mul_scalar(cfg.vf_coef);
-        let stats = Tensor::cat(
-            vec![
-                policy_loss.inner(),
-                value_loss.inner(),
-                entropy.inner(),
-                approx_kl,
-                clipfrac,
-            ],
-            0,
+        let (loss, stats) = ppo_loss(
+            cfg,
+            LossInputs {
+                new_log_probs,
+                old_log_probs: mb.old_log_probs,
+                advantages: mb.advantages,
+                value: out.value,
+                old_values: mb.old_values,
+                returns: mb.returns,
+                entropy,
+            },
         );
 
         // Backward, global-norm clip, Adam.
@@ -567,6 +537,77 @@ impl<P: Policy, E: VecEnv> Trainer<P, E> {
         let v = stats.into_data().try_to_vec::<f32>().unwrap_or_default();
         [v[0], v[1], v[2], v[3], v[4]]
     }
+}
+
+/// What the PPO loss of one minibatch reads (frames flattened, autodiff tensors).
+pub struct LossInputs {
+    /// Log-probabilities of the taken actions under the current policy `[n]`.
+    pub new_log_probs: Tensor<1>,
+    /// The same under the rollout's policy `[n]`.
+    pub old_log_probs: Tensor<1>,
+    /// Advantages (normalised by the caller when configured) `[n]`.
+    pub advantages: Tensor<1>,
+    /// Current value estimates `[n]`.
+    pub value: Tensor<1>,
+    /// The rollout's value estimates `[n]`.
+    pub old_values: Tensor<1>,
+    /// GAE returns `[n]`.
+    pub returns: Tensor<1>,
+    /// Mean entropy of the current policy `[1]`.
+    pub entropy: Tensor<1>,
+}
+
+/// CleanRL's PPO loss: `policy_loss - ent_coef * entropy + vf_coef * value_loss`, with the
+/// clipped surrogate `mean(max(-A r, -A clamp(r, 1 - c, 1 + c)))`, `r = exp(new - old)`, and the
+/// value loss `0.5 mean((v - R)^2)` or, with `clip_vloss`, `0.5 mean(max((v - R)^2,
+/// (v_old + clamp(v - v_old, -c, c) - R)^2))`. Returns the loss and `[policy_loss,
+/// value_loss, entropy, approx_kl, clipfrac]` (approx_kl = `mean(r - 1 - log r)`, clipfrac =
+/// the fraction with `|r - 1| > c`).
+pub fn ppo_loss(cfg: &PpoConfig, x: LossInputs) -> (Tensor<1>, Tensor<1>) {
+    let log_ratio = x.new_log_probs - x.old_log_probs;
+    let ratio = log_ratio.clone().exp();
+
+    // Diagnostics, outside the graph.
+    let r = ratio.clone().inner();
+    let approx_kl = (r.clone().sub_scalar(1.0) - log_ratio.inner()).mean();
+    let clipfrac = r
+        .sub_scalar(1.0)
+        .abs()
+        .greater_elem(cfg.clip_coef)
+        .float()
+        .mean();
+
+    // Clipped surrogate objective.
+    let pg1 = x.advantages.clone().neg() * ratio.clone();
+    let pg2 = x.advantages.neg() * ratio.clamp(1.0 - cfg.clip_coef, 1.0 + cfg.clip_coef);
+    let policy_loss = pg1.max_pair(pg2).mean();
+
+    // Value loss, optionally clipped around the rollout's values.
+    let value = x.value;
+    let unclipped = (value.clone() - x.returns.clone()).powi_scalar(2);
+    let value_loss = if cfg.clip_vloss {
+        let clipped =
+            x.old_values.clone() + (value - x.old_values).clamp(-cfg.clip_coef, cfg.clip_coef);
+        let clipped = (clipped - x.returns).powi_scalar(2);
+        unclipped.max_pair(clipped).mean().mul_scalar(0.5)
+    } else {
+        unclipped.mean().mul_scalar(0.5)
+    };
+
+    let entropy = x.entropy;
+    let loss = policy_loss.clone() - entropy.clone().mul_scalar(cfg.ent_coef)
+        + value_loss.clone().mul_scalar(cfg.vf_coef);
+    let stats = Tensor::cat(
+        vec![
+            policy_loss.inner(),
+            value_loss.inner(),
+            entropy.inner(),
+            approx_kl,
+            clipfrac,
+        ],
+        0,
+    );
+    (loss, stats)
 }
 
 fn seq_len<P: Policy>(config: &PpoConfig, policy: &P) -> usize {
@@ -627,6 +668,96 @@ pub fn explained_variance(predicted: &[f32], actual: &[f32]) -> Option<f32> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use burn::tensor::TensorData;
+
+    /// The loss of [`ppo_loss`] by hand, one frame at a time, in f64.
+    fn naive_loss(
+        cfg: &PpoConfig,
+        new: &[f32],
+        old: &[f32],
+        adv: &[f32],
+        v: &[f32],
+        v_old: &[f32],
+        ret: &[f32],
+        entropy: f32,
+    ) -> [f64; 6] {
+        let n = new.len() as f64;
+        let c = cfg.clip_coef as f64;
+        let (mut pg, mut vl, mut kl, mut clipped) = (0.0, 0.0, 0.0, 0.0);
+        for i in 0..new.len() {
+            let lr = new[i] as f64 - old[i] as f64;
+            let r = lr.exp();
+            let a = adv[i] as f64;
+            // The pessimistic of the two surrogate terms (a loss: larger is worse).
+            let unclipped = -a * r;
+            let clamped = -a * r.clamp(1.0 - c, 1.0 + c);
+            pg += if unclipped > clamped { unclipped } else { clamped };
+            kl += r - 1.0 - lr;
+            if (r - 1.0).abs() > c {
+                clipped += 1.0;
+            }
+            let (vi, vo, ri) = (v[i] as f64, v_old[i] as f64, ret[i] as f64);
+            let sq = (vi - ri).powi(2);
+            vl += if cfg.clip_vloss {
+                let vc = vo + (vi - vo).clamp(-c, c);
+                sq.max((vc - ri).powi(2))
+            } else {
+                sq
+            };
+        }
+        let (pg, vl) = (pg / n, 0.5 * vl / n);
+        let e = entropy as f64;
+        let loss = pg - cfg.ent_coef as f64 * e + cfg.vf_coef as f64 * vl;
+        [loss, pg, vl, e, kl / n, clipped / n]
+    }
+
+    /// Every term of the PPO loss against the hand computation, on frames that hit each branch:
+    /// ratios inside and outside both clip bounds, positive and negative advantages, values
+    /// inside and outside the value clip; with and without value clipping and an entropy
+    /// bonus. A flipped sign, a min/max swap or a wrong clamp changes some term.
+    #[test]
+    fn ppo_loss_matches_a_naive_computation() {
+        let device = crate::default_device();
+        let t = |v: &[f32]| Tensor::<1>::from_data(TensorData::new(v.to_vec(), [v.len()]), &device);
+        let old = [-1.0f32, -1.0, -1.0, -1.0, -2.0, -0.5];
+        // Ratios e^0.5 (above 1 + 0.2), e^-0.5 (below 0.8), e^0.1, e^-0.1, 1, e^0.3.
+        let new = [-0.5f32, -1.5, -0.9, -1.1, -2.0, -0.2];
+        let adv = [1.0f32, 1.0, -2.0, 0.5, -1.0, -0.7];
+        let v = [0.0f32, 1.0, 2.5, -1.0, 0.3, 0.9];
+        let v_old = [0.5f32, 0.2, 2.0, -1.1, 0.9, 0.1];
+        let ret = [1.0f32, 0.0, 3.0, -2.0, 0.0, 1.0];
+        for (clip_vloss, ent_coef) in [(false, 0.0f32), (true, 0.01), (true, 0.5)] {
+            let cfg = PpoConfig {
+                clip_vloss,
+                ent_coef,
+                ..PpoConfig::default()
+            };
+            let entropy = 1.3f32;
+            let (loss, stats) = ppo_loss(
+                &cfg,
+                LossInputs {
+                    new_log_probs: t(&new),
+                    old_log_probs: t(&old),
+                    advantages: t(&adv),
+                    value: t(&v),
+                    old_values: t(&v_old),
+                    returns: t(&ret),
+                    entropy: t(&[entropy]),
+                },
+            );
+            let got: Vec<f32> = loss.into_data().try_to_vec::<f32>().unwrap();
+            let st: Vec<f32> = stats.into_data().try_to_vec::<f32>().unwrap();
+            let want = naive_loss(&cfg, &new, &old, &adv, &v, &v_old, &ret, entropy);
+            let all = [got[0], st[0], st[1], st[2], st[3], st[4]];
+            for (k, (g, w)) in all.iter().zip(want).enumerate() {
+                assert!(
+                    (*g as f64 - w).abs() < 1e-5,
+                    "term {k} (loss, pg, v, entropy, kl, clipfrac) with clip_vloss {clip_vloss}, \
+                     ent_coef {ent_coef}: {g} vs {w}"
+                );
+            }
+        }
+    }
 
     #[test]
     fn config_validation_names_the_problem() {

@@ -145,3 +145,48 @@ fn recurrent_ppo_learns_to_remember_a_cue() {
     // Without memory no policy beats 0.5.
     assert!(greedy > 0.9, "deterministic {greedy}");
 }
+
+/// On the first minibatch of an update the policy is the rollout's, so the ratio is exactly 1:
+/// approx_kl and clipfrac are 0 (a wrong old log-prob, a stale policy or a ratio computed from
+/// anything else would show here). One minibatch and one epoch make the update's means that
+/// minibatch's values.
+#[test]
+fn the_first_minibatch_sees_ratio_one() {
+    for (continuous, seed) in [(false, 1u64), (true, 2)] {
+        let config = PpoConfig {
+            seed,
+            total_timesteps: 256,
+            num_steps: 32,
+            num_minibatches: 1,
+            update_epochs: 1,
+            ..Default::default()
+        };
+        let device = default_device();
+        let stats = if continuous {
+            let net = MlpPolicyConfig {
+                obs_dim: 2,
+                ..Default::default()
+            };
+            let policy = net.init(&device, seed).unwrap();
+            Trainer::new(config, policy, PointReach::new(8), device)
+                .unwrap()
+                .train_update()
+                .unwrap()
+        } else {
+            let env = Corridor::new(8);
+            let net = MlpPolicyConfig {
+                obs_dim: env.spec().obs_dim,
+                action_space: ActionSpace::Discrete { n: 3 },
+                ..Default::default()
+            };
+            let policy = net.init(&device, seed).unwrap();
+            Trainer::new(config, policy, env, device)
+                .unwrap()
+                .train_update()
+                .unwrap()
+        };
+        assert!(stats.approx_kl.abs() < 1e-6, "{stats:?}");
+        assert_eq!(stats.clipfrac, 0.0, "{stats:?}");
+        assert!(stats.policy_loss.is_finite() && stats.value_loss > 0.0, "{stats:?}");
+    }
+}
