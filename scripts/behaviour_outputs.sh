@@ -120,74 +120,18 @@ train() { # name, args...
     esac
   done
 }
-cat >"$WORK/global.toml" <<'EOF'
-num_envs = 4
-[ppo]
-num_steps = 32
-total_timesteps = 512
-[eval]
-every_updates = 2
-proposals = 200
-parallel = 4
-[checkpoint]
-every_updates = 2
-EOF
+# The tiny configs the CLI tests train with (crates/cli/tests/local_cli.rs etc.).
+DATA=$ROOT/crates/cli/tests/data
+cp "$DATA/tiny_global.toml" "$WORK/global.toml"
 train global global --config "$WORK/global.toml"
 "$BIN" train global --out "$WORK/run-global" --resume --total-steps 768 >/dev/null 2>&1 || true
 cp "$WORK/run-global/last.safetensors" "$OUT/train-global-resumed-last.safetensors"
-cat >"$WORK/local.toml" <<'EOF'
-[data]
-train_episodes = 2
-val_episodes = 1
-[curriculum]
-num_envs = 8
-repeats = 2
-[ppo]
-total_timesteps = 256
-num_steps = 32
-num_minibatches = 1
-update_epochs = 1
-[net]
-filters = 8
-lstm_hidden = 16
-[loop]
-eval_every = 1
-val_tasks = 8
-[imitation]
-total_frames = 512
-num_steps = 32
-seq_len = 16
-minibatch_seqs = 8
-expert_mix_frames = 256
-EOF
+cat "$DATA/tiny_local.toml" "$DATA/tiny_local_imitation.toml" >"$WORK/local.toml"
 train local local --config "$WORK/local.toml" --total-steps 256
 "$BIN" train local --config "$WORK/local.toml" --out "$WORK/run-local" --resume >/dev/null 2>&1 || true
 for f in last.safetensors best.safetensors best_policy.safetensors; do
   if [ -f "$WORK/run-local/$f" ]; then cp "$WORK/run-local/$f" "$OUT/train-local-resumed-$f"; fi
 done
-cat >"$WORK/frontier.toml" <<'EOF'
-num_envs = 2
-[task]
-max_candidates = 8
-[net]
-conv_channels = [8, 8]
-hidden = 16
-[data]
-episodes = 12
-[imitation]
-epochs = 2
-batch_size = 32
-[ppo]
-total_timesteps = 64
-num_steps = 16
-num_minibatches = 2
-update_epochs = 1
-[eval]
-episodes = 4
-parallel = 4
-every_updates = 1
-[checkpoint]
-every_updates = 1
-EOF
+cp "$DATA/tiny_frontier.toml" "$WORK/frontier.toml"
 train frontier frontier --config "$WORK/frontier.toml"
 (cd "$WORK/run-frontier/expert" && sha256sum ./*) >"$OUT/train-frontier-expert.sha256"

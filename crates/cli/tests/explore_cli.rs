@@ -1,65 +1,32 @@
 //! Whole-job tests of `explore`, `demo`, `bench explore`, `render --figure` and `plot explore`
 //! with tiny budgets.
 
+mod common;
+
+use common::{Scratch, assert_keys, json, run, run_fail, stderr, stdout};
 use std::path::Path;
-use std::process::{Command, Output};
-
-fn bin() -> Command {
-    Command::new(env!("CARGO_BIN_EXE_frontier-nav"))
-}
-
-fn run(args: &[&str], dir: &Path) -> Output {
-    bin().args(args).current_dir(dir).output().expect("runs")
-}
-
-fn stdout(o: &Output) -> String {
-    String::from_utf8_lossy(&o.stdout).into_owned()
-}
-
-fn stderr(o: &Output) -> String {
-    String::from_utf8_lossy(&o.stderr).into_owned()
-}
-
-/// Runs, expects success and exactly one JSON object on stdout.
-fn run_json(args: &[&str], dir: &Path) -> serde_json::Value {
-    let o = run(args, dir);
-    assert!(o.status.success(), "{args:?} failed: {}", stderr(&o));
-    let out = stdout(&o);
-    assert_eq!(out.trim().lines().count(), 1, "one line of JSON: {out}");
-    serde_json::from_str(out.trim()).expect("valid JSON")
-}
 
 #[test]
 fn explore_json_covers_every_episode_with_the_documented_keys() {
-    let dir = tempfile::tempdir().unwrap();
-    let v = run_json(
-        &[
-            "explore",
-            "--explorer",
-            "nearest-frontier",
-            "--env",
-            "MiniGrid-FourRooms-v0",
-            "--episodes",
-            "20",
-            "--seed",
-            "100000",
-            "--json",
-        ],
-        dir.path(),
+    let t = Scratch::new();
+    let v = t.run_json(
+        "explore --explorer nearest-frontier --env MiniGrid-FourRooms-v0 --episodes 20 \
+         --seed 100000 --json",
     );
-    for k in [
-        "explorer",
-        "env",
-        "episodes",
-        "covered",
-        "steps_mean",
-        "steps_median",
-        "steps_p90",
-        "subgoals_mean",
-        "coverage_at",
-    ] {
-        assert!(v.get(k).is_some(), "missing {k}: {v}");
-    }
+    assert_keys(
+        &v,
+        &[
+            "explorer",
+            "env",
+            "episodes",
+            "covered",
+            "steps_mean",
+            "steps_median",
+            "steps_p90",
+            "subgoals_mean",
+            "coverage_at",
+        ],
+    );
     assert_eq!(v["explorer"], "nearest-frontier");
     assert_eq!(v["env"], "MiniGrid-FourRooms-v0");
     assert_eq!(v["episodes"], 20);
@@ -75,84 +42,51 @@ fn explore_json_covers_every_episode_with_the_documented_keys() {
         "{v}"
     );
     // Same seeds, same numbers (parallel collection keeps episode order).
-    let again = run_json(
-        &["explore", "--episodes", "20", "--seed", "100000", "--json"],
-        dir.path(),
-    );
+    let again = t.run_json("explore --episodes 20 --seed 100000 --json");
     assert_eq!(again, v);
     // Commit needs more steps on the same seeds, fewer sub-goals.
-    let commit = run_json(
-        &[
-            "explore",
-            "--episodes",
-            "20",
-            "--replan",
-            "commit",
-            "--json",
-        ],
-        dir.path(),
-    );
+    let commit = t.run_json("explore --episodes 20 --replan commit --json");
     assert_eq!(commit["covered"], 20);
     assert!(commit["subgoals_mean"].as_f64() < v["subgoals_mean"].as_f64());
 }
 
 #[test]
 fn bad_inputs_fail_naming_the_problem() {
-    let dir = tempfile::tempdir().unwrap();
-    let bad_map = dir.path().join("bad.txt");
-    std::fs::write(&bad_map, "#####\n#>..#\n###\n").unwrap();
-    let bad_map = bad_map.to_str().unwrap().to_string();
-    let cases: [(&[&str], &[&str]); 5] = [
+    let t = Scratch::new();
+    t.write("bad.txt", "#####\n#>..#\n###\n");
+    let cases: [(&str, &[&str]); 5] = [
         (
-            &["explore", "--explorer", "nearest", "--episodes", "1"],
+            "explore --explorer nearest --episodes 1",
             &["nearest", "nearest-frontier", "random-walk"],
         ),
-        (&["explore", "--episodes", "0"], &["--episodes"]),
+        ("explore --episodes 0", &["--episodes"]),
+        ("explore --map bad.txt --episodes 1", &["--map", "bad.txt"]),
         (
-            &["explore", "--map", &bad_map, "--episodes", "1"],
-            &["--map", "bad.txt"],
-        ),
-        (
-            &["explore", "--threshold", "1.5", "--episodes", "1"],
+            "explore --threshold 1.5 --episodes 1",
             &["--threshold", "1.5"],
         ),
-        (&["explore", "--replan", "sometimes"], &["sometimes"]),
+        ("explore --replan sometimes", &["sometimes"]),
     ];
-    for (args, words) in cases {
-        let o = run(args, dir.path());
-        assert!(!o.status.success(), "{args:?} should fail");
+    for (line, words) in cases {
+        let o = t.run_fail(line);
         let err = stderr(&o);
         for w in words {
-            assert!(err.contains(w), "{args:?}: {w:?} not in {err}");
+            assert!(err.contains(w), "{line}: {w:?} not in {err}");
         }
-        assert!(stdout(&o).is_empty(), "{args:?} printed {}", stdout(&o));
+        assert!(stdout(&o).is_empty(), "{line} printed {}", stdout(&o));
     }
 }
 
 #[test]
 fn explore_runs_a_text_map_and_renders_a_gif() {
-    let dir = tempfile::tempdir().unwrap();
-    let map = dir.path().join("room.txt");
-    std::fs::write(
-        &map,
+    let t = Scratch::new();
+    t.write(
+        "room.txt",
         "#########\n#>..#...#\n#...D...#\n#...#...#\n#########\n",
-    )
-    .unwrap();
-    let v = run_json(
-        &[
-            "explore",
-            "--map",
-            map.to_str().unwrap(),
-            "--episodes",
-            "3",
-            "--gif",
-            "room.gif",
-            "--json",
-        ],
-        dir.path(),
     );
+    let v = t.run_json("explore --map room.txt --episodes 3 --gif room.gif --json");
     assert_eq!(v["covered"], 3, "{v}");
-    let frames = gif_frames(&dir.path().join("room.gif"));
+    let frames = gif_frames(&t.join("room.gif"));
     // Every episode of a fixed map is the same: frames = steps + 1.
     assert_eq!(frames as f64, v["steps_mean"].as_f64().unwrap() + 1.0);
 }
@@ -183,121 +117,81 @@ fn demo_steps(out: &str, name: &str) -> u32 {
 
 #[test]
 fn demo_writes_a_gif_with_one_frame_per_step_plus_the_start() {
-    let dir = tempfile::tempdir().unwrap();
-    let o = run(&["demo"], dir.path());
-    assert!(o.status.success(), "{}", stderr(&o));
-    let out = stdout(&o);
+    let t = Scratch::new();
+    let out = stdout(&t.run("demo"));
     let hier = demo_steps(&out, "hierarchical");
-    let gif = dir.path().join("demo.gif");
+    let gif = t.join("demo.gif");
     assert_eq!(gif_frames(&gif) as u32, hier + 1);
     assert!(
         std::fs::metadata(&gif).unwrap().len() < 1 << 20,
         "GIF under 1 MiB"
     );
-    assert!(!dir.path().join(".demo.gif.tmp").exists());
+    assert!(!t.join(".demo.gif.tmp").exists());
     // The demo's numbers are the explore subcommand's on the same layout (two code paths).
     for (name, args) in [
-        ("hierarchical", vec!["--explorer", "hierarchical"]),
-        ("learned-frontier", vec!["--explorer", "learned-frontier"]),
+        ("hierarchical", "--explorer hierarchical"),
+        ("learned-frontier", "--explorer learned-frontier"),
         (
             "nearest-frontier, re-deciding",
-            vec!["--explorer", "nearest-frontier"],
+            "--explorer nearest-frontier",
         ),
         (
             "nearest-frontier, committing",
-            vec!["--explorer", "nearest-frontier", "--replan", "commit"],
+            "--explorer nearest-frontier --replan commit",
         ),
     ] {
-        let mut a = vec!["explore", "--episodes", "1", "--seed", "100000", "--json"];
-        a.extend(args);
-        let v = run_json(&a, dir.path());
+        let v = t.run_json(&format!("explore --episodes 1 --seed 100000 --json {args}"));
         assert_eq!(
             v["steps_mean"].as_f64().unwrap(),
             demo_steps(&out, name) as f64,
             "{name}"
         );
     }
-    let o = run(&["demo", "--classical", "--out", "c.gif"], dir.path());
-    assert!(o.status.success(), "{}", stderr(&o));
+    let o = t.run("demo --classical --out c.gif");
     let nf = demo_steps(&stdout(&o), "nearest-frontier, re-deciding");
-    assert_eq!(gif_frames(&dir.path().join("c.gif")) as u32, nf + 1);
+    assert_eq!(gif_frames(&t.join("c.gif")) as u32, nf + 1);
 }
 
 #[test]
 fn bench_explore_reports_episodes_per_second_and_bench_env_still_works() {
-    let dir = tempfile::tempdir().unwrap();
-    let v = run_json(
-        &["bench", "explore", "--episodes", "100", "--json"],
-        dir.path(),
-    );
+    let t = Scratch::new();
+    let v = t.run_json("bench explore --episodes 100 --json");
     let keys: Vec<&String> = v.as_object().unwrap().keys().collect();
     assert_eq!(keys, ["episodes_per_s", "threads"]);
     assert!(v["episodes_per_s"].as_f64().unwrap() > 0.0);
-    let e = run_json(
+    let e = t.run_json("bench env --steps 1000 --num-envs 8 --json");
+    assert_keys(
+        &e,
         &[
-            "bench",
             "env",
-            "--steps",
-            "1000",
-            "--num-envs",
-            "8",
-            "--json",
+            "steps",
+            "threads",
+            "steps_per_s_single",
+            "steps_per_s_vec",
         ],
-        dir.path(),
     );
-    for k in [
-        "env",
-        "steps",
-        "threads",
-        "steps_per_s_single",
-        "steps_per_s_vec",
-    ] {
-        assert!(e.get(k).is_some(), "{e}");
-    }
 }
 
 #[test]
 fn figures_and_coverage_plot_are_written() {
-    let dir = tempfile::tempdir().unwrap();
-    for (args, file) in [
+    let t = Scratch::new();
+    for (line, file) in [
+        ("render --figure 2 --seed 100000 --out f2.png", "f2.png"),
+        ("render --figure 3 --seed 100000 --out f3.png", "f3.png"),
         (
-            &[
-                "render", "--figure", "2", "--seed", "100000", "--out", "f2.png",
-            ][..],
-            "f2.png",
-        ),
-        (
-            &[
-                "render", "--figure", "3", "--seed", "100000", "--out", "f3.png",
-            ][..],
-            "f3.png",
-        ),
-        (
-            &[
-                "plot",
-                "explore",
-                "--explorers",
-                "nearest-frontier,nearest-frontier:commit",
-                "--episodes",
-                "5",
-                "--steps",
-                "100",
-                "--out",
-                "cov.png",
-            ][..],
+            "plot explore --explorers nearest-frontier,nearest-frontier:commit --episodes 5 \
+             --steps 100 --out cov.png",
             "cov.png",
         ),
     ] {
-        let o = run(args, dir.path());
-        assert!(o.status.success(), "{args:?}: {}", stderr(&o));
-        let img = image::open(dir.path().join(file)).unwrap();
+        t.run(line);
+        let img = image::open(t.join(file)).unwrap();
         assert!(img.width() > 100 && img.height() > 100, "{file}");
     }
     // Figure 2: the canvas (40 tiles of 16 px) is the tallest panel.
-    let f2 = image::open(dir.path().join("f2.png")).unwrap();
+    let f2 = image::open(t.join("f2.png")).unwrap();
     assert_eq!(f2.height(), 40 * 16 + 16);
-    let o = run(&["render", "--figure", "7"], dir.path());
-    assert!(!o.status.success() && stderr(&o).contains("--figure 7"));
+    assert!(stderr(&t.run_fail("render --figure 7")).contains("--figure 7"));
 }
 
 /// A shipped asset of the repository.
@@ -318,32 +212,18 @@ fn keys(v: &serde_json::Value) -> Vec<String> {
 
 #[test]
 fn learned_explorers_print_the_classical_json_and_are_thread_independent() {
-    let dir = tempfile::tempdir().unwrap();
+    let t = Scratch::new();
     let local = asset("local_policy.safetensors");
-    let common = [
-        "--episodes",
-        "6",
-        "--seed",
-        "100000",
-        "--replan",
-        "commit",
-        "--json",
-    ];
-    let classical = run_json(&[&["explore"][..], &common[..]].concat(), dir.path());
-    let hier_args = [
-        &[
-            "explore",
-            "--explorer",
-            "hierarchical",
-            "--global",
-            "nearest-frontier",
-            "--local",
+    let common = "--episodes 6 --seed 100000 --replan commit --json";
+    let classical = t.run_json(&format!("explore {common}"));
+    let hier = || {
+        t.cmd_path(
+            "explore --explorer hierarchical --global nearest-frontier --local",
             &local,
-        ][..],
-        &common[..],
-    ]
-    .concat();
-    let h = run_json(&hier_args, dir.path());
+            common,
+        )
+    };
+    let h = json(&run(&mut hier()));
     assert_eq!(keys(&h), keys(&classical), "{h}");
     assert_eq!(h["explorer"], "hierarchical");
     assert_eq!(h["replan"], "commit");
@@ -359,32 +239,15 @@ fn learned_explorers_print_the_classical_json_and_are_thread_independent() {
         "hierarchical {hs} vs planner {cs}"
     );
     // One thread or several: the same numbers.
-    let o = bin()
-        .args(&hier_args)
-        .env("RAYON_NUM_THREADS", "1")
-        .current_dir(dir.path())
-        .output()
-        .unwrap();
-    assert!(o.status.success(), "{}", stderr(&o));
-    let one: serde_json::Value = serde_json::from_str(stdout(&o).trim()).unwrap();
+    let one = json(&run(hier().env("RAYON_NUM_THREADS", "1")));
     assert_eq!(one, h);
     // The paper's polar policy (sampled) as the global policy, on a small budget.
     let polar = asset("global_sparse.safetensors");
-    let p = run_json(
-        &[
-            "explore",
-            "--explorer",
-            "hierarchical",
-            "--global",
-            &polar,
-            "--episodes",
-            "2",
-            "--budget",
-            "150",
-            "--json",
-        ],
-        dir.path(),
-    );
+    let p = json(&run(&mut t.cmd_path(
+        "explore --explorer hierarchical --global",
+        &polar,
+        "--episodes 2 --budget 150 --json",
+    )));
     assert_eq!(keys(&p), keys(&classical), "{p}");
     let c100 = p["coverage_at"]["100"].as_f64().unwrap();
     assert!(c100 > 0.1 && c100 <= 1.0, "{p}");
@@ -392,129 +255,81 @@ fn learned_explorers_print_the_classical_json_and_are_thread_independent() {
 
 #[test]
 fn learned_explorers_fail_clearly_on_missing_or_wrong_weights() {
-    let dir = tempfile::tempdir().unwrap();
-    std::fs::write(dir.path().join("junk.safetensors"), b"not weights at all").unwrap();
+    let t = Scratch::new();
+    t.write("junk.safetensors", b"not weights at all");
     let polar = asset("global_sparse.safetensors");
     let local = asset("local_policy.safetensors");
-    let cases: Vec<(Vec<&str>, Vec<&str>)> = vec![
+    let hier = "explore --explorer hierarchical --global";
+    let frontier = "explore --explorer learned-frontier --global";
+    // (the words before a path, the path, the words after it; what the error names)
+    let cases: [(&str, &str, &str, &[&str]); 7] = [
         (
-            vec![
-                "explore",
-                "--explorer",
-                "hierarchical",
-                "--global",
-                "nearest-frontier",
-                "--local",
-                "nope.safetensors",
-            ],
-            vec!["--local", "nope.safetensors"],
+            &format!("{hier} nearest-frontier --local"),
+            "nope.safetensors",
+            "",
+            &["--local", "nope.safetensors"],
         ),
         (
-            vec![
-                "explore",
-                "--explorer",
-                "hierarchical",
-                "--global",
-                "missing.safetensors",
-            ],
-            vec!["--global", "missing.safetensors"],
+            hier,
+            "missing.safetensors",
+            "",
+            &["--global", "missing.safetensors"],
+        ),
+        (frontier, "junk.safetensors", "", &["junk.safetensors"]),
+        (
+            &format!("{hier} nearest-frontier --local"),
+            &polar,
+            "",
+            &["--local", "global_sparse.safetensors"],
         ),
         (
-            vec![
-                "explore",
-                "--explorer",
-                "learned-frontier",
-                "--global",
-                "junk.safetensors",
-            ],
-            vec!["junk.safetensors"],
+            frontier,
+            &polar,
+            "",
+            &["frontier-selection", "global_sparse.safetensors"],
         ),
         (
-            vec![
-                "explore",
-                "--explorer",
-                "hierarchical",
-                "--global",
-                "nearest-frontier",
-                "--local",
-                &polar,
-            ],
-            vec!["--local", "global_sparse.safetensors"],
+            hier,
+            &local,
+            "--global-kind polar",
+            &["--global", "local_policy.safetensors"],
         ),
-        (
-            vec![
-                "explore",
-                "--explorer",
-                "learned-frontier",
-                "--global",
-                &polar,
-            ],
-            vec!["frontier-selection", "global_sparse.safetensors"],
-        ),
-        (
-            vec![
-                "explore",
-                "--explorer",
-                "hierarchical",
-                "--global",
-                &local,
-                "--global-kind",
-                "polar",
-            ],
-            vec!["--global", "local_policy.safetensors"],
-        ),
-        (vec!["explore", "--local", &local], vec!["--local"]),
+        ("explore --local", &local, "", &["--local"]),
     ];
-    for (args, words) in cases {
-        let o = run(&[&args[..], &["--episodes", "1"][..]].concat(), dir.path());
-        assert!(!o.status.success(), "{args:?} should fail");
+    for (before, path, after, words) in cases {
+        let mut cmd = t.cmd_path(before, path, &format!("{after} --episodes 1"));
+        let o = run_fail(&mut cmd);
         let err = stderr(&o);
         for w in words {
-            assert!(err.contains(w), "{args:?}: {w:?} not in {err}");
+            assert!(err.contains(w), "{cmd:?}: {w:?} not in {err}");
         }
-        assert!(!err.contains("panicked"), "{args:?} panicked: {err}");
-        assert!(stdout(&o).is_empty(), "{args:?} printed {}", stdout(&o));
+        assert!(!err.contains("panicked"), "{cmd:?} panicked: {err}");
+        assert!(stdout(&o).is_empty(), "{cmd:?} printed {}", stdout(&o));
     }
 }
 
 #[test]
 fn learned_frontier_runs_the_shipped_frontier_policy() {
-    let dir = tempfile::tempdir().unwrap();
+    let t = Scratch::new();
     let global = asset("frontier_policy.safetensors");
-    let args = [
-        "explore",
-        "--explorer",
-        "learned-frontier",
-        "--global",
+    let mut learned = t.cmd_path(
+        "explore --explorer learned-frontier --global",
         &global,
-        "--episodes",
-        "6",
-        "--replan",
-        "commit",
-        "--json",
-    ];
+        "--episodes 6 --replan commit --json",
+    );
     if !Path::new(&global).exists() {
         // Not shipped yet: the run must fail naming the file.
-        let o = run(&args, dir.path());
-        assert!(!o.status.success() && stderr(&o).contains("frontier_policy.safetensors"));
+        assert!(stderr(&run_fail(&mut learned)).contains("frontier_policy.safetensors"));
         return;
     }
-    let v = run_json(&args, dir.path());
+    let v = json(&run(&mut learned));
     assert_eq!(v["explorer"], "learned-frontier");
     assert_eq!(v["covered"], 6, "{v}");
-    let h = run_json(
-        &[
-            "explore",
-            "--explorer",
-            "hierarchical",
-            "--global",
-            &global,
-            "--episodes",
-            "3",
-            "--json",
-        ],
-        dir.path(),
-    );
+    let h = json(&run(&mut t.cmd_path(
+        "explore --explorer hierarchical --global",
+        &global,
+        "--episodes 3 --json",
+    )));
     assert_eq!(h["explorer"], "hierarchical");
     assert!(h["coverage_at"]["100"].as_f64().unwrap() > 0.5, "{h}");
 }
@@ -524,24 +339,12 @@ fn learned_frontier_runs_the_shipped_frontier_policy() {
 /// any file is written.
 #[test]
 fn plot_explore_draws_learned_explorers_as_explore_measures_them() {
-    let dir = tempfile::tempdir().unwrap();
-    let o = run(
-        &[
-            "plot",
-            "explore",
-            "--explorers",
-            "learned-frontier:commit,hierarchical/polar-dense:commit",
-            "--episodes",
-            "3",
-            "--steps",
-            "100",
-            "--out",
-            "cov.png",
-        ],
-        dir.path(),
+    let t = Scratch::new();
+    let o = t.run(
+        "plot explore --explorers learned-frontier:commit,hierarchical/polar-dense:commit \
+         --episodes 3 --steps 100 --out cov.png",
     );
-    assert!(o.status.success(), "{}", stderr(&o));
-    let img = image::open(dir.path().join("cov.png")).unwrap();
+    let img = image::open(t.join("cov.png")).unwrap();
     assert_eq!((img.width(), img.height()), (960, 600));
     let err = stderr(&o);
     for (label, explorer, global) in [
@@ -557,20 +360,13 @@ fn plot_explore_draws_learned_explorers_as_explore_measures_them() {
             .find(|l| l.starts_with(&format!("{label}:")))
             .unwrap_or_else(|| panic!("no line for {label}: {err}"));
         let plotted: f64 = line.rsplit(' ').next().unwrap().parse().unwrap();
-        let mut args = vec![
-            "explore",
-            "--explorer",
-            explorer,
-            "--replan",
-            "commit",
-            "--episodes",
-            "3",
-            "--json",
-        ];
+        let mut cmd = t.cmd(&format!(
+            "explore --explorer {explorer} --replan commit --episodes 3 --json"
+        ));
         if let Some(g) = &global {
-            args.extend(["--global", g.as_str()]);
+            cmd.arg("--global").arg(g);
         }
-        let v = run_json(&args, dir.path());
+        let v = json(&run(&mut cmd));
         let want = v["coverage_at"]["100"].as_f64().unwrap();
         assert!(
             (plotted - want).abs() < 6e-4,
@@ -584,15 +380,8 @@ fn plot_explore_draws_learned_explorers_as_explore_measures_them() {
         ("hierarchical/polar", "polar-sparse"),
         ("utility:sometimes", "commit or on-change"),
     ] {
-        let o = run(
-            &["plot", "explore", "--explorers", spec, "--out", "bad.png"],
-            dir.path(),
-        );
-        assert!(
-            !o.status.success() && stderr(&o).contains(want),
-            "{spec}: {}",
-            stderr(&o)
-        );
+        let e = stderr(&t.run_fail(&format!("plot explore --explorers {spec} --out bad.png")));
+        assert!(e.contains(want), "{spec}: {e}");
     }
-    assert!(!dir.path().join("bad.png").exists());
+    assert!(!t.join("bad.png").exists());
 }

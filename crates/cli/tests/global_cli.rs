@@ -1,136 +1,57 @@
 //! Whole-job tests of `train global`, `eval global` and `plot run` with tiny budgets.
 
-use std::path::Path;
-use std::process::{Command, Output};
+mod common;
 
-fn run(args: &[&str], dir: &Path) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_frontier-nav"))
-        .args(args)
-        .current_dir(dir)
-        .output()
-        .expect("runs")
-}
+use common::{
+    Scratch, TINY_GLOBAL, assert_config_rejected, assert_files, assert_keys, json, jsonl, stderr,
+};
 
-fn stderr(o: &Output) -> String {
-    String::from_utf8_lossy(&o.stderr).into_owned()
-}
-
-fn ok(args: &[&str], dir: &Path) -> Output {
-    let o = run(args, dir);
-    assert!(o.status.success(), "{args:?} failed: {}", stderr(&o));
-    o
-}
-
-fn json(o: &Output) -> serde_json::Value {
-    let out = String::from_utf8_lossy(&o.stdout);
-    assert_eq!(out.trim().lines().count(), 1, "one line of JSON: {out}");
-    serde_json::from_str(out.trim()).expect("valid JSON")
-}
-
-/// Four updates of 4 envs x 32 proposals, validation every 2 updates on 200 proposals.
-const TINY: &str = r#"
-num_envs = 4
-[task]
-reward = "sparse"
-[ppo]
-total_timesteps = 512
-num_steps = 32
-num_minibatches = 2
-update_epochs = 2
-[eval]
-every_updates = 2
-proposals = 200
-parallel = 4
-[checkpoint]
-every_updates = 2
-"#;
-
-fn steps(metrics: &Path) -> Vec<u64> {
-    std::fs::read_to_string(metrics)
-        .unwrap()
-        .lines()
-        .map(|l| {
-            let v: serde_json::Value = serde_json::from_str(l).unwrap();
-            v["global_step"].as_u64().unwrap()
-        })
+/// The `global_step` of every metrics row of the run in `run/`.
+fn steps(t: &Scratch) -> Vec<u64> {
+    jsonl(&t.join("run/metrics.jsonl"))
+        .iter()
+        .map(|v| v["global_step"].as_u64().unwrap())
         .collect()
 }
 
 #[test]
 fn train_writes_its_run_resumes_and_evaluates() {
-    let dir = tempfile::tempdir().unwrap();
-    let d = dir.path();
-    std::fs::write(d.join("tiny.toml"), TINY).unwrap();
-    ok(
+    let t = Scratch::new();
+    t.write("tiny.toml", TINY_GLOBAL);
+    t.run("train global --config tiny.toml --out run --seed 3");
+    assert_files(
+        &t.join("run"),
         &[
-            "train",
-            "global",
-            "--config",
-            "tiny.toml",
-            "--out",
-            "run",
-            "--seed",
-            "3",
+            "metrics.jsonl",
+            "last.safetensors",
+            "best.safetensors",
+            "best_policy.safetensors",
+            "config.toml",
         ],
-        d,
     );
-    for f in [
-        "metrics.jsonl",
-        "last.safetensors",
-        "best.safetensors",
-        "best_policy.safetensors",
-        "config.toml",
-    ] {
-        assert!(d.join("run").join(f).exists(), "{f} missing");
-    }
-    let first = steps(&d.join("run/metrics.jsonl"));
-    assert_eq!(first, vec![128, 256, 384, 512]);
-    let line: serde_json::Value = serde_json::from_str(
-        std::fs::read_to_string(d.join("run/metrics.jsonl"))
-            .unwrap()
-            .lines()
-            .nth(1)
-            .unwrap(),
-    )
-    .unwrap();
-    for k in [
-        "charts/episodic_return",
-        "charts/SPS",
-        "losses/value_loss",
-        "losses/policy_loss",
-        "losses/entropy",
-        "losses/approx_kl",
-        "losses/clipfrac",
-        "eval/episodes_covered",
-    ] {
-        assert!(line.get(k).is_some(), "missing {k}");
-    }
-    let saved = std::fs::read_to_string(d.join("run/config.toml")).unwrap();
+    assert_eq!(steps(&t), vec![128, 256, 384, 512]);
+    let line = &jsonl(&t.join("run/metrics.jsonl"))[1];
+    assert_keys(
+        line,
+        &[
+            "charts/episodic_return",
+            "charts/SPS",
+            "losses/value_loss",
+            "losses/policy_loss",
+            "losses/entropy",
+            "losses/approx_kl",
+            "losses/clipfrac",
+            "eval/episodes_covered",
+        ],
+    );
+    let saved = std::fs::read_to_string(t.join("run/config.toml")).unwrap();
     assert!(saved.contains("seed = 3"), "{saved}");
 
     // A second run into the same directory is refused; --resume continues it.
-    let o = run(
-        &["train", "global", "--config", "tiny.toml", "--out", "run"],
-        d,
-    );
-    assert!(
-        !o.status.success() && stderr(&o).contains("--resume"),
-        "{}",
-        stderr(&o)
-    );
-    ok(
-        &[
-            "train",
-            "global",
-            "--out",
-            "run",
-            "--resume",
-            "--total-steps",
-            "768",
-        ],
-        d,
-    );
-    let all = steps(&d.join("run/metrics.jsonl"));
+    let o = t.run_fail("train global --config tiny.toml --out run");
+    assert!(stderr(&o).contains("--resume"), "{}", stderr(&o));
+    t.run("train global --out run --resume --total-steps 768");
+    let all = steps(&t);
     assert_eq!(&all[4..], &[640, 768], "{all:?}");
 
     // The checkpoint evaluates, in both modes, with the documented keys.
@@ -139,19 +60,8 @@ fn train_writes_its_run_resumes_and_evaluates() {
         ("deterministic", "run/best.safetensors"),
         ("sampled", "run/best_policy.safetensors"),
     ] {
-        let v = json(&ok(
-            &[
-                "eval",
-                "global",
-                "--policy",
-                file,
-                "--proposals",
-                "300",
-                "--json",
-                "--mode",
-                mode,
-            ],
-            d,
+        let v = t.run_json(&format!(
+            "eval global --policy {file} --proposals 300 --json --mode {mode}"
         ));
         assert_eq!(v["mode"], mode);
         assert_eq!(v["proposals"], 300);
@@ -159,87 +69,50 @@ fn train_writes_its_run_resumes_and_evaluates() {
     }
 
     // plot run draws the curves.
-    ok(&["plot", "run", "run", "--out", "curves.png"], d);
-    assert!(std::fs::metadata(d.join("curves.png")).unwrap().len() > 1000);
+    t.run("plot run run --out curves.png");
+    assert!(std::fs::metadata(t.join("curves.png")).unwrap().len() > 1000);
 }
 
 #[test]
 fn bad_configs_and_checkpoints_fail_clearly_and_write_nothing() {
-    let dir = tempfile::tempdir().unwrap();
-    let d = dir.path();
-    std::fs::write(d.join("bad.toml"), "[ppo]\nlerning_rate = 0.1\n").unwrap();
-    let o = run(
-        &["train", "global", "--config", "bad.toml", "--out", "run"],
-        d,
+    let t = Scratch::new();
+    assert_config_rejected(
+        &t,
+        "global",
+        "bad.toml",
+        "[ppo]\nlerning_rate = 0.1\n",
+        "lerning_rate",
     );
-    let e = stderr(&o);
-    assert!(!o.status.success());
-    assert!(e.contains("bad.toml") && e.contains("lerning_rate"), "{e}");
-    std::fs::write(d.join("range.toml"), "[task]\nr_max = 0.0\n").unwrap();
-    let o = run(
-        &["train", "global", "--config", "range.toml", "--out", "run"],
-        d,
-    );
-    let e = stderr(&o);
-    assert!(
-        !o.status.success() && e.contains("range.toml") && e.contains("r_max"),
-        "{e}"
-    );
-    assert!(
-        !d.join("run").exists(),
-        "nothing is written for a bad config"
-    );
+    assert_config_rejected(&t, "global", "range.toml", "[task]\nr_max = 0.0\n", "r_max");
 
-    std::fs::create_dir(d.join("broken")).unwrap();
-    std::fs::write(d.join("broken/last.safetensors"), b"not a checkpoint").unwrap();
-    std::fs::write(d.join("broken/config.toml"), TINY).unwrap();
-    let o = run(&["train", "global", "--out", "broken", "--resume"], d);
-    let e = stderr(&o);
-    assert!(!o.status.success() && e.contains("last.safetensors"), "{e}");
-    let o = run(
-        &[
-            "eval",
-            "global",
-            "--policy",
-            "broken/last.safetensors",
-            "--json",
-        ],
-        d,
-    );
-    assert!(!o.status.success() && stderr(&o).contains("last.safetensors"));
+    std::fs::create_dir(t.join("broken")).unwrap();
+    t.write("broken/last.safetensors", b"not a checkpoint");
+    t.write("broken/config.toml", TINY_GLOBAL);
+    let e = stderr(&t.run_fail("train global --out broken --resume"));
+    assert!(e.contains("last.safetensors"), "{e}");
+    let o = t.run_fail("eval global --policy broken/last.safetensors --json");
+    assert!(stderr(&o).contains("last.safetensors"));
     assert!(o.stdout.is_empty());
 }
 
 #[test]
 fn baselines_follow_the_protocol() {
-    let dir = tempfile::tempdir().unwrap();
-    let d = dir.path();
-    let nf = json(&ok(
+    let t = Scratch::new();
+    let nf =
+        t.run_json("eval global --policy nearest-frontier --proposals 300 --seed 100000 --json");
+    assert_keys(
+        &nf,
         &[
-            "eval",
-            "global",
-            "--policy",
-            "nearest-frontier",
-            "--proposals",
-            "300",
-            "--seed",
-            "100000",
-            "--json",
+            "policy",
+            "mode",
+            "proposals",
+            "episodes_covered",
+            "mean_reward",
+            "proposals_per_episode_mean",
+            "used_per_episode_mean",
+            "steps_per_episode_mean",
         ],
-        d,
-    ));
-    for k in [
-        "policy",
-        "mode",
-        "proposals",
-        "episodes_covered",
-        "mean_reward",
-        "proposals_per_episode_mean",
-        "used_per_episode_mean",
-        "steps_per_episode_mean",
-    ] {
-        assert!(nf.get(k).is_some(), "missing {k}");
-    }
+    );
     assert_eq!(nf.as_object().unwrap().len(), 8);
     let covered = nf["episodes_covered"].as_u64().unwrap();
     assert!(covered >= 10, "{nf}");
@@ -247,66 +120,36 @@ fn baselines_follow_the_protocol() {
     assert!(ppe * covered as f64 <= 300.0 && ppe < 30.0, "{nf}");
     assert!(nf["mean_reward"].as_f64().unwrap() > 0.95);
 
-    let args = [
-        "eval",
-        "global",
-        "--policy",
-        "random",
-        "--proposals",
-        "600",
-        "--json",
-    ];
-    let r1 = json(&ok(&args, d));
-    let r2 = json(&ok(&args, d));
+    let random = "eval global --policy random --proposals 600 --json";
+    let r1 = t.run_json(random);
+    let r2 = t.run_json(random);
     assert_eq!(r1, r2, "seeded");
     assert!(r1["episodes_covered"].as_u64().unwrap() >= 1, "{r1}");
-    let r = json(&ok(
-        &[
-            "eval",
-            "global",
-            "--policy",
-            "untrained",
-            "--proposals",
-            "300",
-            "--json",
-            "--plots",
-            "figs",
-            "--hist-episodes",
-            "3",
-        ],
-        d,
-    ));
+    let r = t.run_json(
+        "eval global --policy untrained --proposals 300 --json --plots figs --hist-episodes 3",
+    );
     assert_eq!(r["mode"], "deterministic");
-    for f in ["fig6.png", "fig9.png", "results.json", "hist.json"] {
-        assert!(d.join("figs").join(f).exists(), "{f}");
-    }
+    assert_files(
+        &t.join("figs"),
+        &["fig6.png", "fig9.png", "results.json", "hist.json"],
+    );
 }
 
 /// An annealed log-std is what PPO trains with (the entropy is the Gaussian's at the scheduled
 /// value), validation runs both modes, and the compact observation options train and evaluate.
 #[test]
 fn annealed_log_std_both_mode_validation_and_compact_observation() {
-    let dir = tempfile::tempdir().unwrap();
-    let d = dir.path();
-    let cfg = TINY
-        .replace(
-            "reward = \"sparse\"",
-            "reward = \"dense\"\nframe = \"agent\"\ncells = \"signed\"\nwaste_streak = true",
-        )
-        .replace(
-            "[eval]",
-            "[net]\nlog_std_final = -2.0\n[eval]\nmode = \"both\"",
-        );
-    std::fs::write(d.join("anneal.toml"), cfg).unwrap();
-    ok(
-        &["train", "global", "--config", "anneal.toml", "--out", "run"],
-        d,
+    let t = Scratch::new();
+    // The tiny config has no [task] or [net] table (a second one would not parse).
+    assert!(TINY_GLOBAL.contains("\n[eval]\n"), "{TINY_GLOBAL}");
+    let cfg = TINY_GLOBAL.replace(
+        "\n[eval]\n",
+        "\n[task]\nreward = \"dense\"\nframe = \"agent\"\ncells = \"signed\"\nwaste_streak = true\n\
+         [net]\nlog_std_final = -2.0\n[eval]\nmode = \"both\"\n",
     );
-    let lines: Vec<serde_json::Value> = std::fs::read_to_string(d.join("run/metrics.jsonl"))
-        .unwrap()
-        .lines()
-        .map(|l| serde_json::from_str(l).unwrap())
-        .collect();
+    t.write("anneal.toml", cfg);
+    t.run("train global --config anneal.toml --out run");
+    let lines = jsonl(&t.join("run/metrics.jsonl"));
     let log_std: Vec<f64> = lines
         .iter()
         .map(|l| l["charts/log_std"].as_f64().unwrap())
@@ -321,27 +164,17 @@ fn annealed_log_std_both_mode_validation_and_compact_observation() {
         let e = l["losses/entropy"].as_f64().unwrap();
         assert!((e - h(s)).abs() < 1e-4, "entropy {e}, want {}", h(s));
     }
-    for k in [
-        "eval/episodes_covered",
-        "eval/deterministic/episodes_covered",
-    ] {
-        assert!(lines[1].get(k).is_some(), "missing {k} in {}", lines[1]);
-    }
+    assert_keys(
+        &lines[1],
+        &[
+            "eval/episodes_covered",
+            "eval/deterministic/episodes_covered",
+        ],
+    );
     for mode in ["deterministic", "sampled"] {
-        let o = ok(
-            &[
-                "eval",
-                "global",
-                "--policy",
-                "run/best.safetensors",
-                "--proposals",
-                "300",
-                "--mode",
-                mode,
-                "--json",
-            ],
-            d,
-        );
+        let o = t.run(&format!(
+            "eval global --policy run/best.safetensors --proposals 300 --mode {mode} --json"
+        ));
         assert_eq!(json(&o)["mode"], mode);
     }
 }
