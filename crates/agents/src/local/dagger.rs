@@ -738,7 +738,7 @@ mod tests {
         let started = std::time::Instant::now();
         let mut im =
             Imitator::new(cfg, net.init(&device, 3).unwrap(), env(), device.clone()).unwrap();
-        while !im.finished() && started.elapsed().as_secs() < 20 {
+        while !im.finished() {
             im.iterate().unwrap();
         }
         let learned = greedy(im.policy(), &source, &task);

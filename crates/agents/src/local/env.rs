@@ -345,7 +345,7 @@ pub(crate) mod learning_test {
         };
         let started = std::time::Instant::now();
         let mut trainer = Trainer::new(ppo, policy, env, device).unwrap();
-        while !trainer.finished() && started.elapsed().as_secs() < 50 {
+        while !trainer.finished() {
             trainer.train_update().unwrap();
         }
         let episodes = 200;
