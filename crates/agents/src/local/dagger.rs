@@ -677,12 +677,9 @@ fn base_meta(
 mod tests {
     use super::*;
     use crate::local::env::evaluate;
-    use crate::local::env::learning_test::two_rooms;
-    use fnav_learning::nets::ConvLstmPolicyConfig;
-    use fnav_mapping::Frame;
-    use fnav_tasks::local_task::{CurriculumConfig, EvalSummary, LocalTaskConfig};
-    use fnav_tasks::{SubmapConfig, SubmapSource};
-    use std::sync::Arc;
+    use crate::local::env::learning_test::{small_net, two_rooms_setup};
+    use fnav_tasks::local_task::{EvalSummary, LocalTaskConfig};
+    use fnav_tasks::SubmapSource;
 
     fn greedy(
         policy: &fnav_learning::nets::ConvLstmPolicy,
@@ -699,30 +696,9 @@ mod tests {
     /// the same network and progress, and the weights-only export loads back bit for bit.
     #[test]
     fn short_imitation_beats_a_random_policy_and_resumes() {
-        let source = Arc::new(SubmapSource::from_submaps(
-            vec![two_rooms()],
-            SubmapConfig::default(),
-        ));
-        let task = LocalTaskConfig {
-            frame: Frame::Agent,
-            ..LocalTaskConfig::default()
-        };
-        let cur = CurriculumConfig {
-            num_envs: 8,
-            repeats: 20,
-            seed: 0,
-        };
+        let (source, task, cur) = two_rooms_setup();
         let env = || crate::local::env::local_env(source.clone(), task.clone(), &cur, 0.01).unwrap();
-        let net = ConvLstmPolicyConfig {
-            channels: 4,
-            height: 10,
-            width: 10,
-            goal_dim: 7,
-            filters: 16,
-            strides: vec![2, 1, 1, 1],
-            lstm_hidden: 32,
-            ..Default::default()
-        };
+        let net = small_net();
         let device = fnav_learning::default_device();
         let cfg = DaggerConfig {
             total_frames: 40_960,

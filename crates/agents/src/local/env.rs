@@ -303,9 +303,9 @@ pub(crate) mod learning_test {
         Submap::from_cells(side, &cells, SubmapOrigin::default()).unwrap()
     }
 
-    /// On a tiny submap, a short PPO run learns to reach goals far more often than chance.
-    #[test]
-    fn short_training_beats_a_random_policy() {
+    /// The two-rooms task of the short learning tests: its submap source, the agent-frame task
+    /// and a curriculum of 8 envs.
+    pub(crate) fn two_rooms_setup() -> (Arc<SubmapSource>, LocalTaskConfig, CurriculumConfig) {
         let source = Arc::new(SubmapSource::from_submaps(
             vec![two_rooms()],
             SubmapConfig::default(),
@@ -319,8 +319,12 @@ pub(crate) mod learning_test {
             repeats: 20,
             seed: 0,
         };
-        let env = local_env(source.clone(), task.clone(), &cur, 0.01).unwrap();
-        let net = ConvLstmPolicyConfig {
+        (source, task, cur)
+    }
+
+    /// A small conv-LSTM for the 10x10 two-rooms canvas.
+    pub(crate) fn small_net() -> ConvLstmPolicyConfig {
+        ConvLstmPolicyConfig {
             channels: 4,
             height: 10,
             width: 10,
@@ -329,7 +333,15 @@ pub(crate) mod learning_test {
             strides: vec![2, 1, 1, 1],
             lstm_hidden: 32,
             ..Default::default()
-        };
+        }
+    }
+
+    /// On a tiny submap, a short PPO run learns to reach goals far more often than chance.
+    #[test]
+    fn short_training_beats_a_random_policy() {
+        let (source, task, cur) = two_rooms_setup();
+        let env = local_env(source.clone(), task.clone(), &cur, 0.01).unwrap();
+        let net = small_net();
         let device = fnav_learning::default_device();
         let policy = net.init(&device, 3).unwrap();
         let ppo = PpoConfig {
