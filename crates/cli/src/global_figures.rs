@@ -8,6 +8,8 @@ use fnav_agents::global::ProtocolSummary;
 use plotters::prelude::*;
 use serde_json::{Value, json};
 
+use crate::figure::perr;
+
 fn label(r: &Value) -> String {
     let p = r["policy"].as_str().unwrap_or("?");
     let p = if Path::new(p).extension().is_some() {
@@ -112,17 +114,9 @@ pub fn write_plots(dir: &Path, result: &Value, hist: &ProtocolSummary) -> Result
     Ok(())
 }
 
-fn perr(e: impl std::fmt::Display) -> anyhow::Error {
-    anyhow!("plotters: {e}")
-}
-
 /// Figure 6: episodes covered and mean reward per policy, side by side.
 fn draw_fig6(path: &Path, bars: &[(String, f64, f64)], budget: u64) -> Result<()> {
-    let (w, h) = (1200u32, 560u32);
-    let mut buf = vec![0u8; (w * h * 3) as usize];
-    {
-        let root = BitMapBackend::with_buffer(&mut buf, (w, h)).into_drawing_area();
-        root.fill(&WHITE).map_err(perr)?;
+    crate::figure::save(path, 1200, 560, |root| {
         let root = root
             .titled(
                 &format!("Global policy, {budget} proposals (paper's figure 6)"),
@@ -162,6 +156,16 @@ fn draw_fig6(path: &Path, bars: &[(String, f64, f64)], budget: u64) -> Result<()
             chart
                 .configure_mesh()
                 .disable_y_mesh()
+                // Few, short x labels: plotters' default (about ten, one decimal) runs them
+                // together once the counts reach four digits ("800.01000.01200.0").
+                .x_labels(5)
+                .x_label_formatter(&|x| {
+                    if pick == 0 {
+                        format!("{x:.0}")
+                    } else {
+                        format!("{x:.1}")
+                    }
+                })
                 .y_labels(n)
                 .y_label_formatter(&|y| {
                     let r = y.round();
@@ -197,21 +201,13 @@ fn draw_fig6(path: &Path, bars: &[(String, f64, f64)], budget: u64) -> Result<()
                     .map_err(perr)?;
             }
         }
-        root.present().map_err(perr)?;
-    }
-    let img = image::RgbImage::from_raw(w, h, buf).context("plot buffer size")?;
-    fnav_world::render::save_png(&img, path)
-        .with_context(|| format!("writing {}", path.display()))?;
-    Ok(())
+        Ok(())
+    })
 }
 
 /// Figure 9: histograms of proposals and used proposals per episode, one series per policy.
 fn draw_fig9(path: &Path, series: &[(String, Vec<u32>, Vec<u32>)]) -> Result<()> {
-    let (w, h) = (1200u32, 520u32);
-    let mut buf = vec![0u8; (w * h * 3) as usize];
-    {
-        let root = BitMapBackend::with_buffer(&mut buf, (w, h)).into_drawing_area();
-        root.fill(&WHITE).map_err(perr)?;
+    crate::figure::save(path, 1200, 520, |root| {
         let episodes = series.first().map_or(0, |s| s.1.len());
         let root = root
             .titled(
@@ -285,10 +281,6 @@ fn draw_fig9(path: &Path, series: &[(String, Vec<u32>, Vec<u32>)]) -> Result<()>
                 .draw()
                 .map_err(perr)?;
         }
-        root.present().map_err(perr)?;
-    }
-    let img = image::RgbImage::from_raw(w, h, buf).context("plot buffer size")?;
-    fnav_world::render::save_png(&img, path)
-        .with_context(|| format!("writing {}", path.display()))?;
-    Ok(())
+        Ok(())
+    })
 }

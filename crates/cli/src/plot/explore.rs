@@ -1,40 +1,26 @@
-//! `frontier-nav plot`: PNG figures. `plot explore` draws mean coverage against low-level steps
-//! for several explorers on the same seeds, classical and learned (issue 6), through the same
-//! loaders and episode runners as `explore` (so a curve is what `explore` would measure); `plot
-//! run RUN_DIR` (training curves) lives in [`crate::plot_run`].
+//! `frontier-nav plot explore`: mean coverage against low-level steps, one curve per explorer,
+//! every explorer on the same seeds through the same loaders and episode runners as `explore`.
 
 use std::path::PathBuf;
 use std::process::ExitCode;
 
-use anyhow::{Context, Result, anyhow, bail};
+use anyhow::{Context, Result, bail};
 use fnav_mapping::{ExploreSummary, ExplorerKind, Replan};
 use plotters::element::DashedPathElement;
 use plotters::prelude::*;
 
-use fnav_agents::default_asset;
 use fnav_agents::explore::registry::{ExplorerOptions, ExplorerSpec, LoadedExplorer};
 
-use crate::explore_opts::{ExploreOpts, GlobalKindArg, mean_coverage_after, progress, run_episodes};
+use super::explorer_entry::parse_entry;
+use crate::explore_opts::{
+    ExploreOpts, GlobalKindArg, mean_coverage_after, progress, run_episodes,
+};
+use crate::figure::perr;
 
-/// Arguments of `plot`.
-#[derive(clap::Args)]
-pub struct Args {
-    #[command(subcommand)]
-    what: What,
-}
-
-#[derive(clap::Subcommand)]
-enum What {
-    /// Mean coverage (fraction of reachable cells seen) versus low-level steps, one curve per
-    /// explorer, all on the same seeds.
-    Explore(ExploreArgs),
-    /// Training curves of a run directory (`plot run RUN_DIR`, in plot_run.rs).
-    Run(crate::plot_run::Args),
-}
-
+/// Arguments of `plot explore`.
 #[derive(clap::Args)]
 #[command(after_help = EXPLORERS_HELP)]
-struct ExploreArgs {
+pub struct Args {
     /// Comma-separated explorers, each `NAME[/GLOBAL][:REPLAN]` (see below), e.g.
     /// `nearest-frontier:commit,utility,learned-frontier,hierarchical/polar-sparse:commit`.
     #[arg(long, default_value = "nearest-frontier,utility,random-frontier")]
@@ -52,14 +38,6 @@ struct ExploreArgs {
     size: Vec<u32>,
 }
 
-/// Runs `plot`.
-pub fn run(args: Args) -> Result<ExitCode> {
-    match args.what {
-        What::Explore(a) => plot_explore(a),
-        What::Run(a) => crate::plot_run::run(a),
-    }
-}
-
 const EXPLORERS_HELP: &str = "\
 --explorers entries are NAME[/GLOBAL][:REPLAN]:
   NAME    nearest-frontier, utility, random-frontier, random-walk (classical), learned-frontier
@@ -75,91 +53,6 @@ as `explore --explorer NAME` (learned-frontier and hierarchical load their defau
 On-change curves are dashed. Each legend entry gives the episodes covered and their mean steps
 (over covered episodes, as `explore`); stderr adds the median and p90 per entry.";
 
-/// One parsed `--explorers` entry (syntax in [`EXPLORERS_HELP`]).
-#[derive(Clone, Debug, PartialEq)]
-struct Entry {
-    /// `explore --explorer` name.
-    name: String,
-    /// hierarchical's `--global` (a path or `nearest-frontier`) and its kind; `None` for the
-    /// default.
-    global: Option<(String, GlobalKindArg)>,
-    /// The GLOBAL part as written (for the label).
-    global_name: Option<String>,
-    /// REPLAN override.
-    replan: Option<Replan>,
-}
-
-/// The global policies `hierarchical/GLOBAL` names: (name, asset file or `None` for the
-/// classical proposer, kind).
-const GLOBALS: [(&str, Option<&str>, GlobalKindArg); 4] = [
-    (
-        "frontier",
-        Some("frontier_policy.safetensors"),
-        GlobalKindArg::Frontier,
-    ),
-    (
-        "polar-sparse",
-        Some("global_sparse.safetensors"),
-        GlobalKindArg::Polar,
-    ),
-    (
-        "polar-dense",
-        Some("global_dense_agent.safetensors"),
-        GlobalKindArg::Polar,
-    ),
-    ("nearest-frontier", None, GlobalKindArg::Auto),
-];
-
-/// Parses one `--explorers` entry; errors quote it and say what is allowed.
-fn parse_entry(spec: &str) -> Result<Entry> {
-    let bad = |m: String| anyhow!("--explorers {spec:?}: {m} (see `plot explore --help`)");
-    let (rest, replan) = match spec.rsplit_once(':') {
-        Some((n, "commit")) => (n, Some(Replan::Commit)),
-        Some((n, "on-change")) => (n, Some(Replan::OnChange)),
-        Some((_, r)) => return Err(bad(format!("replan {r:?} is not commit or on-change"))),
-        None => (spec, None),
-    };
-    let (name, global) = match rest.split_once('/') {
-        Some((n, g)) => (n, Some(g)),
-        None => (rest, None),
-    };
-    let learned = matches!(name, "learned-frontier" | "hierarchical");
-    if !learned {
-        ExplorerKind::from_name(name).map_err(|_| {
-            bad(format!(
-                "explorer {name:?} is unknown: known are {}, learned-frontier, hierarchical",
-                ExplorerKind::ALL.map(ExplorerKind::name).join(", ")
-            ))
-        })?;
-    }
-    let resolved = match global {
-        None => None,
-        Some(g) if name != "hierarchical" => {
-            return Err(bad(format!(
-                "/{g}: only hierarchical takes a global policy"
-            )));
-        }
-        Some(g) => {
-            let Some(&(_, file, kind)) = GLOBALS.iter().find(|(n, ..)| *n == g) else {
-                return Err(bad(format!(
-                    "global policy {g:?} is unknown: known are {}",
-                    GLOBALS.map(|(n, ..)| n).join(", ")
-                )));
-            };
-            let path = file.map_or("nearest-frontier".to_string(), |f| {
-                default_asset(f).display().to_string()
-            });
-            Some((path, kind))
-        }
-    };
-    Ok(Entry {
-        name: name.to_string(),
-        global: resolved,
-        global_name: global.map(str::to_string),
-        replan,
-    })
-}
-
 /// One curve: its label, mean coverage after 0..=steps steps, and whether it used on-change
 /// (drawn dashed).
 struct Curve {
@@ -168,7 +61,8 @@ struct Curve {
     on_change: bool,
 }
 
-fn plot_explore(a: ExploreArgs) -> Result<ExitCode> {
+/// Runs `plot explore`.
+pub fn run(a: Args) -> Result<ExitCode> {
     if a.steps == 0 {
         bail!("--steps must be at least 1");
     }
@@ -278,25 +172,21 @@ const COLOURS: [RGBColor; 10] = [
 /// commit.
 fn draw(curves: &[Curve], title: &str, w: u32, h: u32) -> Result<image::RgbImage> {
     let steps = curves[0].coverage.len() as u32 - 1;
-    let mut buf = vec![0u8; (w * h * 3) as usize];
-    {
-        let e = |e: &dyn std::fmt::Display| anyhow!("plotters: {e}");
-        let root = BitMapBackend::with_buffer(&mut buf, (w, h)).into_drawing_area();
-        root.fill(&WHITE).map_err(|x| e(&x))?;
-        let mut chart = ChartBuilder::on(&root)
+    crate::figure::draw(w, h, |root| {
+        let mut chart = ChartBuilder::on(root)
             .caption(title, ("sans-serif", 22))
             .margin(16)
             .x_label_area_size(44)
             .y_label_area_size(56)
             .build_cartesian_2d(0u32..steps, 0f64..1.0)
-            .map_err(|x| e(&x))?;
+            .map_err(perr)?;
         chart
             .configure_mesh()
             .x_desc("low-level steps")
             .y_desc("coverage (fraction of reachable cells seen)")
             .label_style(("sans-serif", 15))
             .draw()
-            .map_err(|x| e(&x))?;
+            .map_err(perr)?;
         for (i, c) in curves.iter().enumerate() {
             let colour = COLOURS[i % COLOURS.len()];
             let points = c.coverage.iter().enumerate().map(|(k, &v)| (k as u32, v));
@@ -309,7 +199,7 @@ fn draw(curves: &[Curve], title: &str, w: u32, h: u32) -> Result<image::RgbImage
             // One legend element type for both: a dash longer than the sample is a solid line.
             let (dash, gap) = if c.on_change { (8, 5) } else { (40, 1) };
             drawn
-                .map_err(|x| e(&x))?
+                .map_err(perr)?
                 .label(c.label.as_str())
                 .legend(move |(x, y)| {
                     DashedPathElement::new(
@@ -327,37 +217,7 @@ fn draw(curves: &[Curve], title: &str, w: u32, h: u32) -> Result<image::RgbImage
             .background_style(WHITE.mix(0.85))
             .border_style(BLACK)
             .draw()
-            .map_err(|x| e(&x))?;
-        root.present().map_err(|x| e(&x))?;
-    }
-    image::RgbImage::from_raw(w, h, buf).context("plot buffer size")
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn entries_parse_and_bad_ones_name_the_problem() {
-        let e = parse_entry("hierarchical/polar-dense:commit").unwrap();
-        assert_eq!(
-            (e.name.as_str(), e.global_name.as_deref(), e.replan),
-            ("hierarchical", Some("polar-dense"), Some(Replan::Commit))
-        );
-        let (path, kind) = e.global.unwrap();
-        assert!(path.ends_with("global_dense_agent.safetensors") && kind == GlobalKindArg::Polar);
-        let e = parse_entry("nearest-frontier:on-change").unwrap();
-        assert_eq!((e.global, e.replan), (None, Some(Replan::OnChange)));
-        let e = parse_entry("hierarchical/nearest-frontier").unwrap();
-        assert_eq!(e.global.unwrap().0, "nearest-frontier");
-        for (spec, want) in [
-            ("nearest-frontie", "unknown"),
-            ("utility:sometimes", "commit or on-change"),
-            ("learned-frontier/polar-sparse", "only hierarchical"),
-            ("hierarchical/polar", "known are frontier, polar-sparse"),
-        ] {
-            let m = format!("{:#}", parse_entry(spec).unwrap_err());
-            assert!(m.contains(spec) && m.contains(want), "{spec}: {m}");
-        }
-    }
+            .map_err(perr)?;
+        Ok(())
+    })
 }

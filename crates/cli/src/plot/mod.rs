@@ -1,0 +1,40 @@
+//! `frontier-nav plot`: PNG figures. `plot explore` ([`explore`]) draws mean coverage against
+//! low-level steps for several explorers on the same seeds, classical and learned (issue 6),
+//! through the same loaders and episode runners as `explore` (so a curve is what `explore` would
+//! measure); `plot run RUN_DIR` ([`run`]) draws a run's training curves, or figure 5 of a `train
+//! local` run ([`figure5`]).
+
+use std::process::ExitCode;
+
+use anyhow::Result;
+
+mod axis_labels;
+mod explore;
+mod explorer_entry;
+mod figure5;
+mod run;
+mod run_dir;
+
+/// Arguments of `plot`.
+#[derive(clap::Args)]
+pub struct Args {
+    #[command(subcommand)]
+    what: What,
+}
+
+#[derive(clap::Subcommand)]
+enum What {
+    /// Mean coverage (fraction of reachable cells seen) versus low-level steps, one curve per
+    /// explorer, all on the same seeds.
+    Explore(explore::Args),
+    /// Training curves of a run directory (`plot run RUN_DIR`).
+    Run(run::Args),
+}
+
+/// Runs `plot`.
+pub fn run(args: Args) -> Result<ExitCode> {
+    match args.what {
+        What::Explore(a) => explore::run(a),
+        What::Run(a) => run::run(a),
+    }
+}
