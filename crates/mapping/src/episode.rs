@@ -162,6 +162,37 @@ pub struct EpisodeRunner {
     plan: Vec<Action>,
 }
 
+/// Anything that runs exploration episodes under DESIGN.md's rules and books them into
+/// [`EpisodeStats`]: the classical [`EpisodeRunner`] and the learned explorers built above
+/// this layer, so callers (the explorer registry, `explore`, GIF recording) treat them alike.
+pub trait RunEpisode: Send {
+    /// Runs episode `seed` into `stats` (its curve buffer is reused), streaming records to
+    /// `observer`.
+    fn run_with(&mut self, seed: u64, stats: &mut EpisodeStats, observer: &mut dyn EpisodeObserver);
+
+    /// Runs episode `seed` and returns its stats.
+    fn run(&mut self, seed: u64) -> EpisodeStats {
+        let mut stats = EpisodeStats::default();
+        self.run_with(seed, &mut stats, &mut NoObserver);
+        stats
+    }
+}
+
+impl RunEpisode for EpisodeRunner {
+    fn run_with(
+        &mut self,
+        seed: u64,
+        stats: &mut EpisodeStats,
+        observer: &mut dyn EpisodeObserver,
+    ) {
+        EpisodeRunner::run_with(self, seed, stats, observer);
+    }
+
+    fn run(&mut self, seed: u64) -> EpisodeStats {
+        EpisodeRunner::run(self, seed)
+    }
+}
+
 impl EpisodeRunner {
     /// A runner for a MiniGrid id (e.g. `MiniGrid-FourRooms-v0`) with the explorer the config
     /// names.

@@ -45,7 +45,7 @@ pub use coverage::Coverage;
 pub use distance_field::DistanceField;
 pub use episode::{
     DecisionRecord, EpisodeObserver, EpisodeRunner, EpisodeStats, ExploreSummary, NoObserver,
-    StepRecord, record_step,
+    RunEpisode, StepRecord, record_step,
 };
 pub use error::{Error, Result};
 pub use executor::{Control, Executor, FollowEnd, NavEnd, StepReport};

@@ -31,15 +31,15 @@
 use std::sync::Arc;
 
 use fnav_mapping::{
-    DecisionRecord, EpisodeObserver, EpisodeStats, ExploreConfig, Executor, Frontiers,
-    NoObserver, Pose, PosePlanner, Replan, record_step,
+    DecisionRecord, EpisodeObserver, EpisodeStats, Executor, ExploreConfig, Frontiers, Pose,
+    PosePlanner, Replan, RunEpisode, record_step,
 };
 use fnav_tasks::global_task::HISTORY;
 use fnav_world::{Layout, Pos};
 use serde::{Deserialize, Serialize};
 
-use crate::local::driver::{DriveEnd, DriveLimits, LocalDriver};
 use super::proposer::{ProposalContext, Proposer};
+use crate::local::driver::{DriveEnd, DriveLimits, LocalDriver};
 use crate::{Error, Result};
 
 /// Settings of the hierarchical explorer: the classical explorers' episode settings (budget,
@@ -131,8 +131,8 @@ impl HierarchicalExplorer {
         proposer: Box<dyn Proposer>,
     ) -> Result<HierarchicalExplorer> {
         cfg.validate()?;
-        let exec =
-            Executor::new(layout, cfg.explore.view_size).map_err(|e| Error::Config(e.to_string()))?;
+        let exec = Executor::new(layout, cfg.explore.view_size)
+            .map_err(|e| Error::Config(e.to_string()))?;
         let side = exec.map().side();
         driver.check_side(side)?;
         proposer.check_side(side)?;
@@ -168,20 +168,15 @@ impl HierarchicalExplorer {
     pub fn last_episode(&self) -> HierarchicalEpisode {
         self.last
     }
+}
 
-    /// Runs episode `seed` and returns its stats.
-    pub fn run(&mut self, seed: u64) -> EpisodeStats {
-        let mut stats = EpisodeStats::default();
-        self.run_with(seed, &mut stats, &mut NoObserver);
-        stats
-    }
-
-    /// Runs episode `seed` into `stats` (its curve buffer is reused); `observer` sees the reset,
-    /// every step, and each used proposal as a decision record whose `target` is the proposed
-    /// cell, `reach` that cell in the current heading, `plan` empty (the local policy has none)
-    /// and `chosen` the frontier cluster holding the cell (`usize::MAX` when none does, e.g. a
-    /// polar proposal onto a non-frontier cell).
-    pub fn run_with(
+/// An episode of the hierarchical explorer: `observer` sees the reset, every step, and each
+/// used proposal as a decision record whose `target` is the proposed cell, `reach` that cell in
+/// the current heading, `plan` empty (the local policy has none) and `chosen` the frontier
+/// cluster holding the cell (`usize::MAX` when none does, e.g. a polar proposal onto a
+/// non-frontier cell).
+impl RunEpisode for HierarchicalExplorer {
+    fn run_with(
         &mut self,
         seed: u64,
         stats: &mut EpisodeStats,
@@ -307,7 +302,8 @@ mod tests {
     fn driver() -> LocalDriver {
         let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
             .join("../../assets/local_policy.safetensors");
-        LocalDriver::load(&path, &fnav_learning::default_device()).expect("shipped local policy loads")
+        LocalDriver::load(&path, &fnav_learning::default_device())
+            .expect("shipped local policy loads")
     }
 
     fn explorer(p: Box<dyn Proposer>, cfg: HierarchicalConfig) -> HierarchicalExplorer {

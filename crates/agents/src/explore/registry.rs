@@ -29,7 +29,7 @@ use std::sync::Arc;
 
 use fnav_learning::agent::ActMode;
 use fnav_learning::nets::FrontierPolicy;
-use fnav_mapping::{EpisodeObserver, EpisodeRunner, EpisodeStats, ExploreConfig, ExplorerKind};
+use fnav_mapping::{EpisodeRunner, EpisodeStats, ExploreConfig, ExplorerKind, RunEpisode};
 use fnav_world::Layout;
 use rayon::prelude::*;
 
@@ -294,21 +294,21 @@ impl LoadedExplorer {
         let config = self.settings(config);
         Ok(match self {
             LoadedExplorer::Classical(_) => {
-                Runner::Planner(EpisodeRunner::with_layout(layout.clone(), config)?)
+                Box::new(EpisodeRunner::with_layout(layout.clone(), config)?)
             }
-            LoadedExplorer::Frontier(s) => Runner::Planner(EpisodeRunner::with_explorer(
+            LoadedExplorer::Frontier(s) => Box::new(EpisodeRunner::with_explorer(
                 layout.clone(),
                 config,
                 Box::new(LearnedFrontier::new(s.clone())),
             )?),
             LoadedExplorer::Hierarchical(g, d) => {
                 let cfg = HierarchicalConfig::with(&config);
-                Runner::Hierarchical(Box::new(HierarchicalExplorer::new(
+                Box::new(HierarchicalExplorer::new(
                     layout.clone(),
                     cfg,
                     d.clone(),
                     g.proposer(),
-                )?))
+                )?)
             }
         })
     }
@@ -341,26 +341,5 @@ impl LoadedExplorer {
     }
 }
 
-/// An explorer's episode runner.
-#[allow(clippy::large_enum_variant)] // one per thread, never stored in bulk
-pub enum Runner {
-    /// Planner-executed (the classical runner, with a classical or learned explorer).
-    Planner(EpisodeRunner),
-    /// The hierarchical explorer.
-    Hierarchical(Box<HierarchicalExplorer>),
-}
-
-impl Runner {
-    /// Runs episode `seed` into `stats`, streaming to `observer`.
-    pub fn run_with(
-        &mut self,
-        seed: u64,
-        stats: &mut EpisodeStats,
-        observer: &mut dyn EpisodeObserver,
-    ) {
-        match self {
-            Runner::Planner(r) => r.run_with(seed, stats, observer),
-            Runner::Hierarchical(h) => h.run_with(seed, stats, observer),
-        }
-    }
-}
+/// An explorer's episode runner (one per thread).
+pub type Runner = Box<dyn RunEpisode>;
