@@ -4,15 +4,9 @@ use std::process::ExitCode;
 
 use anyhow::Result;
 
-/// Arguments of `eval`.
-#[derive(clap::Args)]
-pub struct Args {
-    #[command(subcommand)]
-    what: What,
-}
-
+/// What `eval` evaluates.
 #[derive(clap::Subcommand)]
-enum What {
+pub enum What {
     /// Evaluate a global policy under the paper's 20,000-proposal protocol.
     Global(crate::eval_global::Args),
     /// Evaluate a local policy on held-out submaps.
@@ -20,8 +14,8 @@ enum What {
 }
 
 /// Runs `eval`.
-pub fn run(args: Args) -> Result<ExitCode> {
-    match args.what {
+pub fn run(what: What) -> Result<ExitCode> {
+    match what {
         What::Global(a) => crate::eval_global::run(a),
         What::Local(a) => crate::eval_local::run(a),
     }

@@ -48,12 +48,15 @@ enum Command {
     Explore(explore::Args),
     /// Generate datasets (`generate expert`).
     Generate(generate::Args),
-    /// Train a policy (`train global`, `train local`).
-    Train(train::Args),
+    /// Train a policy (`train global`, `train local`, `train frontier`).
+    #[command(subcommand)]
+    Train(train::What),
     /// Evaluate a policy (`eval global`, `eval local`).
-    Eval(eval::Args),
+    #[command(subcommand)]
+    Eval(eval::What),
     /// Plot exploration curves (`plot explore`) and training curves (`plot run`) to PNG.
-    Plot(plot::Args),
+    #[command(subcommand)]
+    Plot(plot::What),
 }
 
 fn main() -> ExitCode {

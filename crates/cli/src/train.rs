@@ -8,26 +8,20 @@ use std::process::ExitCode;
 use anyhow::Result;
 use fnav_agents::RunOptions;
 
-/// Arguments of `train`.
-#[derive(clap::Args)]
-pub struct Args {
-    #[command(subcommand)]
-    what: What,
-}
-
+/// What `train` trains.
 #[derive(clap::Subcommand)]
-enum What {
+pub enum What {
     /// PPO on the global frontier-proposal task (configs/global_*.toml).
-    Global(GlobalArgs),
+    Global(PpoArgs),
     /// The local navigation policy on expert submaps (configs/local_*.toml).
-    Local(LocalArgs),
+    Local(PpoArgs),
     /// The frontier-selection policy: imitation of the expert, then PPO (configs/frontier*.toml).
     Frontier(FrontierArgs),
 }
 
 /// The flags every trainer takes.
 #[derive(clap::Args)]
-struct RunArgs {
+pub struct RunArgs {
     /// Run config (TOML; presets in configs/). Without it, the built-in defaults.
     #[arg(long)]
     config: Option<PathBuf>,
@@ -51,36 +45,24 @@ impl RunArgs {
     }
 }
 
-/// Arguments of `train global`.
+/// The flags of the PPO trainers (`train global`, `train local`).
 #[derive(clap::Args)]
-struct GlobalArgs {
+pub struct PpoArgs {
     #[command(flatten)]
     run: RunArgs,
-    /// Proposals to train for in total (overrides ppo.total_timesteps; may extend a resumed run).
+    /// Training steps: `train global`, proposals in total (overrides ppo.total_timesteps; may
+    /// extend a resumed run); `train local`, this session's env steps over both phases (the
+    /// schedules keep the configured totals).
     #[arg(long)]
     total_steps: Option<u64>,
-    /// Master seed (overrides ppo.seed; not allowed with --resume).
-    #[arg(long)]
-    seed: Option<u64>,
-}
-
-/// Arguments of `train local`.
-#[derive(clap::Args)]
-struct LocalArgs {
-    #[command(flatten)]
-    run: RunArgs,
-    /// Stop this session after this many env steps over both phases (the schedules keep the
-    /// configured totals).
-    #[arg(long)]
-    total_steps: Option<u64>,
-    /// Master seed (overrides ppo.seed).
+    /// Master seed (overrides ppo.seed; `train global` refuses it with --resume).
     #[arg(long)]
     seed: Option<u64>,
 }
 
 /// Arguments of `train frontier`.
 #[derive(clap::Args)]
-struct FrontierArgs {
+pub struct FrontierArgs {
     #[command(flatten)]
     run: RunArgs,
     /// An existing expert directory (`generate expert`) to imitate instead of `[data]`'s.
@@ -89,8 +71,8 @@ struct FrontierArgs {
 }
 
 /// Runs `train`.
-pub fn run(args: Args) -> Result<ExitCode> {
-    match args.what {
+pub fn run(what: What) -> Result<ExitCode> {
+    match what {
         What::Global(a) => {
             fnav_agents::global::train::train(&a.run.options(a.seed, a.total_steps))?
         }

@@ -15,15 +15,9 @@ mod figure5;
 mod run;
 mod run_dir;
 
-/// Arguments of `plot`.
-#[derive(clap::Args)]
-pub struct Args {
-    #[command(subcommand)]
-    what: What,
-}
-
+/// What `plot` draws.
 #[derive(clap::Subcommand)]
-enum What {
+pub enum What {
     /// Mean coverage (fraction of reachable cells seen) versus low-level steps, one curve per
     /// explorer, all on the same seeds.
     Explore(explore::Args),
@@ -32,8 +26,8 @@ enum What {
 }
 
 /// Runs `plot`.
-pub fn run(args: Args) -> Result<ExitCode> {
-    match args.what {
+pub fn run(what: What) -> Result<ExitCode> {
+    match what {
         What::Explore(a) => explore::run(a),
         What::Run(a) => run::run(a),
     }
