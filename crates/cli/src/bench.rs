@@ -112,6 +112,7 @@ fn bench_explore(args: &Args) -> Result<ExitCode> {
     if args.episodes == 0 {
         bail!("--episodes must be positive");
     }
+    crate::explore_opts::check_seeds(args.seed, args.episodes, false)?;
     let layout = fnav_world::make(&args.env).with_context(|| format!("--env {}", args.env))?;
     let cfg = fnav_mapping::ExploreConfig {
         record_curve: false,

@@ -18,7 +18,7 @@ use crate::gif_out::EpisodeGif;
 /// Arguments of `demo` (none needed).
 #[derive(clap::Args)]
 pub struct Args {
-    /// FourRooms layout seed.
+    /// FourRooms layout seed (an evaluation layout: 100000 and above).
     #[arg(long, default_value_t = 100_000)]
     seed: u64,
     /// Output GIF: true map (agent, view highlighted) beside the observed map (unseen black,
@@ -42,6 +42,7 @@ pub struct Args {
 
 /// Runs the demo.
 pub fn run(args: Args) -> Result<ExitCode> {
+    crate::explore_opts::check_seeds(args.seed, 1, false)?;
     let env = "MiniGrid-FourRooms-v0";
     let layout = fnav_world::make(env)?;
     let on_change = ExploreConfig {

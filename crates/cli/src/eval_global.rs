@@ -33,6 +33,10 @@ pub struct Args {
     /// Proposal budget of the protocol.
     #[arg(long, default_value_t = 20_000)]
     proposals: u64,
+    /// Allow a first seed below 100000 (training and validation layouts); evaluation numbers
+    /// must not come from them.
+    #[arg(long)]
+    any_seed: bool,
     /// First layout seed (evaluation seeds are 100000 and above).
     #[arg(long, default_value_t = 100_000)]
     seed: u64,
@@ -63,12 +67,7 @@ pub fn run(a: Args) -> Result<ExitCode> {
     if a.proposals == 0 || a.parallel == 0 {
         bail!("--proposals and --parallel must be at least 1");
     }
-    if a.seed < 100_000 {
-        eprintln!(
-            "warning: --seed {} is below 100000: training and validation use those seeds",
-            a.seed
-        );
-    }
+    crate::explore_opts::check_seeds(a.seed, 1, a.any_seed)?;
     if is_frontier_file(Path::new(&a.policy)) {
         return frontier(&a);
     }

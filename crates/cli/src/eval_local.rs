@@ -41,6 +41,10 @@ pub struct Args {
     /// Episodes to play.
     #[arg(long, default_value_t = 2000)]
     episodes: u64,
+    /// Allow expert seeds below 100000 (training and validation layouts); evaluation numbers
+    /// must not come from them.
+    #[arg(long)]
+    any_seed: bool,
     /// First expert env seed of the held-out submaps (evaluation: 100000 and above).
     #[arg(long, default_value_t = 100_000)]
     seed: u64,
@@ -69,6 +73,7 @@ pub fn run(args: Args) -> Result<ExitCode> {
     if args.episodes == 0 {
         anyhow::bail!("--episodes must be positive");
     }
+    crate::explore_opts::check_seeds(args.seed, args.expert_episodes, args.any_seed)?;
     let random = args.policy == "random";
     let (net, task, data) = if random {
         let cfg = match &args.config {

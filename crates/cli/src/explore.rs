@@ -31,7 +31,7 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 use std::time::Instant;
 
-use anyhow::{Result, bail};
+use anyhow::Result;
 use fnav_agents::explore::registry::{ExplorerOptions, ExplorerSpec, LoadedExplorer};
 use fnav_mapping::{ExploreSummary, ExplorerKind};
 use serde_json::json;
@@ -99,9 +99,6 @@ pub fn run(args: Args) -> Result<ExitCode> {
     let cfg = args.opts.config(kind)?;
     let (layout, env_name) = args.opts.layout()?;
     let (seed, n) = (args.opts.seed, args.opts.episodes);
-    if seed.checked_add(n).is_none() {
-        bail!("--seed {seed} + --episodes {n} overflows");
-    }
     if let LoadedExplorer::Hierarchical(g, _) = &explorer {
         eprintln!(
             "hierarchical: global policy {}, local policy argmax",

@@ -50,7 +50,11 @@ pub struct ExploreOpts {
     /// Episodes to run; episode i uses env seed SEED + i.
     #[arg(long, default_value_t = 1000)]
     pub episodes: u64,
-    /// Env seed of the first episode.
+    /// Allow seeds below 100000 (training and validation layouts), e.g. to look at a training
+    /// layout; evaluation numbers must not come from them.
+    #[arg(long)]
+    pub any_seed: bool,
+    /// Env seed of the first episode (evaluation seeds start at 100000).
     #[arg(long, default_value_t = 100_000)]
     pub seed: u64,
     /// When to re-decide: `on-change` (as soon as the target is no longer a frontier) or
@@ -87,6 +91,7 @@ impl ExploreOpts {
         if self.episodes == 0 {
             bail!("--episodes must be at least 1");
         }
+        check_seeds(self.seed, self.episodes, self.any_seed)?;
         if !(self.threshold > 0.0 && self.threshold <= 1.0) {
             bail!("--threshold {} must be in (0, 1]", self.threshold);
         }
@@ -147,6 +152,16 @@ impl From<GlobalKindArg> for GlobalKind {
             GlobalKindArg::Frontier => GlobalKind::Frontier,
             GlobalKindArg::Polar => GlobalKind::Polar,
         }
+    }
+}
+
+/// Checks `--seed`/`--episodes` against the evaluation range (DESIGN.md: evaluation seeds
+/// start at 100000) unless `any_seed`; the last seed must exist either way.
+pub fn check_seeds(seed: u64, n: u64, any_seed: bool) -> Result<()> {
+    let check = fnav_tasks::seeds::check_eval_range(seed, n);
+    match check {
+        Err(m) if !any_seed || m.contains("past the last seed") => bail!("--seed: {m}"),
+        _ => Ok(()),
     }
 }
 

@@ -385,3 +385,33 @@ fn plot_explore_draws_learned_explorers_as_explore_measures_them() {
     }
     assert!(!t.join("bad.png").exists());
 }
+
+/// Evaluation commands refuse training and validation layouts (seeds below 100000) unless
+/// `--any-seed` says so, and the last seed of a run may be u64::MAX but never past it.
+#[test]
+fn evaluation_seeds_are_enforced() {
+    let t = Scratch::new();
+    for line in [
+        "explore --episodes 2 --seed 99999 --json",
+        "plot explore --episodes 2 --seed 5 --out p.png",
+        "eval global --policy nearest-frontier --proposals 50 --seed 90000 --json",
+        "eval local --policy random --episodes 2 --expert-episodes 1 --seed 0 --json",
+        "bench explore --episodes 10 --seed 1000",
+        "demo --seed 3 --classical --out d.gif",
+    ] {
+        let err = stderr(&t.run_fail(line));
+        assert!(err.contains("below 100000"), "{line}: {err}");
+    }
+    // Explicitly overridden, a training layout may be looked at.
+    let v = t.run_json("explore --episodes 2 --seed 99999 --any-seed --json");
+    assert_eq!(v["seed"], 99999);
+    // The last seed may be u64::MAX (one episode); one more runs past it.
+    let v = t.run_json("explore --episodes 1 --seed 18446744073709551615 --json");
+    assert_eq!(v["episodes"], 1);
+    let err = stderr(&t.run_fail("explore --episodes 2 --seed 18446744073709551615 --json"));
+    assert!(err.contains("past the last seed"), "{err}");
+    let err = stderr(&t.run_fail(
+        "eval global --policy nearest-frontier --proposals 50 --seed 18446744073709551615 --json",
+    ));
+    assert!(err.contains("past the last seed"), "{err}");
+}

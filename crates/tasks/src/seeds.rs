@@ -20,6 +20,36 @@ pub fn train_layout_seed(seed: u64, env: usize, episode: u64, num_envs: usize) -
     (seed % TRAIN_SEEDS + k % TRAIN_SEEDS) % TRAIN_SEEDS
 }
 
+/// Checks that evaluation seeds `seed..seed + n` start at [`EVAL_SEED`] (100000) and that the
+/// last one, `seed + n - 1`, exists: evaluation and benchmarks never run on training or
+/// validation layouts (DESIGN.md).
+pub fn check_eval_range(seed: u64, n: u64) -> Result<(), String> {
+    if seed.checked_add(n.saturating_sub(1)).is_none() {
+        return Err(format!("seed {seed} + {n} episodes runs past the last seed"));
+    }
+    if seed < EVAL_SEED {
+        return Err(format!(
+            "seed {seed} is below 100000: training (0..90000) and validation (90000..100000) \
+             use those layouts; evaluation starts at 100000 (pass --any-seed to look at them \
+             anyway)"
+        ));
+    }
+    Ok(())
+}
+
+/// Checks that training seeds `seed..seed + n` lie below 90000 (validation and evaluation
+/// layouts come after).
+pub fn check_training_range(seed: u64, n: u64) -> Result<(), String> {
+    let end = seed.saturating_add(n);
+    if end > TRAIN_SEEDS {
+        return Err(format!(
+            "training seeds {seed}..{end} must lie below 90000 (validation seeds are \
+             90000-99999, evaluation seeds 100000 and above)"
+        ));
+    }
+    Ok(())
+}
+
 /// Checks that validation seeds `seed..seed + n` lie in `90000..100000`; the message says
 /// which ranges are which.
 pub fn check_validation_range(seed: u64, n: u64) -> Result<(), String> {
@@ -48,6 +78,18 @@ mod tests {
         }
         assert_eq!(train_layout_seed(5, 2, 1, 8), 15);
         assert_eq!(train_layout_seed(89_999, 1, 0, 8), 0);
+    }
+
+    #[test]
+    fn eval_and_training_ranges() {
+        assert!(check_eval_range(100_000, 1000).is_ok());
+        assert!(check_eval_range(99_999, 1).unwrap_err().contains("below 100000"));
+        // The last seed exists: u64::MAX itself is a seed; one past it is not.
+        assert!(check_eval_range(u64::MAX, 1).is_ok());
+        assert!(check_eval_range(u64::MAX - 1, 3).unwrap_err().contains("past the last seed"));
+        assert!(check_training_range(0, 90_000).is_ok());
+        assert!(check_training_range(89_999, 2).is_err());
+        assert!(check_training_range(u64::MAX, 2).is_err());
     }
 
     #[test]

@@ -8,7 +8,7 @@ use fnav_learning::nets::FrontierPolicyConfig;
 use fnav_learning::ppo::PpoConfig;
 use fnav_mapping::Replan;
 use fnav_tasks::frontier_task::FrontierTaskConfig;
-use fnav_tasks::seeds::check_validation_range;
+use fnav_tasks::seeds::{check_training_range, check_validation_range};
 use serde::{Deserialize, Serialize};
 
 use super::imitation::ImitationConfig;
@@ -169,14 +169,10 @@ impl RunConfig for FrontierTrainConfig {
             .validate_for(self.num_envs, false)
             .context("[ppo]")?;
         let d = &self.data;
-        if d.episodes == 0 || d.seed.saturating_add(d.episodes) > 90_000 {
-            bail!(
-                "[data]: generated seeds {}..{} must lie below 90000 (validation seeds are \
-                 90000-99999, evaluation seeds 100000 and above)",
-                d.seed,
-                d.seed.saturating_add(d.episodes)
-            );
+        if d.episodes == 0 {
+            bail!("[data] episodes must be at least 1");
         }
+        check_training_range(d.seed, d.episodes).map_err(|m| msg!("[data]: generated {m}"))?;
         let e = &self.eval;
         if e.every_updates == 0 || self.checkpoint.every_updates == 0 {
             bail!("eval.every_updates and checkpoint.every_updates must be at least 1");

@@ -146,6 +146,12 @@ pub fn evaluate_tasks(
     mut choose: impl FnMut(&[&GlobalTask], &[bool], &mut [Choice]),
 ) -> Result<ProtocolSummary> {
     let parallel = parallel.max(1);
+    // Episodes are capped at ten million (below); their seeds must all exist.
+    if seed.checked_add(MAX_EPISODES + parallel as u64).is_none() {
+        return Err(Error::Env(format!(
+            "seed {seed}: the protocol's episodes would run past the last seed"
+        )));
+    }
     let template = GlobalTask::new(cfg.clone()).map_err(|e| Error::Config(e.to_string()))?;
     let mut slots: Vec<EvalSlot> = (0..parallel as u64)
         .map(|k| {
@@ -203,13 +209,16 @@ pub fn evaluate_tasks(
                 next_episode += 1;
             }
         }
-        if next_episode > seed.saturating_add(10_000_000) {
+        if next_episode > MAX_EPISODES {
             return Err(Error::Env(
                 "evaluation ran past ten million episodes".into(),
             ));
         }
     }
 }
+
+/// The protocol gives up after this many episodes (a proposer that never ends an episode).
+const MAX_EPISODES: u64 = 10_000_000;
 
 /// `Some(number of counted episodes)` once the protocol's outcome is known.
 fn finished(
@@ -272,6 +281,8 @@ mod tests {
         let e = evaluate(&cfg, 100_000, Budget::Episodes(5), 3, nf).unwrap();
         assert_eq!(e.episodes.len(), 5);
         assert_eq!(e.episodes[..3], a.episodes[..3]);
+        // Seeds that would run past u64::MAX are an error, not a wrap to training seeds.
+        assert!(evaluate(&cfg, u64::MAX - 5, Budget::Proposals(10), 1, nf).is_err());
         // A policy stuck on its own cell covers nothing and uses the whole cap per episode.
         let stuck = |_: &[f32], _: &[bool], out: &mut [Choice]| out.fill(Choice::Polar(-1.0, 0.0));
         let s = evaluate(&cfg, 100_000, Budget::Proposals(2500), 2, stuck).unwrap();

@@ -14,7 +14,9 @@ use serde::{Deserialize, Serialize};
 use super::dagger::DaggerConfig;
 use crate::error::ResultExt;
 use crate::run::RunConfig;
-use crate::{Result, bail};
+use fnav_tasks::seeds::{check_training_range, check_validation_range};
+
+use crate::{Result, bail, msg};
 
 /// Where the submaps come from.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -178,10 +180,11 @@ impl RunConfig for TrainLocalConfig {
         if self.data.train_episodes == 0 || self.data.val_episodes == 0 {
             bail!("[data] train_episodes and val_episodes must be positive");
         }
-        let (a, b) = (self.data.train_seed, self.data.val_seed);
-        if a < b + self.data.val_episodes && b < a + self.data.train_episodes {
-            bail!("[data] training and validation expert seeds overlap");
-        }
+        // DESIGN.md's ranges: training layouts below 90000, validation 90000..100000 (so the
+        // two never overlap and neither touches an evaluation layout).
+        let d = &self.data;
+        check_training_range(d.train_seed, d.train_episodes).map_err(|m| msg!("[data] {m}"))?;
+        check_validation_range(d.val_seed, d.val_episodes).map_err(|m| msg!("[data] {m}"))?;
         if let Some(im) = &self.imitation {
             im.validate().context("[imitation]")?;
         }

@@ -72,9 +72,7 @@ pub fn run(a: Args) -> Result<ExitCode> {
     }
     let (layout, env_name) = a.opts.layout()?;
     let n = a.opts.episodes;
-    if a.opts.seed.checked_add(n).is_none() {
-        bail!("--seed {} + --episodes {n} overflows", a.opts.seed);
-    }
+    crate::explore_opts::check_seeds(a.opts.seed, n, a.opts.any_seed)?;
     // Parse every entry and load every network before the first episode, so a bad entry or a
     // missing weights file fails at once.
     let mut jobs = Vec::new();
