@@ -317,11 +317,8 @@ fn learned_frontier_runs_the_shipped_frontier_policy() {
         &global,
         "--episodes 6 --replan commit --json",
     );
-    if !Path::new(&global).exists() {
-        // Not shipped yet: the run must fail naming the file.
-        assert!(stderr(&run_fail(&mut learned)).contains("frontier_policy.safetensors"));
-        return;
-    }
+    // The policy is shipped: a missing asset is a failure, not a weaker test.
+    assert!(Path::new(&global).exists(), "{global:?} is not shipped");
     let v = json(&run(&mut learned));
     assert_eq!(v["explorer"], "learned-frontier");
     assert_eq!(v["covered"], 6, "{v}");

@@ -143,7 +143,9 @@ fn recurrent_ppo_learns_to_remember_a_cue() {
         started.elapsed().as_secs_f32()
     );
     // Without memory no policy beats 0.5.
-    assert!(greedy > 0.9, "deterministic {greedy}");
+    // Guessing the cue gets about half; only remembering it gets above 0.9.
+    assert!(random < 0.7, "the task is too easy for a random policy: {random}");
+    assert!(greedy > 0.9 && greedy > random + 0.3, "deterministic {greedy} vs random {random}");
 }
 
 /// On the first minibatch of an update the policy is the rollout's, so the ratio is exactly 1:
