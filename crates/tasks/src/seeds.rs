@@ -67,17 +67,35 @@ pub fn check_validation_range(seed: u64, n: u64) -> Result<(), String> {
 mod tests {
     use super::*;
 
+    /// `N` envs running `K` episodes each after a reset use `N * K` distinct training layouts
+    /// (no env repeats another's layout before the training set is used up), all below 90000,
+    /// forming one cyclic block from `S mod 90000`; with more episodes than layouts every
+    /// layout is used equally often.
     #[test]
-    fn training_seeds_stay_below_validation() {
-        for (s, i, k) in [
-            (1u64, 0usize, 0u64),
-            (89_999, 7, 3),
-            (u64::MAX, 3, u64::MAX / 2),
-        ] {
-            assert!(train_layout_seed(s, i, k, 8) < VALIDATION_SEED);
+    fn training_schedules_use_distinct_layouts_below_validation() {
+        for (s, n, k) in [(0u64, 8usize, 100u64), (89_990, 3, 7), (u64::MAX, 16, 50), (12, 1, 500)]
+        {
+            let mut seen = std::collections::HashSet::new();
+            for env in 0..n {
+                for ep in 0..k {
+                    let l = train_layout_seed(s, env, ep, n);
+                    assert!(l < VALIDATION_SEED, "{l}");
+                    assert!(seen.insert(l), "layout {l} repeats (S {s}, env {env}, episode {ep})");
+                }
+            }
+            let start = s % TRAIN_SEEDS;
+            let block: std::collections::HashSet<u64> =
+                (0..n as u64 * k).map(|i| (start + i) % TRAIN_SEEDS).collect();
+            assert_eq!(seen, block);
         }
-        assert_eq!(train_layout_seed(5, 2, 1, 8), 15);
-        assert_eq!(train_layout_seed(89_999, 1, 0, 8), 0);
+        // 4 envs x 45000 episodes = twice the training set: each layout exactly twice.
+        let mut count = vec![0u8; TRAIN_SEEDS as usize];
+        for env in 0..4 {
+            for ep in 0..45_000 {
+                count[train_layout_seed(7, env, ep, 4) as usize] += 1;
+            }
+        }
+        assert!(count.iter().all(|&c| c == 2));
     }
 
     #[test]
