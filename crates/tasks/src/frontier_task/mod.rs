@@ -468,7 +468,7 @@ impl FrontierTask {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use fnav_mapping::explorer::view_gain;
+    use fnav_mapping::Pose;
     use fnav_world::Pos;
 
     /// Every feature recomputed from the map's own API (no shared helper) for many decisions.
@@ -513,6 +513,23 @@ mod tests {
                     let (f, rv) = (a.dir.vec(), a.dir.right_vec());
                     let along = (d.x * f.x + d.y * f.y) as f32;
                     let across = (d.x * rv.x + d.y * rv.y) as f32;
+                    // The 7x7 view's footprint at the reach pose, by hand: 0..=6 cells ahead,
+                    // -3..=3 to the right, the pose's own cell excluded; unseen canvas cells.
+                    let footprint_gain = |r: Pose| {
+                        let (f, rt) = (r.dir.vec(), r.dir.right_vec());
+                        let mut n = 0u32;
+                        for ahead in 0..=6 {
+                            for right in -3..=3 {
+                                if (ahead, right) == (0, 0) {
+                                    continue;
+                                }
+                                let p = r.pos
+                                    + Pos::new(ahead * f.x + right * rt.x, ahead * f.y + right * rt.y);
+                                n += (m.index(p).is_some() && !m.is_seen(p)) as u32;
+                            }
+                        }
+                        n
+                    };
                     let count = |rad: i32, pred: &dyn Fn(Pos) -> bool| {
                         let mut s = 0;
                         for x in -rad..=rad {
@@ -535,7 +552,7 @@ mod tests {
                         (c.reach_cost as f32 - (d.x.abs() + d.y.abs()) as f32) / 32.0,
                         c.size as f32 / 16.0,
                         c.size as f32 / total,
-                        view_gain(m, r, 7) as f32 / 48.0,
+                        footprint_gain(r) as f32 / 48.0,
                         count(3, &|p| !m.is_seen(p)),
                         count(7, &|p| !m.is_seen(p)),
                         count(7, &|p| m.is_seen(p) && m.passage_at(p).traversable()),
