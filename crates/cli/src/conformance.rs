@@ -3,8 +3,8 @@
 use std::path::PathBuf;
 use std::process::ExitCode;
 
-use anyhow::{Result, bail};
-use fnav_world::trace::{self, Trace};
+use anyhow::Result;
+use fnav_world::trace;
 
 /// Arguments of `conformance`.
 #[derive(clap::Args)]
@@ -20,32 +20,12 @@ pub struct Args {
 /// Replays every trace; one line per failing case, then `conformance: N passed, M failed`.
 /// Exit code 1 if any case failed or any file is malformed (every file is still checked).
 pub fn run(args: Args) -> Result<ExitCode> {
-    let mut files = Vec::new();
-    for p in &args.paths {
-        if p.is_dir() {
-            let mut found: Vec<PathBuf> = std::fs::read_dir(p)
-                .map_err(|e| anyhow::anyhow!("{}: {e}", p.display()))?
-                .filter_map(|e| e.ok().map(|e| e.path()))
-                .filter(|f| f.extension().is_some_and(|x| x == "json"))
-                .collect();
-            found.sort();
-            files.extend(found);
-        } else if p.is_file() {
-            files.push(p.clone());
-        } else {
-            bail!("{}: no such file or folder", p.display());
-        }
-    }
+    // Missing paths, empty folders and non-files (`/dev/null`) are errors: nothing unchecked passes.
+    let files = trace::trace_files(&args.paths)?;
     let (mut passed, mut failed) = (0usize, 0usize);
     for f in &files {
         let name = f.display();
-        let outcome = Trace::load(f).and_then(|t| {
-            let m = trace::replay(&t)?;
-            if m.is_none() && args.check_reset && trace::seed_compatible(&t.env_id) {
-                return trace::check_reset(&t);
-            }
-            Ok(m)
-        });
+        let outcome = trace::check_file(f, args.check_reset);
         match outcome {
             Ok(None) => passed += 1,
             Ok(Some(m)) => {

@@ -1,6 +1,12 @@
 //! MiniGrid-like RGB rendering: the full grid (with the agent's view highlighted) and the agent's
 //! egocentric view, tile by tile with MiniGrid's shapes and colours, supersampled 3x like
 //! MiniGrid's `render_tile`.
+//!
+//! Sizes are bounded before anything is allocated: a tile is [`MIN_TILE`] to [`MAX_TILE`]
+//! pixels ([`TileRenderer::try_new`]) and an image at most [`MAX_IMAGE_PIXELS`] pixels
+//! (8192 x 8192, 192 MiB of RGB; [`image_size`]), so the `try_render_*` functions return an
+//! error naming the size instead of aborting or exhausting memory. [`save_png`] writes PNG only
+//! and refuses another extension.
 
 use std::collections::HashMap;
 use std::path::Path;
@@ -15,6 +21,34 @@ use crate::view;
 
 /// MiniGrid's default tile size in pixels.
 pub const TILE: u32 = 32;
+/// The smallest tile [`TileRenderer::try_new`] accepts, in pixels (smaller shows no shapes).
+pub const MIN_TILE: u32 = 4;
+/// The largest tile [`TileRenderer::try_new`] accepts, in pixels (one tile is `tile^2 * 3`
+/// bytes and `9 * tile^2` samples to draw).
+pub const MAX_TILE: u32 = 1024;
+/// The most pixels an image may have (8192 x 8192: 192 MiB of RGB), checked by [`image_size`]
+/// before the image is allocated. A 1024 x 1024 map fits at tile 8, not at MiniGrid's 32.
+pub const MAX_IMAGE_PIXELS: u64 = 8192 * 8192;
+
+/// The pixel size of an image of `cols x rows` tiles of `tile` pixels, or an error naming the
+/// size when it is empty or over [`MAX_IMAGE_PIXELS`] (computed without overflow).
+pub fn image_size(cols: usize, rows: usize, tile: u32) -> Result<(u32, u32)> {
+    let (w, h) = (cols as u64 * tile as u64, rows as u64 * tile as u64);
+    let pixels = w.saturating_mul(h);
+    if pixels == 0 {
+        return Err(Error::Render(format!(
+            "an image of {w}x{h} pixels ({cols}x{rows} tiles of {tile} px) is empty"
+        )));
+    }
+    if pixels > MAX_IMAGE_PIXELS {
+        return Err(Error::Render(format!(
+            "an image of {w}x{h} pixels ({cols}x{rows} tiles of {tile} px, {} MiB of RGB) is over \
+             the maximum of {MAX_IMAGE_PIXELS} pixels (8192x8192); use a smaller tile",
+            pixels.saturating_mul(3) >> 20
+        )));
+    }
+    Ok((w as u32, h as u32))
+}
 const SUBDIVS: u32 = 3;
 
 type Shape = Box<dyn Fn(f32, f32) -> bool>;
@@ -131,12 +165,24 @@ pub struct TileRenderer {
 }
 
 impl TileRenderer {
-    /// A renderer for `tile`-pixel tiles (at least 4).
+    /// A renderer for `tile`-pixel tiles, clamped to [`MIN_TILE`]..=[`MAX_TILE`] (for a size the
+    /// caller chose; a size from a user goes through [`TileRenderer::try_new`]).
     pub fn new(tile: u32) -> TileRenderer {
         TileRenderer {
-            tile: tile.max(4),
+            tile: tile.clamp(MIN_TILE, MAX_TILE),
             cache: HashMap::new(),
         }
+    }
+
+    /// A renderer for `tile`-pixel tiles, or an error naming the size when it is outside
+    /// [`MIN_TILE`]..=[`MAX_TILE`] (`0` included).
+    pub fn try_new(tile: u32) -> Result<TileRenderer> {
+        if !(MIN_TILE..=MAX_TILE).contains(&tile) {
+            return Err(Error::Render(format!(
+                "tile size {tile} px is out of range ({MIN_TILE} to {MAX_TILE} px)"
+            )));
+        }
+        Ok(TileRenderer::new(tile))
     }
 
     /// Tile size in pixels.
@@ -221,15 +267,39 @@ impl TileRenderer {
 pub const HIGHLIGHT: ([u8; 3], u8) = ([255, 255, 255], 76);
 
 /// Renders a grid with an optional agent and a per-cell highlight (`[y * W + x]`).
+///
+/// The size is not checked: [`try_render_grid`] is the same with [`image_size`]'s bound.
 pub fn render_grid(
     r: &mut TileRenderer,
     grid: &Grid,
     agent: Option<(Pos, Dir)>,
     highlight: Option<&[bool]>,
 ) -> RgbImage {
-    let (w, h) = (grid.width() as u32, grid.height() as u32);
     let t = r.tile_size();
-    let mut img = RgbImage::new(w * t, h * t);
+    let (w, h) = (grid.width() as u32, grid.height() as u32);
+    draw_grid(r, RgbImage::new(w * t, h * t), grid, agent, highlight)
+}
+
+/// [`render_grid`] after checking the image size with [`image_size`]: an error naming the size
+/// instead of a huge allocation.
+pub fn try_render_grid(
+    r: &mut TileRenderer,
+    grid: &Grid,
+    agent: Option<(Pos, Dir)>,
+    highlight: Option<&[bool]>,
+) -> Result<RgbImage> {
+    let (pw, ph) = image_size(grid.width(), grid.height(), r.tile_size())?;
+    Ok(draw_grid(r, RgbImage::new(pw, ph), grid, agent, highlight))
+}
+
+fn draw_grid(
+    r: &mut TileRenderer,
+    mut img: RgbImage,
+    grid: &Grid,
+    agent: Option<(Pos, Dir)>,
+    highlight: Option<&[bool]>,
+) -> RgbImage {
+    let (w, h) = (grid.width() as u32, grid.height() as u32);
     for y in 0..h {
         for x in 0..w {
             let p = Pos::new(x as i32, y as i32);
@@ -242,7 +312,7 @@ pub fn render_grid(
 }
 
 /// The full environment as MiniGrid's `render()` shows it: the grid, the agent, and the cells
-/// of its current view highlighted.
+/// of its current view highlighted. The size is not checked: see [`try_render_env`].
 pub fn render_env(r: &mut TileRenderer, env: &mut Env) -> RgbImage {
     let v = env.view_size();
     let mut obs = vec![0u8; v * v * 3];
@@ -254,6 +324,12 @@ pub fn render_env(r: &mut TileRenderer, env: &mut Env) -> RgbImage {
         Some((env.agent_pos(), env.agent_dir())),
         Some(&hl),
     )
+}
+
+/// [`render_env`] after checking the image size with [`image_size`].
+pub fn try_render_env(r: &mut TileRenderer, env: &mut Env) -> Result<RgbImage> {
+    image_size(env.grid().width(), env.grid().height(), r.tile_size())?;
+    Ok(render_env(r, env))
 }
 
 /// The grid cells (`[y * W + x]`) visible in the env's last observation, for highlighting.
@@ -276,6 +352,7 @@ pub fn view_highlight(env: &Env) -> Vec<bool> {
 
 /// The agent's egocentric view as MiniGrid's `get_pov_render` shows it: the decoded observation
 /// with the agent at the bottom centre facing up, visible cells highlighted, unseen cells black.
+/// The size is not checked: see [`try_render_view`].
 pub fn render_view(r: &mut TileRenderer, env: &mut Env) -> RgbImage {
     let v = env.view_size();
     let mut obs = vec![0u8; v * v * 3];
@@ -301,8 +378,25 @@ pub fn render_view(r: &mut TileRenderer, env: &mut Env) -> RgbImage {
     img
 }
 
+/// [`render_view`] after checking the image size with [`image_size`].
+pub fn try_render_view(r: &mut TileRenderer, env: &mut Env) -> Result<RgbImage> {
+    image_size(env.view_size(), env.view_size(), r.tile_size())?;
+    Ok(render_view(r, env))
+}
+
 /// Writes an image as PNG atomically (temp file beside the target, then rename).
+///
+/// The file name must end in `.png` (any case): another extension (`.jpg`) is an error naming
+/// the file, not a PNG under a misleading name.
 pub fn save_png(img: &RgbImage, path: &Path) -> Result<()> {
+    let ext = path.extension().and_then(|e| e.to_str());
+    if !ext.is_some_and(|e| e.eq_ignore_ascii_case("png")) {
+        return Err(Error::Render(format!(
+            "{}: writes PNG only, so the file name must end in .png (it ends in {})",
+            path.display(),
+            ext.map_or("no extension".to_string(), |e| format!(".{e}"))
+        )));
+    }
     let mut encoded: Option<image::ImageError> = None;
     fnav_base::write_atomic_with(path, |w| {
         img.write_to(w, image::ImageFormat::Png).map_err(|e| {
@@ -363,6 +457,72 @@ mod tests {
         assert_eq!(
             &r.tile(Cell::EMPTY, Some(Dir::Up), None)[centre..centre + 3],
             &[255, 0, 0]
+        );
+    }
+
+    /// Issue 16 #1/#8: a huge tile or a 1024x1024 map at the default tile allocated gigabytes
+    /// (abort / OOM kill), and tile 0 was silently drawn at 4 px.
+    #[test]
+    fn sizes_are_bounded_before_allocating_and_errors_name_them() {
+        for tile in [0, 1, 3, 1025, 100_000] {
+            let e = TileRenderer::try_new(tile).err().unwrap().to_string();
+            assert!(e.contains(&format!("tile size {tile} px")), "{e}");
+        }
+        assert_eq!(TileRenderer::try_new(32).unwrap().tile_size(), 32);
+        assert_eq!(TileRenderer::new(100_000).tile_size(), MAX_TILE);
+        // A legal 1024x1024 map at MiniGrid's tile: 32768^2 pixels, refused before allocating.
+        let big = Grid::new(1024, 1024).unwrap();
+        let mut r = TileRenderer::try_new(TILE).unwrap();
+        let e = try_render_grid(&mut r, &big, None, None)
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains("32768x32768 pixels") && e.contains("3072 MiB"),
+            "{e}"
+        );
+        assert_eq!(image_size(1024, 1024, 8).unwrap(), (8192, 8192));
+        assert!(image_size(1024, 1025, 8).is_err());
+        assert!(image_size(usize::MAX, usize::MAX, MAX_TILE).is_err());
+        assert!(image_size(0, 5, 8).is_err());
+        let small = Grid::new(3, 2).unwrap();
+        let img = try_render_grid(&mut TileRenderer::new(8), &small, None, None).unwrap();
+        assert_eq!(img.dimensions(), (24, 16));
+        assert_eq!(
+            img,
+            render_grid(&mut TileRenderer::new(8), &small, None, None)
+        );
+        let mut env = Env::new(crate::layout::make("MiniGrid-Empty-8x8-v0").unwrap(), 7).unwrap();
+        env.reset(1);
+        let mut r = TileRenderer::new(8);
+        assert_eq!(
+            try_render_env(&mut r, &mut env).unwrap().dimensions(),
+            (64, 64)
+        );
+        assert_eq!(
+            try_render_view(&mut r, &mut env).unwrap().dimensions(),
+            (56, 56)
+        );
+    }
+
+    /// Issue 16 #8: `--out f.jpg` wrote PNG bytes under a JPEG name.
+    #[test]
+    fn save_png_refuses_other_extensions() {
+        let dir = tempfile::tempdir().unwrap();
+        let img = RgbImage::new(4, 4);
+        for name in ["f.jpg", "f.jpeg", "f", "f.png.gif"] {
+            let p = dir.path().join(name);
+            let e = save_png(&img, &p).unwrap_err().to_string();
+            assert!(e.contains(name) && e.contains("must end in .png"), "{e}");
+            assert!(!p.exists(), "{name}");
+        }
+        for name in ["f.png", "g.PNG"] {
+            save_png(&img, &dir.path().join(name)).unwrap();
+            assert_eq!(image::open(dir.path().join(name)).unwrap().width(), 4);
+        }
+        assert_eq!(
+            std::fs::read_dir(dir.path()).unwrap().count(),
+            2,
+            "no temp files left"
         );
     }
 }

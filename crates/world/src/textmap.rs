@@ -11,6 +11,20 @@
 //! #######
 //! ```
 //!
+//! A file is a header, then the grid; each line is told apart by its shape alone:
+//!
+//! * **Grid rows contain no whitespace** (no grid character is a space or tab), and every line
+//!   that contains whitespace is a header line. A line is trimmed at its end only.
+//! * **The header** comes before the grid: blank lines, comments (first non-blank character
+//!   `#`, e.g. `# a note`; a lone `#` or `#note` has no space and is a grid row), settings
+//!   `key = value` (`max_steps`, `see_through_walls`; `max_steps=200` has no space and is a
+//!   grid row, so an error) and `legend C = object [colour] [state]` lines, each optionally
+//!   ending in `# comment`. A header line that is none of these is an error.
+//! * **The grid** starts at the first line without whitespace and runs to the end of the file:
+//!   every line from there on is a grid row, so a row such as `# ..#` or `>.=.` is never taken
+//!   for a comment or a setting (the first has a space, an unknown grid character, and is an
+//!   error naming its line and column). Blank lines may only end the file.
+//!
 //! Built-in characters: `#` wall, `.` empty, `G` goal, `~` lava, `=` floor (blue), `D` closed
 //! yellow door, `L` locked yellow door, `O` open yellow door, `K` yellow key, `A` blue ball,
 //! `B` yellow box, and exactly one agent `>` `v` `<` `^` (facing right, down, left, up; it
@@ -96,6 +110,9 @@ fn parse_legend(value: &str) -> std::result::Result<Cell, String> {
 }
 
 /// Parses a text map; `path` names the file in errors, which also give the line.
+///
+/// The format is in the [module docs](self): a header (comments, settings, legend) and then
+/// the grid, told apart by shape (grid rows have no whitespace).
 pub fn parse(text: &str, path: &Path) -> Result<State> {
     let err = |line: usize, msg: String| Error::Parse {
         path: path.to_path_buf(),
@@ -106,20 +123,44 @@ pub fn parse(text: &str, path: &Path) -> Result<State> {
     let mut max_steps: u32 = 0;
     let mut see_through = false;
     let mut rows: Vec<(usize, Vec<char>)> = Vec::new();
+    let mut trailing_blank: Option<usize> = None;
     for (k, raw) in text.lines().enumerate() {
         let n = k + 1;
         let line = raw.trim_end();
-        let setting = rows.is_empty() && line.contains('=') && !line.starts_with('#');
-        if line.is_empty() || line.starts_with("# ") {
-            if !rows.is_empty() && line.is_empty() {
-                return Err(err(n, "blank line inside the grid".into()));
+        if !rows.is_empty() {
+            // Inside the grid every line is a row; blank lines may only end the file.
+            if line.is_empty() {
+                trailing_blank.get_or_insert(n);
+                continue;
+            }
+            if let Some(b) = trailing_blank {
+                return Err(err(b, "blank line inside the grid".into()));
+            }
+            if let Some(col) = line.chars().position(char::is_whitespace) {
+                return Err(err(
+                    n,
+                    format!(
+                        "grid row has whitespace at column {} (comments and settings go before \
+                         the grid; grid rows have no spaces)",
+                        col + 1
+                    ),
+                ));
+            }
+            rows.push((n, line.chars().collect()));
+            continue;
+        }
+        if !line.contains(char::is_whitespace) {
+            if !line.is_empty() {
+                rows.push((n, line.chars().collect()));
             }
             continue;
         }
+        // A header line: it has whitespace, so it cannot be a grid row.
+        let line = line.trim_start();
+        if line.starts_with('#') {
+            continue;
+        }
         if let Some(rest) = line.strip_prefix("legend ") {
-            if !rows.is_empty() {
-                return Err(err(n, "legend lines must come before the grid".into()));
-            }
             let (key, value) = rest.split_once('=').ok_or_else(|| {
                 err(
                     n,
@@ -140,36 +181,40 @@ pub fn parse(text: &str, path: &Path) -> Result<State> {
             legend.insert(ch, cell);
             continue;
         }
-        if setting {
-            let (key, value) = line.split_once('=').unwrap();
-            let value = value.split('#').next().unwrap_or("").trim();
-            match key.trim() {
-                "max_steps" => {
-                    max_steps = value.parse().ok().filter(|&v| v > 0).ok_or_else(|| {
-                        err(
-                            n,
-                            format!("max_steps must be a positive integer, got {value:?}"),
-                        )
-                    })?
-                }
-                "see_through_walls" => {
-                    see_through = value.parse().map_err(|_| {
-                        err(
-                            n,
-                            format!("see_through_walls must be true or false, got {value:?}"),
-                        )
-                    })?
-                }
-                other => {
-                    return Err(err(
+        let Some((key, value)) = line.split_once('=') else {
+            return Err(err(
+                n,
+                format!(
+                    "{line:?} is not a grid row (grid rows have no spaces), a comment \
+                     (`# ...`), a setting (`key = value`) or a legend line"
+                ),
+            ));
+        };
+        let value = value.split('#').next().unwrap_or("").trim();
+        match key.trim() {
+            "max_steps" => {
+                max_steps = value.parse().ok().filter(|&v| v > 0).ok_or_else(|| {
+                    err(
                         n,
-                        format!("unknown setting {other:?} (known: max_steps, see_through_walls)"),
-                    ));
-                }
+                        format!("max_steps must be a positive integer, got {value:?}"),
+                    )
+                })?
             }
-            continue;
+            "see_through_walls" => {
+                see_through = value.parse().map_err(|_| {
+                    err(
+                        n,
+                        format!("see_through_walls must be true or false, got {value:?}"),
+                    )
+                })?
+            }
+            other => {
+                return Err(err(
+                    n,
+                    format!("unknown setting {other:?} (known: max_steps, see_through_walls)"),
+                ));
+            }
         }
-        rows.push((n, line.chars().collect()));
     }
     let Some((first_line, first)) = rows.first() else {
         return Err(Error::Parse {
@@ -206,7 +251,20 @@ pub fn parse(text: &str, path: &Path) -> Result<State> {
             }
             let cell = builtin(ch)
                 .or_else(|| legend.get(&ch).copied())
-                .ok_or_else(|| err(*n, format!("unknown character {ch:?} at column {}", x + 1)))?;
+                .ok_or_else(|| {
+                    let mut msg = format!("unknown character {ch:?} at column {}", x + 1);
+                    let text: String = row.iter().collect();
+                    if ["max_steps=", "see_through_walls="]
+                        .iter()
+                        .any(|k| text.starts_with(k))
+                    {
+                        msg.push_str(
+                            " (a line without spaces is a grid row: write settings as \
+                             `key = value`, before the grid)",
+                        );
+                    }
+                    err(*n, msg)
+                })?;
             grid.set(p, cell);
         }
     }
@@ -337,6 +395,13 @@ mod tests {
             ("legend 1 = dragon\n#>1\n", ":1:", "unknown object"),
             ("speed = 3\n#>#\n", ":1:", "unknown setting"),
             ("", "m.txt", "no grid rows"),
+            ("###\n#>#\n\n###\n", ":3:", "blank line inside the grid"),
+            ("hello world\n#>#\n", ":1:", "is not a grid row"),
+            (
+                "max_steps=9\n#>#\n",
+                ":1:",
+                "write settings as `key = value`",
+            ),
         ];
         for (text, loc, what) in cases {
             let e = parse(text, Path::new("m.txt")).unwrap_err().to_string();
@@ -345,5 +410,38 @@ mod tests {
                 "{text:?} -> {e}"
             );
         }
+    }
+
+    /// Issue 16 #7: a grid row starting with `# ` was dropped as a comment and a first row
+    /// holding `=` was read as a setting. Grid rows are now told apart by shape.
+    #[test]
+    fn grid_rows_are_never_taken_for_comments_or_settings() {
+        // `# ..#` is inside the grid: a row with a space, an error on its line and column.
+        let e = parse("#####\n# ..#\n#>..#\n#####\n", Path::new("m.txt"))
+            .unwrap_err()
+            .to_string();
+        assert!(e.starts_with("m.txt:2:") && e.contains("column 2"), "{e}");
+        // A first row holding `=` (blue floor) is a grid row, not a setting.
+        let s = parse(">.=.\n....\n", Path::new("m.txt")).unwrap();
+        assert_eq!((s.grid.width(), s.grid.height()), (4, 2));
+        assert_eq!((s.agent_pos, s.agent_dir), (Pos::new(0, 0), Dir::Right));
+        assert_eq!(
+            s.grid.get(Pos::new(2, 0)),
+            Cell::new(Object::Floor, Color::Blue)
+        );
+        // A first row that looks like a comment without its space is a wall row.
+        let s = parse("#=#\n#>#\n###\n", Path::new("m.txt")).unwrap();
+        assert_eq!(s.grid.height(), 3);
+        // Header lines keep working, indented or with trailing comments, and the file may end in
+        // blank lines.
+        let s = parse(
+            "  # note\n#\tx\nmax_steps = 7 # short\nsee_through_walls= true\n\n#>#\n\n\n",
+            Path::new("m.txt"),
+        )
+        .unwrap();
+        assert_eq!(
+            (s.max_steps, s.see_through_walls, s.grid.height()),
+            (7, true, 1)
+        );
     }
 }

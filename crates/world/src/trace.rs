@@ -7,7 +7,7 @@
 //! recorded grid and pose, for the layouts that are seed-compatible with MiniGrid.
 
 use std::collections::BTreeMap;
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
 use serde::Deserialize;
 
@@ -133,6 +133,22 @@ impl Trace {
             return Err(err(
                 None,
                 format!("format_version {} (only 1 is known)", t.format_version),
+            ));
+        }
+        // A trace of an env we do not know checks nothing: refuse it rather than pass it.
+        let layout = crate::layout::make(&t.env_id)
+            .map_err(|e| err(None, format!("unknown env_id {:?}: {e}", t.env_id)))?;
+        if layout.size() != (t.width, t.height) {
+            return Err(err(
+                None,
+                format!(
+                    "{} is {}x{}, but the trace is {}x{}",
+                    t.env_id,
+                    layout.size().0,
+                    layout.size().1,
+                    t.width,
+                    t.height
+                ),
             ));
         }
         if t.grid.len() != t.width || t.grid.iter().any(|c| c.len() != t.height) {
@@ -406,6 +422,74 @@ pub fn replay(t: &Trace) -> Result<Option<Mismatch>> {
     Ok(None)
 }
 
+/// The trace files named by `paths`: each folder's `*.json` files (sorted) and each file as
+/// given, in order.
+///
+/// Every path must check something: a missing path, a folder with no `*.json` file and a path
+/// that is neither a file nor a folder (`/dev/null`) are each an [`Error::Parse`] naming it (an
+/// unreadable one an [`Error::Io`]), so conformance never reports "0 passed, 0 failed" as a pass.
+pub fn trace_files(paths: &[PathBuf]) -> Result<Vec<PathBuf>> {
+    let bad = |p: &Path, msg: &str| Error::Parse {
+        path: p.to_path_buf(),
+        line: None,
+        msg: msg.into(),
+    };
+    let mut files = Vec::new();
+    if paths.is_empty() {
+        return Err(bad(
+            Path::new("conformance"),
+            "no trace files or folders given",
+        ));
+    }
+    for p in paths {
+        let io = |source| Error::Io {
+            path: p.clone(),
+            source,
+        };
+        let meta = std::fs::metadata(p).map_err(|e| match e.kind() {
+            std::io::ErrorKind::NotFound => bad(p, "no such file or folder"),
+            _ => io(e),
+        })?;
+        if meta.is_dir() {
+            let mut found = Vec::new();
+            for e in std::fs::read_dir(p).map_err(io)? {
+                let f = e.map_err(io)?.path();
+                if f.extension().is_some_and(|x| x == "json") {
+                    found.push(f);
+                }
+            }
+            if found.is_empty() {
+                return Err(bad(
+                    p,
+                    "folder holds no trace files (*.json): nothing to check",
+                ));
+            }
+            found.sort();
+            files.extend(found);
+        } else if meta.is_file() {
+            files.push(p.clone());
+        } else {
+            return Err(bad(
+                p,
+                "not a trace file or a folder (a device, socket or pipe)",
+            ));
+        }
+    }
+    Ok(files)
+}
+
+/// Loads one trace file, replays it and, when `check_reset` is set and the id is
+/// [`seed_compatible`], checks our `reset(seed)` too: `Ok(None)` is a pass, `Ok(Some(..))` the
+/// first mismatch, an error a file that is not a valid trace (including an unknown `env_id`).
+pub fn check_file(path: &Path, check_reset: bool) -> Result<Option<Mismatch>> {
+    let t = Trace::load(path)?;
+    let m = replay(&t)?;
+    if m.is_none() && check_reset && seed_compatible(&t.env_id) {
+        return self::check_reset(&t);
+    }
+    Ok(m)
+}
+
 /// The ids whose `reset(seed)` is checked against MiniGrid by [`check_reset`] during
 /// conformance: the families whose generation is implemented draw for draw.
 pub fn seed_compatible(env_id: &str) -> bool {
@@ -417,4 +501,84 @@ pub fn seed_compatible(env_id: &str) -> bool {
     ]
     .iter()
     .any(|p| env_id.starts_with(p))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn reference(name: &str) -> PathBuf {
+        PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+            .join("../../tests/reference/minigrid")
+            .join(name)
+    }
+
+    /// Issue 16 #9: a trace naming an env we do not know was replayed from its recorded state
+    /// and counted as passed.
+    #[test]
+    fn a_trace_of_an_unknown_env_is_malformed_not_passed() {
+        let src = std::fs::read_to_string(reference("empty8-route-seed1310.json")).unwrap();
+        let mut doc: serde_json::Value = serde_json::from_str(&src).unwrap();
+        assert!(Trace::parse(&src, Path::new("t.json")).is_ok());
+        doc["env_id"] = "MiniGrid-Bogus-v9".into();
+        let e = Trace::parse(&doc.to_string(), Path::new("t.json"))
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.starts_with("t.json: unknown env_id \"MiniGrid-Bogus-v9\""),
+            "{e}"
+        );
+        // A known id whose size is not the trace's is malformed too.
+        doc["env_id"] = "MiniGrid-Empty-6x6-v0".into();
+        let e = Trace::parse(&doc.to_string(), Path::new("t.json"))
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains("MiniGrid-Empty-6x6-v0 is 6x6, but the trace is 8x8"),
+            "{e}"
+        );
+        let dir = tempfile::tempdir().unwrap();
+        let f = dir.path().join("bogus.json");
+        doc["env_id"] = "MiniGrid-Bogus-v9".into();
+        std::fs::write(&f, doc.to_string()).unwrap();
+        assert!(check_file(&f, true).is_err());
+        assert_eq!(
+            check_file(&reference("empty8-route-seed1310.json"), true).unwrap(),
+            None
+        );
+    }
+
+    /// Issue 16 #9: an empty folder gave "0 passed, 0 failed" with no reason, and `/dev/null`
+    /// was "no such file".
+    #[test]
+    fn trace_files_refuses_paths_that_check_nothing() {
+        let dir = tempfile::tempdir().unwrap();
+        std::fs::write(dir.path().join("notes.txt"), "x").unwrap();
+        let e = trace_files(&[dir.path().to_path_buf()])
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains("no trace files (*.json): nothing to check"),
+            "{e}"
+        );
+        if Path::new("/dev/null").exists() {
+            let e = trace_files(&[PathBuf::from("/dev/null")])
+                .unwrap_err()
+                .to_string();
+            assert!(
+                e.starts_with("/dev/null: not a trace file or a folder"),
+                "{e}"
+            );
+        }
+        let e = trace_files(&[dir.path().join("missing")])
+            .unwrap_err()
+            .to_string();
+        assert!(e.ends_with("missing: no such file or folder"), "{e}");
+        assert!(trace_files(&[]).is_err());
+        let one = reference("empty8-route-seed1310.json");
+        assert_eq!(trace_files(std::slice::from_ref(&one)).unwrap(), vec![one]);
+        let all = trace_files(&[reference("")]).unwrap();
+        assert_eq!(all.len(), 65);
+        assert!(all.windows(2).all(|w| w[0] < w[1]));
+    }
 }

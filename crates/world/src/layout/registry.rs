@@ -98,8 +98,9 @@ pub fn parse_env_id(id: &str) -> Result<Arc<dyn Layout>> {
         Ok(a)
     };
     if let Some(s) = body.strip_prefix("Empty-Random-") {
+        // At side 3 the goal fills the only free cell and the start-pose draw never ends.
         return Ok(Arc::new(Empty {
-            size: square(s, 3)?,
+            size: square(s, 4)?,
             random_start: true,
         }));
     }
@@ -254,6 +255,8 @@ mod tests {
             "MiniGrid-Empty-axb-v0",
             "MiniGrid-MultiRoom-Nx-v0",
             "MiniGrid-MultiRoom-N40-v0",
+            // Issue 16: the goal fills the only free cell, and placing the agent looped forever.
+            "MiniGrid-Empty-Random-3x3-v0",
         ] {
             let e = make(id).unwrap_err().to_string();
             assert!(e.contains(id), "{e}");
