@@ -444,4 +444,50 @@ mod tests {
             (7, true, 1)
         );
     }
+
+    /// Parser fuzzing: random texts over the map alphabet and mutations of a good map are
+    /// always `Ok` or an error naming the file, never a panic; an `Ok` map round-trips.
+    mod fuzz {
+        use super::*;
+        use proptest::prelude::*;
+
+        const ALPHABET: &[char] = &[
+            '#', '.', 'G', '~', '=', 'D', 'L', 'O', 'K', 'A', 'B', '>', 'v', '<', '^', ' ', '\n',
+            '\t', '1', 'x', '_', 'm', '\r',
+        ];
+
+        fn check(text: &str) {
+            match parse(text, Path::new("f.txt")) {
+                Ok(s) => {
+                    let back = parse(&to_text(&s), Path::new("f.txt")).unwrap();
+                    assert_eq!((back.grid, back.agent_pos), (s.grid, s.agent_pos));
+                }
+                Err(e) => assert!(e.to_string().starts_with("f.txt"), "{e}"),
+            }
+        }
+
+        proptest! {
+            #![proptest_config(ProptestConfig::with_cases(
+                std::env::var("FNAV_FUZZ_CASES").ok().and_then(|v| v.parse().ok()).unwrap_or(2000)
+            ))]
+            #[test]
+            fn random_texts_never_panic(chars in prop::collection::vec(0..ALPHABET.len(), 0..80)) {
+                check(&chars.iter().map(|&i| ALPHABET[i]).collect::<String>());
+            }
+
+            #[test]
+            fn mutated_maps_never_panic(edits in prop::collection::vec((0usize..200, 0..ALPHABET.len()), 1..6)) {
+                let mut text: Vec<char> = MAP.chars().collect();
+                for (at, c) in edits {
+                    let at = at % (text.len() + 1);
+                    if at < text.len() && c % 3 == 0 {
+                        text.remove(at);
+                    } else {
+                        text.insert(at, ALPHABET[c]);
+                    }
+                }
+                check(&text.into_iter().collect::<String>());
+            }
+        }
+    }
 }

@@ -481,11 +481,22 @@ pub fn trace_files(paths: &[PathBuf]) -> Result<Vec<PathBuf>> {
 /// Loads one trace file, replays it and, when `check_reset` is set and the id is
 /// [`seed_compatible`], checks our `reset(seed)` too: `Ok(None)` is a pass, `Ok(Some(..))` the
 /// first mismatch, an error a file that is not a valid trace (including an unknown `env_id`).
+///
+/// Every error names the file (a state the trace cannot hold, e.g. an agent in a wall, as
+/// `FILE: invalid state: ...`).
 pub fn check_file(path: &Path, check_reset: bool) -> Result<Option<Mismatch>> {
     let t = Trace::load(path)?;
-    let m = replay(&t)?;
+    let named = |e: Error| match e {
+        Error::Parse { .. } | Error::Io { .. } => e,
+        other => Error::Parse {
+            path: path.to_path_buf(),
+            line: None,
+            msg: other.to_string(),
+        },
+    };
+    let m = replay(&t).map_err(named)?;
     if m.is_none() && check_reset && seed_compatible(&t.env_id) {
-        return self::check_reset(&t);
+        return self::check_reset(&t).map_err(named);
     }
     Ok(m)
 }
@@ -580,5 +591,64 @@ mod tests {
         let all = trace_files(&[reference("")]).unwrap();
         assert_eq!(all.len(), 65);
         assert!(all.windows(2).all(|w| w[0] < w[1]));
+    }
+
+    /// Parser fuzzing: a real trace with one field set to an edge value is `Ok` (a pass or a
+    /// mismatch) or an error naming the file, from parsing through replay and `check_reset`,
+    /// never a panic.
+    #[test]
+    fn mutated_traces_never_panic() {
+        let src = std::fs::read_to_string(reference("doorkey-scripted-v0-seed1510.json")).unwrap();
+        let good: serde_json::Value = serde_json::from_str(&src).unwrap();
+        let edges = [
+            serde_json::json!(-1),
+            serde_json::json!(0),
+            serde_json::json!(1),
+            serde_json::json!(255),
+            serde_json::json!(1_000_000),
+            serde_json::json!([]),
+            serde_json::json!([0, 0]),
+            serde_json::json!(null),
+        ];
+        let fields = [
+            "/seed",
+            "/width",
+            "/height",
+            "/max_steps",
+            "/agent_view_size",
+            "/agent_pos",
+            "/agent_pos/0",
+            "/agent_dir",
+            "/grid",
+            "/grid/0",
+            "/grid/1/1",
+            "/grid/1/1/0",
+            "/grid/1/1/2",
+            "/initial_obs",
+            "/initial_obs/3/6/0",
+            "/steps/0/action",
+            "/steps/0/agent_dir",
+            "/steps/0/carrying",
+            "/steps/0/grid_diff",
+            "/steps/0/obs/0",
+            "/num_steps",
+            "/dir_to_vec",
+            "/object_to_idx/wall",
+        ];
+        let dir = tempfile::tempdir().unwrap();
+        let f = dir.path().join("m.json");
+        for field in fields {
+            for v in &edges {
+                let mut doc = good.clone();
+                *doc.pointer_mut(field).unwrap() = v.clone();
+                std::fs::write(&f, doc.to_string()).unwrap();
+                let got = std::panic::catch_unwind(|| check_file(&f, true));
+                match got {
+                    Err(_) => panic!("{field} = {v} panicked"),
+                    Ok(Err(e)) => assert!(e.to_string().contains("m.json"), "{field} = {v}: {e}"),
+                    Ok(Ok(_)) => {}
+                }
+            }
+        }
     }
 }
