@@ -43,6 +43,7 @@ pub struct Args {
 /// Runs the demo.
 pub fn run(args: Args) -> Result<ExitCode> {
     crate::explore_opts::check_seeds(args.seed, 1, false)?;
+    crate::util::check_tile(args.tile)?;
     let env = "MiniGrid-FourRooms-v0";
     let layout = fnav_world::make(env)?;
     let on_change = ExploreConfig {

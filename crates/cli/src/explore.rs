@@ -84,6 +84,9 @@ pub struct Args {
 
 /// Runs `explore`.
 pub fn run(args: Args) -> Result<ExitCode> {
+    if args.gif.is_some() {
+        crate::util::check_tile(args.tile)?;
+    }
     let spec = ExplorerSpec::parse(&args.explorer)?;
     let explorer = spec.load(&ExplorerOptions {
         global: args.global.clone(),

@@ -60,6 +60,9 @@ pub fn run(args: Args) -> Result<ExitCode> {
         None => plain(&args, layout),
         Some(2) => figure2(&args, layout),
         Some(3) => figure3(&args, layout),
+        Some(4) if args.map.is_some() => {
+            bail!("--figure 4 draws an expert submap of --env; it does not read --map")
+        }
         Some(4) => figure4(&args),
         Some(n) => bail!("--figure {n}: known figures are 2, 3 and 4"),
     }
@@ -74,11 +77,11 @@ fn save(img: &image::RgbImage, out: &Path) -> Result<()> {
 fn plain(args: &Args, layout: Arc<dyn Layout>) -> Result<ExitCode> {
     let out = args.out.clone().unwrap_or_else(|| "fourrooms.png".into());
     let mut env = crate::util::env(layout, args.seed)?;
-    let mut r = TileRenderer::new(args.tile.unwrap_or(32));
-    let img = render::render_env(&mut r, &mut env);
+    let mut r = TileRenderer::try_new(args.tile.unwrap_or(32)).context("--tile")?;
+    let img = render::try_render_env(&mut r, &mut env).context("--tile")?;
     save(&img, &out)?;
     if let Some(v) = &args.view_out {
-        let img = render::render_view(&mut r, &mut env);
+        let img = render::try_render_view(&mut r, &mut env).context("--tile")?;
         render::save_png(&img, v).with_context(|| format!("--view-out {}", v.display()))?;
         eprintln!("wrote {}", v.display());
     }
@@ -91,7 +94,7 @@ fn figure2(args: &Args, layout: Arc<dyn Layout>) -> Result<ExitCode> {
     let out = args.out.clone().unwrap_or_else(|| "figure2.png".into());
     let mut ex = Executor::new(layout, 7)?;
     ex.reset(args.seed);
-    let mut r = TileRenderer::new(args.tile.unwrap_or(16));
+    let mut r = TileRenderer::try_new(args.tile.unwrap_or(16)).context("--tile")?;
     let truth = map_render::true_map(&mut r, ex.env());
     let mut f = Frontiers::new();
     f.detect(ex.map());
@@ -145,7 +148,7 @@ fn figure3(args: &Args, layout: Arc<dyn Layout>) -> Result<ExitCode> {
     // One window for all: the largest submap's seen bounding box, so the strip lines up.
     let (lo, hi) = picked.last().expect("n >= 1").seen_bbox();
     let win = Window::bbox(lo, hi, 1);
-    let mut r = TileRenderer::new(args.tile.unwrap_or(12));
+    let mut r = TileRenderer::try_new(args.tile.unwrap_or(12)).context("--tile")?;
     let imgs: Vec<_> = picked
         .iter()
         .map(|m| map_render::observed_map(&mut r, m, win, &Overlay::default()))
@@ -197,7 +200,7 @@ fn figure4(args: &Args) -> Result<ExitCode> {
     let mut planner = fnav_mapping::PosePlanner::new();
     let task = source.task(idx, 0, &mut planner);
     let t = args.tile.unwrap_or(12);
-    let mut r = TileRenderer::new(t);
+    let mut r = TileRenderer::try_new(t).context("--tile")?;
     let colours = [[235, 235, 235], [110, 110, 110], [200, 40, 40], [0, 200, 0]];
     let world = LocalTaskConfig {
         frame: fnav_mapping::Frame::World,

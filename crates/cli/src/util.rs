@@ -29,3 +29,10 @@ pub fn env(layout: Arc<dyn Layout>, seed: u64) -> Result<Env> {
 pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
     fnav_base::write_atomic(path, bytes).with_context(|| format!("writing {}", path.display()))
 }
+
+/// Checks a `--tile` size against the renderer's range before any work starts.
+pub fn check_tile(tile: u32) -> Result<()> {
+    fnav_world::render::TileRenderer::try_new(tile)
+        .map(|_| ())
+        .context("--tile")
+}

@@ -78,3 +78,46 @@ fn bad_inputs_fail_with_clear_errors_and_write_nothing() {
     }
     assert!(!t.join("never.png").exists());
 }
+
+/// Bad render requests fail before any work, naming the flag (issue 16): a tile of 0 or
+/// 100000 px, a map too large for the image limit, a `.jpg` name for a PNG writer, `--map`
+/// with figure 4 (which does not read it).
+#[test]
+fn render_refuses_what_it_cannot_do() {
+    let t = Scratch::new();
+    for (line, needle) in [
+        ("render --tile 0 --out a.png", "--tile"),
+        ("render --tile 100000 --out a.png", "--tile"),
+        ("render --out a.jpg", ".png"),
+        ("explore --episodes 1 --gif g.gif --tile 0", "--tile"),
+    ] {
+        let err = stderr(&t.run_fail(line));
+        assert!(err.contains(needle), "{line}: {err}");
+        assert!(!t.join("a.png").exists() && !t.join("a.jpg").exists());
+    }
+    let map = t.write("m.txt", "#####\n#>..#\n#####\n");
+    let err = stderr(&t.run_fail(&format!(
+        "render --figure 4 --map {} --out f.png",
+        map.display()
+    )));
+    assert!(err.contains("--map"), "{err}");
+}
+
+/// Conformance never passes what it did not check (issue 16): an empty folder, `/dev/null` and
+/// a trace of an unknown env id all fail with the reason.
+#[test]
+fn conformance_fails_when_it_checks_nothing() {
+    let t = Scratch::new();
+    std::fs::create_dir(t.join("empty")).unwrap();
+    let err = stderr(&t.run_fail("conformance empty"));
+    assert!(err.contains("nothing to check"), "{err}");
+    let err = stderr(&t.run_fail("conformance /dev/null"));
+    assert!(err.contains("not a trace file"), "{err}");
+    let src = std::fs::read_to_string(traces().join("fourrooms-route-seed1100.json")).unwrap();
+    let bogus = src.replacen("MiniGrid-FourRooms-v0", "MiniGrid-Bogus-v9", 1);
+    assert_ne!(bogus, src);
+    t.write("bogus.json", bogus);
+    let o = t.run_fail("conformance bogus.json");
+    let text = format!("{}{}", stdout(&o), stderr(&o));
+    assert!(text.contains("MiniGrid-Bogus-v9") && text.contains("0 passed"), "{text}");
+}
