@@ -32,8 +32,12 @@ fn train_then_eval_local_and_bad_configs() {
             "val/success_rate",
         ],
     );
-    // Resuming a finished run is accepted and a fresh run into the same directory is not.
+    // A fresh run into the same directory is refused; resuming the finished run is accepted
+    // and trains nothing more (the metrics log keeps its rows).
     t.run_fail(train);
+    let rows = jsonl(&t.join("run/metrics.jsonl")).len();
+    t.run(&format!("{train} --resume"));
+    assert_eq!(jsonl(&t.join("run/metrics.jsonl")).len(), rows);
 
     for policy in ["run/best.safetensors", "random"] {
         let v = t.run_json(&format!(
