@@ -118,6 +118,14 @@ fn frontier(a: &Args) -> Result<ExitCode> {
 fn print_report(a: &Args, mode: &str, result: &serde_json::Value, s: &ProtocolSummary) {
     if a.json {
         println!("{result}");
+    } else if s.episodes_covered == 0 {
+        println!(
+            "{} ({mode}), {} proposals from seed {}: no episode covered ({} counted)",
+            result["policy"].as_str().unwrap_or_default(),
+            a.proposals,
+            a.seed,
+            s.episodes.len()
+        );
     } else {
         println!(
             "{} ({mode}), {} proposals from seed {}: {} episodes covered, mean reward {:.3}, \

@@ -178,3 +178,22 @@ fn annealed_log_std_both_mode_validation_and_compact_observation() {
         assert_eq!(json(&o)["mode"], mode);
     }
 }
+
+/// A protocol run that covers nothing reports its means over covered episodes as null, not 0
+/// (issue 16).
+#[test]
+fn means_over_no_covered_episode_are_null() {
+    let t = Scratch::new();
+    let v = t.run_json("eval global --policy nearest-frontier --proposals 1 --json");
+    assert_eq!(v["episodes_covered"], 0, "{v}");
+    for k in [
+        "mean_reward",
+        "proposals_per_episode_mean",
+        "used_per_episode_mean",
+        "steps_per_episode_mean",
+    ] {
+        assert!(v[k].is_null(), "{k}: {v}");
+    }
+    let v = t.run_json("eval global --policy nearest-frontier --proposals 100 --json");
+    assert!(v["mean_reward"].as_f64().unwrap() > 0.5, "{v}");
+}

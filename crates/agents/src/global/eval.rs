@@ -201,16 +201,18 @@ impl GlobalProposer {
     }
 }
 
-/// The JSON `eval global` prints for one protocol run.
+/// The JSON `eval global` prints for one protocol run; the means over covered episodes are
+/// `null` when no episode was covered (a mean over nothing is not 0).
 pub fn report(policy: &str, mode: &str, proposals: u64, s: &ProtocolSummary) -> Value {
+    let mean = |x: f64| if s.episodes_covered > 0 { json!(x) } else { Value::Null };
     json!({
         "policy": policy,
         "mode": mode,
         "proposals": proposals,
         "episodes_covered": s.episodes_covered,
-        "mean_reward": s.mean_reward,
-        "proposals_per_episode_mean": s.proposals_per_episode_mean,
-        "used_per_episode_mean": s.used_per_episode_mean,
-        "steps_per_episode_mean": s.steps_per_episode_mean,
+        "mean_reward": mean(s.mean_reward),
+        "proposals_per_episode_mean": mean(s.proposals_per_episode_mean),
+        "used_per_episode_mean": mean(s.used_per_episode_mean),
+        "steps_per_episode_mean": mean(s.steps_per_episode_mean),
     })
 }
