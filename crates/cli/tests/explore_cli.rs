@@ -412,3 +412,29 @@ fn evaluation_seeds_are_enforced() {
     ));
     assert!(err.contains("past the last seed"), "{err}");
 }
+
+/// Weights whose bytes are all 0xFF (every value NaN) are refused with the reason, by every
+/// command that loads them, instead of running as a constant policy (issue 16).
+#[test]
+fn nan_weights_are_refused() {
+    let t = Scratch::new();
+    let nan = |name: &str| {
+        let mut bytes = std::fs::read(asset(name)).unwrap();
+        let header = u64::from_le_bytes(bytes[..8].try_into().unwrap()) as usize;
+        bytes[8 + header..].fill(0xFF);
+        t.write(name, bytes)
+    };
+    let frontier = nan("frontier_policy.safetensors");
+    let local = nan("local_policy.safetensors");
+    let polar = nan("global_sparse.safetensors");
+    for mut cmd in [
+        t.cmd_path("explore --explorer learned-frontier --global", &frontier, "--episodes 1"),
+        t.cmd_path("eval global --proposals 50 --policy", &polar, "--json"),
+        t.cmd_path("eval global --proposals 50 --policy", &frontier, "--json"),
+        t.cmd_path("eval local --episodes 2 --expert-episodes 1 --policy", &local, "--json"),
+        t.cmd_path("demo --out d.gif --local", &local, ""),
+    ] {
+        let err = stderr(&run_fail(&mut cmd));
+        assert!(err.contains("non-finite"), "{cmd:?}: {err}");
+    }
+}

@@ -35,6 +35,10 @@ pub enum Error {
         /// What went wrong.
         problem: String,
     },
+    /// Training produced non-finite losses or weights (too large a learning rate or gradient
+    /// norm); nothing of that update is kept.
+    #[error("training diverged: {0}")]
+    Diverged(String),
     /// The environment reported an error while stepping or resetting.
     #[error("environment: {0}")]
     Env(String),

@@ -108,6 +108,16 @@ pub fn load_named_params<M: Module>(
     module: M,
     values: Vec<NamedParam>,
 ) -> std::result::Result<M, String> {
+    // A network with NaN or infinite weights is no policy: it acts like a constant one and
+    // evaluates as if it worked (issue 16), so loading refuses it.
+    if let Some(p) = values.iter().find(|p| p.values.iter().any(|v| !v.is_finite())) {
+        let bad = p.values.iter().filter(|v| !v.is_finite()).count();
+        return Err(format!(
+            "parameter `{}` holds {bad} non-finite values (NaN or infinity): the weights are \
+             corrupt or the training that wrote them diverged",
+            p.name
+        ));
+    }
     let mut map: BTreeMap<String, NamedParam> =
         values.into_iter().map(|p| (p.name.clone(), p)).collect();
     let mut mapper = Load {
@@ -134,4 +144,31 @@ pub fn load_named_params<M: Module>(
         "the network does not match the file: {}{tail}",
         errors.join("; ")
     ))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::nets::MlpPolicyConfig;
+
+    /// Weights with a NaN or an infinity do not load: a corrupt or diverged file is refused,
+    /// naming the parameter.
+    #[test]
+    fn non_finite_weights_are_refused() {
+        let dev = crate::default_device();
+        let net = MlpPolicyConfig {
+            obs_dim: 3,
+            ..Default::default()
+        }
+        .init(&dev, 1)
+        .unwrap();
+        let good = named_params(&net);
+        assert!(load_named_params(net.clone(), good.clone()).is_ok());
+        for bad_value in [f32::NAN, f32::INFINITY] {
+            let mut bad = good.clone();
+            bad[1].values[0] = bad_value;
+            let e = load_named_params(net.clone(), bad).unwrap_err();
+            assert!(e.contains(&good[1].name) && e.contains("non-finite"), "{e}");
+        }
+    }
 }

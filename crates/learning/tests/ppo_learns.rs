@@ -192,3 +192,34 @@ fn the_first_minibatch_sees_ratio_one() {
         assert!(stats.policy_loss.is_finite() && stats.value_loss > 0.0, "{stats:?}");
     }
 }
+
+/// A learning rate that blows the weights up stops training with a clear error instead of
+/// carrying NaNs into checkpoints (issue 16).
+#[test]
+fn divergence_is_an_error() {
+    let config = PpoConfig {
+        total_timesteps: 2048,
+        num_steps: 32,
+        learning_rate: 1e30,
+        max_grad_norm: 1e30,
+        ..Default::default()
+    };
+    let device = default_device();
+    let env = Corridor::new(8);
+    let net = MlpPolicyConfig {
+        obs_dim: env.spec().obs_dim,
+        action_space: ActionSpace::Discrete { n: 3 },
+        ..Default::default()
+    };
+    let policy = net.init(&device, 1).unwrap();
+    let mut trainer = Trainer::new(config, policy, env, device).unwrap();
+    let mut err = None;
+    while !trainer.finished() {
+        if let Err(e) = trainer.train_update() {
+            err = Some(e.to_string());
+            break;
+        }
+    }
+    let e = err.expect("a learning rate of 1e30 diverges");
+    assert!(e.contains("diverged"), "{e}");
+}

@@ -74,9 +74,10 @@ impl DataConfig {
 pub struct LoopConfig {
     /// Factor on the task's rewards before PPO sees them (+100 becomes +1) (default: 0.01).
     pub reward_scale: f32,
-    /// Validate every this many updates, 0 never (default: 10).
+    /// Validate every this many updates (and at the end), at least 1: the best policy is
+    /// chosen by validation (default: 10).
     pub eval_every: u64,
-    /// Validation episodes (default: 200).
+    /// Validation episodes, at least 1 (default: 200).
     pub val_tasks: u64,
     /// Write last.safetensors at least this often, seconds (default: 120).
     pub checkpoint_secs: u64,
@@ -190,6 +191,12 @@ impl RunConfig for TrainLocalConfig {
         }
         if !self.train.ppo && self.imitation.as_ref().is_none_or(|i| i.total_frames == 0) {
             bail!("[loop] ppo = false needs an [imitation] phase with total_frames > 0");
+        }
+        if self.train.eval_every == 0 || self.train.val_tasks == 0 {
+            bail!(
+                "[loop] eval_every and val_tasks must be at least 1: the best policy is chosen \
+                 by validation, and a validation over nothing would pick any"
+            );
         }
         if !(self.train.reward_scale > 0.0 && self.train.reward_scale.is_finite()) {
             bail!("[loop] reward_scale must be positive");
