@@ -37,6 +37,9 @@ pub struct Args {
     json: bool,
 }
 
+/// Vectorised envs at most (about 1 GiB of worlds; far past the cache-friendly sizes).
+const MAX_ENVS: usize = 1 << 18;
+
 /// Runs the benchmark.
 pub fn run(args: Args) -> Result<ExitCode> {
     match args.what.as_str() {
@@ -49,6 +52,11 @@ pub fn run(args: Args) -> Result<ExitCode> {
 fn bench_env(args: &Args) -> Result<ExitCode> {
     if args.steps == 0 || args.num_envs == 0 {
         bail!("--steps and --num-envs must be positive");
+    }
+    // Each env holds a world and its view buffers (a few KiB): bound the memory before
+    // allocating.
+    if args.num_envs > MAX_ENVS {
+        bail!("--num-envs {} is over {MAX_ENVS}", args.num_envs);
     }
     let layout = fnav_world::make(&args.env)?;
     // Single: one env, one thread, uniform random actions, reset on episode end, observation

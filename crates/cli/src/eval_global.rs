@@ -62,10 +62,17 @@ pub struct Args {
     parallel: usize,
 }
 
+/// Episodes run in lock step at most (each holds a whole task; 4096 is far past any speed-up).
+const MAX_PARALLEL: usize = 4096;
+
 /// Runs `eval global`.
 pub fn run(a: Args) -> Result<ExitCode> {
     if a.proposals == 0 || a.parallel == 0 {
         bail!("--proposals and --parallel must be at least 1");
+    }
+    // Each episode in lock step holds a whole task (world, map, planner): bound the memory.
+    if a.parallel > MAX_PARALLEL {
+        bail!("--parallel {} is over {MAX_PARALLEL} episodes in lock step", a.parallel);
     }
     crate::explore_opts::check_seeds(a.seed, 1, a.any_seed)?;
     if is_frontier_file(Path::new(&a.policy)) {
