@@ -277,13 +277,18 @@ impl EpisodeRunner {
                 frontiers: &self.frontiers,
                 planner: &self.planner,
                 step: self.exec.steps(),
+                env: self.exec.env(),
             };
-            match self.explorer.choose(&ctx) {
+            let choice = self.explorer.choose(&ctx);
+            if matches!(choice, Choice::Waypoint(_)) {
+                stats.decisions += 1;
+            }
+            match choice {
                 Choice::Stop => {
                     stats.stuck = true;
                     break;
                 }
-                Choice::Action(a) => {
+                Choice::Action(a) | Choice::Waypoint(a) => {
                     let rep = self.exec.step(a);
                     record_step(&self.exec, &rep, stats, record_curve, observer);
                 }

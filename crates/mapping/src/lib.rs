@@ -12,7 +12,8 @@
 //! - [`executor`]: plans executed step by step in the world while the map grows.
 //! - [`coverage`]: the true reachable area and the covered fraction.
 //! - [`explorer`] and [`episode`]: the classical explorers (nearest frontier, utility, random
-//!   frontier, random walk) under DESIGN.md's decision rule, budget and statistics.
+//!   frontier, random walk) under DESIGN.md's decision rule, budget and statistics, and the
+//!   full-knowledge [`Oracle`] (privileged: reads the true map), the yardstick they are divided by.
 //!
 //! Everything reuses its buffers: an exploration step allocates nothing.
 //!
@@ -50,8 +51,8 @@ pub use episode::{
 pub use error::{Error, Result};
 pub use executor::{Control, Executor, FollowEnd, NavEnd, StepReport};
 pub use explorer::{
-    Choice, DecisionContext, ExploreConfig, Explorer, ExplorerKind, NearestFrontier,
-    RandomFrontier, RandomWalk, Replan, Utility,
+    Choice, DecisionContext, ExploreConfig, Explorer, ExplorerKind, NearestFrontier, Oracle,
+    RandomFrontier, RandomWalk, Replan, Tour, TourPlanner, Utility,
 };
 pub use frontier::{Cluster, Frontiers};
 pub use map_view::MapView;

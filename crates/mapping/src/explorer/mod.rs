@@ -6,16 +6,18 @@
 //! episode runner's ([`crate::episode`]), so every explorer is measured under the same rules.
 
 mod nearest_frontier;
+mod oracle;
 mod random_frontier;
 mod random_walk;
 mod utility;
 
 pub use nearest_frontier::NearestFrontier;
+pub use oracle::{Oracle, Tour, TourPlanner};
 pub use random_frontier::RandomFrontier;
 pub use random_walk::RandomWalk;
 pub use utility::{Utility, view_gain};
 
-use fnav_world::Action;
+use fnav_world::{Action, Env};
 use serde::{Deserialize, Serialize};
 
 use crate::error::{Error, Result};
@@ -36,6 +38,9 @@ pub struct DecisionContext<'a> {
     pub planner: &'a PosePlanner,
     /// Low-level steps taken so far.
     pub step: u32,
+    /// The true world (privileged: only the [`Oracle`] reads it; every other explorer decides
+    /// from the observed map alone).
+    pub env: &'a Env,
 }
 
 /// An explorer's decision.
@@ -45,6 +50,9 @@ pub enum Choice {
     Cluster(usize),
     /// Take one primitive action, then decide again.
     Action(Action),
+    /// Take one primitive action that starts the leg to a new waypoint of the explorer's own
+    /// plan (a sub-goal: counted in [`crate::EpisodeStats::decisions`]), then decide again.
+    Waypoint(Action),
     /// Nothing left to do (no reachable frontier).
     Stop,
 }
@@ -83,15 +91,19 @@ pub enum ExplorerKind {
     RandomFrontier,
     /// Uniformly random primitive actions (seeded).
     RandomWalk,
+    /// Full-knowledge tour of views over the true map: the lower-bound yardstick, not a
+    /// possible policy.
+    Oracle,
 }
 
 impl ExplorerKind {
     /// Every kind.
-    pub const ALL: [ExplorerKind; 4] = [
+    pub const ALL: [ExplorerKind; 5] = [
         ExplorerKind::NearestFrontier,
         ExplorerKind::Utility,
         ExplorerKind::RandomFrontier,
         ExplorerKind::RandomWalk,
+        ExplorerKind::Oracle,
     ];
 
     /// The CLI name.
@@ -101,6 +113,7 @@ impl ExplorerKind {
             ExplorerKind::Utility => "utility",
             ExplorerKind::RandomFrontier => "random-frontier",
             ExplorerKind::RandomWalk => "random-walk",
+            ExplorerKind::Oracle => "oracle",
         }
     }
 
@@ -111,8 +124,8 @@ impl ExplorerKind {
             .find(|k| k.name() == s)
             .ok_or_else(|| {
                 Error::Config(format!(
-                    "explorer {s:?} is not one of nearest-frontier, utility, random-frontier, \
-                     random-walk"
+                    "explorer {s:?} is not one of {}",
+                    ExplorerKind::ALL.map(ExplorerKind::name).join(", ")
                 ))
             })
     }
@@ -210,6 +223,7 @@ impl ExploreConfig {
             ExplorerKind::Utility => Box::new(Utility::new(self.lambda, self.view_size)),
             ExplorerKind::RandomFrontier => Box::new(RandomFrontier::new(self.seed)),
             ExplorerKind::RandomWalk => Box::new(RandomWalk::new(self.seed)),
+            ExplorerKind::Oracle => Box::new(Oracle::new(self.view_size, self.replan)),
         }
     }
 }

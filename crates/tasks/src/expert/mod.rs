@@ -91,10 +91,14 @@ impl ExpertConfig {
                 self.compression_level
             )));
         }
-        if self.explore.explorer == ExplorerKind::RandomWalk {
-            return Err(Error::Config(
-                "explore.explorer = random-walk makes no frontier decisions to record".into(),
-            ));
+        if matches!(
+            self.explore.explorer,
+            ExplorerKind::RandomWalk | ExplorerKind::Oracle
+        ) {
+            return Err(Error::Config(format!(
+                "explore.explorer = {} makes no frontier decisions to record",
+                self.explore.explorer.name()
+            )));
         }
         self.explore.validate()?;
         fnav_world::make(&self.env).map_err(fnav_mapping::Error::from)?;

@@ -1,0 +1,717 @@
+//! The full-knowledge oracle explorer: DESIGN.md's lower-bound yardstick.
+//!
+//! It reads the *true* world ([`DecisionContext::env`], privileged) and plans a tour of poses
+//! whose views together see every reachable cell, then executes it one low-level step at a time
+//! under the same step rules as every explorer (left, right, forward, toggle for closed doors;
+//! the runner observes after every step, so coverage is counted exactly as for the others).
+//!
+//! # Planner ([`TourPlanner`])
+//!
+//! - Candidates: every reachable cell x 4 headings. Each pose's visible set of reachable cells is
+//!   a bitset computed with the world's own view code ([`fnav_world::view::view_cells`],
+//!   MiniGrid's occlusion, the configured view size), minus the agent's own cell (the map skips
+//!   it).
+//! - The walk is *simulated exactly*: after every planned action the simulated seen set grows by
+//!   that pose's view, as the observed map will, so a plan's step count is known before it runs
+//!   and waypoints whose cells an earlier leg already saw are skipped.
+//! - Several tours are built and the one with the fewest simulated steps wins:
+//!   greedy next-best-view (`gain / (cost + alpha)` for a few `alpha`, re-scored after every leg)
+//!   and greedy set cover (pruned of redundant poses) ordered by a nearest-neighbour tour over
+//!   pose-space costs, improved by 2-opt and or-opt.
+//! - Closed doors: visible sets are computed with them closed (opaque), which a walk can only
+//!   beat (opening a door never hides anything), and the simulated grid opens a door when its
+//!   planned `toggle` does.
+//!
+//! # Replan modes
+//!
+//! `commit` plans once and executes the tour to its end (re-planning only if the world did not
+//! do what the plan expected). `on-change` also re-plans the rest of the tour at every waypoint
+//! and whenever the executed path saw more than the simulation predicted (an opened door), and
+//! keeps the new tour only when it is shorter, so it is never worse than its own remaining plan.
+//!
+//! It is not a possible policy (it knows the map), only the reference the others are divided by.
+//! How far from optimal it is was measured against an exhaustive search over
+//! `(pose, seen set)` states on small maps (`tests/oracle_explorer.rs`, `docs/explore/oracle.md`).
+
+use fnav_world::view::{view_cells, view_to_world};
+use fnav_world::{Action, Cell, Dir, DoorState, Env, Grid, Object, Pos};
+
+use super::{Choice, DecisionContext, Explorer, Replan};
+use crate::pose::Pose;
+use crate::pose_planner::PosePlanner;
+use crate::traversable::{Passage, PlanGrid, grid_classes};
+
+/// `alpha` values of the greedy next-best-view tours (`gain / (cost + alpha)`).
+const ALPHAS: [f64; 4] = [0.0, 1.0, 3.0, 8.0];
+const NO_CELL: u32 = u32::MAX;
+
+/// A planned tour: actions, where each waypoint's leg starts, and the simulated seen count
+/// after every action.
+#[derive(Clone, Debug, Default)]
+pub struct Tour {
+    /// The actions, in order.
+    pub actions: Vec<Action>,
+    /// Indices into `actions` where a waypoint's leg starts.
+    pub legs: Vec<usize>,
+    /// Seen reachable cells predicted after each action.
+    pub seen_after: Vec<u32>,
+    /// Whether the simulated walk sees every reachable cell.
+    pub complete: bool,
+}
+
+impl Tour {
+    fn clear(&mut self) {
+        self.actions.clear();
+        self.legs.clear();
+        self.seen_after.clear();
+        self.complete = false;
+    }
+}
+
+/// Plans view tours on a true grid (see the module docs). Buffers are kept between calls.
+#[derive(Clone, Debug)]
+pub struct TourPlanner {
+    view: usize,
+    see_through: bool,
+    /// The simulated world (doors open as planned toggles open them).
+    grid: Grid,
+    class: Vec<Passage>,
+    w: usize,
+    h: usize,
+    /// Flat cell `x * h + y` -> reachable index, or [`NO_CELL`].
+    index: Vec<u32>,
+    /// Reachable index -> flat cell.
+    cells: Vec<u32>,
+    words: usize,
+    /// Visible sets, `words` per pose, pose `r * 4 + dir`.
+    vis: Vec<u64>,
+    vis_dirty: bool,
+    /// Largest visible set over all poses (a bound on any pose's gain).
+    max_vis: u32,
+    planner: PosePlanner,
+    view_buf: Vec<Cell>,
+    mask_buf: Vec<bool>,
+    scratch: Vec<Action>,
+    best: Tour,
+    cand: Tour,
+}
+
+fn count(bits: &[u64]) -> u32 {
+    bits.iter().map(|w| w.count_ones()).sum()
+}
+
+fn new_bits(vis: &[u64], seen: &[u64]) -> u32 {
+    vis.iter().zip(seen).map(|(v, s)| (v & !s).count_ones()).sum()
+}
+
+impl TourPlanner {
+    /// Empty buffers with a `view`-sized view.
+    pub fn new(view: usize) -> TourPlanner {
+        TourPlanner {
+            view,
+            see_through: false,
+            grid: Grid::new(1, 1).expect("a 1x1 grid"),
+            class: Vec::new(),
+            w: 0,
+            h: 0,
+            index: Vec::new(),
+            cells: Vec::new(),
+            words: 1,
+            vis: Vec::new(),
+            vis_dirty: false,
+            max_vis: 0,
+            planner: PosePlanner::new(),
+            view_buf: Vec::new(),
+            mask_buf: Vec::new(),
+            scratch: Vec::new(),
+            best: Tour::default(),
+            cand: Tour::default(),
+        }
+    }
+
+    /// Loads the world: its grid, the reachable area from `from` (world coordinates) and every
+    /// pose's visible set.
+    pub fn load(&mut self, grid: &Grid, see_through_walls: bool, from: Pos) {
+        self.grid.clone_from(grid);
+        self.see_through = see_through_walls;
+        self.w = grid.width();
+        self.h = grid.height();
+        grid_classes(grid, &mut self.class);
+        // Reachable area: 4-connected traversable cells from `from` (DESIGN.md).
+        self.index.clear();
+        self.index.resize(self.w * self.h, NO_CELL);
+        self.cells.clear();
+        let s = from.x as usize * self.h + from.y as usize;
+        if self.class[s].traversable() {
+            self.index[s] = 0;
+            self.cells.push(s as u32);
+        }
+        let mut k = 0;
+        while k < self.cells.len() {
+            let c = self.cells[k] as usize;
+            k += 1;
+            let p = Pos::new((c / self.h) as i32, (c % self.h) as i32);
+            for d in Dir::ALL {
+                let q = p + d.vec();
+                if !q.in_bounds(self.w, self.h) {
+                    continue;
+                }
+                let qi = q.x as usize * self.h + q.y as usize;
+                if self.index[qi] == NO_CELL && self.class[qi].traversable() {
+                    self.index[qi] = self.cells.len() as u32;
+                    self.cells.push(qi as u32);
+                }
+            }
+        }
+        self.words = self.cells.len().div_ceil(64).max(1);
+        self.compute_vis();
+    }
+
+    /// Number of reachable cells.
+    pub fn reachable(&self) -> usize {
+        self.cells.len()
+    }
+
+    /// The reachable index of world cell `p`, if it is reachable.
+    pub fn cell_index(&self, p: Pos) -> Option<usize> {
+        if !p.in_bounds(self.w, self.h) {
+            return None;
+        }
+        let i = self.index[p.x as usize * self.h + p.y as usize];
+        (i != NO_CELL).then_some(i as usize)
+    }
+
+    /// The world cell of reachable index `r`.
+    pub fn cell_pos(&self, r: usize) -> Pos {
+        let c = self.cells[r] as usize;
+        Pos::new((c / self.h) as i32, (c % self.h) as i32)
+    }
+
+    /// Bitset words per set.
+    pub fn words(&self) -> usize {
+        self.words
+    }
+
+    fn compute_vis(&mut self) {
+        let v = self.view;
+        self.view_buf.resize(v * v, Cell::WALL);
+        self.mask_buf.resize(v * v, false);
+        self.vis.clear();
+        self.vis.resize(self.cells.len() * 4 * self.words, 0);
+        let own = (v / 2) * v + v - 1;
+        for r in 0..self.cells.len() {
+            let p = self.cell_pos(r);
+            for d in Dir::ALL {
+                view_cells(
+                    &self.grid,
+                    p,
+                    d,
+                    v,
+                    self.see_through,
+                    &mut self.view_buf,
+                    &mut self.mask_buf,
+                );
+                let base = (r * 4 + d as usize) * self.words;
+                for k in 0..v * v {
+                    if k == own || !self.mask_buf[k] {
+                        continue;
+                    }
+                    let q = view_to_world(p, d, v, k / v, k % v);
+                    if let Some(i) = self.cell_index(q) {
+                        self.vis[base + i / 64] |= 1 << (i % 64);
+                    }
+                }
+            }
+        }
+        self.max_vis = self
+            .vis
+            .chunks_exact(self.words)
+            .map(count)
+            .max()
+            .unwrap_or(0);
+        self.vis_dirty = false;
+    }
+
+    /// The visible set of `pose` (world coordinates, a reachable cell).
+    pub fn visible(&mut self, pose: Pose) -> &[u64] {
+        if self.vis_dirty {
+            self.compute_vis();
+        }
+        let r = self.cell_index(pose.pos).expect("a reachable pose");
+        let b = (r * 4 + pose.dir as usize) * self.words;
+        &self.vis[b..b + self.words]
+    }
+
+    /// Where `pose`'s visible set starts in `vis` (recomputing the sets first if a simulated
+    /// door opened).
+    fn vis_base(&mut self, pose: Pose) -> usize {
+        if self.vis_dirty {
+            self.compute_vis();
+        }
+        let r = self.cell_index(pose.pos).expect("a reachable pose");
+        (r * 4 + pose.dir as usize) * self.words
+    }
+
+    fn pose_of(&self, k: usize) -> Pose {
+        Pose::new(self.cell_pos(k / 4), Dir::ALL[k % 4])
+    }
+
+    fn search(&mut self, from: Pose) {
+        let g = PlanGrid::new(self.w, self.h, &self.class).expect("sized grid");
+        self.planner.search(g, from);
+    }
+
+    /// Simulates one action from `pose` on the simulated grid; returns the new pose.
+    fn sim_step(&mut self, pose: Pose, a: Action) -> Pose {
+        match a {
+            Action::Left => Pose::new(pose.pos, pose.dir.left()),
+            Action::Right => Pose::new(pose.pos, pose.dir.right()),
+            Action::Forward => {
+                let f = pose.front();
+                if f.in_bounds(self.w, self.h)
+                    && self.class[f.x as usize * self.h + f.y as usize] == Passage::Free
+                {
+                    Pose::new(f, pose.dir)
+                } else {
+                    pose
+                }
+            }
+            Action::Toggle => {
+                let f = pose.front();
+                if f.in_bounds(self.w, self.h) {
+                    let c = self.grid.get(f);
+                    if c.object == Object::Door && c.state == DoorState::Closed {
+                        self.grid.set(f, Cell::door(c.color, DoorState::Open));
+                        self.class[f.x as usize * self.h + f.y as usize] = Passage::Free;
+                        self.vis_dirty = true;
+                    }
+                }
+                pose
+            }
+            _ => pose,
+        }
+    }
+
+    /// Walks `plan` from `pose`, growing `seen` and appending to `tour` until everything is
+    /// seen; returns the final pose.
+    fn walk(&mut self, mut pose: Pose, plan: &[Action], seen: &mut [u64], tour: &mut Tour) -> Pose {
+        let total = self.cells.len() as u32;
+        for &a in plan {
+            pose = self.sim_step(pose, a);
+            let b = self.vis_base(pose);
+            for (s, v) in seen.iter_mut().zip(&self.vis[b..b + self.words]) {
+                *s |= v;
+            }
+            let n = count(seen);
+            tour.actions.push(a);
+            tour.seen_after.push(n);
+            if n == total {
+                tour.complete = true;
+                break;
+            }
+        }
+        pose
+    }
+
+    fn restore(&mut self, grid: &Grid) {
+        // Undo the simulated toggles of the last candidate.
+        if self.grid != *grid {
+            self.grid.clone_from(grid);
+            grid_classes(grid, &mut self.class);
+            self.compute_vis();
+        }
+    }
+
+    /// Greedy next-best-view: from the current pose, go to the pose with the best
+    /// `new cells / (cost + alpha)`, and repeat.
+    fn greedy(&mut self, start: Pose, seen0: &[u64], alpha: f64, tour: &mut Tour) {
+        tour.clear();
+        let mut seen = seen0.to_vec();
+        let mut pose = start;
+        let total = self.cells.len() as u32;
+        if count(&seen) == total {
+            tour.complete = true;
+            return;
+        }
+        loop {
+            if self.vis_dirty {
+                self.compute_vis();
+            }
+            // Score poses as the search settles them (non-decreasing cost) and stop once no
+            // farther pose can beat the best: its gain is at most `bound`.
+            let unseen = total - count(&seen);
+            let bound = unseen.min(self.max_vis) as f64;
+            let mut best: Option<(f64, u32, usize)> = None;
+            let TourPlanner {
+                planner,
+                class,
+                index,
+                vis,
+                words,
+                w,
+                h,
+                ..
+            } = self;
+            let words = *words;
+            let g = PlanGrid::new(*w, *h, class).expect("sized grid");
+            planner.search_with(g, pose, |cell, d, c| {
+                if let Some((s, _, _)) = best
+                    && bound / (c as f64 + alpha) < s
+                {
+                    return true;
+                }
+                let r = index[cell];
+                if c == 0 || r == NO_CELL {
+                    return false;
+                }
+                let k = r as usize * 4 + d as usize;
+                let b = k * words;
+                let gain = new_bits(&vis[b..b + words], &seen);
+                if gain == 0 {
+                    return false;
+                }
+                let score = gain as f64 / (c as f64 + alpha);
+                if best.is_none_or(|(s, _, _)| score > s) {
+                    best = Some((score, c, k));
+                }
+                false
+            });
+            let Some((_, _, k)) = best else { return };
+            let mut plan = std::mem::take(&mut self.scratch);
+            self.planner.path(self.pose_of(k), &mut plan);
+            tour.legs.push(tour.actions.len());
+            pose = self.walk(pose, &plan, &mut seen, tour);
+            self.scratch = plan;
+            if tour.complete {
+                return;
+            }
+        }
+    }
+
+    /// Greedy set cover of the unseen cells by pose views, pruned of redundant poses.
+    fn set_cover(&mut self, start: Pose, seen0: &[u64]) -> Vec<usize> {
+        let mut seen = seen0.to_vec();
+        let total = self.cells.len() as u32;
+        self.search(start);
+        let mut chosen = Vec::new();
+        while count(&seen) < total {
+            let mut best: Option<(u32, u32, usize)> = None;
+            for k in 0..self.cells.len() * 4 {
+                let b = k * self.words;
+                let g = new_bits(&self.vis[b..b + self.words], &seen);
+                if g == 0 {
+                    continue;
+                }
+                let c = self.planner.cost(self.pose_of(k)).unwrap_or(u32::MAX);
+                if best.is_none_or(|(bg, bc, _)| g > bg || (g == bg && c < bc)) {
+                    best = Some((g, c, k));
+                }
+            }
+            let Some((_, _, k)) = best else { break };
+            let b = k * self.words;
+            for (s, v) in seen.iter_mut().zip(&self.vis[b..b + self.words]) {
+                *s |= v;
+            }
+            chosen.push(k);
+        }
+        // Drop poses the others (and the start's seen set) already cover, last chosen first.
+        let mut i = chosen.len();
+        while i > 0 {
+            i -= 1;
+            let mut others = seen0.to_vec();
+            for (j, &k) in chosen.iter().enumerate() {
+                if j != i {
+                    let b = k * self.words;
+                    for (s, v) in others.iter_mut().zip(&self.vis[b..b + self.words]) {
+                        *s |= v;
+                    }
+                }
+            }
+            if count(&others) == count(&seen) {
+                chosen.remove(i);
+            }
+        }
+        chosen
+    }
+
+    /// Orders `wps` (pose indices) from `start`: nearest neighbour over pose-space costs, then
+    /// 2-opt and or-opt on the open path's cost.
+    fn order(&mut self, start: Pose, wps: &[usize]) -> Vec<usize> {
+        let n = wps.len();
+        if n <= 1 {
+            return wps.to_vec();
+        }
+        // cost[i][j], node 0 = start, node i + 1 = wps[i].
+        let m = n + 1;
+        let mut cost = vec![u32::MAX / 4; m * m];
+        for i in 0..m {
+            let from = if i == 0 {
+                start
+            } else {
+                self.pose_of(wps[i - 1])
+            };
+            self.search(from);
+            for j in 1..m {
+                if let Some(c) = self.planner.cost(self.pose_of(wps[j - 1])) {
+                    cost[i * m + j] = c;
+                }
+            }
+        }
+        let path_cost = |p: &[usize]| -> u64 {
+            let mut prev = 0;
+            let mut t = 0u64;
+            for &x in p {
+                t += cost[prev * m + x] as u64;
+                prev = x;
+            }
+            t
+        };
+        let mut left: Vec<usize> = (1..m).collect();
+        let mut path = Vec::with_capacity(n);
+        let mut cur = 0;
+        while !left.is_empty() {
+            let (pos, _) = left
+                .iter()
+                .enumerate()
+                .min_by_key(|&(_, &x)| (cost[cur * m + x], x))
+                .expect("non-empty");
+            cur = left.remove(pos);
+            path.push(cur);
+        }
+        let mut best = path_cost(&path);
+        let mut improved = true;
+        let mut rounds = 0;
+        while improved && rounds < 50 {
+            improved = false;
+            rounds += 1;
+            // 2-opt: reverse path[i..=j] (costs are asymmetric: evaluate the whole path).
+            for i in 0..n {
+                for j in i + 1..n {
+                    path[i..=j].reverse();
+                    let c = path_cost(&path);
+                    if c < best {
+                        best = c;
+                        improved = true;
+                    } else {
+                        path[i..=j].reverse();
+                    }
+                }
+            }
+            // Or-opt: move one waypoint elsewhere.
+            for i in 0..n {
+                for j in 0..n {
+                    if i == j {
+                        continue;
+                    }
+                    let x = path.remove(i);
+                    path.insert(j, x);
+                    let c = path_cost(&path);
+                    if c < best {
+                        best = c;
+                        improved = true;
+                    } else {
+                        let x = path.remove(j);
+                        path.insert(i, x);
+                    }
+                }
+            }
+        }
+        path.into_iter().map(|x| wps[x - 1]).collect()
+    }
+
+    /// Executes waypoint sequence `wps` in simulation, skipping waypoints already seen.
+    fn follow_sequence(&mut self, start: Pose, seen0: &[u64], wps: &[usize], tour: &mut Tour) {
+        tour.clear();
+        let mut seen = seen0.to_vec();
+        let mut pose = start;
+        if count(&seen) == self.cells.len() as u32 {
+            tour.complete = true;
+            return;
+        }
+        for &k in wps {
+            let q = self.pose_of(k);
+            if new_bits(self.visible(q), &seen) == 0 {
+                continue;
+            }
+            self.search(pose);
+            let mut plan = std::mem::take(&mut self.scratch);
+            let ok = self.planner.path(q, &mut plan);
+            if ok && !plan.is_empty() {
+                tour.legs.push(tour.actions.len());
+                pose = self.walk(pose, &plan, &mut seen, tour);
+            }
+            self.scratch = plan;
+            if tour.complete {
+                return;
+            }
+        }
+    }
+
+    fn consider(&mut self, cand: Tour) -> Tour {
+        let better = cand.complete
+            && (!self.best.complete || cand.actions.len() < self.best.actions.len());
+        if better {
+            std::mem::replace(&mut self.best, cand)
+        } else {
+            cand
+        }
+    }
+
+    /// Plans the shortest tour it can find from `start` (world pose on `grid`, the loaded one or
+    /// the same map with doors changed) given the cells already `seen` (reachable-index
+    /// bitset, [`TourPlanner::words`] words). The result borrows the planner.
+    pub fn plan(&mut self, grid: &Grid, start: Pose, seen: &[u64]) -> &Tour {
+        self.restore(grid);
+        self.best.clear();
+        let mut cand = std::mem::take(&mut self.cand);
+        for alpha in ALPHAS {
+            self.greedy(start, seen, alpha, &mut cand);
+            cand = self.consider(cand);
+            self.restore(grid);
+        }
+        let cover = self.set_cover(start, seen);
+        let ordered = self.order(start, &cover);
+        self.follow_sequence(start, seen, &ordered, &mut cand);
+        cand = self.consider(cand);
+        self.restore(grid);
+        self.cand = cand;
+        &self.best
+    }
+
+}
+
+/// The oracle explorer (see the module docs). Its decisions are primitive actions of its own
+/// plan; the first action of each waypoint's leg counts as a decision.
+#[derive(Clone, Debug)]
+pub struct Oracle {
+    replan: Replan,
+    planner: TourPlanner,
+    plan: Tour,
+    cursor: usize,
+    next_leg: usize,
+    /// World pose predicted before `plan.actions[cursor]`.
+    expect: Pose,
+    seen: Vec<u64>,
+}
+
+impl Oracle {
+    /// An oracle with a `view`-sized view under `replan`.
+    pub fn new(view: usize, replan: Replan) -> Oracle {
+        Oracle {
+            replan,
+            planner: TourPlanner::new(view),
+            plan: Tour::default(),
+            cursor: 0,
+            next_leg: 0,
+            expect: Pose::default(),
+            seen: Vec::new(),
+        }
+    }
+
+    /// The actual seen set of reachable cells on the observed map, into `self.seen`; returns
+    /// its size.
+    fn read_seen(&mut self, ctx: &DecisionContext<'_>) -> u32 {
+        self.seen.clear();
+        self.seen.resize(self.planner.words(), 0);
+        let mut n = 0;
+        for r in 0..self.planner.reachable() {
+            let w = self.planner.cell_pos(r);
+            if ctx.map.is_seen(ctx.map.to_canvas(w)) {
+                self.seen[r / 64] |= 1 << (r % 64);
+                n += 1;
+            }
+        }
+        n
+    }
+
+    fn replan_from(&mut self, env: &Env, pose: Pose) {
+        let t = self.planner.plan(env.grid(), pose, &self.seen);
+        self.plan.clone_from(t);
+        self.cursor = 0;
+        self.next_leg = 0;
+        self.expect = pose;
+    }
+}
+
+impl Explorer for Oracle {
+    fn name(&self) -> &'static str {
+        "oracle"
+    }
+
+    fn uses_frontiers(&self) -> bool {
+        false
+    }
+
+    fn needs_all_targets(&self) -> bool {
+        false
+    }
+
+    fn reset(&mut self, _env_seed: u64) {
+        self.plan.clear();
+        self.cursor = 0;
+        self.next_leg = 0;
+    }
+
+    fn choose(&mut self, ctx: &DecisionContext<'_>) -> Choice {
+        let env = ctx.env;
+        let pose = Pose::new(env.agent_pos(), env.agent_dir());
+        if ctx.step == 0 {
+            self.planner
+                .load(env.grid(), env.see_through_walls(), env.agent_pos());
+            self.read_seen(ctx);
+            self.replan_from(env, pose);
+        } else {
+            let n = self.read_seen(ctx);
+            let predicted = self.cursor.checked_sub(1).map(|k| self.plan.seen_after[k]);
+            let diverged = pose != self.expect || self.cursor >= self.plan.actions.len();
+            let saw_more = predicted.is_some_and(|p| n > p);
+            let at_leg = self.plan.legs.get(self.next_leg) == Some(&self.cursor);
+            if diverged || (self.replan == Replan::OnChange && (saw_more || at_leg)) {
+                let remaining = self.plan.actions.len().saturating_sub(self.cursor);
+                let keep = !diverged && self.plan.complete && !saw_more;
+                let t = self.planner.plan(env.grid(), pose, &self.seen);
+                if !keep || (t.complete && t.actions.len() < remaining) {
+                    self.plan.clone_from(t);
+                    self.cursor = 0;
+                    self.next_leg = 0;
+                    self.expect = pose;
+                }
+            }
+        }
+        let Some(&a) = self.plan.actions.get(self.cursor) else {
+            return Choice::Stop;
+        };
+        let leg = self.plan.legs.get(self.next_leg) == Some(&self.cursor);
+        if leg {
+            self.next_leg += 1;
+        }
+        self.cursor += 1;
+        self.expect = self.planner.sim_pose(env, self.expect, a);
+        if leg {
+            Choice::Waypoint(a)
+        } else {
+            Choice::Action(a)
+        }
+    }
+}
+
+impl TourPlanner {
+    /// The pose `a` leads to from `pose` on the world as it is now (toggle and blocked moves
+    /// stay).
+    fn sim_pose(&self, env: &Env, pose: Pose, a: Action) -> Pose {
+        match a {
+            Action::Left => Pose::new(pose.pos, pose.dir.left()),
+            Action::Right => Pose::new(pose.pos, pose.dir.right()),
+            Action::Forward => {
+                let f = pose.front();
+                let g = env.grid();
+                let free = g.contains(f) && {
+                    let c = g.get(f);
+                    c.can_overlap() || (c.object == Object::Door && c.state == DoorState::Open)
+                };
+                if free { Pose::new(f, pose.dir) } else { pose }
+            }
+            _ => pose,
+        }
+    }
+}
