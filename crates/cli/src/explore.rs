@@ -2,7 +2,8 @@
 //! (DESIGN.md's decision rule, budget and coverage), optionally rendering the first episode as
 //! a GIF.
 //!
-//! Classical explorers: nearest-frontier, utility, random-frontier, random-walk. Learned ones
+//! Classical explorers: nearest-frontier, utility, random-frontier, random-walk, and the
+//! full-knowledge `oracle` (reads the true map: the lower-bound yardstick). Learned ones
 //! (`fnav_agents::explore::registry`):
 //!
 //! - `learned-frontier`: the frontier-selection policy picks a cluster, the pose planner executes
@@ -52,8 +53,8 @@ use crate::explore_opts::{
     seen after k low-level steps; an episode that ended earlier counts with its final coverage."
 )]
 pub struct Args {
-    /// Explorer: nearest-frontier, utility, random-frontier, random-walk, learned-frontier or
-    /// hierarchical.
+    /// Explorer: nearest-frontier, utility, random-frontier, random-walk, oracle (knows the
+    /// true map: the lower-bound yardstick), learned-frontier or hierarchical.
     #[arg(long, default_value = "nearest-frontier")]
     explorer: String,
     #[command(flatten)]

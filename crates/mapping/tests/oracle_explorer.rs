@@ -91,27 +91,36 @@ fn the_simulated_walk_predicts_the_executed_steps() {
     // The planner simulates the observation after every action; in commit mode the episode
     // must take exactly the planned number of steps, and the tour's predicted seen counts
     // must match coverage step by step.
-    let mut exec = Executor::new(make(FOURROOMS).unwrap(), 7).unwrap();
-    let mut tp = TourPlanner::new(7);
-    let mut r = EpisodeRunner::new(FOURROOMS, cfg(ExplorerKind::Oracle, Replan::Commit)).unwrap();
-    for seed in 100000..100050 {
-        exec.reset(seed);
-        let env = exec.env();
-        tp.load(env.grid(), env.see_through_walls(), env.agent_pos());
-        assert_eq!(tp.reachable() as u32, exec.coverage().reachable_cells());
-        let seen = seen_bits(&tp, &exec);
-        let start = Pose::new(env.agent_pos(), env.agent_dir());
-        let grid = env.grid().clone();
-        let tour = tp.plan(&grid, start, &seen).clone();
-        assert!(tour.complete);
-        for (k, &a) in tour.actions.iter().enumerate() {
-            exec.step(a);
-            assert_eq!(exec.coverage().seen_cells(), tour.seen_after[k], "seed {seed} step {k}");
+    for (id, seeds) in [
+        (FOURROOMS, 100000..100050u64),
+        ("MiniGrid-MultiRoom-N4-S5-v0", 0..30),
+    ] {
+        let mut exec = Executor::new(make(id).unwrap(), 7).unwrap();
+        let mut tp = TourPlanner::new(7);
+        let mut r = EpisodeRunner::new(id, cfg(ExplorerKind::Oracle, Replan::Commit)).unwrap();
+        for seed in seeds {
+            exec.reset(seed);
+            let env = exec.env();
+            tp.load(env.grid(), env.see_through_walls(), env.agent_pos());
+            assert_eq!(tp.reachable() as u32, exec.coverage().reachable_cells());
+            let seen = seen_bits(&tp, &exec);
+            let start = Pose::new(env.agent_pos(), env.agent_dir());
+            let grid = env.grid().clone();
+            let tour = tp.plan(&grid, start, &seen).clone();
+            assert!(tour.complete);
+            for (k, &a) in tour.actions.iter().enumerate() {
+                exec.step(a);
+                assert_eq!(
+                    exec.coverage().seen_cells(),
+                    tour.seen_after[k],
+                    "{id} seed {seed} step {k}"
+                );
+            }
+            assert_eq!(exec.coverage().fraction(), 1.0);
+            let s = r.run(seed);
+            assert_eq!(s.steps as usize, tour.actions.len(), "{id} seed {seed}");
+            assert_eq!(s.decisions as usize, tour.legs.len(), "{id} seed {seed}");
         }
-        assert_eq!(exec.coverage().fraction(), 1.0);
-        let s = r.run(seed);
-        assert_eq!(s.steps as usize, tour.actions.len(), "seed {seed}");
-        assert_eq!(s.decisions as usize, tour.legs.len(), "seed {seed}");
     }
 }
 

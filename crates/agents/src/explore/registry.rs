@@ -2,7 +2,8 @@
 //! `explore`, `plot explore` and `demo` (and later the Python package) use.
 //!
 //! Classical explorers ([`ExplorerKind`]): `nearest-frontier`, `utility`, `random-frontier`,
-//! `random-walk`. Learned ones:
+//! `random-walk`, and `oracle` (full knowledge of the true map: the lower-bound yardstick).
+//! Learned ones:
 //!
 //! - `learned-frontier`: the frontier-selection policy picks a cluster, the pose planner
 //!   executes it under the classical replan rules and budget. Weights: the `global` option

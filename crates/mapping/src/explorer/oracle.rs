@@ -18,16 +18,18 @@
 //!   greedy next-best-view (`gain / (cost + alpha)` for a few `alpha`, re-scored after every leg)
 //!   and greedy set cover (pruned of redundant poses) ordered by a nearest-neighbour tour over
 //!   pose-space costs, improved by 2-opt and or-opt.
-//! - Closed doors: visible sets are computed with them closed (opaque), which a walk can only
-//!   beat (opening a door never hides anything), and the simulated grid opens a door when its
-//!   planned `toggle` does.
+//! - Closed doors are opaque until a planned `toggle` opens them in the simulated grid; then
+//!   the visible sets of the poses within view reach of the door are recomputed, so the
+//!   simulation stays exact with doors too.
 //!
 //! # Replan modes
 //!
 //! `commit` plans once and executes the tour to its end (re-planning only if the world did not
-//! do what the plan expected). `on-change` also re-plans the rest of the tour at every waypoint
-//! and whenever the executed path saw more than the simulation predicted (an opened door), and
-//! keeps the new tour only when it is shorter, so it is never worse than its own remaining plan.
+//! do what the plan expected). `on-change` also re-plans the rest of the tour at waypoints
+//! (every one on FourRooms; every `ceil(legs / 10)`-th on larger maps, so about ten re-plans an
+//! episode), and keeps the new tour only when it is shorter, so it is never worse than its own
+//! remaining plan, unless the executed path saw more than the simulation predicted (through a
+//! door it opened): then the new tour replaces the stale one.
 //!
 //! It is not a possible policy (it knows the map), only the reference the others are divided by.
 //! How far from optimal it is was measured against an exhaustive search over
@@ -85,7 +87,6 @@ pub struct TourPlanner {
     words: usize,
     /// Visible sets, `words` per pose, pose `r * 4 + dir`.
     vis: Vec<u64>,
-    vis_dirty: bool,
     /// Largest visible set over all poses (a bound on any pose's gain).
     max_vis: u32,
     planner: PosePlanner,
@@ -118,7 +119,6 @@ impl TourPlanner {
             cells: Vec::new(),
             words: 1,
             vis: Vec::new(),
-            vis_dirty: false,
             max_vis: 0,
             planner: PosePlanner::new(),
             view_buf: Vec::new(),
@@ -198,56 +198,69 @@ impl TourPlanner {
         self.mask_buf.resize(v * v, false);
         self.vis.clear();
         self.vis.resize(self.cells.len() * 4 * self.words, 0);
-        let own = (v / 2) * v + v - 1;
+        self.max_vis = 0;
         for r in 0..self.cells.len() {
-            let p = self.cell_pos(r);
             for d in Dir::ALL {
-                view_cells(
-                    &self.grid,
-                    p,
-                    d,
-                    v,
-                    self.see_through,
-                    &mut self.view_buf,
-                    &mut self.mask_buf,
-                );
-                let base = (r * 4 + d as usize) * self.words;
-                for k in 0..v * v {
-                    if k == own || !self.mask_buf[k] {
-                        continue;
-                    }
-                    let q = view_to_world(p, d, v, k / v, k % v);
-                    if let Some(i) = self.cell_index(q) {
-                        self.vis[base + i / 64] |= 1 << (i % 64);
+                self.fill_vis(r, d);
+            }
+        }
+    }
+
+    /// Recomputes the visible set of pose `(cell r, d)` on the simulated grid.
+    fn fill_vis(&mut self, r: usize, d: Dir) {
+        let v = self.view;
+        let own = (v / 2) * v + v - 1;
+        let p = self.cell_pos(r);
+        view_cells(
+            &self.grid,
+            p,
+            d,
+            v,
+            self.see_through,
+            &mut self.view_buf,
+            &mut self.mask_buf,
+        );
+        let base = (r * 4 + d as usize) * self.words;
+        self.vis[base..base + self.words].fill(0);
+        for k in 0..v * v {
+            if k == own || !self.mask_buf[k] {
+                continue;
+            }
+            let q = view_to_world(p, d, v, k / v, k % v);
+            if let Some(i) = self.cell_index(q) {
+                self.vis[base + i / 64] |= 1 << (i % 64);
+            }
+        }
+        // Only ever raised, so it stays an upper bound on every pose's gain.
+        self.max_vis = self.max_vis.max(count(&self.vis[base..base + self.words]));
+    }
+
+    /// Sets world cell `c` of the simulated grid and recomputes the visible sets of every pose
+    /// whose view can include it (cells within `view - 1` of it).
+    fn set_cell(&mut self, c: Pos, cell: Cell) {
+        self.grid.set(c, cell);
+        let reach = self.view as i32 - 1;
+        let (w, h) = (self.w as i32, self.h as i32);
+        for x in (c.x - reach).max(0)..=(c.x + reach).min(w - 1) {
+            for y in (c.y - reach).max(0)..=(c.y + reach).min(h - 1) {
+                if let Some(r) = self.cell_index(Pos::new(x, y)) {
+                    for d in Dir::ALL {
+                        self.fill_vis(r, d);
                     }
                 }
             }
         }
-        self.max_vis = self
-            .vis
-            .chunks_exact(self.words)
-            .map(count)
-            .max()
-            .unwrap_or(0);
-        self.vis_dirty = false;
     }
 
     /// The visible set of `pose` (world coordinates, a reachable cell).
-    pub fn visible(&mut self, pose: Pose) -> &[u64] {
-        if self.vis_dirty {
-            self.compute_vis();
-        }
+    pub fn visible(&self, pose: Pose) -> &[u64] {
         let r = self.cell_index(pose.pos).expect("a reachable pose");
         let b = (r * 4 + pose.dir as usize) * self.words;
         &self.vis[b..b + self.words]
     }
 
-    /// Where `pose`'s visible set starts in `vis` (recomputing the sets first if a simulated
-    /// door opened).
-    fn vis_base(&mut self, pose: Pose) -> usize {
-        if self.vis_dirty {
-            self.compute_vis();
-        }
+    /// Where `pose`'s visible set starts in `vis`.
+    fn vis_base(&self, pose: Pose) -> usize {
         let r = self.cell_index(pose.pos).expect("a reachable pose");
         (r * 4 + pose.dir as usize) * self.words
     }
@@ -278,12 +291,12 @@ impl TourPlanner {
             }
             Action::Toggle => {
                 let f = pose.front();
+                // The door opens: for moves, and for the views near it.
                 if f.in_bounds(self.w, self.h) {
                     let c = self.grid.get(f);
                     if c.object == Object::Door && c.state == DoorState::Closed {
-                        self.grid.set(f, Cell::door(c.color, DoorState::Open));
                         self.class[f.x as usize * self.h + f.y as usize] = Passage::Free;
-                        self.vis_dirty = true;
+                        self.set_cell(f, Cell::door(c.color, DoorState::Open));
                     }
                 }
                 pose
@@ -313,13 +326,20 @@ impl TourPlanner {
         pose
     }
 
+    /// Undoes the simulated toggles of the last candidate; takes doors the world has opened
+    /// since (their views included).
     fn restore(&mut self, grid: &Grid) {
-        // Undo the simulated toggles of the last candidate.
         if self.grid != *grid {
-            self.grid.clone_from(grid);
-            grid_classes(grid, &mut self.class);
-            self.compute_vis();
+            for x in 0..self.w as i32 {
+                for y in 0..self.h as i32 {
+                    let p = Pos::new(x, y);
+                    if self.grid.get(p) != grid.get(p) {
+                        self.set_cell(p, grid.get(p));
+                    }
+                }
+            }
         }
+        grid_classes(&self.grid, &mut self.class);
     }
 
     /// Greedy next-best-view: from the current pose, go to the pose with the best
@@ -334,9 +354,6 @@ impl TourPlanner {
             return;
         }
         loop {
-            if self.vis_dirty {
-                self.compute_vis();
-            }
             // Score poses as the search settles them (non-decreasing cost) and stop once no
             // farther pose can beat the best: its gain is at most `bound`.
             let unseen = total - count(&seen);
@@ -457,17 +474,10 @@ impl TourPlanner {
                 }
             }
         }
-        let path_cost = |p: &[usize]| -> u64 {
-            let mut prev = 0;
-            let mut t = 0u64;
-            for &x in p {
-                t += cost[prev * m + x] as u64;
-                prev = x;
-            }
-            t
-        };
         let mut left: Vec<usize> = (1..m).collect();
-        let mut path = Vec::with_capacity(n);
+        // seq[0] is the start; seq[1..] the tour.
+        let mut seq = Vec::with_capacity(m);
+        seq.push(0);
         let mut cur = 0;
         while !left.is_empty() {
             let (pos, _) = left
@@ -476,46 +486,70 @@ impl TourPlanner {
                 .min_by_key(|&(_, &x)| (cost[cur * m + x], x))
                 .expect("non-empty");
             cur = left.remove(pos);
-            path.push(cur);
+            seq.push(cur);
         }
-        let mut best = path_cost(&path);
+        let c = |a: usize, b: usize| cost[a * m + b] as i64;
+        // Forward and backward prefix sums of the edge costs, so a reversal's delta is O(1)
+        // although costs are asymmetric (headings).
+        let (mut fwd, mut bwd) = (vec![0i64; m], vec![0i64; m]);
+        let prefixes = |seq: &[usize], fwd: &mut [i64], bwd: &mut [i64]| {
+            for k in 1..seq.len() {
+                fwd[k] = fwd[k - 1] + c(seq[k - 1], seq[k]);
+                bwd[k] = bwd[k - 1] + c(seq[k], seq[k - 1]);
+            }
+        };
+        prefixes(&seq, &mut fwd, &mut bwd);
         let mut improved = true;
         let mut rounds = 0;
-        while improved && rounds < 50 {
+        let mut reduced = Vec::with_capacity(m);
+        while improved && rounds < 30 {
             improved = false;
             rounds += 1;
-            // 2-opt: reverse path[i..=j] (costs are asymmetric: evaluate the whole path).
-            for i in 0..n {
-                for j in i + 1..n {
-                    path[i..=j].reverse();
-                    let c = path_cost(&path);
-                    if c < best {
-                        best = c;
+            // 2-opt: reverse seq[i..=j].
+            for i in 1..n {
+                for j in i + 1..=n {
+                    let mut d = c(seq[i - 1], seq[j]) - c(seq[i - 1], seq[i]);
+                    d += (bwd[j] - bwd[i]) - (fwd[j] - fwd[i]);
+                    if j < n {
+                        d += c(seq[i], seq[j + 1]) - c(seq[j], seq[j + 1]);
+                    }
+                    if d < 0 {
+                        seq[i..=j].reverse();
+                        prefixes(&seq, &mut fwd, &mut bwd);
                         improved = true;
-                    } else {
-                        path[i..=j].reverse();
                     }
                 }
             }
-            // Or-opt: move one waypoint elsewhere.
-            for i in 0..n {
-                for j in 0..n {
-                    if i == j {
-                        continue;
+            // Or-opt: move one waypoint to its best other place.
+            for i in 1..=n {
+                let x = seq[i];
+                let a = seq[i - 1];
+                let mut gain = c(a, x);
+                if i < n {
+                    gain += c(x, seq[i + 1]) - c(a, seq[i + 1]);
+                }
+                reduced.clear();
+                reduced.extend(seq.iter().enumerate().filter(|&(k, _)| k != i).map(|(_, &v)| v));
+                let mut best: Option<(i64, usize)> = None;
+                for p in 0..reduced.len() {
+                    let y = reduced[p];
+                    let mut ins = c(y, x);
+                    if p + 1 < reduced.len() {
+                        ins += c(x, reduced[p + 1]) - c(y, reduced[p + 1]);
                     }
-                    let x = path.remove(i);
-                    path.insert(j, x);
-                    let c = path_cost(&path);
-                    if c < best {
-                        best = c;
-                        improved = true;
-                    } else {
-                        let x = path.remove(j);
-                        path.insert(i, x);
+                    if ins - gain < 0 && best.is_none_or(|(bd, _)| ins - gain < bd) {
+                        best = Some((ins - gain, p));
                     }
+                }
+                if let Some((_, p)) = best {
+                    reduced.insert(p + 1, x);
+                    seq.clone_from(&reduced);
+                    prefixes(&seq, &mut fwd, &mut bwd);
+                    improved = true;
                 }
             }
         }
+        let path = seq[1..].to_vec();
         path.into_iter().map(|x| wps[x - 1]).collect()
     }
 
@@ -592,6 +626,11 @@ pub struct Oracle {
     /// World pose predicted before `plan.actions[cursor]`.
     expect: Pose,
     seen: Vec<u64>,
+    /// `on-change` re-plans at every `replan_every`-th waypoint (about ten re-plans per
+    /// episode whatever the map size: every waypoint on FourRooms).
+    replan_every: usize,
+    legs_since: usize,
+    stale: bool,
 }
 
 impl Oracle {
@@ -605,6 +644,9 @@ impl Oracle {
             next_leg: 0,
             expect: Pose::default(),
             seen: Vec::new(),
+            replan_every: 1,
+            legs_since: 0,
+            stale: false,
         }
     }
 
@@ -660,15 +702,27 @@ impl Explorer for Oracle {
                 .load(env.grid(), env.see_through_walls(), env.agent_pos());
             self.read_seen(ctx);
             self.replan_from(env, pose);
+            self.replan_every = self.plan.legs.len().div_ceil(10).max(1);
+            self.legs_since = 0;
+            self.stale = false;
         } else {
             let n = self.read_seen(ctx);
             let predicted = self.cursor.checked_sub(1).map(|k| self.plan.seen_after[k]);
             let diverged = pose != self.expect || self.cursor >= self.plan.actions.len();
             let saw_more = predicted.is_some_and(|p| n > p);
-            let at_leg = self.plan.legs.get(self.next_leg) == Some(&self.cursor);
-            if diverged || (self.replan == Replan::OnChange && (saw_more || at_leg)) {
+            let mut at_leg = false;
+            if self.plan.legs.get(self.next_leg) == Some(&self.cursor) {
+                self.legs_since += 1;
+                at_leg = self.legs_since >= self.replan_every;
+            }
+            // Seeing more than simulated (through a door the walk opened) makes the rest of
+            // the plan stale: the next waypoint re-plan adopts the new tour whatever its length.
+            self.stale |= saw_more;
+            if diverged || (self.replan == Replan::OnChange && at_leg) {
+                self.legs_since = 0;
                 let remaining = self.plan.actions.len().saturating_sub(self.cursor);
-                let keep = !diverged && self.plan.complete && !saw_more;
+                let keep = !diverged && self.plan.complete && !self.stale;
+                self.stale = false;
                 let t = self.planner.plan(env.grid(), pose, &self.seen);
                 if !keep || (t.complete && t.actions.len() < remaining) {
                     self.plan.clone_from(t);
