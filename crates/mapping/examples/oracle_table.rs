@@ -8,7 +8,10 @@ fn main() -> fnav_mapping::Result<()> {
     let args: Vec<String> = std::env::args().collect();
     let seed: u64 = args.get(1).and_then(|s| s.parse().ok()).unwrap_or(100000);
     let n: u64 = args.get(2).and_then(|s| s.parse().ok()).unwrap_or(1000);
-    let mut envs: Vec<&str> = args[3.min(args.len())..].iter().map(|s| s.as_str()).collect();
+    let mut envs: Vec<&str> = args[3.min(args.len())..]
+        .iter()
+        .map(|s| s.as_str())
+        .collect();
     if envs.is_empty() {
         envs = vec![
             "MiniGrid-FourRooms-v0",
@@ -41,13 +44,12 @@ fn main() -> fnav_mapping::Result<()> {
             let nf = &rows[0];
             let or = &rows[1];
             let ratio = nf.1.steps_mean / or.1.steps_mean;
-            let per: Vec<f64> = nf
-                .2
-                .iter()
-                .zip(&or.2)
-                .filter(|(a, b)| a.covered && b.covered && b.steps > 0)
-                .map(|(a, b)| a.steps as f64 / b.steps as f64)
-                .collect();
+            let per: Vec<f64> =
+                nf.2.iter()
+                    .zip(&or.2)
+                    .filter(|(a, b)| a.covered && b.covered && b.steps > 0)
+                    .map(|(a, b)| a.steps as f64 / b.steps as f64)
+                    .collect();
             let per_mean = per.iter().sum::<f64>() / per.len().max(1) as f64;
             for (kind, s, _, ms) in &rows {
                 let is_oracle = *kind == ExplorerKind::Oracle;
@@ -62,8 +64,16 @@ fn main() -> fnav_mapping::Result<()> {
                     s.steps_p90,
                     s.subgoals_mean,
                     ms,
-                    if is_oracle { format!("{ratio:.3}") } else { String::new() },
-                    if is_oracle { format!("{per_mean:.3}") } else { String::new() },
+                    if is_oracle {
+                        format!("{ratio:.3}")
+                    } else {
+                        String::new()
+                    },
+                    if is_oracle {
+                        format!("{per_mean:.3}")
+                    } else {
+                        String::new()
+                    },
                 );
             }
         }

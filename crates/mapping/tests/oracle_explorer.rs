@@ -52,7 +52,7 @@ fn oracle_covers_fourrooms_and_beats_nearest_frontier_by_a_clear_margin() {
             n.steps_mean,
             n.steps_mean / o.steps_mean
         );
-        // Measured: 58.8 vs 97.1 (commit), 50.8 vs 75.4 (on-change): ratios 1.65 and 1.48.
+        // Measured: 58.9 vs 97.1 (commit), 51.5 vs 75.4 (on-change): ratios 1.65 and 1.47.
         assert!(
             n.steps_mean > 1.3 * o.steps_mean,
             "{replan:?}: nearest-frontier {} vs oracle {}",
@@ -70,7 +70,11 @@ fn same_seed_same_steps() {
         let b = run_all(cfg(ExplorerKind::Oracle, replan), 100000..100020);
         assert_eq!(a, b);
         let mut r = EpisodeRunner::new(FOURROOMS, cfg(ExplorerKind::Oracle, replan)).unwrap();
-        assert_eq!(r.run(100007), a[7], "a seed alone gives what it gave in a sequence");
+        assert_eq!(
+            r.run(100007),
+            a[7],
+            "a seed alone gives what it gave in a sequence"
+        );
     }
 }
 
@@ -145,7 +149,10 @@ fn oracle_covers_doors_and_the_procedural_families() {
                 sn += b.steps;
             }
             eprintln!("{id} {replan:?}: oracle {so} steps, nearest-frontier {sn}");
-            assert!(so < sn, "{id} {replan:?}: oracle {so} vs nearest-frontier {sn}");
+            assert!(
+                so < sn,
+                "{id} {replan:?}: oracle {so} vs nearest-frontier {sn}"
+            );
         }
     }
 }
@@ -233,7 +240,10 @@ fn optimal_steps(state: &State, tp: &mut TourPlanner) -> u32 {
     let mut layer = vec![(s0, seen0)];
     let mut next = vec![];
     for d in 1.. {
-        assert!(!layer.is_empty(), "every reachable cell is visible from some pose");
+        assert!(
+            !layer.is_empty(),
+            "every reachable cell is visible from some pose"
+        );
         for &(k, seen) in &layer {
             for &nk in &succ[k] {
                 let ns = seen | vis[nk];

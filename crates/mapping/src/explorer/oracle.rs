@@ -25,9 +25,9 @@
 //! # Replan modes
 //!
 //! `commit` plans once and executes the tour to its end (re-planning only if the world did not
-//! do what the plan expected). `on-change` also re-plans the rest of the tour at waypoints
-//! (every one on FourRooms; every `ceil(legs / 10)`-th on larger maps, so about ten re-plans an
-//! episode), and keeps the new tour only when it is shorter, so it is never worse than its own
+//! do what the plan expected). `on-change` also re-plans the rest of the tour at every
+//! `ceil(legs / 10)`-th waypoint (legs of its first plan: about ten re-plans an episode on any
+//! map), and keeps the new tour only when it is shorter, so it is never worse than its own
 //! remaining plan, unless the executed path saw more than the simulation predicted (through a
 //! door it opened): then the new tour replaces the stale one.
 //!
@@ -102,7 +102,10 @@ fn count(bits: &[u64]) -> u32 {
 }
 
 fn new_bits(vis: &[u64], seen: &[u64]) -> u32 {
-    vis.iter().zip(seen).map(|(v, s)| (v & !s).count_ones()).sum()
+    vis.iter()
+        .zip(seen)
+        .map(|(v, s)| (v & !s).count_ones())
+        .sum()
 }
 
 impl TourPlanner {
@@ -529,7 +532,12 @@ impl TourPlanner {
                     gain += c(x, seq[i + 1]) - c(a, seq[i + 1]);
                 }
                 reduced.clear();
-                reduced.extend(seq.iter().enumerate().filter(|&(k, _)| k != i).map(|(_, &v)| v));
+                reduced.extend(
+                    seq.iter()
+                        .enumerate()
+                        .filter(|&(k, _)| k != i)
+                        .map(|(_, &v)| v),
+                );
                 let mut best: Option<(i64, usize)> = None;
                 for p in 0..reduced.len() {
                     let y = reduced[p];
@@ -582,8 +590,8 @@ impl TourPlanner {
     }
 
     fn consider(&mut self, cand: Tour) -> Tour {
-        let better = cand.complete
-            && (!self.best.complete || cand.actions.len() < self.best.actions.len());
+        let better =
+            cand.complete && (!self.best.complete || cand.actions.len() < self.best.actions.len());
         if better {
             std::mem::replace(&mut self.best, cand)
         } else {
@@ -611,7 +619,6 @@ impl TourPlanner {
         self.cand = cand;
         &self.best
     }
-
 }
 
 /// The oracle explorer (see the module docs). Its decisions are primitive actions of its own
@@ -627,7 +634,7 @@ pub struct Oracle {
     expect: Pose,
     seen: Vec<u64>,
     /// `on-change` re-plans at every `replan_every`-th waypoint (about ten re-plans per
-    /// episode whatever the map size: every waypoint on FourRooms).
+    /// episode whatever the map size).
     replan_every: usize,
     legs_since: usize,
     stale: bool,
