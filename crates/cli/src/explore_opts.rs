@@ -62,11 +62,11 @@ pub struct ExploreOpts {
     #[arg(long, value_enum, default_value = "on-change")]
     pub replan: ReplanArg,
     /// `utility`'s weight of path cost against information gain (score = gain - lambda * cost).
-    #[arg(long, default_value_t = 0.3)]
+    #[arg(long, default_value_t = 0.3, allow_negative_numbers = true)]
     pub lambda: f64,
     /// Coverage (fraction of reachable cells seen) at which an episode counts as covered and
     /// ends, in (0, 1].
-    #[arg(long, default_value_t = 1.0)]
+    #[arg(long, default_value_t = 1.0, allow_negative_numbers = true)]
     pub threshold: f64,
     /// Low-level step budget per episode.
     #[arg(long, default_value_t = 2000)]

@@ -197,3 +197,47 @@ fn means_over_no_covered_episode_are_null() {
     let v = t.run_json("eval global --policy nearest-frontier --proposals 100 --json");
     assert!(v["mean_reward"].as_f64().unwrap() > 0.5, "{v}");
 }
+
+/// Clear errors for the cases issue 16 lists under "unclear errors" and "a typo creates
+/// folders": a seed TOML cannot hold, a negative threshold, a policy of the wrong kind, an
+/// absolute `[data] dir` that holds nothing, a bad `--expert` that must not block the retry.
+#[test]
+fn unclear_errors_are_clear() {
+    let t = Scratch::new();
+    t.write("tiny.toml", TINY_GLOBAL);
+    let err = stderr(&t.run_fail(
+        "train global --config tiny.toml --out run --seed 18446744073709551615",
+    ));
+    assert!(err.contains("seed") && err.contains("TOML"), "{err}");
+    assert!(!t.join("run").exists(), "a refused run writes nothing");
+    let err = stderr(&t.run_fail("explore --threshold -0.1 --episodes 1"));
+    assert!(err.contains("--threshold -0.1 must be in (0, 1]"), "{err}");
+    let assets = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../assets");
+    let local = assets.join("local_policy.safetensors");
+    let polar = assets.join("global_sparse.safetensors");
+    let mut c = t.cmd_path("eval global --proposals 10 --policy", &local, "--json");
+    let err = stderr(&common::run_fail(&mut c));
+    assert!(err.contains("`train local` policy"), "{err}");
+    let mut c = t.cmd_path("eval local --episodes 2 --expert-episodes 1 --policy", &polar, "--json");
+    let err = stderr(&common::run_fail(&mut c));
+    assert!(err.contains("`train global` policy"), "{err}");
+    // train frontier: a bad --expert fails before the run folder is written.
+    std::fs::create_dir(t.join("emptydir")).unwrap();
+    t.write("frontier.toml", common::TINY_FRONTIER);
+    let err = stderr(&t.run_fail("train frontier --config frontier.toml --expert emptydir --out r"));
+    assert!(err.contains("--expert"), "{err}");
+    assert!(!t.join("r/config.toml").exists());
+    // An absolute [data] dir that holds no dataset is refused, nothing is created there.
+    let elsewhere = t.join("typo/expert");
+    t.write(
+        "abs.toml",
+        format!("{}\n", common::TINY_FRONTIER).replacen(
+            "[data]",
+            &format!("[data]\ndir = {:?}", elsewhere.display().to_string()),
+            1,
+        ),
+    );
+    let err = stderr(&t.run_fail("train frontier --config abs.toml --out r2"));
+    assert!(err.contains("[data] dir"), "{err}");
+    assert!(!elsewhere.exists());
+}

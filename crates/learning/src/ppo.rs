@@ -105,6 +105,14 @@ impl Default for PpoConfig {
 impl PpoConfig {
     /// Checks every value on its own.
     pub fn validate(&self) -> Result<()> {
+        // TOML integers are signed 64-bit: a larger seed could not be saved in config.toml.
+        if self.seed > i64::MAX as u64 {
+            return Err(Error::Config(format!(
+                "seed {} is above {} (the largest TOML integer, so config.toml could not hold it)",
+                self.seed,
+                i64::MAX
+            )));
+        }
         let bad = |msg: String| Err(Error::Config(format!("ppo: {msg}")));
         if self.total_timesteps == 0 {
             return bad("total_timesteps must be positive".into());

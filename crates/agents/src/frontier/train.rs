@@ -110,6 +110,17 @@ fn expert_dir(cfg: &FrontierTrainConfig, out: &Path, flag: Option<&Path>) -> Res
     if dir.join(expert::MANIFEST_FILE).exists() {
         return Ok(dir);
     }
+    // Data is generated only inside the run folder: an absolute `[data] dir` must already hold
+    // a dataset, so a typo never creates folders elsewhere on disk (issue 16).
+    if cfg.data.dir.is_absolute() {
+        bail!(
+            "[data] dir = {}: no {} there; an absolute dir must hold expert data already \
+             (`frontier-nav generate expert`), data is generated only inside the run folder \
+             (a relative dir)",
+            dir.display(),
+            expert::MANIFEST_FILE
+        );
+    }
     let ecfg = ExpertConfig {
         env: cfg.task.env.clone(),
         episodes: cfg.data.episodes,
@@ -154,6 +165,16 @@ pub fn train(opts: &RunOptions, expert: Option<&Path>) -> Result<()> {
     let last = training.last();
     let best_path = training.best();
     let best_json = out.join("best.json");
+    // A bad --expert fails before the run folder is written, so the retry is not refused.
+    if let Some(d) = expert {
+        if !d.join(expert::MANIFEST_FILE).exists() {
+            bail!(
+                "--expert {}: no {} there (run `frontier-nav generate expert` first)",
+                d.display(),
+                expert::MANIFEST_FILE
+            );
+        }
+    }
     training.create_dir()?;
     training.save_config(&cfg)?;
 

@@ -154,9 +154,10 @@ pub fn train(opts: &RunOptions) -> Result<()> {
         .init(&device, derive_seed(cfg.ppo.seed, streams::NETWORK))?;
     let policy = match (&cfg.train.init, run.resuming()) {
         (Some(p), false) => {
+            let loaded = checkpoint::load_policy(p, policy)
+                .with_context(|| format!("[loop] init = {}", p.display()))?;
             eprintln!("network initialised from {}", p.display());
-            checkpoint::load_policy(p, policy)
-                .with_context(|| format!("[loop] init = {}", p.display()))?
+            loaded
         }
         _ => policy,
     };
