@@ -134,3 +134,20 @@ fn memory_bombs_are_refused_up_front() {
         assert!(err.contains(needle), "{line}: {err}");
     }
 }
+
+/// An output that cannot be written (its path is a folder) fails and leaves no hidden temp
+/// file behind (issue 16 #11).
+#[test]
+fn failed_outputs_leave_no_temp_files() {
+    let t = Scratch::new();
+    std::fs::create_dir(t.join("taken.png")).unwrap();
+    std::fs::create_dir(t.join("taken.gif")).unwrap();
+    t.run_fail("render --out taken.png");
+    t.run_fail("explore --episodes 1 --gif taken.gif");
+    let left: Vec<String> = std::fs::read_dir(t.path())
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .filter(|n| n.starts_with('.'))
+        .collect();
+    assert!(left.is_empty(), "temp files left: {left:?}");
+}
