@@ -8,8 +8,8 @@
 use std::path::Path;
 use std::process::ExitCode;
 
-use fnav_learning::agent::{ActMode, Acted, Agent};
 use fnav_agents::global::load_polar_policy;
+use fnav_learning::agent::{ActMode, Acted, Agent};
 use fnav_tasks::global_task::GlobalTask;
 use rand::SeedableRng;
 

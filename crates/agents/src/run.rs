@@ -331,7 +331,10 @@ mod tests {
             std::fs::write(&p, text).unwrap();
             let e = Cfg::load(&p).unwrap_err();
             let chain = format!("{e}: {}", std::error::Error::source(&e).unwrap());
-            assert!(chain.contains("bad.toml") && chain.contains(needle), "{chain}");
+            assert!(
+                chain.contains("bad.toml") && chain.contains(needle),
+                "{chain}"
+            );
         }
     }
 

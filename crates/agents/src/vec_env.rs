@@ -187,13 +187,19 @@ impl<T: Task> VecEnv for TaskVecEnv<T> {
             }
         };
         let (seed, d, k) = (self.seed, self.spec.obs_dim, mask_width(&self.spec));
-        let step_one = |(i, ((slot, obs), mask)): (usize, ((&mut Slot<T>, &mut [f32]), &mut [bool]))|
+        let step_one = |(i, ((slot, obs), mask)): (
+            usize,
+            ((&mut Slot<T>, &mut [f32]), &mut [bool]),
+        )|
          -> Stepped<T::Outcome> {
             let action = match actions {
                 Actions::Discrete(a) => TaskAction::Discrete(a[i]),
                 Actions::Continuous(a) => TaskAction::Continuous(&a[i * dim..(i + 1) * dim]),
             };
-            let out = slot.task.step(action).map_err(|e| format!("env {i}: {e}"))?;
+            let out = slot
+                .task
+                .step(action)
+                .map_err(|e| format!("env {i}: {e}"))?;
             slot.ret += out.reward;
             let ended = (out.terminated || out.truncated)
                 .then(|| (slot.ret as f32, slot.task.decisions(), slot.task.outcome()));

@@ -129,9 +129,23 @@ fn bench_explore(args: &Args) -> Result<ExitCode> {
     let explorer = LoadedExplorer::Classical(fnav_mapping::ExplorerKind::NearestFrontier);
     // Warm up (thread pool, page faults) on a few episodes outside the timed range's count.
     let hidden = indicatif::ProgressBar::hidden();
-    crate::explore_opts::run_episodes(&explorer, &layout, &cfg, args.seed, 200.min(args.episodes), &hidden)?;
+    crate::explore_opts::run_episodes(
+        &explorer,
+        &layout,
+        &cfg,
+        args.seed,
+        200.min(args.episodes),
+        &hidden,
+    )?;
     let t = Instant::now();
-    let stats = crate::explore_opts::run_episodes(&explorer, &layout, &cfg, args.seed, args.episodes, &hidden)?;
+    let stats = crate::explore_opts::run_episodes(
+        &explorer,
+        &layout,
+        &cfg,
+        args.seed,
+        args.episodes,
+        &hidden,
+    )?;
     let dt = t.elapsed().as_secs_f64();
     let covered = stats.iter().filter(|s| s.covered).count();
     let steps: u64 = stats.iter().map(|s| s.steps as u64).sum();

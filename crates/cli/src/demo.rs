@@ -11,9 +11,9 @@ use std::process::ExitCode;
 use anyhow::{Context, Result};
 use fnav_mapping::{EpisodeRunner, EpisodeStats, ExploreConfig, ExplorerKind, Replan};
 
+use crate::gif_out::EpisodeGif;
 use fnav_agents::explore::GlobalKind;
 use fnav_agents::explore::registry::{ExplorerOptions, ExplorerSpec, LoadedExplorer};
-use crate::gif_out::EpisodeGif;
 
 /// Arguments of `demo` (none needed).
 #[derive(clap::Args)]
@@ -68,15 +68,14 @@ pub fn run(args: Args) -> Result<ExitCode> {
         )
     };
     let (shown, frames, bytes) = if args.classical {
-        let (s, frames, bytes) =
-            crate::explore_opts::write_gif(
-                &LoadedExplorer::Classical(ExplorerKind::NearestFrontier),
-                &layout,
-                &on_change,
-                args.seed,
-                args.tile,
-                &args.out,
-            )?;
+        let (s, frames, bytes) = crate::explore_opts::write_gif(
+            &LoadedExplorer::Classical(ExplorerKind::NearestFrontier),
+            &layout,
+            &on_change,
+            args.seed,
+            args.tile,
+            &args.out,
+        )?;
         println!(
             "{env} seed {}: {} reachable cells, low-level steps to cover them",
             args.seed, s.reachable

@@ -13,7 +13,6 @@
 //! `DIR/hist.json` and `DIR/fig9.png` (the paper's figure 9); evaluating several policies into
 //! the same DIR compares them.
 
-
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
@@ -72,7 +71,10 @@ pub fn run(a: Args) -> Result<ExitCode> {
     }
     // Each episode in lock step holds a whole task (world, map, planner): bound the memory.
     if a.parallel > MAX_PARALLEL {
-        bail!("--parallel {} is over {MAX_PARALLEL} episodes in lock step", a.parallel);
+        bail!(
+            "--parallel {} is over {MAX_PARALLEL} episodes in lock step",
+            a.parallel
+        );
     }
     crate::explore_opts::check_seeds(a.seed, 1, a.any_seed)?;
     if is_frontier_file(Path::new(&a.policy)) {
@@ -85,7 +87,13 @@ pub fn run(a: Args) -> Result<ExitCode> {
     };
     let (proposer, task, mode) = GlobalProposer::load(&a.policy, &base, a.mode, a.seed, &device)?;
     let t0 = std::time::Instant::now();
-    let s = proposer.run(&task, a.seed, Budget::Proposals(a.proposals), a.parallel, a.mode)?;
+    let s = proposer.run(
+        &task,
+        a.seed,
+        Budget::Proposals(a.proposals),
+        a.parallel,
+        a.mode,
+    )?;
     eprintln!(
         "{} ({mode}): {} episodes covered in {} proposals ({} counted episodes), {:.1} s",
         a.policy,
@@ -96,7 +104,13 @@ pub fn run(a: Args) -> Result<ExitCode> {
     );
     let result = report(&a.policy, mode, a.proposals, &s);
     if let Some(dir) = &a.plots {
-        let hist = proposer.run(&task, a.seed, Budget::Episodes(a.hist_episodes), a.parallel, a.mode)?;
+        let hist = proposer.run(
+            &task,
+            a.seed,
+            Budget::Episodes(a.hist_episodes),
+            a.parallel,
+            a.mode,
+        )?;
         crate::global_figures::write_plots(dir, &result, &hist)?;
     }
     print_report(&a, mode, &result, &s);

@@ -38,8 +38,7 @@ use fnav_mapping::{ExploreSummary, ExplorerKind};
 use serde_json::json;
 
 use crate::explore_opts::{
-    COVERAGE_AT, ExploreOpts, GlobalKindArg, mean_coverage_after, progress, run_episodes,
-    write_gif,
+    COVERAGE_AT, ExploreOpts, GlobalKindArg, mean_coverage_after, progress, run_episodes, write_gif,
 };
 
 /// Arguments of `explore`.

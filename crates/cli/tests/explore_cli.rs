@@ -428,10 +428,18 @@ fn nan_weights_are_refused() {
     let local = nan("local_policy.safetensors");
     let polar = nan("global_sparse.safetensors");
     for mut cmd in [
-        t.cmd_path("explore --explorer learned-frontier --global", &frontier, "--episodes 1"),
+        t.cmd_path(
+            "explore --explorer learned-frontier --global",
+            &frontier,
+            "--episodes 1",
+        ),
         t.cmd_path("eval global --proposals 50 --policy", &polar, "--json"),
         t.cmd_path("eval global --proposals 50 --policy", &frontier, "--json"),
-        t.cmd_path("eval local --episodes 2 --expert-episodes 1 --policy", &local, "--json"),
+        t.cmd_path(
+            "eval local --episodes 2 --expert-episodes 1 --policy",
+            &local,
+            "--json",
+        ),
         t.cmd_path("demo --out d.gif --local", &local, ""),
     ] {
         let err = stderr(&run_fail(&mut cmd));

@@ -205,9 +205,9 @@ fn means_over_no_covered_episode_are_null() {
 fn unclear_errors_are_clear() {
     let t = Scratch::new();
     t.write("tiny.toml", TINY_GLOBAL);
-    let err = stderr(&t.run_fail(
-        "train global --config tiny.toml --out run --seed 18446744073709551615",
-    ));
+    let err = stderr(
+        &t.run_fail("train global --config tiny.toml --out run --seed 18446744073709551615"),
+    );
     assert!(err.contains("seed") && err.contains("TOML"), "{err}");
     assert!(!t.join("run").exists(), "a refused run writes nothing");
     let err = stderr(&t.run_fail("explore --threshold -0.1 --episodes 1"));
@@ -218,13 +218,18 @@ fn unclear_errors_are_clear() {
     let mut c = t.cmd_path("eval global --proposals 10 --policy", &local, "--json");
     let err = stderr(&common::run_fail(&mut c));
     assert!(err.contains("`train local` policy"), "{err}");
-    let mut c = t.cmd_path("eval local --episodes 2 --expert-episodes 1 --policy", &polar, "--json");
+    let mut c = t.cmd_path(
+        "eval local --episodes 2 --expert-episodes 1 --policy",
+        &polar,
+        "--json",
+    );
     let err = stderr(&common::run_fail(&mut c));
     assert!(err.contains("`train global` policy"), "{err}");
     // train frontier: a bad --expert fails before the run folder is written.
     std::fs::create_dir(t.join("emptydir")).unwrap();
     t.write("frontier.toml", common::TINY_FRONTIER);
-    let err = stderr(&t.run_fail("train frontier --config frontier.toml --expert emptydir --out r"));
+    let err =
+        stderr(&t.run_fail("train frontier --config frontier.toml --expert emptydir --out r"));
     assert!(err.contains("--expert"), "{err}");
     assert!(!t.join("r/config.toml").exists());
     // An absolute [data] dir that holds no dataset is refused, nothing is created there.

@@ -119,7 +119,10 @@ fn conformance_fails_when_it_checks_nothing() {
     t.write("bogus.json", bogus);
     let o = t.run_fail("conformance bogus.json");
     let text = format!("{}{}", stdout(&o), stderr(&o));
-    assert!(text.contains("MiniGrid-Bogus-v9") && text.contains("0 passed"), "{text}");
+    assert!(
+        text.contains("MiniGrid-Bogus-v9") && text.contains("0 passed"),
+        "{text}"
+    );
 }
 
 /// Sizes that would exhaust memory are refused before anything is allocated (issue 16 #1).
@@ -127,7 +130,10 @@ fn conformance_fails_when_it_checks_nothing() {
 fn memory_bombs_are_refused_up_front() {
     let t = Scratch::new();
     for (line, needle) in [
-        ("eval global --policy nearest-frontier --proposals 100 --parallel 1000000", "--parallel"),
+        (
+            "eval global --policy nearest-frontier --proposals 100 --parallel 1000000",
+            "--parallel",
+        ),
         ("bench env --num-envs 100000000 --steps 10", "--num-envs"),
     ] {
         let err = stderr(&t.run_fail(line));

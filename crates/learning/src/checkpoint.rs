@@ -159,11 +159,7 @@ fn sort_header(bytes: &[u8]) -> std::result::Result<Vec<u8>, String> {
 
 /// Serialises `tensors` with `meta` (header sorted, [`serialize`]) and writes the file to
 /// `path` atomically; errors name the file.
-pub fn write_tensors(
-    path: &Path,
-    tensors: &[Owned],
-    meta: HashMap<String, String>,
-) -> Result<()> {
+pub fn write_tensors(path: &Path, tensors: &[Owned], meta: HashMap<String, String>) -> Result<()> {
     let views: Vec<(String, TensorView<'_>)> = tensors
         .iter()
         .map(|o| {

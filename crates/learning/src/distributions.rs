@@ -225,7 +225,11 @@ mod tests {
             // The log-probability returned with the draw, by hand over the allowed actions.
             let z: f64 = [0, 1, 3].iter().map(|&b| (logits[b] as f64).exp()).sum();
             let expected = (logits[a as usize] as f64).exp() / z;
-            assert!((lp as f64 - expected.ln()).abs() < 1e-5, "{lp} vs {}", expected.ln());
+            assert!(
+                (lp as f64 - expected.ln()).abs() < 1e-5,
+                "{lp} vs {}",
+                expected.ln()
+            );
         }
         assert_eq!(counts[2], 0, "a masked action was sampled");
         let z: f64 = [0, 1, 3].iter().map(|&a| (logits[a] as f64).exp()).sum();

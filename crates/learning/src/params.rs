@@ -110,7 +110,10 @@ pub fn load_named_params<M: Module>(
 ) -> std::result::Result<M, String> {
     // A network with NaN or infinite weights is no policy: it acts like a constant one and
     // evaluates as if it worked (issue 16), so loading refuses it.
-    if let Some(p) = values.iter().find(|p| p.values.iter().any(|v| !v.is_finite())) {
+    if let Some(p) = values
+        .iter()
+        .find(|p| p.values.iter().any(|v| !v.is_finite()))
+    {
         let bad = p.values.iter().filter(|v| !v.is_finite()).count();
         return Err(format!(
             "parameter `{}` holds {bad} non-finite values (NaN or infinity): the weights are \

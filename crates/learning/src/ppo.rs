@@ -721,7 +721,11 @@ mod tests {
             // The pessimistic of the two surrogate terms (a loss: larger is worse).
             let unclipped = -a * r;
             let clamped = -a * r.clamp(1.0 - c, 1.0 + c);
-            pg += if unclipped > clamped { unclipped } else { clamped };
+            pg += if unclipped > clamped {
+                unclipped
+            } else {
+                clamped
+            };
             kl += r - 1.0 - lr;
             if (r - 1.0).abs() > c {
                 clipped += 1.0;

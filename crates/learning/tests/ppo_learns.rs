@@ -10,8 +10,32 @@ use common::{Corridor, Memory, PointReach, evaluate, random_baseline};
 use fnav_learning::agent::{ActMode, Agent};
 use fnav_learning::default_device;
 use fnav_learning::env::{ActionSpace, VecEnv};
-use fnav_learning::nets::{ConvLstmPolicyConfig, MlpPolicyConfig};
+use fnav_learning::nets::{ConvLstmPolicyConfig, MlpPolicy, MlpPolicyConfig};
 use fnav_learning::ppo::{PpoConfig, Trainer, derive_seed, streams};
+
+/// A PPO trainer on the 8-cell corridor with the default MLP, network seeded by `net_seed`.
+fn corridor_trainer(config: PpoConfig, net_seed: u64) -> Trainer<MlpPolicy, Corridor> {
+    let device = default_device();
+    let env = Corridor::new(8);
+    let net = MlpPolicyConfig {
+        obs_dim: env.spec().obs_dim,
+        action_space: ActionSpace::Discrete { n: 3 },
+        ..Default::default()
+    };
+    let policy = net.init(&device, net_seed).unwrap();
+    Trainer::new(config, policy, env, device).unwrap()
+}
+
+/// A PPO trainer on 2-D point reaching with the default Gaussian MLP.
+fn point_trainer(config: PpoConfig, net_seed: u64) -> Trainer<MlpPolicy, PointReach> {
+    let device = default_device();
+    let net = MlpPolicyConfig {
+        obs_dim: 2,
+        ..Default::default()
+    };
+    let policy = net.init(&device, net_seed).unwrap();
+    Trainer::new(config, policy, PointReach::new(8), device).unwrap()
+}
 
 #[test]
 fn ppo_learns_the_masked_corridor() {
@@ -23,17 +47,8 @@ fn ppo_learns_the_masked_corridor() {
         learning_rate: 2.5e-3,
         ..Default::default()
     };
-    let device = default_device();
-    let env = Corridor::new(8);
-    let net = MlpPolicyConfig {
-        obs_dim: env.spec().obs_dim,
-        action_space: ActionSpace::Discrete { n: 3 },
-        ..Default::default()
-    };
-    let policy = net
-        .init(&device, derive_seed(config.seed, streams::NETWORK))
-        .unwrap();
-    let mut trainer = Trainer::new(config, policy, env, device).unwrap();
+    let net_seed = derive_seed(config.seed, streams::NETWORK);
+    let mut trainer = corridor_trainer(config, net_seed);
     trainer.train(|_, _| Ok(())).unwrap();
     let mut agent = Agent::new(trainer.policy(), 8);
     let sampled = evaluate(&mut agent, &mut Corridor::new(8), 400, ActMode::Sample, 5);
@@ -69,15 +84,8 @@ fn ppo_learns_point_reaching_with_a_gaussian_head() {
         ent_coef: 0.0,
         ..Default::default()
     };
-    let device = default_device();
-    let net = MlpPolicyConfig {
-        obs_dim: 2,
-        ..Default::default()
-    };
-    let policy = net
-        .init(&device, derive_seed(config.seed, streams::NETWORK))
-        .unwrap();
-    let mut trainer = Trainer::new(config, policy, PointReach::new(8), device).unwrap();
+    let net_seed = derive_seed(config.seed, streams::NETWORK);
+    let mut trainer = point_trainer(config, net_seed);
     trainer.train(|_, _| Ok(())).unwrap();
     let mut agent = Agent::new(trainer.policy(), 8);
     let sampled = evaluate(&mut agent, &mut PointReach::new(8), 400, ActMode::Sample, 5);
@@ -144,8 +152,14 @@ fn recurrent_ppo_learns_to_remember_a_cue() {
     );
     // Without memory no policy beats 0.5.
     // Guessing the cue gets about half; only remembering it gets above 0.9.
-    assert!(random < 0.7, "the task is too easy for a random policy: {random}");
-    assert!(greedy > 0.9 && greedy > random + 0.3, "deterministic {greedy} vs random {random}");
+    assert!(
+        random < 0.7,
+        "the task is too easy for a random policy: {random}"
+    );
+    assert!(
+        greedy > 0.9 && greedy > random + 0.3,
+        "deterministic {greedy} vs random {random}"
+    );
 }
 
 /// On the first minibatch of an update the policy is the rollout's, so the ratio is exactly 1:
@@ -163,33 +177,17 @@ fn the_first_minibatch_sees_ratio_one() {
             update_epochs: 1,
             ..Default::default()
         };
-        let device = default_device();
         let stats = if continuous {
-            let net = MlpPolicyConfig {
-                obs_dim: 2,
-                ..Default::default()
-            };
-            let policy = net.init(&device, seed).unwrap();
-            Trainer::new(config, policy, PointReach::new(8), device)
-                .unwrap()
-                .train_update()
-                .unwrap()
+            point_trainer(config, seed).train_update().unwrap()
         } else {
-            let env = Corridor::new(8);
-            let net = MlpPolicyConfig {
-                obs_dim: env.spec().obs_dim,
-                action_space: ActionSpace::Discrete { n: 3 },
-                ..Default::default()
-            };
-            let policy = net.init(&device, seed).unwrap();
-            Trainer::new(config, policy, env, device)
-                .unwrap()
-                .train_update()
-                .unwrap()
+            corridor_trainer(config, seed).train_update().unwrap()
         };
         assert!(stats.approx_kl.abs() < 1e-6, "{stats:?}");
         assert_eq!(stats.clipfrac, 0.0, "{stats:?}");
-        assert!(stats.policy_loss.is_finite() && stats.value_loss > 0.0, "{stats:?}");
+        assert!(
+            stats.policy_loss.is_finite() && stats.value_loss > 0.0,
+            "{stats:?}"
+        );
     }
 }
 
@@ -204,15 +202,7 @@ fn divergence_is_an_error() {
         max_grad_norm: 1e30,
         ..Default::default()
     };
-    let device = default_device();
-    let env = Corridor::new(8);
-    let net = MlpPolicyConfig {
-        obs_dim: env.spec().obs_dim,
-        action_space: ActionSpace::Discrete { n: 3 },
-        ..Default::default()
-    };
-    let policy = net.init(&device, 1).unwrap();
-    let mut trainer = Trainer::new(config, policy, env, device).unwrap();
+    let mut trainer = corridor_trainer(config, 1);
     let mut err = None;
     while !trainer.finished() {
         if let Err(e) = trainer.train_update() {

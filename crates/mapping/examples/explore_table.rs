@@ -41,14 +41,9 @@ fn main() -> fnav_mapping::Result<()> {
             kind.name().to_string()
         };
         println!(
-            "| {name} | {} | {}/{} | {:.1} | {:.1} | {:.1} | {:.1} |  <!-- {:.0} episodes/s -->",
+            "| {name} | {} | {} |  <!-- {:.0} episodes/s -->",
             replan.name(),
-            s.covered,
-            s.episodes,
-            s.steps_mean,
-            s.steps_median,
-            s.steps_p90,
-            s.subgoals_mean,
+            s.table_cells(),
             n as f64 / dt
         );
     }

@@ -54,15 +54,10 @@ fn main() -> fnav_mapping::Result<()> {
             for (kind, s, _, ms) in &rows {
                 let is_oracle = *kind == ExplorerKind::Oracle;
                 println!(
-                    "| {env} | {} | {} | {}/{} | {:.1} | {:.1} | {:.1} | {:.1} | {:.3} | {} | {} |",
+                    "| {env} | {} | {} | {} | {:.3} | {} | {} |",
                     replan.name(),
                     kind.name(),
-                    s.covered,
-                    s.episodes,
-                    s.steps_mean,
-                    s.steps_median,
-                    s.steps_p90,
-                    s.subgoals_mean,
+                    s.table_cells(),
                     ms,
                     if is_oracle {
                         format!("{ratio:.3}")

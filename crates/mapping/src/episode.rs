@@ -393,6 +393,20 @@ pub fn percentile(sorted: &[f64], q: f64) -> f64 {
 }
 
 impl ExploreSummary {
+    /// The summary as Markdown table cells: `covered/episodes | steps mean | median | p90 |
+    /// sub-goals` (the README's explorer tables).
+    pub fn table_cells(&self) -> String {
+        format!(
+            "{}/{} | {:.1} | {:.1} | {:.1} | {:.1}",
+            self.covered,
+            self.episodes,
+            self.steps_mean,
+            self.steps_median,
+            self.steps_p90,
+            self.subgoals_mean
+        )
+    }
+
     /// Summarises episodes; step statistics are over covered episodes (NaN if none).
     pub fn from_stats(stats: &[EpisodeStats]) -> ExploreSummary {
         let covered: Vec<&EpisodeStats> = stats.iter().filter(|s| s.covered).collect();

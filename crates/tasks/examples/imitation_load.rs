@@ -13,7 +13,11 @@ fn main() {
     let hwm = || {
         std::fs::read_to_string("/proc/self/status")
             .ok()
-            .and_then(|s| s.lines().find(|l| l.starts_with("VmHWM")).map(str::to_string))
+            .and_then(|s| {
+                s.lines()
+                    .find(|l| l.starts_with("VmHWM"))
+                    .map(str::to_string)
+            })
             .unwrap_or_default()
     };
     let t0 = std::time::Instant::now();

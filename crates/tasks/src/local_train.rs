@@ -10,8 +10,8 @@
 
 use std::sync::Arc;
 
-use fnav_mapping::{Pose, PosePlanner};
 use fnav_base::mix_seed;
+use fnav_mapping::{Pose, PosePlanner};
 use serde::{Deserialize, Serialize};
 
 use crate::local_task::{

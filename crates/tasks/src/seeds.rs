@@ -25,7 +25,9 @@ pub fn train_layout_seed(seed: u64, env: usize, episode: u64, num_envs: usize) -
 /// validation layouts (DESIGN.md).
 pub fn check_eval_range(seed: u64, n: u64) -> Result<(), String> {
     if seed.checked_add(n.saturating_sub(1)).is_none() {
-        return Err(format!("seed {seed} + {n} episodes runs past the last seed"));
+        return Err(format!(
+            "seed {seed} + {n} episodes runs past the last seed"
+        ));
     }
     if seed < EVAL_SEED {
         return Err(format!(
@@ -73,19 +75,27 @@ mod tests {
     /// layout is used equally often.
     #[test]
     fn training_schedules_use_distinct_layouts_below_validation() {
-        for (s, n, k) in [(0u64, 8usize, 100u64), (89_990, 3, 7), (u64::MAX, 16, 50), (12, 1, 500)]
-        {
+        for (s, n, k) in [
+            (0u64, 8usize, 100u64),
+            (89_990, 3, 7),
+            (u64::MAX, 16, 50),
+            (12, 1, 500),
+        ] {
             let mut seen = std::collections::HashSet::new();
             for env in 0..n {
                 for ep in 0..k {
                     let l = train_layout_seed(s, env, ep, n);
                     assert!(l < VALIDATION_SEED, "{l}");
-                    assert!(seen.insert(l), "layout {l} repeats (S {s}, env {env}, episode {ep})");
+                    assert!(
+                        seen.insert(l),
+                        "layout {l} repeats (S {s}, env {env}, episode {ep})"
+                    );
                 }
             }
             let start = s % TRAIN_SEEDS;
-            let block: std::collections::HashSet<u64> =
-                (0..n as u64 * k).map(|i| (start + i) % TRAIN_SEEDS).collect();
+            let block: std::collections::HashSet<u64> = (0..n as u64 * k)
+                .map(|i| (start + i) % TRAIN_SEEDS)
+                .collect();
             assert_eq!(seen, block);
         }
         // 4 envs x 45000 episodes = twice the training set: each layout exactly twice.
@@ -101,10 +111,18 @@ mod tests {
     #[test]
     fn eval_and_training_ranges() {
         assert!(check_eval_range(100_000, 1000).is_ok());
-        assert!(check_eval_range(99_999, 1).unwrap_err().contains("below 100000"));
+        assert!(
+            check_eval_range(99_999, 1)
+                .unwrap_err()
+                .contains("below 100000")
+        );
         // The last seed exists: u64::MAX itself is a seed; one past it is not.
         assert!(check_eval_range(u64::MAX, 1).is_ok());
-        assert!(check_eval_range(u64::MAX - 1, 3).unwrap_err().contains("past the last seed"));
+        assert!(
+            check_eval_range(u64::MAX - 1, 3)
+                .unwrap_err()
+                .contains("past the last seed")
+        );
         assert!(check_training_range(0, 90_000).is_ok());
         assert!(check_training_range(89_999, 2).is_err());
         assert!(check_training_range(u64::MAX, 2).is_err());

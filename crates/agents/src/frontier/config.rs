@@ -151,7 +151,6 @@ impl FrontierTrainConfig {
             ..FrontierPolicyConfig::default()
         }
     }
-
 }
 
 impl RunConfig for FrontierTrainConfig {
@@ -183,7 +182,6 @@ impl RunConfig for FrontierTrainConfig {
         check_validation_range(e.seed, e.episodes).map_err(|m| msg!("eval: {m}"))?;
         Ok(())
     }
-
 }
 
 #[cfg(test)]
@@ -204,8 +202,20 @@ mod tests {
             ..Default::default()
         };
         for (bad, needle) in [
-            (FrontierTrainConfig { eval, ..Default::default() }, "validation seeds"),
-            (FrontierTrainConfig { data, ..Default::default() }, "below 90000"),
+            (
+                FrontierTrainConfig {
+                    eval,
+                    ..Default::default()
+                },
+                "validation seeds",
+            ),
+            (
+                FrontierTrainConfig {
+                    data,
+                    ..Default::default()
+                },
+                "below 90000",
+            ),
         ] {
             let e = bad.validate().unwrap_err().to_string();
             assert!(e.contains(needle), "{e}");

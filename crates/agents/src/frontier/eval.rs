@@ -33,12 +33,12 @@ use fnav_tasks::frontier_task::{
 use fnav_tasks::global_task::{GlobalConfig, GlobalTask};
 use rayon::prelude::*;
 
-use crate::global::protocol::{self, Budget, Choice, ProtocolSummary};
 use crate::explore::proposer::cluster_goal;
+use crate::global::protocol::{self, Budget, Choice, ProtocolSummary};
 use crate::vec_env::TaskVecEnv;
+use crate::{Error, Result};
 use fnav_learning::distributions::categorical_argmax;
 use fnav_learning::nets::frontier_net::FrontierPolicy;
-use crate::{Error, Result};
 
 /// `N` frontier tasks stepped together for PPO; see the module docs.
 pub type FrontierVecEnv = TaskVecEnv<FrontierTask>;
@@ -280,9 +280,8 @@ pub fn evaluate_protocol(
             // A usable cell of candidate `c` (candidates are clusters with a target): the
             // proposer's own rule, its target or, on the agent's own cell, the cluster's
             // cheapest other cell.
-            let usable = |c: usize| {
-                cluster_goal(map, &s.frontiers, &s.planner, s.cluster_index[c], &[])
-            };
+            let usable =
+                |c: usize| cluster_goal(map, &s.frontiers, &s.planner, s.cluster_index[c], &[]);
             // The pick; if it has no usable cell, the first candidate (nearest-frontier order)
             // that has one, as the nearest-frontier proposer skips such clusters.
             let g = (counts[j] > 0)

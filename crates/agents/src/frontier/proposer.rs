@@ -11,8 +11,8 @@ use fnav_learning::burn::tensor::Device;
 use fnav_world::Pos;
 
 use super::learned::FrontierScorer;
-use crate::explore::proposer::{ProposalContext, Proposer, cluster_goal, first_goal};
 use crate::Result;
+use crate::explore::proposer::{ProposalContext, Proposer, cluster_goal, first_goal};
 
 /// The frontier-selection policy proposing cells (see the module docs).
 #[derive(Clone, Debug)]

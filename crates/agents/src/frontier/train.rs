@@ -275,7 +275,10 @@ pub fn train(opts: &RunOptions, expert: Option<&Path>) -> Result<()> {
                     st.seconds
                 ),
             );
-            run.save_checkpoint(&imit_last, &meta(&cfg, &net_cfg, "imitation", None).extras())?;
+            run.save_checkpoint(
+                &imit_last,
+                &meta(&cfg, &net_cfg, "imitation", None).extras(),
+            )?;
         }
         b.finish_and_clear();
         let a = run.held_out_agreement(&data);
@@ -329,7 +332,10 @@ pub fn train(opts: &RunOptions, expert: Option<&Path>) -> Result<()> {
             .filter(|o| o.covered)
             .map(|o| o.steps as u64)
             .sum();
-        let (ended, covered) = (env.episodes_ended - ended0, env.episodes_terminated - covered0);
+        let (ended, covered) = (
+            env.episodes_ended - ended0,
+            env.episodes_terminated - covered0,
+        );
         (ended0, covered0) = (env.episodes_ended, env.episodes_terminated);
         let mut extra: Vec<(&str, Value)> = vec![
             ("charts/episodes_ended", json!(ended)),
@@ -390,4 +396,3 @@ pub fn train(opts: &RunOptions, expert: Option<&Path>) -> Result<()> {
     );
     Ok(())
 }
-

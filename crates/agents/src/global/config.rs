@@ -2,10 +2,10 @@
 //! paper's MLP, validation and checkpoint cadence. Documented serde structs with defaults;
 //! [`RunConfig::validate`] names the field that is wrong.
 
+use fnav_learning::agent::ActMode;
 use fnav_learning::env::ActionSpace;
 use fnav_learning::nets::MlpPolicyConfig;
 use fnav_learning::ppo::PpoConfig;
-use fnav_learning::agent::ActMode;
 use fnav_tasks::global_task::GlobalConfig;
 use fnav_tasks::seeds::{VALIDATION_SEED, check_validation_range};
 use serde::{Deserialize, Serialize};
@@ -250,7 +250,6 @@ impl RunConfig for GlobalTrainConfig {
         check_validation_range(e.seed, e.proposals).map_err(|m| msg!("eval: {m}"))?;
         Ok(())
     }
-
 }
 
 #[cfg(test)]
@@ -309,5 +308,4 @@ mod tests {
                 .contains("log_std_anneal_frac")
         );
     }
-
 }

@@ -194,9 +194,11 @@ impl GlobalProposer {
                     }
                 })
             }
-            GlobalProposer::NearestFrontier => evaluate(task, seed, budget, parallel, |_, _, out| {
-                out.fill(Choice::NearestFrontier)
-            }),
+            GlobalProposer::NearestFrontier => {
+                evaluate(task, seed, budget, parallel, |_, _, out| {
+                    out.fill(Choice::NearestFrontier)
+                })
+            }
         }
     }
 }
@@ -204,7 +206,13 @@ impl GlobalProposer {
 /// The JSON `eval global` prints for one protocol run; the means over covered episodes are
 /// `null` when no episode was covered (a mean over nothing is not 0).
 pub fn report(policy: &str, mode: &str, proposals: u64, s: &ProtocolSummary) -> Value {
-    let mean = |x: f64| if s.episodes_covered > 0 { json!(x) } else { Value::Null };
+    let mean = |x: f64| {
+        if s.episodes_covered > 0 {
+            json!(x)
+        } else {
+            Value::Null
+        }
+    };
     json!({
         "policy": policy,
         "mode": mode,

@@ -29,12 +29,12 @@ use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 
 use crate::explore::proposer::{ProposalContext, Proposer};
+use crate::{Error, Result};
 use fnav_learning::agent::{ActMode, Acted, Agent};
 use fnav_learning::checkpoint;
 use fnav_learning::env::ActionSpace;
 use fnav_learning::nets::MlpPolicy;
 use fnav_learning::policy::Policy;
-use crate::{Error, Result};
 
 /// Loads a `train global` checkpoint (e.g. `assets/global_sparse.safetensors`) the way
 /// `eval global` does: the network from metadata `policy_config`, its task settings (frame,

@@ -134,7 +134,10 @@ pub fn train(opts: &RunOptions) -> Result<()> {
         let stats: UpdateStats = trainer.train_update()?;
         let u = stats.update;
         let env = trainer.env();
-        let (ended, covered) = (env.episodes_ended - ended0, env.episodes_terminated - covered0);
+        let (ended, covered) = (
+            env.episodes_ended - ended0,
+            env.episodes_terminated - covered0,
+        );
         let steps = env.low_level_steps - steps0;
         (ended0, covered0, steps0) = (
             env.episodes_ended,
@@ -245,4 +248,3 @@ pub fn train(opts: &RunOptions) -> Result<()> {
     );
     Ok(())
 }
-

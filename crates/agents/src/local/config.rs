@@ -213,4 +213,3 @@ pub fn canvas_side(env: &str) -> Option<usize> {
     let g = e.grid();
     Some(2 * g.width().max(g.height()) + 2)
 }
-

@@ -678,8 +678,8 @@ mod tests {
     use super::*;
     use crate::local::env::evaluate;
     use crate::local::env::learning_test::{small_net, two_rooms_setup};
-    use fnav_tasks::local_task::{EvalSummary, LocalTaskConfig};
     use fnav_tasks::SubmapSource;
+    use fnav_tasks::local_task::{EvalSummary, LocalTaskConfig};
 
     fn greedy(
         policy: &fnav_learning::nets::ConvLstmPolicy,
@@ -697,7 +697,8 @@ mod tests {
     #[test]
     fn short_imitation_beats_a_random_policy_and_resumes() {
         let (source, task, cur) = two_rooms_setup();
-        let env = || crate::local::env::local_env(source.clone(), task.clone(), &cur, 0.01).unwrap();
+        let env =
+            || crate::local::env::local_env(source.clone(), task.clone(), &cur, 0.01).unwrap();
         let net = small_net();
         let device = fnav_learning::default_device();
         let cfg = DaggerConfig {
@@ -763,9 +764,15 @@ mod tests {
         assert_eq!(a, named_params(back.policy()));
         let w = dir.path().join("w.safetensors");
         write_policy(&w, im.policy(), &ppo, 7, 1, &BTreeMap::new()).unwrap();
-        let loaded = fnav_learning::checkpoint::load_policy(&w, net.init(&device, 9).unwrap()).unwrap();
+        let loaded =
+            fnav_learning::checkpoint::load_policy(&w, net.init(&device, 9).unwrap()).unwrap();
         assert_eq!(a, named_params(&loaded));
-        assert_eq!(fnav_learning::checkpoint::read_info(&w).unwrap().global_step, 7);
+        assert_eq!(
+            fnav_learning::checkpoint::read_info(&w)
+                .unwrap()
+                .global_step,
+            7
+        );
         assert!(Imitator::resume(&w, net.init(&device, 9).unwrap(), env(), device).is_err());
     }
 }

@@ -26,12 +26,12 @@ use fnav_world::{Action, Pos};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 
+use crate::{Error, Result};
 use fnav_learning::agent::{ActMode, Acted, Agent};
 use fnav_learning::checkpoint;
 use fnav_learning::env::ActionSpace;
 use fnav_learning::nets::ConvLstmPolicy;
 use fnav_learning::policy::Policy;
-use crate::{Error, Result};
 
 /// Loads a `train local` checkpoint (e.g. `assets/local_policy.safetensors`) the way
 /// `eval local` does: the network shape from the metadata `policy_config`, the task settings
@@ -311,7 +311,8 @@ mod tests {
     pub(crate) fn shipped() -> LocalDriver {
         let path =
             Path::new(env!("CARGO_MANIFEST_DIR")).join("../../assets/local_policy.safetensors");
-        LocalDriver::load(&path, &fnav_learning::default_device()).expect("shipped local policy loads")
+        LocalDriver::load(&path, &fnav_learning::default_device())
+            .expect("shipped local policy loads")
     }
 
     /// Drives on FourRooms and checks, before every action, that the driver's observation

@@ -49,7 +49,9 @@ pub fn local_env(
 
 impl TaskVecEnv<CurriculumSlot> {
     fn first(&self) -> &CurriculumSlot {
-        self.tasks().next().expect("a vectorised env has at least one env")
+        self.tasks()
+            .next()
+            .expect("a vectorised env has at least one env")
     }
 
     /// The submaps.
@@ -362,8 +364,7 @@ pub(crate) mod learning_test {
         }
         let episodes = 200;
         let play = |policy| {
-            crate::local::eval::play(policy, &source, &task, episodes, 16, 5, |_, _, _| {})
-                .unwrap()
+            crate::local::eval::play(policy, &source, &task, episodes, 16, 5, |_, _, _| {}).unwrap()
         };
         let learned = EvalSummary::of(&play(Some(trainer.policy())));
         let random = EvalSummary::of(&play(None));

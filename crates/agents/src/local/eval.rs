@@ -8,7 +8,9 @@ use std::path::Path;
 use fnav_learning::agent::{ActMode, Acted, Agent};
 use fnav_learning::checkpoint;
 use fnav_learning::nets::ConvLstmPolicy;
-use fnav_tasks::local_task::{EvalSummary, LocalEpisode, LocalOutcome, LocalTaskConfig, NUM_ACTIONS};
+use fnav_tasks::local_task::{
+    EvalSummary, LocalEpisode, LocalOutcome, LocalTaskConfig, NUM_ACTIONS,
+};
 use fnav_tasks::{Submap, SubmapSource};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;

@@ -53,9 +53,9 @@ use super::dagger::{ImitationStats, Imitator, write_policy};
 use super::env::{LocalVecEnv, local_env};
 use super::eval::greedy_eval;
 use super::meta::LocalMeta;
+use crate::Result;
 use crate::error::ResultExt;
 use crate::run::{RunConfig, RunOptions, TrainingRun, write_atomic, write_toml};
-use crate::Result;
 
 /// The metadata of a run's files with validation `val`.
 fn meta(cfg: &TrainLocalConfig, val: Option<&EvalSummary>) -> LocalMeta {
@@ -102,7 +102,8 @@ impl Best {
         let weights = self.dir.join("best_policy.safetensors");
         write_policy(&weights, policy, &cfg.ppo, step, update, &meta.extras())?;
         write_toml(&self.dir.join("best_policy.toml"), cfg)?;
-        let bytes = std::fs::read(&weights).with_context(|| format!("reading {}", weights.display()))?;
+        let bytes =
+            std::fs::read(&weights).with_context(|| format!("reading {}", weights.display()))?;
         write_atomic(&self.dir.join("best.safetensors"), &bytes)?;
         Ok(true)
     }

@@ -524,7 +524,10 @@ mod tests {
                                     continue;
                                 }
                                 let p = r.pos
-                                    + Pos::new(ahead * f.x + right * rt.x, ahead * f.y + right * rt.y);
+                                    + Pos::new(
+                                        ahead * f.x + right * rt.x,
+                                        ahead * f.y + right * rt.y,
+                                    );
                                 n += (m.index(p).is_some() && !m.is_seen(p)) as u32;
                             }
                         }
