@@ -209,6 +209,7 @@ fn imitation_on_real_expert_data_learns_and_resumes() {
         held_out_fraction: 0.25,
         ..ImitationConfig::default()
     };
+    let held_cfg = cfg.clone();
     let mut a = Imitation::new(
         cfg.clone(),
         net_cfg.init(&dev, 1).unwrap(),
@@ -226,9 +227,19 @@ fn imitation_on_real_expert_data_learns_and_resumes() {
     let (ra, rb) = (a.held_out_agreement(&data), b.held_out_agreement(&data));
     assert_eq!(ra, rb, "a resumed run continues exactly");
     assert!(ra.decisions > 20);
+    // The expert is nearest-frontier and candidate 0 is its pick, so "always candidate 0" is the
+    // rule to beat, not the uniform choice (which it beats by far without learning anything).
+    let held: Vec<usize> = (0..data.len)
+        .filter(|&i| fnav_agents::frontier::imitation::held_out(&held_cfg, data.episode(i)))
+        .collect();
+    let first = held.iter().filter(|&&i| data.label(i) == 0).count() as f64 / held.len() as f64;
+    eprintln!(
+        "held-out top-1 {} vs candidate 0 {first} vs uniform {}",
+        ra.top1, ra.uniform
+    );
     assert!(
-        ra.top1 > ra.uniform + 0.3,
-        "held-out top-1 {} vs uniform {}",
+        ra.top1 >= first - 0.02 && ra.top1 > ra.uniform + 0.3,
+        "held-out top-1 {} vs candidate 0 {first}, uniform {}",
         ra.top1,
         ra.uniform
     );
