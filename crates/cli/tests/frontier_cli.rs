@@ -1,13 +1,16 @@
 //! `train frontier` end to end with tiny budgets (expert generation, imitation, PPO,
 //! validation, resume), the trained weights under `eval global`'s paper protocol, and a bad
 //! config's error naming the file and the key.
+//!
+//! The `smoke_*` test checks that the whole job runs, resumes and reports; its budget is far too
+//! small to learn, so it says nothing about learning (learning is tested in the agents crate).
 
 mod common;
 
 use common::{Scratch, TINY_FRONTIER, assert_config_rejected, assert_files, jsonl, stderr};
 
 #[test]
-fn tiny_train_frontier_runs_resumes_and_evaluates() {
+fn smoke_train_frontier_runs_resumes_and_evaluates() {
     let t = Scratch::new();
     t.write("tiny.toml", TINY_FRONTIER);
     let train = "train frontier --config tiny.toml --out run";

@@ -1,4 +1,9 @@
 //! Whole-job tests of `train global`, `eval global` and `plot run` with tiny budgets.
+//!
+//! The `smoke_*` tests check that whole jobs run, write their files, resume and report: their
+//! budgets are far too small to learn, so they say nothing about learning (a random policy
+//! passes their checks). Learning is tested in the learning and agents crates against measured
+//! random baselines.
 
 mod common;
 
@@ -15,7 +20,7 @@ fn steps(t: &Scratch) -> Vec<u64> {
 }
 
 #[test]
-fn train_writes_its_run_resumes_and_evaluates() {
+fn smoke_train_global_writes_its_run_resumes_and_evaluates() {
     let t = Scratch::new();
     t.write("tiny.toml", TINY_GLOBAL);
     t.run("train global --config tiny.toml --out run --seed 3");

@@ -1,4 +1,9 @@
 //! `frontier-nav train local` and `eval local` end to end with tiny budgets, and bad configs.
+//!
+//! The `smoke_*` tests check that whole jobs run, write their files, resume and report: their
+//! budgets are far too small to learn, so they say nothing about learning (a random policy
+//! passes their checks). Learning is tested in the learning and agents crates against measured
+//! random baselines.
 
 mod common;
 
@@ -8,7 +13,7 @@ use common::{
 };
 
 #[test]
-fn train_then_eval_local_and_bad_configs() {
+fn smoke_train_then_eval_local_and_bad_configs() {
     let t = Scratch::new();
     t.write("tiny.toml", TINY_LOCAL);
     let train = "train local --config tiny.toml --out run";
@@ -80,7 +85,7 @@ fn train_then_eval_local_and_bad_configs() {
 /// The imitation phase then PPO: a session cut short by `--total-steps` resumes into the
 /// rest of imitation and the PPO phase; the weights-only export loads in `eval local`.
 #[test]
-fn imitation_then_ppo_resumes_and_exports_weights() {
+fn smoke_imitation_then_ppo_resumes_and_exports_weights() {
     let t = Scratch::new();
     t.write(
         "tiny_dagger.toml",
