@@ -65,6 +65,7 @@ impl CheckpointInfo {
 
 /// One tensor to write: name, dtype, shape and its little-endian bytes. Every safetensors
 /// file of this crate is written from these through [`write_tensors`].
+#[derive(Clone, Debug)]
 pub struct Owned {
     /// Tensor name.
     pub name: String,
@@ -160,6 +161,21 @@ fn sort_header(bytes: &[u8]) -> std::result::Result<Vec<u8>, String> {
 /// Serialises `tensors` with `meta` (header sorted, [`serialize`]) and writes the file to
 /// `path` atomically; errors name the file.
 pub fn write_tensors(path: &Path, tensors: &[Owned], meta: HashMap<String, String>) -> Result<()> {
+    // Every safetensors file of the project is written here: a non-finite value (a diverged
+    // update, a corrupt network) is refused before anything reaches the disk, so no checkpoint,
+    // best policy or export can carry one (issue 16).
+    if let Some(o) = tensors.iter().find(|o| {
+        o.dtype == Dtype::F32
+            && o.bytes
+                .chunks_exact(4)
+                .any(|c| !f32::from_le_bytes([c[0], c[1], c[2], c[3]]).is_finite())
+    }) {
+        return Err(Error::Diverged(format!(
+            "{}: tensor `{}` holds non-finite values (NaN or infinity); nothing was written",
+            path.display(),
+            o.name
+        )));
+    }
     let views: Vec<(String, TensorView<'_>)> = tensors
         .iter()
         .map(|o| {
@@ -490,6 +506,24 @@ impl<P: Policy, E: VecEnv> Trainer<P, E> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// A tensor with a NaN or an infinity is never written, and no file appears.
+    #[test]
+    fn non_finite_tensors_are_not_written() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("w.safetensors");
+        let ok = vec![f32s("a".into(), vec![2], &[1.0, 2.0])];
+        write_tensors(&path, &ok, HashMap::new()).unwrap();
+        std::fs::remove_file(&path).unwrap();
+        for bad in [f32::NAN, f32::INFINITY, f32::NEG_INFINITY] {
+            let t = vec![ok[0].clone(), f32s("b".into(), vec![2], &[0.5, bad])];
+            let e = write_tensors(&path, &t, HashMap::new())
+                .unwrap_err()
+                .to_string();
+            assert!(e.contains("`b`") && e.contains("non-finite"), "{e}");
+            assert!(!path.exists());
+        }
+    }
 
     #[test]
     fn serialized_headers_are_sorted_so_equal_content_gives_equal_bytes() {

@@ -476,8 +476,9 @@ impl<P: Policy, E: VecEnv> Trainer<P, E> {
         self.timings.update += t_update.elapsed().as_secs_f64();
 
         let mean = |i: usize| (sums[i] / minibatches.max(1) as f64) as f32;
-        // A NaN loss or a weight driven to infinity poisons every later update and every file
-        // written from it: stop here, before the caller validates or checkpoints (issue 16).
+        // A NaN loss poisons every later update: stop here, before the caller validates or
+        // checkpoints (issue 16). Weights driven to infinity by this step show as a NaN loss on
+        // the next update, and `checkpoint::write_tensors` refuses to write them meanwhile.
         if !(0..3).all(|i| mean(i).is_finite()) {
             return Err(Error::Diverged(format!(
                 "update {}: policy loss {}, value loss {}, entropy {} (lower learning_rate or \
@@ -486,16 +487,6 @@ impl<P: Policy, E: VecEnv> Trainer<P, E> {
                 mean(0),
                 mean(1),
                 mean(2)
-            )));
-        }
-        if let Some(p) = crate::params::named_params(&self.policy)
-            .iter()
-            .find(|p| p.values.iter().any(|v| !v.is_finite()))
-        {
-            return Err(Error::Diverged(format!(
-                "update {}: parameter `{}` is no longer finite (lower learning_rate or \
-                 max_grad_norm)",
-                self.update, p.name
             )));
         }
         let elapsed = self.started.elapsed().as_secs_f64().max(1e-9);
