@@ -90,16 +90,22 @@ fn append_jsonl(path: &Path, v: &Value) -> Result<()> {
     Ok(())
 }
 
+/// `--expert DIR` must hold a `generate expert` dataset.
+fn check_expert_flag(d: &Path) -> Result<()> {
+    if !d.join(expert::MANIFEST_FILE).exists() {
+        bail!(
+            "--expert {}: no {} there (run `frontier-nav generate expert` first)",
+            d.display(),
+            expert::MANIFEST_FILE
+        );
+    }
+    Ok(())
+}
+
 /// The expert data directory: generated from `[data]` when it has no manifest yet.
 fn expert_dir(cfg: &FrontierTrainConfig, out: &Path, flag: Option<&Path>) -> Result<PathBuf> {
     if let Some(d) = flag {
-        if !d.join(expert::MANIFEST_FILE).exists() {
-            bail!(
-                "--expert {}: no {} there (run `frontier-nav generate expert` first)",
-                d.display(),
-                expert::MANIFEST_FILE
-            );
-        }
+        // Checked by `check_expert_flag` before the run folder was written.
         return Ok(d.to_path_buf());
     }
     let dir = if cfg.data.dir.is_absolute() {
@@ -167,13 +173,7 @@ pub fn train(opts: &RunOptions, expert: Option<&Path>) -> Result<()> {
     let best_json = out.join("best.json");
     // A bad --expert fails before the run folder is written, so the retry is not refused.
     if let Some(d) = expert {
-        if !d.join(expert::MANIFEST_FILE).exists() {
-            bail!(
-                "--expert {}: no {} there (run `frontier-nav generate expert` first)",
-                d.display(),
-                expert::MANIFEST_FILE
-            );
-        }
+        check_expert_flag(d)?;
     }
     training.create_dir()?;
     training.save_config(&cfg)?;
