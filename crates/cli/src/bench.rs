@@ -120,7 +120,7 @@ fn bench_explore(args: &Args) -> Result<ExitCode> {
     if args.episodes == 0 {
         bail!("--episodes must be positive");
     }
-    crate::explore_opts::check_seeds(args.seed, args.episodes, false)?;
+    crate::util::check_seeds(args.seed, args.episodes, false)?;
     let layout = fnav_world::make(&args.env).with_context(|| format!("--env {}", args.env))?;
     let cfg = fnav_mapping::ExploreConfig {
         record_curve: false,
@@ -128,24 +128,9 @@ fn bench_explore(args: &Args) -> Result<ExitCode> {
     };
     let explorer = LoadedExplorer::Classical(fnav_mapping::ExplorerKind::NearestFrontier);
     // Warm up (thread pool, page faults) on a few episodes outside the timed range's count.
-    let hidden = indicatif::ProgressBar::hidden();
-    crate::explore_opts::run_episodes(
-        &explorer,
-        &layout,
-        &cfg,
-        args.seed,
-        200.min(args.episodes),
-        &hidden,
-    )?;
+    explorer.run_episodes(&layout, &cfg, args.seed, 200.min(args.episodes), &|| {})?;
     let t = Instant::now();
-    let stats = crate::explore_opts::run_episodes(
-        &explorer,
-        &layout,
-        &cfg,
-        args.seed,
-        args.episodes,
-        &hidden,
-    )?;
+    let stats = explorer.run_episodes(&layout, &cfg, args.seed, args.episodes, &|| {})?;
     let dt = t.elapsed().as_secs_f64();
     let covered = stats.iter().filter(|s| s.covered).count();
     let steps: u64 = stats.iter().map(|s| s.steps as u64).sum();

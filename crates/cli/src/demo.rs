@@ -42,7 +42,7 @@ pub struct Args {
 
 /// Runs the demo.
 pub fn run(args: Args) -> Result<ExitCode> {
-    crate::explore_opts::check_seeds(args.seed, 1, false)?;
+    crate::util::check_seeds(args.seed, 1, false)?;
     crate::util::check_tile(args.tile)?;
     let env = "MiniGrid-FourRooms-v0";
     let layout = fnav_world::make(env)?;
@@ -68,7 +68,7 @@ pub fn run(args: Args) -> Result<ExitCode> {
         )
     };
     let (shown, frames, bytes) = if args.classical {
-        let (s, frames, bytes) = crate::explore_opts::write_gif(
+        let (s, frames, bytes) = crate::gif_out::record_episode(
             &LoadedExplorer::Classical(ExplorerKind::NearestFrontier),
             &layout,
             &on_change,

@@ -76,7 +76,7 @@ pub fn run(a: Args) -> Result<ExitCode> {
             a.parallel
         );
     }
-    crate::explore_opts::check_seeds(a.seed, 1, a.any_seed)?;
+    crate::util::check_seeds(a.seed, 1, a.any_seed)?;
     if is_frontier_file(Path::new(&a.policy)) {
         return frontier(&a);
     }

@@ -73,7 +73,7 @@ pub fn run(args: Args) -> Result<ExitCode> {
     if args.episodes == 0 {
         anyhow::bail!("--episodes must be positive");
     }
-    crate::explore_opts::check_seeds(args.seed, args.expert_episodes, args.any_seed)?;
+    crate::util::check_seeds(args.seed, args.expert_episodes, args.any_seed)?;
     let random = args.policy == "random";
     let (net, task, data) = if random {
         let cfg = match &args.config {

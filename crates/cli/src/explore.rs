@@ -34,12 +34,12 @@ use std::time::Instant;
 
 use anyhow::Result;
 use fnav_agents::explore::registry::{ExplorerOptions, ExplorerSpec, LoadedExplorer};
-use fnav_mapping::{ExploreSummary, ExplorerKind};
+use fnav_mapping::{COVERAGE_AT, ExploreSummary, ExplorerKind, mean_coverage_after};
 use serde_json::json;
 
-use crate::explore_opts::{
-    COVERAGE_AT, ExploreOpts, GlobalKindArg, mean_coverage_after, progress, run_episodes, write_gif,
-};
+use crate::explore_args::{ExploreOpts, GlobalKindArg};
+use crate::gif_out::record_episode;
+use crate::util::progress;
 
 /// Arguments of `explore`.
 #[derive(clap::Args)]
@@ -110,7 +110,8 @@ pub fn run(args: Args) -> Result<ExitCode> {
     }
     let t = Instant::now();
     let pb = progress(n, name);
-    let stats = run_episodes(&explorer, &layout, &cfg, seed, n, &pb)?;
+    let stats = explorer.run_episodes(&layout, &cfg, seed, n, &|| pb.inc(1))?;
+    pb.finish_and_clear();
     let dt = t.elapsed().as_secs_f64();
     let s = ExploreSummary::from_stats(&stats);
     let cov: Vec<f64> = COVERAGE_AT
@@ -125,7 +126,7 @@ pub fn run(args: Args) -> Result<ExitCode> {
         rayon::current_num_threads()
     );
     if let Some(path) = &args.gif {
-        let (st, frames, bytes) = write_gif(&explorer, &layout, &cfg, seed, args.tile, path)?;
+        let (st, frames, bytes) = record_episode(&explorer, &layout, &cfg, seed, args.tile, path)?;
         eprintln!(
             "wrote {} (seed {seed}: {} steps, {frames} frames, {} KiB)",
             path.display(),

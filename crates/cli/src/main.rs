@@ -11,7 +11,7 @@ mod eval;
 mod eval_global;
 mod eval_local;
 mod explore;
-mod explore_opts;
+mod explore_args;
 mod figure;
 mod generate;
 mod gif_out;

@@ -3,7 +3,7 @@
 use std::path::Path;
 use std::sync::Arc;
 
-use anyhow::{Context, Result};
+use anyhow::{Context, Result, anyhow};
 use fnav_world::{Env, Layout, textmap};
 
 /// The layout for `--env ID` or, when `map` is given, the fixed layout of a text map file.
@@ -35,4 +35,27 @@ pub fn check_tile(tile: u32) -> Result<()> {
     fnav_world::render::TileRenderer::try_new(tile)
         .map(|_| ())
         .context("--tile")
+}
+
+/// `--seed`/`--episodes` checked by [`fnav_tasks::seeds::check_eval_range`] (evaluation seeds
+/// start at 100000 unless `--any-seed`; the last seed must exist), the error naming the flag.
+pub fn check_seeds(seed: u64, n: u64, any_seed: bool) -> Result<()> {
+    fnav_tasks::seeds::check_eval_range(seed, n, any_seed).map_err(|m| anyhow!("--seed: {m}"))
+}
+
+/// A progress bar on stderr for `n` items, hidden when stderr is not a terminal or `n` is small.
+pub fn progress(n: u64, what: &str) -> indicatif::ProgressBar {
+    use std::io::IsTerminal;
+    if !std::io::stderr().is_terminal() || n < 2000 {
+        return indicatif::ProgressBar::hidden();
+    }
+    let pb = indicatif::ProgressBar::new(n);
+    pb.set_style(
+        indicatif::ProgressStyle::with_template(
+            "{prefix} {bar:40} {pos}/{len} {per_sec} eta {eta}",
+        )
+        .expect("valid template"),
+    );
+    pb.set_prefix(what.to_string());
+    pb
 }

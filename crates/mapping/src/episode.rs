@@ -362,6 +362,15 @@ pub fn record_step(
     );
 }
 
+/// Step counts at which `explore --json` reports mean coverage (`coverage_at`).
+pub const COVERAGE_AT: [u32; 4] = [25, 50, 75, 100];
+
+/// Mean coverage after `step` low-level steps over `stats` (an episode that ended earlier counts
+/// with its final coverage). Needs the episodes' curves.
+pub fn mean_coverage_after(stats: &[EpisodeStats], step: u32) -> f64 {
+    stats.iter().map(|s| s.coverage_after(step)).sum::<f64>() / stats.len().max(1) as f64
+}
+
 /// Aggregates over episodes, as the CLI's `explore --json` and the README table report them.
 #[derive(Clone, Debug, Default, PartialEq, serde::Serialize)]
 pub struct ExploreSummary {

@@ -45,8 +45,8 @@ pub use astar::AStar;
 pub use coverage::Coverage;
 pub use distance_field::DistanceField;
 pub use episode::{
-    DecisionRecord, EpisodeObserver, EpisodeRunner, EpisodeStats, ExploreSummary, NoObserver,
-    RunEpisode, StepRecord, record_step,
+    COVERAGE_AT, DecisionRecord, EpisodeObserver, EpisodeRunner, EpisodeStats, ExploreSummary,
+    NoObserver, RunEpisode, StepRecord, mean_coverage_after, record_step,
 };
 pub use error::{Error, Result};
 pub use executor::{Control, Executor, FollowEnd, NavEnd, StepReport};

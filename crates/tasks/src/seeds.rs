@@ -20,16 +20,16 @@ pub fn train_layout_seed(seed: u64, env: usize, episode: u64, num_envs: usize) -
     (seed % TRAIN_SEEDS + k % TRAIN_SEEDS) % TRAIN_SEEDS
 }
 
-/// Checks that evaluation seeds `seed..seed + n` start at [`EVAL_SEED`] (100000) and that the
-/// last one, `seed + n - 1`, exists: evaluation and benchmarks never run on training or
-/// validation layouts (DESIGN.md).
-pub fn check_eval_range(seed: u64, n: u64) -> Result<(), String> {
+/// Checks evaluation seeds `seed..seed + n`: the last one, `seed + n - 1`, must exist, and
+/// unless `any_seed` they must start at [`EVAL_SEED`] (100000): evaluation and benchmarks never
+/// run on training or validation layouts (DESIGN.md) unless the caller explicitly allows it.
+pub fn check_eval_range(seed: u64, n: u64, any_seed: bool) -> Result<(), String> {
     if seed.checked_add(n.saturating_sub(1)).is_none() {
         return Err(format!(
             "seed {seed} + {n} episodes runs past the last seed"
         ));
     }
-    if seed < EVAL_SEED {
+    if seed < EVAL_SEED && !any_seed {
         return Err(format!(
             "seed {seed} is below 100000: training (0..90000) and validation (90000..100000) \
              use those layouts; evaluation starts at 100000 (pass --any-seed to look at them \
@@ -110,19 +110,16 @@ mod tests {
 
     #[test]
     fn eval_and_training_ranges() {
-        assert!(check_eval_range(100_000, 1000).is_ok());
-        assert!(
-            check_eval_range(99_999, 1)
-                .unwrap_err()
-                .contains("below 100000")
-        );
-        // The last seed exists: u64::MAX itself is a seed; one past it is not.
-        assert!(check_eval_range(u64::MAX, 1).is_ok());
-        assert!(
-            check_eval_range(u64::MAX - 1, 3)
-                .unwrap_err()
-                .contains("past the last seed")
-        );
+        assert!(check_eval_range(100_000, 1000, false).is_ok());
+        let e = check_eval_range(99_999, 1, false).unwrap_err();
+        assert!(e.contains("below 100000"), "{e}");
+        assert!(check_eval_range(99_999, 1, true).is_ok());
+        // The last seed exists: u64::MAX itself is a seed; one past it is not, allowed or not.
+        assert!(check_eval_range(u64::MAX, 1, false).is_ok());
+        for any in [false, true] {
+            let e = check_eval_range(u64::MAX - 1, 3, any).unwrap_err();
+            assert!(e.contains("past the last seed"), "{e}");
+        }
         assert!(check_training_range(0, 90_000).is_ok());
         assert!(check_training_range(89_999, 2).is_err());
         assert!(check_training_range(u64::MAX, 2).is_err());

@@ -5,17 +5,16 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 
 use anyhow::{Context, Result, bail};
-use fnav_mapping::{ExploreSummary, ExplorerKind, Replan};
+use fnav_mapping::{ExploreSummary, ExplorerKind, Replan, mean_coverage_after};
 use plotters::element::DashedPathElement;
 use plotters::prelude::*;
 
 use fnav_agents::explore::registry::{ExplorerOptions, ExplorerSpec, LoadedExplorer};
 
 use super::explorer_entry::parse_entry;
-use crate::explore_opts::{
-    ExploreOpts, GlobalKindArg, mean_coverage_after, progress, run_episodes,
-};
+use crate::explore_args::{ExploreOpts, GlobalKindArg};
 use crate::figure::perr;
+use crate::util::progress;
 
 /// Arguments of `plot explore`.
 #[derive(clap::Args)]
@@ -73,7 +72,7 @@ pub fn run(a: Args) -> Result<ExitCode> {
     }
     let (layout, env_name) = a.opts.layout()?;
     let n = a.opts.episodes;
-    crate::explore_opts::check_seeds(a.opts.seed, n, a.opts.any_seed)?;
+    crate::util::check_seeds(a.opts.seed, n, a.opts.any_seed)?;
     // Parse every entry and load every network before the first episode, so a bad entry or a
     // missing weights file fails at once.
     let mut jobs = Vec::new();
@@ -117,7 +116,8 @@ pub fn run(a: Args) -> Result<ExitCode> {
         }
         label = format!("{label} ({})", cfg.replan.name());
         let pb = progress(n, &label);
-        let stats = run_episodes(learned, &layout, cfg, a.opts.seed, n, &pb)?;
+        let stats = learned.run_episodes(&layout, cfg, a.opts.seed, n, &|| pb.inc(1))?;
+        pb.finish_and_clear();
         let coverage: Vec<f64> = (0..=a.steps)
             .map(|k| mean_coverage_after(&stats, k))
             .collect();

@@ -5,7 +5,7 @@ use anyhow::{Result, anyhow};
 use fnav_agents::default_asset;
 use fnav_mapping::{ExplorerKind, Replan};
 
-use crate::explore_opts::GlobalKindArg;
+use crate::explore_args::GlobalKindArg;
 
 /// One parsed `--explorers` entry.
 #[derive(Clone, Debug, PartialEq)]

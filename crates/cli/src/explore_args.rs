@@ -1,23 +1,14 @@
-//! What the exploration subcommands (`explore`, `plot explore`, `demo`, `bench explore`)
-//! share: the layout and explore-settings flags, the `--global` kind, progress bars, and
-//! running any registered explorer (`fnav_agents::explore::registry`) over many seeds, with or
-//! without a GIF of the first episode.
+//! The flags `explore` and `plot explore` share (layout, seeds, explore settings, the
+//! `--global` kind) and their translation into the library's settings; running the explorers
+//! is the library's (`fnav_agents::explore::registry`).
 
-use std::io::IsTerminal;
 use std::path::PathBuf;
 use std::sync::Arc;
 
 use anyhow::{Context, Result, bail};
 use fnav_agents::explore::GlobalKind;
-use fnav_agents::explore::registry::LoadedExplorer;
-use fnav_mapping::{EpisodeStats, ExploreConfig, ExplorerKind, Replan};
+use fnav_mapping::{ExploreConfig, ExplorerKind, Replan};
 use fnav_world::Layout;
-use indicatif::{ProgressBar, ProgressStyle};
-
-use crate::gif_out::EpisodeGif;
-
-/// Step counts at which `coverage_at` reports mean coverage.
-pub const COVERAGE_AT: [u32; 4] = [25, 50, 75, 100];
 
 /// When the explorer re-decides (DESIGN.md's `replan`).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
@@ -91,7 +82,7 @@ impl ExploreOpts {
         if self.episodes == 0 {
             bail!("--episodes must be at least 1");
         }
-        check_seeds(self.seed, self.episodes, self.any_seed)?;
+        crate::util::check_seeds(self.seed, self.episodes, self.any_seed)?;
         if !(self.threshold > 0.0 && self.threshold <= 1.0) {
             bail!("--threshold {} must be in (0, 1]", self.threshold);
         }
@@ -114,26 +105,6 @@ impl ExploreOpts {
     }
 }
 
-/// A progress bar on stderr for `n` items, hidden when stderr is not a terminal or `n` is small.
-pub fn progress(n: u64, what: &str) -> ProgressBar {
-    if !std::io::stderr().is_terminal() || n < 2000 {
-        return ProgressBar::hidden();
-    }
-    let pb = ProgressBar::new(n);
-    pb.set_style(
-        ProgressStyle::with_template("{prefix} {bar:40} {pos}/{len} {per_sec} eta {eta}")
-            .expect("valid template"),
-    );
-    pb.set_prefix(what.to_string());
-    pb
-}
-
-/// Mean coverage after `step` low-level steps (an episode that ended earlier counts with its
-/// final coverage). Needs the episodes' curves.
-pub fn mean_coverage_after(stats: &[EpisodeStats], step: u32) -> f64 {
-    stats.iter().map(|s| s.coverage_after(step)).sum::<f64>() / stats.len().max(1) as f64
-}
-
 /// What a `--global` file holds.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
 pub enum GlobalKindArg {
@@ -153,48 +124,4 @@ impl From<GlobalKindArg> for GlobalKind {
             GlobalKindArg::Polar => GlobalKind::Polar,
         }
     }
-}
-
-/// Checks `--seed`/`--episodes` against the evaluation range (DESIGN.md: evaluation seeds
-/// start at 100000) unless `any_seed`; the last seed must exist either way.
-pub fn check_seeds(seed: u64, n: u64, any_seed: bool) -> Result<()> {
-    let check = fnav_tasks::seeds::check_eval_range(seed, n);
-    match check {
-        Err(m) if !any_seed || m.contains("past the last seed") => bail!("--seed: {m}"),
-        _ => Ok(()),
-    }
-}
-
-/// Runs episodes `seed .. seed + n` of `explorer` in parallel (results in seed order, the same
-/// for any thread count), ticking `pb`.
-pub fn run_episodes(
-    explorer: &LoadedExplorer,
-    layout: &Arc<dyn Layout>,
-    config: &ExploreConfig,
-    seed: u64,
-    n: u64,
-    pb: &ProgressBar,
-) -> Result<Vec<EpisodeStats>> {
-    let stats = explorer.run_episodes(layout, config, seed, n, &|| pb.inc(1))?;
-    pb.finish_and_clear();
-    Ok(stats)
-}
-
-/// Renders episode `seed` of `explorer` to a GIF at `path`; returns `(stats, frames, bytes)`.
-pub fn write_gif(
-    explorer: &LoadedExplorer,
-    layout: &Arc<dyn Layout>,
-    config: &ExploreConfig,
-    seed: u64,
-    tile: u32,
-    path: &std::path::Path,
-) -> Result<(EpisodeStats, usize, usize)> {
-    let mut runner = explorer.runner(layout, config)?;
-    let mut rec = EpisodeGif::new(tile);
-    let mut stats = EpisodeStats::default();
-    runner.run_with(seed, &mut stats, &mut rec);
-    let (frames, bytes) = rec
-        .save(path)
-        .with_context(|| format!("--gif {}", path.display()))?;
-    Ok((stats, frames, bytes))
 }
