@@ -21,6 +21,7 @@ mod error;
 pub mod explore;
 pub mod frontier;
 pub mod global;
+pub mod kind;
 pub mod local;
 pub mod run;
 pub mod vec_env;

@@ -92,16 +92,21 @@ pub struct TrainingRun {
 }
 
 impl TrainingRun {
-    /// Resolves the config of a run in `opts.out`: on `resume`, the saved `config.toml`
-    /// (`--config` is then ignored with a note, `--seed` refused); else `opts.config` or the
-    /// defaults. `held` names the files whose presence means the folder holds a run already,
-    /// which only `resume` may continue. Creates the folder; writes nothing else.
-    pub fn open<C: RunConfig>(opts: &RunOptions, held: &[&str]) -> Result<(TrainingRun, C)> {
-        let run = TrainingRun {
+    fn at(opts: &RunOptions) -> TrainingRun {
+        TrainingRun {
             dir: opts.out.clone(),
             resume: opts.resume,
             tty: std::io::stderr().is_terminal(),
-        };
+        }
+    }
+
+    /// Resolves the config of a run in `opts.out`: on `resume`, the saved `config.toml`
+    /// (`--config` is then ignored with a note, `--seed` refused); else `opts.config` or the
+    /// defaults. `held` names the files whose presence means the folder holds a run already,
+    /// which only `resume` may continue. Writes nothing ([`create_dir`](Self::create_dir) and
+    /// [`save_config`](Self::save_config) do, once the trainer has checked the rest).
+    pub fn open<C: RunConfig>(opts: &RunOptions, held: &[&str]) -> Result<(TrainingRun, C)> {
+        let run = TrainingRun::at(opts);
         let config_path = run.path("config.toml");
         let cfg = if opts.resume {
             if opts.seed.is_some() {
@@ -136,11 +141,7 @@ impl TrainingRun {
     /// resume, as `train local` does (its `--total-steps` caps a session, so a resumed run
     /// may change its config file); `last.safetensors` marks a run.
     pub fn open_with_config<C: RunConfig>(opts: &RunOptions) -> Result<(TrainingRun, C)> {
-        let run = TrainingRun {
-            dir: opts.out.clone(),
-            resume: opts.resume,
-            tty: std::io::stderr().is_terminal(),
-        };
+        let run = TrainingRun::at(opts);
         let cfg = match &opts.config {
             Some(p) => C::load(p)?,
             None => C::completed_default(),

@@ -104,11 +104,6 @@ impl<T: Task> TaskVecEnv<T> {
         self.slots[k].started.saturating_sub(1)
     }
 
-    /// The seed of the last reset.
-    pub fn reset_seed(&self) -> u64 {
-        self.seed
-    }
-
     /// Takes the outcomes of the episodes that ended since the last call, in the order they
     /// ended (through `&self`, so that it works on the trainer's shared reference to its env).
     pub fn drain_finished(&self) -> Vec<T::Outcome> {
@@ -118,9 +113,9 @@ impl<T: Task> TaskVecEnv<T> {
             .unwrap_or_default()
     }
 
-    /// Restores each slot's episode counter (`finished` episodes since the reset) and the
-    /// reset seed, for envs whose tasks restore their own state (see [`Task`]).
-    pub fn restore_counters(&mut self, seed: u64, finished: &[u64]) -> crate::Result<()> {
+    /// Restores each slot's episode counter (`finished` episodes since the reset), for envs
+    /// whose tasks restore their own state (see [`Task::load_slots`]).
+    fn restore_counters(&mut self, finished: &[u64]) -> crate::Result<()> {
         if finished.len() != self.slots.len() {
             return Err(crate::Error::Env(format!(
                 "saved state holds {} envs, this env has {}",
@@ -128,7 +123,6 @@ impl<T: Task> TaskVecEnv<T> {
                 self.slots.len()
             )));
         }
-        self.seed = seed;
         for (s, &f) in self.slots.iter_mut().zip(finished) {
             s.started = f + 1;
         }
@@ -272,8 +266,7 @@ impl<T: Task> VecEnv for TaskVecEnv<T> {
     fn load_state(&mut self, state: &[u8]) -> fnav_learning::Result<()> {
         let mut tasks: Vec<&mut T> = self.slots.iter_mut().map(|s| &mut s.task).collect();
         let finished = T::load_slots(&mut tasks, state).map_err(env_err)?;
-        let seed = self.seed;
-        self.restore_counters(seed, &finished)
+        self.restore_counters(&finished)
             .map_err(|e| env_err(e.to_string()))
     }
 }

@@ -14,28 +14,6 @@ use crate::Result;
 /// The `task` tag of a global-policy checkpoint.
 pub const TASK: &str = "global";
 
-/// Which trained problem wrote the file of `info`: its `task` tag (`global`, `frontier`), or
-/// `local` for `train local` files (they carry `data_config` and no tag).
-pub fn kind_of(info: &CheckpointInfo) -> Option<&str> {
-    match info.extra.get("task") {
-        Some(t) => Some(t.as_str()),
-        None if info.extra.contains_key("data_config") => Some("local"),
-        None => None,
-    }
-}
-
-/// Fails with a message naming both kinds when `path` holds another problem's policy (a
-/// frontier or local policy given where a polar one is read, and so on).
-pub fn expect_kind(path: &Path, info: &CheckpointInfo, want: &str) -> Result<()> {
-    match kind_of(info) {
-        Some(k) if k != want => Err(crate::Error::Msg(format!(
-            "{}: this is a `train {k}` policy, not a `train {want}` one",
-            path.display()
-        ))),
-        _ => Ok(()),
-    }
-}
-
 /// A `train global` checkpoint's metadata.
 #[derive(Clone, Debug, PartialEq)]
 pub struct GlobalMeta {
@@ -88,7 +66,7 @@ impl GlobalMeta {
 
     /// The metadata in `info` (read from `path`).
     pub fn from_info(path: &Path, info: &CheckpointInfo) -> Result<GlobalMeta> {
-        expect_kind(path, info, TASK)?;
+        crate::kind::expect_kind(path, info, TASK)?;
         let policy = info.extra_json(path, "policy_config", "train global")?;
         let task = info.extra_json(path, "task_config", "train global")?;
         let best_validation = Self::best_of(path, info)?;

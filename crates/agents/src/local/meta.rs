@@ -89,7 +89,7 @@ impl LocalMeta {
         path: &Path,
         info: &CheckpointInfo,
     ) -> Result<(ConvLstmPolicyConfig, LocalTaskConfig)> {
-        crate::global::meta::expect_kind(path, info, "local")?;
+        crate::kind::expect_kind(path, info, "local")?;
         Ok((
             info.extra_json(path, "policy_config", "train local")?,
             info.extra_json(path, "task_config", "train local")?,
