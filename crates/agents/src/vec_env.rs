@@ -42,8 +42,9 @@ pub struct TaskVecEnv<T: Task> {
     pub low_level_steps: u64,
 }
 
-/// One slot's step: reward, flags, low-level steps, and (return, length, outcome) if it ended.
-type Stepped<O> = Result<(f32, bool, bool, u32, Option<(f32, u32, O)>), String>;
+/// One slot's step: reward, terminated, truncated, cut off by its time limit (final
+/// observation written), low-level steps, and (return, length, outcome) if it ended.
+type Stepped<O> = Result<(f32, bool, bool, bool, u32, Option<(f32, u32, O)>), String>;
 
 impl<T: Task> TaskVecEnv<T> {
     /// An env over `tasks` (one per slot, all of one kind and settings); call
@@ -181,9 +182,9 @@ impl<T: Task> VecEnv for TaskVecEnv<T> {
             }
         };
         let (seed, d, k) = (self.seed, self.spec.obs_dim, mask_width(&self.spec));
-        let step_one = |(i, ((slot, obs), mask)): (
+        let step_one = |(i, (((slot, obs), final_obs), mask)): (
             usize,
-            ((&mut Slot<T>, &mut [f32]), &mut [bool]),
+            (((&mut Slot<T>, &mut [f32]), &mut [f32]), &mut [bool]),
         )|
          -> Stepped<T::Outcome> {
             let action = match actions {
@@ -195,6 +196,12 @@ impl<T: Task> VecEnv for TaskVecEnv<T> {
                 .step(action)
                 .map_err(|e| format!("env {i}: {e}"))?;
             slot.ret += out.reward;
+            let cut_off = out.truncated && out.time_limit;
+            if cut_off {
+                // The time-out's last observation, for PPO's bootstrap (its mask is not used).
+                let mut scratch = vec![false; mask.len()];
+                slot.task.write_obs(final_obs, &mut scratch);
+            }
             let ended = (out.terminated || out.truncated)
                 .then(|| (slot.ret as f32, slot.task.decisions(), slot.task.outcome()));
             if ended.is_some() {
@@ -213,6 +220,7 @@ impl<T: Task> VecEnv for TaskVecEnv<T> {
                 out.reward as f32,
                 out.terminated,
                 out.truncated,
+                cut_off,
                 out.low_level_steps,
                 ended,
             ))
@@ -226,6 +234,7 @@ impl<T: Task> VecEnv for TaskVecEnv<T> {
             .slots
             .iter_mut()
             .zip(buf.obs.chunks_mut(d))
+            .zip(buf.final_obs.chunks_mut(d))
             .zip(masks)
             .enumerate()
             .collect();
@@ -236,10 +245,11 @@ impl<T: Task> VecEnv for TaskVecEnv<T> {
         };
         let mut finished = self.finished.lock().ok();
         for (i, r) in results.into_iter().enumerate() {
-            let (reward, terminated, truncated, steps, ended) = r.map_err(env_err)?;
+            let (reward, terminated, truncated, cut_off, steps, ended) = r.map_err(env_err)?;
             buf.rewards[i] = reward * self.reward_scale;
             buf.terminated[i] = terminated;
             buf.truncated[i] = truncated;
+            buf.has_final_obs[i] = cut_off;
             self.low_level_steps += steps as u64;
             if let Some((ret, length, outcome)) = ended {
                 self.episodes_ended += 1;

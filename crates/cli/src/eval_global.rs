@@ -22,6 +22,7 @@ use fnav_agents::frontier::eval::evaluate_file;
 use fnav_agents::global::eval::{GlobalProposer, report};
 use fnav_agents::global::{Budget, GlobalTrainConfig, Mode, ProtocolSummary};
 use fnav_learning::nets::frontier_net::is_frontier_file;
+use fnav_tasks::seeds::Seeds;
 
 /// Arguments of `eval global`.
 #[derive(clap::Args)]
@@ -39,6 +40,10 @@ pub struct Args {
     /// First layout seed (evaluation seeds are 100000 and above).
     #[arg(long, default_value_t = 100_000)]
     seed: u64,
+    /// Keep only seeds whose layout is held out of training (maps never trained on; one
+    /// layout structure in 8, see crates/tasks/src/seeds.rs).
+    #[arg(long)]
+    held_out_layouts: bool,
     /// Print exactly one JSON object on stdout.
     #[arg(long)]
     json: bool,
@@ -89,7 +94,7 @@ pub fn run(a: Args) -> Result<ExitCode> {
     let t0 = std::time::Instant::now();
     let s = proposer.run(
         &task,
-        a.seed,
+        seeds(&a),
         Budget::Proposals(a.proposals),
         a.parallel,
         a.mode,
@@ -106,7 +111,7 @@ pub fn run(a: Args) -> Result<ExitCode> {
     if let Some(dir) = &a.plots {
         let hist = proposer.run(
             &task,
-            a.seed,
+            seeds(&a),
             Budget::Episodes(a.hist_episodes),
             a.parallel,
             a.mode,
@@ -117,11 +122,16 @@ pub fn run(a: Args) -> Result<ExitCode> {
     Ok(ExitCode::SUCCESS)
 }
 
+/// The protocol's episode seeds (`--seed`, `--held-out-layouts`).
+fn seeds(a: &Args) -> Seeds {
+    Seeds::new(a.seed, a.held_out_layouts)
+}
+
 /// A frontier-selection policy under the same protocol (deterministic picks).
 fn frontier(a: &Args) -> Result<ExitCode> {
     let path = Path::new(&a.policy);
     let t0 = std::time::Instant::now();
-    let s = evaluate_file(path, a.seed, Budget::Proposals(a.proposals), a.parallel)?;
+    let s = evaluate_file(path, seeds(a), Budget::Proposals(a.proposals), a.parallel)?;
     let name = path.display().to_string();
     eprintln!(
         "{name} (deterministic): {} episodes covered in {} proposals ({} counted \
@@ -137,23 +147,29 @@ fn frontier(a: &Args) -> Result<ExitCode> {
 }
 
 fn print_report(a: &Args, mode: &str, result: &serde_json::Value, s: &ProtocolSummary) {
+    let mut result = result.clone();
+    if a.held_out_layouts {
+        result["layouts"] = "held-out".into();
+    }
     if a.json {
         println!("{result}");
     } else if s.episodes_covered == 0 {
         println!(
-            "{} ({mode}), {} proposals from seed {}: no episode covered ({} counted)",
+            "{} ({mode}), {} proposals from seed {} ({}): no episode covered ({} counted)",
             result["policy"].as_str().unwrap_or_default(),
             a.proposals,
             a.seed,
+            seeds(a).describe(),
             s.episodes.len()
         );
     } else {
         println!(
-            "{} ({mode}), {} proposals from seed {}: {} episodes covered, mean reward {:.3}, \
-             per covered episode {:.1} proposals, {:.1} used, {:.1} low-level steps",
+            "{} ({mode}), {} proposals from seed {} ({}): {} episodes covered, mean reward \
+             {:.3}, per covered episode {:.1} proposals, {:.1} used, {:.1} low-level steps",
             result["policy"].as_str().unwrap_or_default(),
             a.proposals,
             a.seed,
+            seeds(a).describe(),
             s.episodes_covered,
             s.mean_reward,
             s.proposals_per_episode_mean,

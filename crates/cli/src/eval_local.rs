@@ -48,6 +48,10 @@ pub struct Args {
     /// First expert env seed of the held-out submaps (evaluation: 100000 and above).
     #[arg(long, default_value_t = 100_000)]
     seed: u64,
+    /// Take the submaps only from seeds whose layout is held out of training (maps never
+    /// trained on; one layout structure in 8, see crates/tasks/src/seeds.rs).
+    #[arg(long)]
+    held_out_layouts: bool,
     /// Expert episodes whose submaps are evaluated on (about 15 submaps each in FourRooms).
     #[arg(long, default_value_t = 200)]
     expert_episodes: u64,
@@ -85,12 +89,13 @@ pub fn run(args: Args) -> Result<ExitCode> {
         let p = load_policy(Path::new(&args.policy))?;
         (Some(p.net), p.task, p.data)
     };
-    let source = data.source(args.seed, args.expert_episodes)?;
+    let source = data.source(args.seed, args.expert_episodes, args.held_out_layouts)?;
     eprintln!(
-        "{} held-out submaps from expert seeds {}..{}",
+        "{} held-out submaps from {} expert episodes from seed {} ({})",
         source.len(),
+        args.expert_episodes,
         args.seed,
-        args.seed + args.expert_episodes
+        fnav_tasks::seeds::Seeds::new(args.seed, args.held_out_layouts).describe()
     );
     let n = args.batch.clamp(1, args.episodes as usize);
     let mut gif = args

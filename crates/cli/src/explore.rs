@@ -110,7 +110,7 @@ pub fn run(args: Args) -> Result<ExitCode> {
     }
     let t = Instant::now();
     let pb = progress(n, name);
-    let stats = explorer.run_episodes(&layout, &cfg, seed, n, &|| pb.inc(1))?;
+    let stats = explorer.run_episodes(&layout, &cfg, args.opts.seeds(), n, &|| pb.inc(1))?;
     pb.finish_and_clear();
     let dt = t.elapsed().as_secs_f64();
     let s = ExploreSummary::from_stats(&stats);
@@ -126,6 +126,8 @@ pub fn run(args: Args) -> Result<ExitCode> {
         rayon::current_num_threads()
     );
     if let Some(path) = &args.gif {
+        // The first episode's seed (with --held-out-layouts, the first held-out one).
+        let seed = stats.first().map_or(seed, |s| s.seed);
         let (st, frames, bytes) = record_episode(&explorer, &layout, &cfg, seed, args.tile, path)?;
         eprintln!(
             "wrote {} (seed {seed}: {} steps, {frames} frames, {} KiB)",
@@ -135,6 +137,11 @@ pub fn run(args: Args) -> Result<ExitCode> {
         );
     }
     if args.json {
+        let layouts = if args.opts.held_out_layouts {
+            "held-out"
+        } else {
+            "all"
+        };
         let coverage_at: serde_json::Map<String, serde_json::Value> = COVERAGE_AT
             .iter()
             .zip(&cov)
@@ -147,6 +154,7 @@ pub fn run(args: Args) -> Result<ExitCode> {
                 "env": env_name,
                 "replan": cfg.replan.name(),
                 "seed": seed,
+                "layouts": layouts,
                 "episodes": s.episodes,
                 "covered": s.covered,
                 "steps_mean": s.steps_mean,
@@ -163,11 +171,19 @@ pub fn run(args: Args) -> Result<ExitCode> {
             name.to_string()
         };
         println!(
-            "{name} | {} | {env_name} seeds {seed}..{} | covered {}/{} | steps mean {:.1} median \
+            "{name} | {} | {env_name} {} | covered {}/{} | steps mean {:.1} median \
              {:.1} p90 {:.1} | subgoals {:.1} | coverage after 25/50/75/100 steps {:.3} {:.3} \
              {:.3} {:.3}",
             cfg.replan.name(),
-            seed + n - 1,
+            if args.opts.held_out_layouts {
+                format!(
+                    "held-out layouts, seeds {}..={}",
+                    stats.first().map_or(seed, |s| s.seed),
+                    stats.last().map_or(seed, |s| s.seed)
+                )
+            } else {
+                format!("seeds {seed}..{}", seed + n - 1)
+            },
             s.covered,
             s.episodes,
             s.steps_mean,

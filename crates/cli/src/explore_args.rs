@@ -48,6 +48,11 @@ pub struct ExploreOpts {
     /// Env seed of the first episode (evaluation seeds start at 100000).
     #[arg(long, default_value_t = 100_000)]
     pub seed: u64,
+    /// Keep only seeds whose layout is held out of training (maps never trained on; one
+    /// layout structure in 8, see crates/tasks/src/seeds.rs): episode i uses the i-th such
+    /// seed from SEED.
+    #[arg(long)]
+    pub held_out_layouts: bool,
     /// When to re-decide: `on-change` (as soon as the target is no longer a frontier) or
     /// `commit` (finish each plan).
     #[arg(long, value_enum, default_value = "on-change")]
@@ -75,6 +80,11 @@ impl ExploreOpts {
             }
             None => Ok((crate::util::layout(&self.env, None)?, self.env.clone())),
         }
+    }
+
+    /// The episodes' seeds (`--seed`, `--held-out-layouts`).
+    pub fn seeds(&self) -> fnav_tasks::seeds::Seeds {
+        fnav_tasks::seeds::Seeds::new(self.seed, self.held_out_layouts)
     }
 
     /// The validated config for `explorer`.

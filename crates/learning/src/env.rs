@@ -79,6 +79,13 @@ pub struct StepBuffers {
     pub terminated: Vec<bool>,
     /// `[N]` the episode was cut off (time limit) with the step.
     pub truncated: Vec<bool>,
+    /// `[N * obs_dim]` the last observation of an episode cut off by its time limit with this
+    /// step (gymnasium's `final_observation`), for the envs whose `has_final_obs` is set; the
+    /// trainer bootstraps the cut-off return from its value. Rows of other envs are stale.
+    pub final_obs: Vec<f32>,
+    /// `[N]` the env wrote its row of `final_obs` with this step. An env that never sets it
+    /// (the default) is never bootstrapped: its truncations count as terminations.
+    pub has_final_obs: Vec<bool>,
     /// `[N * n]` allowed actions for the observation in `obs`; empty without masks.
     pub action_masks: Vec<bool>,
     /// Episodes that ended with this step; the trainer clears it before each step.
@@ -99,6 +106,8 @@ impl StepBuffers {
             rewards: vec![0.0; n],
             terminated: vec![false; n],
             truncated: vec![false; n],
+            final_obs: vec![0.0; n * spec.obs_dim],
+            has_final_obs: vec![false; n],
             action_masks: masks,
             episodes: Vec::new(),
         }
@@ -115,7 +124,10 @@ pub trait VecEnv {
     fn reset(&mut self, seed: u64, buf: &mut StepBuffers) -> Result<()>;
 
     /// Applies one action per env, writing observations, rewards, flags, masks and ended
-    /// episodes into `buf`; envs whose episode ended reset themselves.
+    /// episodes into `buf`; envs whose episode ended reset themselves. An env whose episode
+    /// was cut off by a time limit should write its last observation into `buf.final_obs` and
+    /// set `buf.has_final_obs` (and clear the flag on every other step), so that PPO can
+    /// bootstrap the cut-off return instead of treating the time-out as the end of the task.
     fn step(&mut self, actions: Actions<'_>, buf: &mut StepBuffers) -> Result<()>;
 
     /// The envs' complete state as bytes, for checkpoints that resume bit for bit; `None`

@@ -62,6 +62,32 @@ pub fn gae(
     (advantages, returns)
 }
 
+/// Bootstraps episodes cut off by a time limit: `rewards[i] += gamma * final_values[i]` where
+/// `truncated[i]`, so that the return of the cut-off step stands for the rest of the episode
+/// (the step is then treated as an end by [`gae`], which does not look across it).
+///
+/// # Panics
+///
+/// Panics if the three slices differ in length.
+pub fn bootstrap_truncated(
+    rewards: &mut [f32],
+    truncated: &[bool],
+    final_values: &[f32],
+    gamma: f32,
+) {
+    assert_eq!(rewards.len(), truncated.len(), "bootstrap: lengths differ");
+    assert_eq!(
+        rewards.len(),
+        final_values.len(),
+        "bootstrap: lengths differ"
+    );
+    for ((r, &cut), &v) in rewards.iter_mut().zip(truncated).zip(final_values) {
+        if cut {
+            *r += gamma * v;
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -5,8 +5,11 @@
 //! frames, recurrent ones on shuffled sequences of `seq_len` frames (BPTT from the LSTM state
 //! stored at each sequence's start, reset wherever an episode begins).
 //!
-//! As in CleanRL, a truncated episode (time limit) is treated like a terminated one: GAE does
-//! not bootstrap across either.
+//! An episode cut off by its time limit is not a terminal state: with `bootstrap_truncated`
+//! (the default) the trainer adds `gamma * V(final observation)` to the cut-off step's reward,
+//! as gymnasium's `truncated` intends (SB3 does the same), so a time-out does not look like a
+//! free stop. GAE then does not bootstrap across the boundary of either kind of end. CleanRL
+//! (and this trainer before issue 12, `bootstrap_truncated = false`) treats both alike.
 
 use std::time::Instant;
 
@@ -21,7 +24,7 @@ use crate::distributions::{
     categorical_entropy, categorical_log_prob, gaussian_entropy, gaussian_log_prob,
 };
 use crate::env::{ActionSpace, Actions, EnvSpec, StepBuffers, VecEnv};
-use crate::gae::gae;
+use crate::gae::{bootstrap_truncated, gae};
 use crate::grad_clip::clip_global_norm;
 use crate::optimizer::Adam;
 use crate::policy::{DistParams, Policy};
@@ -74,6 +77,10 @@ pub struct PpoConfig {
     /// repeated, into the training data. Measured on the global task: 0.5 and 0.8 made both
     /// modes worse than plain sampling (README).
     pub mode_action_prob: f32,
+    /// Bootstrap an episode cut off by its time limit from the critic's value of its last
+    /// observation (default: true), for envs that report it (`StepBuffers::has_final_obs`);
+    /// false treats a time-out like a terminal state, as CleanRL's `ppo.py` does.
+    pub bootstrap_truncated: bool,
 }
 
 impl Default for PpoConfig {
@@ -98,6 +105,7 @@ impl Default for PpoConfig {
             seq_len: 16,
             adam_epsilon: 1e-5,
             mode_action_prob: 0.0,
+            bootstrap_truncated: true,
         }
     }
 }
@@ -423,6 +431,18 @@ impl<P: Policy, E: VecEnv> Trainer<P, E> {
             self.timings.inference += (t1 - t0).as_secs_f64();
             self.env.step(actions, &mut self.buffers)?;
             self.timings.env += t1.elapsed().as_secs_f64();
+            if cfg.bootstrap_truncated && self.buffers.has_final_obs.contains(&true) {
+                // The value of each cut-off episode's last observation, from the recurrent
+                // state that saw that episode (not advanced).
+                let continuing = vec![false; n];
+                let final_values = self.agent.values(&self.buffers.final_obs, &continuing);
+                bootstrap_truncated(
+                    &mut self.buffers.rewards,
+                    &self.buffers.has_final_obs,
+                    &final_values,
+                    cfg.gamma,
+                );
+            }
             for i in 0..n {
                 let done = self.buffers.terminated[i] || self.buffers.truncated[i];
                 self.storage.rewards[t * n + i] = self.buffers.rewards[i];

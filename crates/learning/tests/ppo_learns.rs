@@ -6,7 +6,7 @@ mod common;
 
 use std::time::Instant;
 
-use common::{Corridor, Memory, PointReach, evaluate, random_baseline};
+use common::{Corridor, Memory, PointReach, Treadmill, evaluate, random_baseline};
 use fnav_learning::agent::{ActMode, Agent};
 use fnav_learning::default_device;
 use fnav_learning::env::{ActionSpace, VecEnv};
@@ -187,6 +187,53 @@ fn the_first_minibatch_sees_ratio_one() {
         assert!(
             stats.policy_loss.is_finite() && stats.value_loss > 0.0,
             "{stats:?}"
+        );
+    }
+}
+
+/// A time-out is not the end of the task: on the treadmill (reward 1 every step, cut off after
+/// 10 steps that the observation does not show) the critic learns `1 / (1 - gamma)` = 10 when
+/// the trainer bootstraps time-outs from the final observation, and the average of the
+/// discounted remainders, about 4.1, when it takes them for terminations (the old behaviour,
+/// `bootstrap_truncated = false`, or an env that reports no final observation).
+#[test]
+fn time_outs_are_bootstrapped_from_the_final_observation() {
+    let device = default_device();
+    let value_after = |bootstrap: bool, final_obs: bool| {
+        let config = PpoConfig {
+            total_timesteps: 4 * 64 * 150,
+            num_steps: 64,
+            num_minibatches: 2,
+            update_epochs: 4,
+            learning_rate: 3e-3,
+            gamma: 0.9,
+            clip_vloss: false,
+            bootstrap_truncated: bootstrap,
+            ..Default::default()
+        };
+        let net = MlpPolicyConfig {
+            obs_dim: 1,
+            action_space: ActionSpace::Discrete { n: 2 },
+            ..Default::default()
+        };
+        let policy = net.init(&device, 3).unwrap();
+        let mut trainer =
+            Trainer::new(config, policy, Treadmill::new(4, final_obs), device.clone()).unwrap();
+        while !trainer.finished() {
+            trainer.train_update().unwrap();
+        }
+        Agent::new(trainer.policy(), 1).values(&[1.0], &[true])[0]
+    };
+    let bootstrapped = value_after(true, true);
+    assert!(
+        (bootstrapped - 10.0).abs() < 1.0,
+        "bootstrapped value {bootstrapped}"
+    );
+    for (bootstrap, final_obs) in [(false, true), (true, false)] {
+        let v = value_after(bootstrap, final_obs);
+        assert!(
+            (v - 4.14).abs() < 0.8,
+            "value {v} (bootstrap {bootstrap}, final obs {final_obs})"
         );
     }
 }

@@ -89,6 +89,43 @@ pub struct GlobalConfig {
     /// cells (measured: about half of its stuck episodes); this keeps its observation changing
     /// then too (default: false).
     pub streak_no_gain: bool,
+    /// How a sampled action `(u, v)` outside `[-1, 1]` becomes a proposal (default: clamp,
+    /// as older checkpoints).
+    pub polar: PolarAction,
+}
+
+/// How the raw Gaussian action `(u, v)` is brought into `[-1, 1]^2` before [`polar_cell`].
+///
+/// Clamping piles all the mass beyond `|v| > 1` on "straight behind" and all of `u < -1` on
+/// radius 0, the agent's own cell, a proposal that is always wasted: at the initial std 1
+/// about 16% of samples (issue 12). Wrapping treats the angle as the circle it is (`v` and
+/// `v + 2` propose the same direction) and folds the radius back at its ends, so no value
+/// of the action is special and nearby actions propose nearby cells.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum PolarAction {
+    /// `u` and `v` clipped to `[-1, 1]` (the paper's and older checkpoints').
+    #[default]
+    Clamp,
+    /// `v` wrapped onto `[-1, 1)` (the angle is periodic), `u` reflected at -1 and 1.
+    Wrap,
+}
+
+impl PolarAction {
+    /// `(u, v)` in `[-1, 1]^2` (a NaN stays NaN: [`polar_cell`] then proposes the agent's
+    /// own cell, a wasted proposal, as before).
+    pub fn fold(self, u: f64, v: f64) -> (f64, f64) {
+        match self {
+            PolarAction::Clamp => (u.clamp(-1.0, 1.0), v.clamp(-1.0, 1.0)),
+            PolarAction::Wrap => {
+                // Triangle wave of period 4 through (-1, -1), (1, 1), (3, -1).
+                let t = (u + 1.0).rem_euclid(4.0);
+                let u = if t > 2.0 { 3.0 - t } else { t - 1.0 };
+                let v = (v + 1.0).rem_euclid(2.0) - 1.0;
+                (u, v)
+            }
+        }
+    }
 }
 
 /// Cell encoding of the observation (DESIGN.md "Network input": one value or a few one-hot
@@ -117,6 +154,7 @@ impl Default for GlobalConfig {
             cells: CellEncoding::TwoChannel,
             waste_streak: false,
             streak_no_gain: false,
+            polar: PolarAction::Clamp,
         }
     }
 }
@@ -330,9 +368,10 @@ impl GlobalTask {
         self.streak
     }
 
-    /// The canvas cell a polar action `(u, v)` proposes (inputs clipped to `[-1, 1]`):
-    /// [`polar_cell`] from the agent's pose.
+    /// The canvas cell a raw polar action `(u, v)` proposes: folded into `[-1, 1]^2` by the
+    /// config's [`PolarAction`], then [`polar_cell`] from the agent's pose.
     pub fn polar_target(&self, u: f64, v: f64) -> Pos {
+        let (u, v) = self.cfg.polar.fold(u, v);
         polar_cell(self.exec.map().agent(), self.cfg.r_max, u, v)
     }
 
@@ -582,6 +621,59 @@ pub fn write_global_obs(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// Wrapping keeps the angle periodic and folds the radius at its ends; clamping keeps the
+    /// old geometry. Checked against the polar formula written out here, not `fold` itself.
+    #[test]
+    fn polar_actions_wrap_the_angle_and_fold_the_radius() {
+        let agent = Pose {
+            pos: Pos::new(20, 20),
+            dir: fnav_world::Dir::Right,
+        };
+        let cell = |u: f64, v: f64| polar_cell(agent, 19.0, u, v);
+        let wrap = |u, v| {
+            let (u, v) = PolarAction::Wrap.fold(u, v);
+            cell(u, v)
+        };
+        let clamp = |u, v| {
+            let (u, v) = PolarAction::Clamp.fold(u, v);
+            cell(u, v)
+        };
+        // The angle: v and v + 2 (and v - 2) are the same direction.
+        for v in [-0.9, -0.3, 0.0, 0.45, 0.99] {
+            for u in [-0.5, 0.2, 1.0] {
+                assert_eq!(wrap(u, v + 2.0), cell(u, v), "u {u} v {v}");
+                assert_eq!(wrap(u, v - 2.0), cell(u, v), "u {u} v {v}");
+                assert_eq!(wrap(u, v), cell(u, v));
+            }
+        }
+        // The radius: reflected at -1 and 1, so -1.3 proposes like -0.7 and 1.3 like 0.7.
+        for (raw, folded) in [(-1.3, -0.7), (1.3, 0.7), (2.5, -0.5), (-3.5, 0.5)] {
+            assert_eq!(wrap(raw, 0.25), cell(folded, 0.25), "u {raw}");
+        }
+        // Clamping piles the tails on the ends: behind, and the agent's own cell.
+        assert_eq!(clamp(0.4, 1.7), cell(0.4, 1.0));
+        assert_eq!(clamp(-1.6, 0.3), agent.pos);
+        // At the initial std 1, clamping proposes the agent's own cell for about 16% of
+        // samples; wrapping for only those that land near u = -1.
+        use rand::SeedableRng;
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(5);
+        let (mut own_clamp, mut own_wrap, n) = (0, 0, 20_000);
+        for _ in 0..n {
+            let (u, v) = (standard_normal(&mut rng), standard_normal(&mut rng));
+            own_clamp += (clamp(u, v) == agent.pos) as u32;
+            own_wrap += (wrap(u, v) == agent.pos) as u32;
+        }
+        let (fc, fw) = (own_clamp as f64 / n as f64, own_wrap as f64 / n as f64);
+        assert!(fc > 0.15, "clamp: {fc}");
+        assert!(fw < 0.03, "wrap: {fw}");
+    }
+
+    /// A standard normal sample (Box-Muller), to stay off an extra dependency.
+    fn standard_normal(rng: &mut impl rand::Rng) -> f64 {
+        let (a, b): (f64, f64) = (rng.random::<f64>().max(1e-300), rng.random());
+        (-2.0 * a.ln()).sqrt() * (std::f64::consts::TAU * b).cos()
+    }
 
     fn task(reward: GlobalReward, frame: GlobalFrame) -> GlobalTask {
         let mut t = GlobalTask::new(GlobalConfig {

@@ -195,6 +195,7 @@ impl Task for CurriculumSlot {
             reward: r.reward as f64,
             terminated: r.reached,
             truncated: r.timed_out,
+            time_limit: r.timed_out,
             low_level_steps: 1,
         })
     }

@@ -13,7 +13,7 @@
 
 use crate::frontier_task::FrontierTask;
 use crate::global_task::GlobalTask;
-use crate::seeds::train_layout_seed;
+use crate::seeds::{is_held_out, train_layout_seed, training_seed_by};
 
 /// Where an episode sits in a vectorised run: the run's reset seed, the env (slot) it runs in,
 /// and how many episodes that slot has started since the reset before this one.
@@ -72,6 +72,9 @@ pub struct TaskStep {
     pub terminated: bool,
     /// The episode was cut off (budget spent, stuck).
     pub truncated: bool,
+    /// It was cut off by its budget (a time limit), not by a state it cannot leave: PPO
+    /// bootstraps the rest of the episode from the value of its last observation.
+    pub time_limit: bool,
     /// Low-level world steps the step took (a proposal or decision executes many).
     pub low_level_steps: u32,
 }
@@ -148,7 +151,7 @@ fn continuous(action: TaskAction<'_>, dim: usize) -> Result<&[f32], String> {
 }
 
 /// The paper's polar proposal task: one continuous `(u, v)` per step; training episodes on
-/// [`EpisodeIndex::train_layout_seed`].
+/// [`EpisodeIndex::train_layout_seed`], held-out layouts skipped.
 impl Task for GlobalTask {
     type Outcome = CoverageOutcome;
 
@@ -161,7 +164,11 @@ impl Task for GlobalTask {
     }
 
     fn start(&mut self, at: EpisodeIndex) {
-        self.reset(at.train_layout_seed());
+        // Held-out layouts are skipped (`seeds::training_seed_by`); the last reset stays.
+        training_seed_by(at.train_layout_seed(), |s| {
+            self.reset(s);
+            is_held_out(self.executor().env().grid())
+        });
     }
 
     fn step(&mut self, action: TaskAction<'_>) -> Result<TaskStep, String> {
@@ -171,6 +178,7 @@ impl Task for GlobalTask {
             reward: out.reward,
             terminated: out.covered,
             truncated: out.truncated,
+            time_limit: out.truncated,
             low_level_steps: out.steps,
         })
     }
@@ -193,7 +201,7 @@ impl Task for GlobalTask {
 }
 
 /// The frontier-selection task: one masked candidate index per step; training episodes on
-/// [`EpisodeIndex::train_layout_seed`].
+/// [`EpisodeIndex::train_layout_seed`], held-out layouts skipped.
 impl Task for FrontierTask {
     type Outcome = CoverageOutcome;
 
@@ -209,7 +217,11 @@ impl Task for FrontierTask {
     }
 
     fn start(&mut self, at: EpisodeIndex) {
-        self.reset(at.train_layout_seed());
+        // Held-out layouts are skipped (`seeds::training_seed_by`); the last reset stays.
+        training_seed_by(at.train_layout_seed(), |s| {
+            self.reset(s);
+            is_held_out(self.executor().env().grid())
+        });
     }
 
     fn step(&mut self, action: TaskAction<'_>) -> Result<TaskStep, String> {
@@ -221,6 +233,9 @@ impl Task for FrontierTask {
             reward: out.reward as f64,
             terminated: out.covered,
             truncated: out.truncated,
+            // Stuck (no reachable frontier left) is a state the episode cannot leave: no
+            // bootstrap from an observation without candidates.
+            time_limit: out.truncated && !self.stuck(),
             low_level_steps: out.steps,
         })
     }

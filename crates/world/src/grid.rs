@@ -1,6 +1,6 @@
 //! Positions, headings and the grid of cells.
 
-use crate::cell::{Cell, minigrid_enum};
+use crate::cell::{Cell, Object, minigrid_enum};
 use crate::error::{Error, Result};
 
 /// A cell position; `x` is the column (right), `y` the row (down), as in MiniGrid.
@@ -155,6 +155,34 @@ impl Grid {
         &self.cells
     }
 
+    /// A hash of the grid's *structure*: its size and which cells are walls, doors or lava
+    /// (everything else, goals and objects that move included, counts as free). Two seeds of
+    /// one layout family with the same structure are the same map to an explorer, whatever
+    /// the start pose and goal; the held-out-layout rule of the tasks layer is built on it.
+    /// FNV-1a over the codes, finished with a bit mixer so every bit is usable; stable
+    /// across machines and versions (tested against fixed values).
+    pub fn structure_hash(&self) -> u64 {
+        const PRIME: u64 = 0x0000_0100_0000_01b3;
+        let mut h: u64 = 0xcbf2_9ce4_8422_2325;
+        let mut eat = |b: u8| {
+            h ^= b as u64;
+            h = h.wrapping_mul(PRIME);
+        };
+        for b in (self.width as u32).to_le_bytes() {
+            eat(b);
+        }
+        for b in (self.height as u32).to_le_bytes() {
+            eat(b);
+        }
+        for c in &self.cells {
+            eat(match c.object {
+                Object::Wall | Object::Door | Object::Lava => c.object as u8,
+                _ => Object::Empty as u8,
+            });
+        }
+        fnav_base::mix_seed(h, 0x5eed)
+    }
+
     /// Resizes to `width x height` and fills with empty cells, reusing the allocation.
     pub fn reset(&mut self, width: usize, height: usize) {
         self.width = width;
@@ -226,6 +254,32 @@ impl Grid {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The structure hash sees walls, doors and lava and nothing else: moving the goal or a
+    /// key keeps it, adding a wall or a door (in any state) changes it, as does the size.
+    #[test]
+    fn structure_hash_sees_walls_doors_and_lava_only() {
+        let mut g = Grid::new(9, 7).unwrap();
+        g.wall_rect(0, 0, 9, 7);
+        let base = g.structure_hash();
+        let mut moved = g.clone();
+        moved.set(Pos::new(3, 3), Cell::GOAL);
+        moved.set(Pos::new(2, 4), Cell::new(Object::Key, crate::Color::Red));
+        assert_eq!(moved.structure_hash(), base);
+        for c in [
+            Cell::WALL,
+            Cell::LAVA,
+            Cell::door(crate::Color::Blue, crate::DoorState::Open),
+            Cell::door(crate::Color::Blue, crate::DoorState::Locked),
+        ] {
+            let mut h = g.clone();
+            h.set(Pos::new(4, 2), c);
+            assert_ne!(h.structure_hash(), base, "{c:?}");
+        }
+        let mut big = Grid::new(7, 9).unwrap();
+        big.wall_rect(0, 0, 7, 9);
+        assert_ne!(big.structure_hash(), base);
+    }
 
     #[test]
     fn turning_is_modular_and_right_is_perpendicular() {

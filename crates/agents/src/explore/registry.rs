@@ -31,6 +31,7 @@ use std::sync::Arc;
 use fnav_learning::agent::ActMode;
 use fnav_learning::nets::FrontierPolicy;
 use fnav_mapping::{EpisodeRunner, EpisodeStats, ExploreConfig, ExplorerKind, RunEpisode};
+use fnav_tasks::seeds::Seeds;
 use fnav_world::Layout;
 use rayon::prelude::*;
 
@@ -314,26 +315,28 @@ impl LoadedExplorer {
         })
     }
 
-    /// Runs episodes `seed .. seed + n` in parallel over rayon's threads; results in seed order
+    /// Runs the first `n` episodes of `seeds` (from a start seed, held-out layouts only if
+    /// asked; [`Seeds`]) in parallel over rayon's threads; results in seed order
     /// (each episode depends only on its seed, so the output does not depend on the thread
     /// count). `tick` is called once per finished episode (a progress bar).
     pub fn run_episodes(
         &self,
         layout: &Arc<dyn Layout>,
         config: &ExploreConfig,
-        seed: u64,
+        seeds: impl Into<Seeds>,
         n: u64,
         tick: &(dyn Fn() + Sync),
     ) -> Result<Vec<EpisodeStats>> {
         // Build one here so that settings or shape errors surface before the threads start.
         self.runner(layout, config).context("explore settings")?;
-        Ok((0..n)
+        let seeds = seeds.into().first(layout, n).map_err(crate::Error::Env)?;
+        Ok(seeds
             .into_par_iter()
             .map_init(
                 || self.runner(layout, config).expect("checked above"),
-                |runner, i| {
+                |runner, seed| {
                     let mut s = EpisodeStats::default();
-                    runner.run_with(seed + i, &mut s, &mut fnav_mapping::NoObserver);
+                    runner.run_with(seed, &mut s, &mut fnav_mapping::NoObserver);
                     tick();
                     s
                 },

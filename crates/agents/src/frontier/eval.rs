@@ -21,8 +21,6 @@
 //! cell, through [`GlobalTask::propose`] (the way the nearest-frontier proposer runs, so both
 //! sit in the same table).
 
-use std::ops::Range;
-
 use fnav_learning::burn::module::Module;
 use fnav_learning::burn::tensor::{Device, Tensor, TensorData};
 use fnav_mapping::{EpisodeStats, ExploreSummary, Frontiers, PosePlanner};
@@ -31,6 +29,7 @@ use fnav_tasks::frontier_task::{
     write_candidates, write_map_planes,
 };
 use fnav_tasks::global_task::{GlobalConfig, GlobalTask};
+use fnav_tasks::seeds::Seeds;
 use rayon::prelude::*;
 
 use crate::explore::proposer::cluster_goal;
@@ -137,14 +136,18 @@ fn check_layout(policy: &FrontierPolicy, l: FrontierObsLayout) -> Result<()> {
 pub fn evaluate_explore(
     policy: &FrontierPolicy,
     cfg: &FrontierTaskConfig,
-    seeds: Range<u64>,
+    seeds: impl Into<Seeds>,
+    episodes: u64,
     parallel: usize,
 ) -> Result<Vec<EpisodeStats>> {
     let template = FrontierTask::new(cfg.clone()).map_err(|e| Error::Config(e.to_string()))?;
     let l = template.layout();
     check_layout(policy, l)?;
     let (net, device) = inference(policy);
-    let seeds: Vec<u64> = seeds.collect();
+    let seeds: Vec<u64> = seeds
+        .into()
+        .first(template.executor().env().layout(), episodes)
+        .map_err(Error::Env)?;
     let mut results = Vec::with_capacity(seeds.len());
     let (d, k) = (l.obs_dim(), l.max_candidates);
     let mut picks = Vec::new();
@@ -223,7 +226,7 @@ struct ProtoScratch {
 pub fn evaluate_protocol(
     policy: &FrontierPolicy,
     task: &GlobalConfig,
-    seed: u64,
+    seeds: impl Into<Seeds>,
     budget: Budget,
     parallel: usize,
 ) -> Result<ProtocolSummary> {
@@ -251,7 +254,7 @@ pub fn evaluate_protocol(
     let mut obs = vec![0.0f32; parallel * d];
     let mut masks = vec![false; parallel * k];
     let mut picks = Vec::new();
-    protocol::evaluate_tasks(task, seed, budget, parallel, |tasks, _starts, out| {
+    protocol::evaluate_tasks(task, seeds, budget, parallel, |tasks, _starts, out| {
         let n = tasks.len();
         let counts: Vec<usize> = tasks
             .par_iter()
@@ -349,8 +352,8 @@ mod tests {
         }
         .init(&dev, 0)
         .unwrap();
-        let a = evaluate_explore(&net, &cfg, 100_000..100_003, 1).unwrap();
-        let b = evaluate_explore(&net, &cfg, 100_000..100_003, 3).unwrap();
+        let a = evaluate_explore(&net, &cfg, 100_000, 3, 1).unwrap();
+        let b = evaluate_explore(&net, &cfg, 100_000, 3, 3).unwrap();
         assert_eq!(a, b);
         assert_eq!(a[2].seed, 100_002);
         let s = evaluate_protocol(
@@ -369,12 +372,12 @@ mod tests {
 /// on the file's own env ([`FrontierMeta::protocol_task`]), deterministic picks.
 pub fn evaluate_file(
     path: &std::path::Path,
-    seed: u64,
+    seeds: impl Into<Seeds>,
     budget: Budget,
     parallel: usize,
 ) -> Result<ProtocolSummary> {
     let device = fnav_learning::default_device();
     let (policy, extras) = FrontierPolicy::load_with_extras(path, &device)?;
     let task = super::meta::FrontierMeta::protocol_task(path, &extras)?;
-    evaluate_protocol(&policy, &task, seed, budget, parallel)
+    evaluate_protocol(&policy, &task, seeds, budget, parallel)
 }

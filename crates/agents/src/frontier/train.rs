@@ -54,7 +54,7 @@ pub struct Validation {
 /// Validates `policy` on `cfg.eval`'s seeds (never evaluation seeds).
 pub fn validate_policy(policy: &FrontierPolicy, cfg: &FrontierTrainConfig) -> Result<Validation> {
     let e = &cfg.eval;
-    let eps = evaluate_explore(policy, &cfg.task, e.seed..e.seed + e.episodes, e.parallel)?;
+    let eps = evaluate_explore(policy, &cfg.task, e.seed, e.episodes, e.parallel)?;
     let s = explore_summary(&eps);
     let steps_mean = eps.iter().map(|x| x.steps as f64).sum::<f64>() / eps.len().max(1) as f64;
     Ok(Validation {

@@ -10,6 +10,7 @@ use fnav_learning::nets::MlpPolicy;
 use fnav_learning::policy::Policy;
 use fnav_learning::ppo::{derive_seed, streams};
 use fnav_tasks::global_task::{GlobalConfig, GlobalTask};
+use fnav_tasks::seeds::Seeds;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use serde_json::{Value, json};
@@ -69,7 +70,7 @@ pub fn score_of(v: &Value) -> (usize, usize, f64) {
 pub fn evaluate_policy(
     policy: &MlpPolicy,
     task: &GlobalConfig,
-    seed: u64,
+    seeds: impl Into<Seeds>,
     budget: Budget,
     parallel: usize,
     mode: Mode,
@@ -78,7 +79,7 @@ pub fn evaluate_policy(
     let mut agent = Agent::new(policy, parallel);
     let mut rng = ChaCha8Rng::seed_from_u64(rng_seed);
     let mut acted = Acted::default();
-    let summary = evaluate(task, seed, budget, parallel, |obs, starts, out| {
+    let summary = evaluate(task, seeds, budget, parallel, |obs, starts, out| {
         agent.act(obs, starts, None, mode.act_mode(), &mut rng, &mut acted);
         for (k, c) in out.iter_mut().enumerate() {
             *c = Choice::Polar(acted.continuous[2 * k], acted.continuous[2 * k + 1]);
@@ -173,12 +174,14 @@ impl GlobalProposer {
     pub fn run(
         &self,
         task: &GlobalConfig,
-        seed: u64,
+        seeds: impl Into<Seeds>,
         budget: Budget,
         parallel: usize,
         mode: Mode,
     ) -> Result<ProtocolSummary> {
-        let rng_seed = derive_seed(seed, 21);
+        let seeds: Seeds = seeds.into();
+        let seed = seeds;
+        let rng_seed = derive_seed(seeds.start, 21);
         match self {
             GlobalProposer::Net(net) => {
                 evaluate_policy(net, task, seed, budget, parallel, mode, rng_seed)

@@ -158,12 +158,8 @@ impl Proposer for PolarProposer {
             &mut self.acted,
         );
         let (u, v) = (self.acted.continuous[0], self.acted.continuous[1]);
-        Some(polar_cell(
-            ctx.map.agent(),
-            self.cfg.r_max,
-            u as f64,
-            v as f64,
-        ))
+        let (u, v) = self.cfg.polar.fold(u as f64, v as f64);
+        Some(polar_cell(ctx.map.agent(), self.cfg.r_max, u, v))
     }
 }
 
@@ -236,7 +232,8 @@ mod tests {
                 } else {
                     (rng.random_range(-1.2..1.2), rng.random_range(-1.2..1.2))
                 };
-                let g = polar_cell(task.executor().map().agent(), cfg.r_max, u, v);
+                let (fu, fv) = cfg.polar.fold(u, v);
+                let g = polar_cell(task.executor().map().agent(), cfg.r_max, fu, fv);
                 assert_eq!(g, task.polar_target(u, v));
                 let out = task.step_polar(u, v);
                 history.insert(0, (g, out.waste.is_none()));

@@ -12,6 +12,7 @@ use std::collections::BTreeMap;
 
 use fnav_mapping::Frontiers;
 use fnav_tasks::global_task::{GlobalConfig, GlobalTask};
+use fnav_tasks::seeds::Seeds;
 use rayon::prelude::*;
 use serde::Serialize;
 
@@ -105,11 +106,12 @@ impl ProtocolSummary {
 struct EvalSlot {
     task: GlobalTask,
     frontiers: Frontiers,
-    /// Episode index (seed = start + index).
+    /// Episode index (its seed: the index-th of the run's [`Seeds`]).
     episode: u64,
 }
 
-/// Runs the protocol from layout seed `seed` with `parallel` episodes in lock step.
+/// Runs the protocol on the episode seeds `seeds` (a start seed, or [`Seeds`] with held-out
+/// layouts only) with `parallel` episodes in lock step.
 ///
 /// `choose(obs, starts, out)` fills one [`Choice`] per slot from the observations
 /// `obs` (`[parallel * obs_dim]`, [`GlobalTask::write_obs`] layout) and `starts` (the slot's
@@ -117,7 +119,7 @@ struct EvalSlot {
 /// which a stochastic `choose` draws its random numbers.
 pub fn evaluate(
     cfg: &GlobalConfig,
-    seed: u64,
+    seeds: impl Into<Seeds>,
     budget: Budget,
     parallel: usize,
     mut choose: impl FnMut(&[f32], &[bool], &mut [Choice]),
@@ -127,7 +129,7 @@ pub fn evaluate(
         .obs_layout()
         .len();
     let mut obs = vec![0.0f32; parallel.max(1) * d];
-    evaluate_tasks(cfg, seed, budget, parallel, |tasks, starts, out| {
+    evaluate_tasks(cfg, seeds, budget, parallel, |tasks, starts, out| {
         for (task, o) in tasks.iter().zip(obs.chunks_mut(d)) {
             task.write_obs(o);
         }
@@ -140,12 +142,14 @@ pub fn evaluate(
 /// `choose(tasks, starts, out)` sees every slot's task in its state before the proposal.
 pub fn evaluate_tasks(
     cfg: &GlobalConfig,
-    seed: u64,
+    seeds: impl Into<Seeds>,
     budget: Budget,
     parallel: usize,
     mut choose: impl FnMut(&[&GlobalTask], &[bool], &mut [Choice]),
 ) -> Result<ProtocolSummary> {
     let parallel = parallel.max(1);
+    let seeds: Seeds = seeds.into();
+    let seed = seeds.start;
     // Episodes are capped at ten million (below); their seeds must all exist.
     if seed.checked_add(MAX_EPISODES + parallel as u64).is_none() {
         return Err(Error::Env(format!(
@@ -153,17 +157,17 @@ pub fn evaluate_tasks(
         )));
     }
     let template = GlobalTask::new(cfg.clone()).map_err(|e| Error::Config(e.to_string()))?;
-    let mut slots: Vec<EvalSlot> = (0..parallel as u64)
-        .map(|k| {
-            let mut task = template.clone();
-            task.reset(seed + k);
-            EvalSlot {
-                task,
-                frontiers: Frontiers::new(),
-                episode: k,
-            }
-        })
-        .collect();
+    let mut stream = seeds.stream(template.executor().env().layout());
+    let mut slots: Vec<EvalSlot> = Vec::with_capacity(parallel);
+    for k in 0..parallel as u64 {
+        let mut task = template.clone();
+        task.reset(stream.nth(k).map_err(Error::Env)?);
+        slots.push(EvalSlot {
+            task,
+            frontiers: Frontiers::new(),
+            episode: k,
+        });
+    }
     let mut next_episode = parallel as u64;
     let mut done: BTreeMap<u64, EpisodeResult> = BTreeMap::new();
     let mut starts = vec![true; parallel];
@@ -191,7 +195,7 @@ pub fn evaluate_tasks(
                     Choice::Target(g) => slot.task.propose(g),
                 };
                 (out.covered || out.truncated).then(|| EpisodeResult {
-                    seed: seed + slot.episode,
+                    seed: slot.task.executor().seed(),
                     covered: out.covered,
                     proposals: slot.task.proposals(),
                     used: slot.task.used(),
@@ -205,7 +209,8 @@ pub fn evaluate_tasks(
                 done.insert(slots[k].episode, r);
                 let slot = &mut slots[k];
                 slot.episode = next_episode;
-                slot.task.reset(seed + next_episode);
+                slot.task
+                    .reset(stream.nth(next_episode).map_err(Error::Env)?);
                 next_episode += 1;
             }
         }

@@ -51,12 +51,14 @@ impl Default for DataConfig {
 }
 
 impl DataConfig {
-    /// The submaps of `episodes` expert episodes from `seed`.
-    pub fn source(&self, seed: u64, episodes: u64) -> Result<SubmapSource> {
+    /// The submaps of `episodes` expert episodes from `seed` (below 100000 on layouts that are
+    /// not held out; from 100000 only held-out layouts if `held_out_only`).
+    pub fn source(&self, seed: u64, episodes: u64, held_out_only: bool) -> Result<SubmapSource> {
         let expert = ExpertConfig {
             env: self.env.clone(),
             episodes,
             seed,
+            held_out_layouts: held_out_only,
             ..ExpertConfig::default()
         };
         let s = SubmapSource::generate(&expert, self.submaps.clone())

@@ -127,9 +127,11 @@ pub fn train(opts: &RunOptions) -> Result<()> {
     let t0 = Instant::now();
     let train = Arc::new(
         cfg.data
-            .source(cfg.data.train_seed, cfg.data.train_episodes)?,
+            .source(cfg.data.train_seed, cfg.data.train_episodes, false)?,
     );
-    let val = cfg.data.source(cfg.data.val_seed, cfg.data.val_episodes)?;
+    let val = cfg
+        .data
+        .source(cfg.data.val_seed, cfg.data.val_episodes, false)?;
     eprintln!(
         "submaps: {} training (expert seeds {}..{}), {} validation (seeds {}..{}), {:.1} s",
         train.len(),

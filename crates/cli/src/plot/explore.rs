@@ -116,7 +116,7 @@ pub fn run(a: Args) -> Result<ExitCode> {
         }
         label = format!("{label} ({})", cfg.replan.name());
         let pb = progress(n, &label);
-        let stats = learned.run_episodes(&layout, cfg, a.opts.seed, n, &|| pb.inc(1))?;
+        let stats = learned.run_episodes(&layout, cfg, a.opts.seeds(), n, &|| pb.inc(1))?;
         pb.finish_and_clear();
         let coverage: Vec<f64> = (0..=a.steps)
             .map(|k| mean_coverage_after(&stats, k))

@@ -398,3 +398,64 @@ pub fn random_baseline<E: VecEnv>(env: &mut E, episodes: usize, seed: u64) -> f3
     returns.truncate(episodes);
     returns.iter().sum::<f32>() / episodes as f32
 }
+
+/// A treadmill: one constant observation, two actions that do nothing, reward 1 every step,
+/// cut off after `TREADMILL_LIMIT` steps (a time limit the observation does not show). The
+/// true value of the observation under any policy is `1 / (1 - gamma)` when the time-out is
+/// bootstrapped, and about half of it when the time-out is taken for the end of the task.
+/// Writes its last observation on a time-out when `final_obs` is set.
+pub struct Treadmill {
+    pub n: usize,
+    pub final_obs: bool,
+    steps: Vec<u32>,
+}
+
+pub const TREADMILL_LIMIT: u32 = 10;
+
+impl Treadmill {
+    pub fn new(n: usize, final_obs: bool) -> Self {
+        Self {
+            n,
+            final_obs,
+            steps: vec![0; n],
+        }
+    }
+}
+
+impl VecEnv for Treadmill {
+    fn spec(&self) -> EnvSpec {
+        EnvSpec {
+            num_envs: self.n,
+            obs_dim: 1,
+            action_space: ActionSpace::Discrete { n: 2 },
+            action_masks: false,
+        }
+    }
+
+    fn reset(&mut self, _seed: u64, buf: &mut StepBuffers) -> Result<()> {
+        self.steps.fill(0);
+        buf.obs.fill(1.0);
+        Ok(())
+    }
+
+    fn step(&mut self, _actions: Actions<'_>, buf: &mut StepBuffers) -> Result<()> {
+        for i in 0..self.n {
+            self.steps[i] += 1;
+            buf.rewards[i] = 1.0;
+            buf.terminated[i] = false;
+            buf.truncated[i] = self.steps[i] >= TREADMILL_LIMIT;
+            buf.has_final_obs[i] = self.final_obs && buf.truncated[i];
+            if buf.truncated[i] {
+                buf.final_obs[i] = 1.0;
+                buf.episodes.push(EpisodeEnd {
+                    env: i,
+                    episode_return: self.steps[i] as f32,
+                    length: self.steps[i],
+                });
+                self.steps[i] = 0;
+            }
+            buf.obs[i] = 1.0;
+        }
+        Ok(())
+    }
+}

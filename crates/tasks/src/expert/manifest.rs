@@ -17,13 +17,17 @@ pub const MANIFEST_FILE: &str = "manifest.json";
 /// The format tag of this dataset layout; readers refuse others.
 pub const FORMAT: &str = "frontier-nav-expert/1";
 
-/// Env seeds of the dataset: episode `i` uses `first + i`, `i < count`.
+/// Env seeds of the dataset: episode `i` uses the `i`-th seed from `first` that `layouts`
+/// keeps (`first + i` for all layouts), `i < count`; each episode's own seed is in its shard.
 #[derive(Clone, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
 pub struct SeedRange {
-    /// Seed of episode 0.
+    /// The first candidate seed.
     pub first: u64,
     /// Number of episodes.
     pub count: u64,
+    /// Which layouts the seeds keep (default, in older manifests: all).
+    #[serde(default)]
+    pub layouts: crate::seeds::Layouts,
 }
 
 /// Totals over all shards.
@@ -98,6 +102,7 @@ impl Manifest {
             seeds: SeedRange {
                 first: config.seed,
                 count: config.episodes,
+                layouts: config.seeds().filter(),
             },
             counts,
             shards,

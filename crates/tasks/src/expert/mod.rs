@@ -43,8 +43,13 @@ pub struct ExpertConfig {
     pub env: String,
     /// Episodes to generate (default: 1000).
     pub episodes: u64,
-    /// Env seed of the first episode; episode `i` uses `seed + i` (default: 0).
+    /// Env seed of the first episode; episode `i` uses `seed + i` (default: 0), except that
+    /// below 100000 (training and validation data) seeds whose layout is held out for
+    /// evaluation are skipped (`seeds::Seeds`).
     pub seed: u64,
+    /// From evaluation seeds, keep only held-out layouts (maps never trained on; default:
+    /// false).
+    pub held_out_layouts: bool,
     /// Episodes per shard (default: 1000).
     pub shard_size: u64,
     /// Deflate level of the shard members, 0..=9; 0 stores them uncompressed (default: 1).
@@ -60,6 +65,7 @@ impl Default for ExpertConfig {
             env: "MiniGrid-FourRooms-v0".into(),
             episodes: 1000,
             seed: 0,
+            held_out_layouts: false,
             shard_size: 1000,
             compression_level: 1,
             explore: ExploreConfig {
@@ -71,6 +77,11 @@ impl Default for ExpertConfig {
 }
 
 impl ExpertConfig {
+    /// Where the episodes' seeds come from.
+    pub fn seeds(&self) -> crate::seeds::Seeds {
+        crate::seeds::Seeds::new(self.seed, self.held_out_layouts)
+    }
+
     /// Checks every field, naming the field on failure (the env id is checked by building it).
     pub fn validate(&self) -> Result<()> {
         if self.episodes == 0 {
@@ -180,6 +191,11 @@ pub fn collect_waves<T: Send>(
 ) -> Result<()> {
     // Fails here (not in a worker) on a bad env or explorer.
     Collector::new(config)?;
+    let layout = fnav_world::make(&config.env).map_err(|e| Error::Config(e.to_string()))?;
+    let seeds = config
+        .seeds()
+        .first(&layout, config.episodes)
+        .map_err(Error::Config)?;
     let wave = (rayon::current_num_threads() as u64 * 32).max(64);
     let mut lo = 0;
     while lo < config.episodes {
@@ -189,7 +205,7 @@ pub fn collect_waves<T: Send>(
             .map_init(
                 || Collector::new(config).expect("config was validated"),
                 |c, i| {
-                    let r = prepare(c.run(config.seed + i));
+                    let r = prepare(c.run(seeds[i as usize]));
                     progress(1);
                     r
                 },
