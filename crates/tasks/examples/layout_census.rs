@@ -8,7 +8,9 @@ use fnav_tasks::seeds::HELD_OUT_EVERY;
 
 fn main() {
     let mut args = std::env::args().skip(1);
-    let id = args.next().unwrap_or_else(|| "MiniGrid-FourRooms-v0".into());
+    let id = args
+        .next()
+        .unwrap_or_else(|| "MiniGrid-FourRooms-v0".into());
     let n: u64 = args.next().and_then(|s| s.parse().ok()).unwrap_or(90_000);
     let layout = match fnav_world::make(&id) {
         Ok(l) => l,
