@@ -95,8 +95,14 @@ impl Env {
     /// MiniGrid's `reset(seed=seed)`: a fresh layout drawn with numpy's
     /// `Generator(PCG64(SeedSequence(seed)))`, nothing carried, step count 0.
     pub fn reset(&mut self, seed: u64) {
-        let mut rng = NpRandom::from_seed(seed);
-        let (pos, dir) = self.layout.generate(&mut rng, &mut self.grid);
+        self.reset_with_rng(&mut NpRandom::from_seed(seed));
+    }
+
+    /// MiniGrid's `reset()` without a seed: a fresh layout drawn from `rng`, which the caller
+    /// keeps between episodes, as MiniGrid keeps `np_random`. A gymnasium user who seeds only
+    /// the first reset gets MiniGrid's later layouts too (the Python package relies on this).
+    pub fn reset_with_rng(&mut self, rng: &mut NpRandom) {
+        let (pos, dir) = self.layout.generate(rng, &mut self.grid);
         self.agent_pos = pos;
         self.agent_dir = dir;
         self.carrying = None;

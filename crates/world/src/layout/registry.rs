@@ -69,11 +69,15 @@ pub fn parse_env_id(id: &str) -> Result<Arc<dyn Layout>> {
         Error::Env(format!(
             "{id:?}: {why} (supported: MiniGrid-FourRooms-v0, MiniGrid-Empty-NxN-v0, \
              MiniGrid-Empty-Random-NxN-v0, MiniGrid-DoorKey-NxN-v0, MiniGrid-MultiRoom-N<rooms>-S<size>-v0, \
-             MiniGrid-MultiRoom-N6-v0, FrontierNav-Floorplan-<W>x<H>-v0, FrontierNav-Maze-<W>x<H>-v0, \
+             MiniGrid-MultiRoom-N6-v0, MiniGrid-MultiRoom-N4-S5-v1, FrontierNav-Floorplan-<W>x<H>-v0, FrontierNav-Maze-<W>x<H>-v0, \
              FrontierNav-BraidMaze-<W>x<H>-v0, FrontierNav-MultiRoom-N<rooms>-S<size>-v0, each \
              FrontierNav id optionally followed by :key=value,...)"
         ))
     };
+    if id == "MiniGrid-MultiRoom-N4-S5-v1" {
+        // MiniGrid 3.2.0's corrected registration of the legacy id: 4 rooms of size <= 5.
+        return Ok(Arc::new(MultiRoom::minigrid(id, 4, 4, 5)));
+    }
     let body = id
         .strip_prefix("MiniGrid-")
         .and_then(|s| s.strip_suffix("-v0"))
@@ -425,6 +429,7 @@ mod tests {
             ("MiniGrid-MultiRoom-N4-S5-v0", (25, 25), 120),
             ("MiniGrid-MultiRoom-N6-v0", (25, 25), 120),
             ("MiniGrid-MultiRoom-N3-S6-v0", (25, 25), 60),
+            ("MiniGrid-MultiRoom-N4-S5-v1", (25, 25), 80),
         ] {
             let l = make(id).unwrap();
             assert_eq!(
