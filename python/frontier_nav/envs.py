@@ -47,7 +47,8 @@ class FrontierNavEnv(gym.Env):
         agent_view_size: side of the egocentric view (odd, 3..31; MiniGrid's default 7).
         see_through_walls: default MiniGrid's for the id.
         mission: the ``mission`` string of observations; default MiniGrid's for the id.
-        tile_size: pixels per cell of ``render()`` (MiniGrid's default 32).
+        tile_size: pixels per cell of ``render()``; default MiniGrid's 32, smaller for maps
+            wider than 256 cells so that a frame stays within 8192 pixels a side.
 
     Observations are ``{"image": (V, V, 3) uint8, "direction": int, "mission": str}``, each
     ``image`` a fresh array. ``reset(seed=S)`` gives MiniGrid's layout for seed ``S``, and a
@@ -66,7 +67,7 @@ class FrontierNavEnv(gym.Env):
         agent_view_size: int = 7,
         see_through_walls: bool | None = None,
         mission: str | None = None,
-        tile_size: int = 32,
+        tile_size: int | None = None,
     ) -> None:
         if render_mode not in (None, "rgb_array"):
             raise ValueError(f"render_mode must be None or 'rgb_array', got {render_mode!r}")
@@ -81,6 +82,8 @@ class FrontierNavEnv(gym.Env):
         )
         self.layout = layout
         self.render_mode = render_mode
+        if tile_size is None:
+            tile_size = max(1, min(32, 8192 // max(self._core.size)))
         self.tile_size = tile_size
         self.mission = check_mission(default_mission(layout) if mission is None else mission)
         self.observation_space = observation_space(agent_view_size)
