@@ -29,6 +29,26 @@ def check_seed(seed: Any) -> int | None:
     return s
 
 
+def check_int(name: str, value: Any, lo: int, hi: int) -> int:
+    """``value`` as an int in ``lo..=hi``, else a ``TypeError``/``ValueError`` naming ``name``
+    (instead of the core's bare ``OverflowError`` for a negative or huge int)."""
+    try:
+        v = operator.index(value)
+    except TypeError:
+        raise TypeError(f"{name} must be an integer, got {value!r}") from None
+    if not lo <= v <= hi:
+        raise ValueError(f"{name} must be in {lo}..={hi}, got {v}")
+    return v
+
+
+def check_common_kwargs(max_steps: Any, agent_view_size: Any) -> tuple[int | None, int]:
+    """MiniGrid's ``max_steps`` (None or 1..2**32-1) and ``agent_view_size`` checked; the core
+    checks the view size further (odd, at most 31)."""
+    if max_steps is not None:
+        max_steps = check_int("max_steps", max_steps, 1, 2**32 - 1)
+    return max_steps, check_int("agent_view_size", agent_view_size, 1, 1 << 16)
+
+
 def fresh_seed() -> int:
     """A seed from the OS, for a first ``reset()`` without one (gymnasium's contract: unseeded
     means random). Every seeded use is deterministic."""
@@ -73,6 +93,7 @@ class FrontierNavEnv(gym.Env):
             raise ValueError(f"render_mode must be None or 'rgb_array', got {render_mode!r}")
         if (layout is None) == (text is None):
             raise ValueError("give exactly one of a layout id and text=<a text map>")
+        max_steps, agent_view_size = check_common_kwargs(max_steps, agent_view_size)
         self._core = CoreEnv(
             layout,
             text=text,

@@ -10,7 +10,7 @@ from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 
 from frontier_nav._frontier_nav import CoreVecEnv
-from frontier_nav.envs import check_seed, fresh_seed
+from frontier_nav.envs import check_common_kwargs, check_int, check_seed, fresh_seed
 from frontier_nav.spaces import action_space, check_mission, default_mission, observation_space
 
 #: From this many envs on, the default steps them on all cores (measured on 2 cores: below it
@@ -59,8 +59,8 @@ class FrontierNavVectorEnv(VectorEnv):
             raise ValueError("the native vector env does not render; render a single env")
         if (layout is None) == (text is None):
             raise ValueError("give exactly one of a layout id and text=<a text map>")
-        if not isinstance(num_envs, (int, np.integer)) or isinstance(num_envs, bool):
-            raise TypeError(f"num_envs must be an int, got {num_envs!r}")
+        max_steps, agent_view_size = check_common_kwargs(max_steps, agent_view_size)
+        num_envs = check_int("num_envs", num_envs, 1, 1 << 20)
         if num_threads is None:
             num_threads = (os.cpu_count() or 1) if num_envs >= PARALLEL_FROM else 1
         self._core = CoreVecEnv(
@@ -70,7 +70,7 @@ class FrontierNavVectorEnv(VectorEnv):
             max_steps=max_steps,
             agent_view_size=agent_view_size,
             see_through_walls=see_through_walls,
-            num_threads=int(num_threads),
+            num_threads=check_int("num_threads", num_threads, 1, 1024),
         )
         self.num_envs = int(num_envs)
         self.num_threads = int(num_threads)
