@@ -13,8 +13,10 @@ from frontier_nav._frontier_nav import CoreVecEnv
 from frontier_nav.envs import check_common_kwargs, check_int, check_seed, fresh_seed
 from frontier_nav.spaces import action_space, check_mission, default_mission, observation_space
 
-#: From this many envs on, the default steps them on all cores (measured on 2 cores: below it
-#: one thread is as fast, since a step of one env takes about 0.2 microseconds).
+#: From this many envs on, the default steps them on all CPUs. Measured on 2 cores (FourRooms,
+#: steps/s, 1 vs 2 threads): 256 envs 6.3M vs 5.7M, 384 envs 5.9M vs 6.2M, 512 envs 4.9M vs
+#: 8.8M, 1024 envs 5.3M vs 10.0M: one env steps in about 0.2 us, so a thread hand-off only
+#: pays once a batch no longer fits the cache of one core.
 PARALLEL_FROM = 512
 
 
