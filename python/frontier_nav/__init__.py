@@ -11,7 +11,13 @@ Observations, rewards, termination, truncation and ``reset(seed=S)`` layouts are
 3.2.0's for the MiniGrid ids (checked step for step against pip's ``minigrid`` by the tests).
 """
 
-from frontier_nav._frontier_nav import __version__, canonical_id, frontiernav_ids, minigrid_ids
+from frontier_nav._frontier_nav import (
+    __version__,
+    canonical_id,
+    explore,
+    frontiernav_ids,
+    minigrid_ids,
+)
 from frontier_nav.envs import FrontierNavEnv, make, make_text_map
 from frontier_nav.registration import NAMESPACE, register_envs, registered_ids
 from frontier_nav.vector import FrontierNavVectorEnv
@@ -24,6 +30,7 @@ __all__ = [
     "FrontierNavVectorEnv",
     "__version__",
     "canonical_id",
+    "explore",
     "frontiernav_ids",
     "make",
     "make_text_map",

@@ -3,11 +3,13 @@
 //! The gymnasium classes live in Python (`python/frontier_nav/`); this module holds only what
 //! must be fast or must not be duplicated: [`single::CoreEnv`] (one MiniGrid-compatible env,
 //! with MiniGrid's seeding across resets) and [`vector::CoreVecEnv`] (N envs stepped in Rust
-//! with the GIL released, into numpy arrays it owns). Every Rust error becomes a Python
+//! with the GIL released, into numpy arrays it owns), and [`explore::explore`] (the classical
+//! explorers, as the CLI's `explore --json`). Every Rust error becomes a Python
 //! exception ([`errors`]); nothing here panics on input from Python.
 #![warn(missing_docs)]
 
 mod errors;
+mod explore;
 mod layout;
 mod single;
 mod vector;
@@ -62,6 +64,7 @@ fn _frontier_nav(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(minigrid_ids, m)?)?;
     m.add_function(wrap_pyfunction!(frontiernav_ids, m)?)?;
     m.add_function(wrap_pyfunction!(canonical_id, m)?)?;
+    m.add_function(wrap_pyfunction!(explore::explore, m)?)?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     Ok(())
 }

@@ -1,0 +1,124 @@
+//! `frontier_nav.explore`: the classical explorers of `fnav-mapping`, run as the CLI's
+//! `explore --json` runs them, returning the same object.
+//!
+//! Episodes `seed .. seed + episodes` run in parallel on rayon's threads with the GIL released;
+//! each depends only on its seed, so the numbers do not depend on the thread count. Learned
+//! explorers (`learned-frontier`, `hierarchical`) live in `fnav-agents`, which needs burn, and
+//! are not offered here.
+
+use std::path::Path;
+use std::sync::Arc;
+
+use fnav_mapping::{
+    COVERAGE_AT, EpisodeRunner, EpisodeStats, ExploreConfig, ExploreSummary, ExplorerKind,
+    NoObserver, Replan, mean_coverage_after,
+};
+use fnav_world::Layout;
+use fnav_world::layout::FixedLayout;
+use pyo3::prelude::*;
+use pyo3::types::PyDict;
+use rayon::prelude::*;
+
+use crate::errors;
+
+fn mapping_err(e: fnav_mapping::Error) -> PyErr {
+    errors::value(e.to_string())
+}
+
+/// Runs `episodes` exploration episodes of a classical explorer on a layout id (or a text
+/// map: every episode on that one map) and returns the CLI's `explore --json` object:
+/// `explorer, env, replan, seed, episodes, covered, steps_mean, steps_median, steps_p90,
+/// subgoals_mean, coverage_at {"25", "50", "75", "100"}` (step statistics over covered
+/// episodes; NaN when none is covered).
+///
+/// Seeds below 100000 (training and validation layouts) need `any_seed=True`, as the CLI's
+/// `--any-seed`.
+#[pyfunction]
+#[pyo3(signature = (env="MiniGrid-FourRooms-v0", *, explorer="nearest-frontier", seed=100_000, episodes=1000, replan="on-change", lambda_=0.3, threshold=1.0, budget=2000, text=None, any_seed=false))]
+pub fn explore<'py>(
+    py: Python<'py>,
+    env: &str,
+    explorer: &str,
+    seed: u64,
+    episodes: u64,
+    replan: &str,
+    lambda_: f64,
+    threshold: f64,
+    budget: u32,
+    text: Option<&str>,
+    any_seed: bool,
+) -> PyResult<Bound<'py, PyDict>> {
+    let kind = ExplorerKind::from_name(explorer).map_err(|e| {
+        errors::value(format!(
+            "{e} (learned explorers need the CLI: they are built on burn, which this package \
+             does not link)"
+        ))
+    })?;
+    let replan = match replan {
+        "on-change" => Replan::OnChange,
+        "commit" => Replan::Commit,
+        other => {
+            return Err(errors::value(format!(
+                "replan {other:?} is not one of on-change, commit"
+            )));
+        }
+    };
+    if episodes == 0 {
+        return Err(errors::value("episodes must be at least 1".into()));
+    }
+    fnav_tasks::seeds::check_eval_range(seed, episodes, any_seed)
+        .map_err(|m| errors::value(format!("seed: {m} (any_seed=True)")))?;
+    let config = ExploreConfig {
+        explorer: kind,
+        replan,
+        lambda: lambda_,
+        coverage_threshold: threshold,
+        max_steps: budget,
+        ..ExploreConfig::default()
+    };
+    config.validate().map_err(mapping_err)?;
+    let (layout, env_name): (Arc<dyn Layout>, String) = match text {
+        None => (fnav_world::make(env).map_err(errors::to_py)?, env.to_string()),
+        Some(t) => {
+            let state = fnav_world::textmap::parse(t, Path::new("<text map>"))
+                .map_err(errors::to_py)?;
+            (Arc::new(FixedLayout::new(state)), "<text map>".to_string())
+        }
+    };
+    // One runner here, so that a settings error surfaces before the threads start.
+    EpisodeRunner::with_layout(layout.clone(), config.clone()).map_err(mapping_err)?;
+    let stats: Vec<EpisodeStats> = py
+        .detach(|| {
+            (0..episodes)
+                .into_par_iter()
+                .map_init(
+                    || EpisodeRunner::with_layout(layout.clone(), config.clone()),
+                    |runner, i| {
+                        let r = runner.as_mut().map_err(|e| e.to_string())?;
+                        let mut s = EpisodeStats::default();
+                        r.run_with(seed + i, &mut s, &mut NoObserver);
+                        Ok(s)
+                    },
+                )
+                .collect::<Result<Vec<_>, String>>()
+        })
+        .map_err(errors::value)?;
+    let s = ExploreSummary::from_stats(&stats);
+    let out = PyDict::new(py);
+    out.set_item("explorer", kind.name())?;
+    out.set_item("env", env_name)?;
+    out.set_item("replan", replan.name())?;
+    out.set_item("seed", seed)?;
+    out.set_item("episodes", s.episodes)?;
+    out.set_item("covered", s.covered)?;
+    out.set_item("steps_mean", s.steps_mean)?;
+    out.set_item("steps_median", s.steps_median)?;
+    out.set_item("steps_p90", s.steps_p90)?;
+    out.set_item("subgoals_mean", s.subgoals_mean)?;
+    let cov = PyDict::new(py);
+    for k in COVERAGE_AT {
+        cov.set_item(k.to_string(), mean_coverage_after(&stats, k))?;
+    }
+    out.set_item("coverage_at", cov)?;
+    Ok(out)
+}
