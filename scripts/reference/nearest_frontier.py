@@ -6,7 +6,7 @@ explorer decisions, reachable area / coverage, low-level steps), not from the Ru
 environment, its layouts, its step rules and its 7x7 egocentric observation with occlusion are
 MiniGrid's own: the script steps `env.unwrapped` and reads `obs["image"]`.
 
-Definitions as implemented (DESIGN.md, with the choices it leaves open marked CHOICE):
+Definitions as implemented (DESIGN.md; the two choices it leaves open are `--variants`):
 
 * Observed map: canvas of side C = 2 * max(W, H) + 2; world cell w -> w - start + (C/2, C/2).
   Each step, every visible cell of the 7x7 view (image object index != 0) is written to the
@@ -19,15 +19,22 @@ Definitions as implemented (DESIGN.md, with the choices it leaves open marked CH
 * Frontier cell: seen, traversable, 4-adjacent to an unseen canvas cell. Clusters: 8-connected.
 * Reaching a frontier cell: standing on it facing one of its unseen 4-neighbours.
 * Planner: poses (x, y, dir) over seen traversable cells; left, right, forward each cost 1.
-* CHOICE (target cost, `--target-cost`): the cost of a frontier cell is
-    - `reach` (default): the cheapest cost of a pose that reaches it, or
-    - `cell`: the cheapest cost of standing on it with any heading.
-  A cluster's target is its cell of least cost, ties to the smaller (x, y). Nearest frontier picks
-  the cluster whose target costs least, ties to the smaller (x, y) of the target (so the pick is
-  the least-cost frontier cell overall). The plan always goes to a reach pose of the target.
-* CHOICE (plan among equal-cost ones): the lexicographically smallest action sequence in MiniGrid's
-  action order (left=0 < right=1 < forward=2) among the cheapest sequences that end in any reach
-  pose of the target.
+* Target and pick (`TARGET_COST` of `--variants`): a cluster's target is its cell nearest to the
+  agent by pose-space path cost, ties to the smaller (x, y); nearest frontier picks the cluster
+  whose target is cheapest to reach, ties to the smaller target. DESIGN.md says "nearest by
+  pose-space path cost" for the target and leaves open which cost that is:
+    - `cell-reach` (the literal reading): the target is the cell cheapest over all four headings;
+      clusters are compared by the cost of the target's cheapest reach pose;
+    - `reach`: the target is the cell whose cheapest reach pose is cheapest (clusters compared by
+      that cost, so the pick is the frontier cell with the cheapest reach pose overall);
+    - `cell`: cheapest over all headings for both.
+  The plan always goes to a reach pose of the target.
+* Plan among equally cheap ones (`PLAN_TIES`, not fixed by DESIGN.md):
+    - `lex`: the lexicographically smallest action sequence in MiniGrid's action order
+      (left=0 < right=1 < forward=2) among the cheapest that end in any reach pose of the target
+      (equal to following the tree of a FIFO breadth-first search that tries actions in that order);
+    - `bfs`: the cheapest reach pose, ties to the lower heading index, then that BFS tree's path;
+    - `fwd`: as `lex` with forward < left < right (a deliberately different tie-break).
 * Replan: `commit` executes each plan to its end; `on-change` re-decides as soon as the target is
   no longer a frontier (checked after every step). Both re-decide when the plan is done.
   Every decision (pick of a target) counts as one sub-goal.
@@ -152,7 +159,7 @@ def step_pose(m: ObservedMap, pose, action):
 
 def cost_field(m: ObservedMap, start):
     """BFS over poses from the agent's pose: cost of every reachable pose."""
-    dist = {start: 0}
+    dist, parent = {start: 0}, {}
     q = deque([start])
     while q:
         p = q.popleft()
@@ -160,8 +167,9 @@ def cost_field(m: ObservedMap, start):
             n = step_pose(m, p, a)
             if n is not None and n not in dist:
                 dist[n] = dist[p] + 1
+                parent[n] = (p, a)
                 q.append(n)
-    return dist
+    return dist, parent
 
 
 def reach_poses(m: ObservedMap, c):
@@ -172,9 +180,9 @@ def reach_poses(m: ObservedMap, c):
     ]
 
 
-def plan_to(m: ObservedMap, start, goals):
-    """Lexicographically smallest (left < right < forward) cheapest action sequence from start
-    to any pose in goals: backward BFS from the goals, then greedy forward."""
+def plan_to(m: ObservedMap, start, goals, order=(LEFT, RIGHT, FORWARD)):
+    """Lexicographically smallest cheapest action sequence from start to any pose in goals, in
+    the action order `order`: backward BFS from the goals, then greedy forward."""
     goals = set(goals)
     # predecessors: p --a--> n. Backward: from n find all p with step_pose(p, a) == n.
     to_goal = {g: 0 for g in goals}
@@ -194,7 +202,7 @@ def plan_to(m: ObservedMap, start, goals):
         return None
     plan, p = [], start
     while to_goal[p] > 0:
-        for a in (LEFT, RIGHT, FORWARD):
+        for a in order:
             n = step_pose(m, p, a)
             if n is not None and to_goal.get(n, -1) == to_goal[p] - 1:
                 plan.append(a)
@@ -205,28 +213,54 @@ def plan_to(m: ObservedMap, start, goals):
     return plan
 
 
-def decide(m: ObservedMap, agent_pose, target_cost: str):
+def bfs_tree_plan(dist_parent, start, goal):
+    """The plan along the BFS tree of `cost_field` (first discovery, actions tried in MiniGrid's
+    order left, right, forward)."""
+    parent = dist_parent[1]
+    plan, p = [], goal
+    while p != start:
+        p, a = parent[p]
+        plan.append(a)
+    plan.reverse()
+    return plan
+
+
+def decide(m: ObservedMap, agent_pose, target_cost: str, plan_ties: str):
     """Nearest frontier: returns (target cell, plan) or None."""
-    dist = cost_field(m, agent_pose)
-    best = None
+    dist, parent = cost_field(m, agent_pose)
+
+    def reach_cost(c):
+        costs = [dist[p] for p in reach_poses(m, c) if p in dist]
+        return min(costs) if costs else None
+
+    def cell_cost(c):
+        costs = [dist[(c[0], c[1], d)] for d in range(4) if (c[0], c[1], d) in dist]
+        return min(costs) if costs else None
+
+    rank = reach_cost if target_cost == "reach" else cell_cost
+    best = None  # (selection cost, target)
     for comp in m.frontier_clusters():
-        scored = []
-        for c in comp:
-            if target_cost == "reach":
-                costs = [dist[p] for p in reach_poses(m, c) if p in dist]
-            else:
-                costs = [dist[(c[0], c[1], d)] for d in range(4) if (c[0], c[1], d) in dist]
-            if costs:
-                scored.append((min(costs), c))
+        scored = [(k, c) for c in comp if (k := rank(c)) is not None]
         if not scored:
             continue  # cluster cut off on the observed map
-        target = min(scored)  # least cost, ties to the smaller (x, y)
-        if best is None or target < best:
-            best = target
+        k, target = min(scored)  # least cost, ties to the smaller (x, y)
+        if target_cost == "cell-reach":
+            k = reach_cost(target)
+            if k is None:
+                continue  # no reach pose of the target is reachable
+        if best is None or (k, target) < best:
+            best = (k, target)
     if best is None:
         return None
     target = best[1]
-    plan = plan_to(m, agent_pose, reach_poses(m, target))
+    goals = reach_poses(m, target)
+    if plan_ties == "lex":
+        plan = plan_to(m, agent_pose, goals)
+    elif plan_ties == "fwd":
+        plan = plan_to(m, agent_pose, goals, (FORWARD, LEFT, RIGHT))
+    else:  # cheapest reach pose, ties to the lower heading, along the BFS tree
+        goal = min((dist[g], g[2], g) for g in goals if g in dist)[2]
+        plan = bfs_tree_plan((dist, parent), agent_pose, goal)
     assert plan is not None and len(plan) > 0
     return target, plan
 
@@ -251,7 +285,7 @@ def reachable_cells(grid, start):
 
 
 def run_episode(env_id: str, seed: int, replan: str, max_steps: int, target_cost: str,
-                check: bool):
+                plan_ties: str, check: bool):
     env = gymnasium.make(env_id)
     obs, _ = env.reset(seed=seed)
     u = env.unwrapped
@@ -274,7 +308,7 @@ def run_episode(env_id: str, seed: int, replan: str, max_steps: int, target_cost
     while cov < 1.0 and steps < max_steps:
         pose = (*m.canvas(tuple(int(v) for v in u.agent_pos)), int(u.agent_dir))
         if not plan or (replan == "on-change" and not m.is_frontier(target)):
-            d = decide(m, pose, target_cost)
+            d = decide(m, pose, target_cost, plan_ties)
             if d is None:
                 break  # stuck: no reachable frontier
             target, plan = d
@@ -305,45 +339,48 @@ def main(argv=None):
     ap.add_argument("--modes", nargs="+", default=["commit", "on-change"],
                     choices=["commit", "on-change"])
     ap.add_argument("--max-steps", type=int, default=2000)
-    ap.add_argument("--target-cost", choices=["reach", "cell"], default="reach")
+    ap.add_argument("--variants", nargs="+", metavar="TARGET_COST:PLAN_TIES",
+                    default=["cell-reach:lex", "cell-reach:fwd", "reach:lex"],
+                    help="TARGET_COST in cell-reach, reach, cell; PLAN_TIES in lex, bfs, fwd")
     ap.add_argument("--check", action="store_true",
                     help="assert every seen cell equals the true MiniGrid cell")
     ap.add_argument("--out", required=True)
     args = ap.parse_args(argv)
 
     first, n = args.seeds
-    out = {
-        "header": {
-            "script": "scripts/reference/nearest_frontier.py",
-            "minigrid": minigrid.__version__,
-            "gymnasium": gymnasium.__version__,
-            "command": "python scripts/reference/nearest_frontier.py " + " ".join(
-                sys.argv[1:] if argv is None else argv),
-            "env": args.env,
-            "max_steps": args.max_steps,
-            "target_cost": args.target_cost,
-            "plan_ties": "lexicographically smallest in MiniGrid action order left<right<forward",
-        },
-        "modes": {},
+    header = {
+        "script": "scripts/reference/nearest_frontier.py",
+        "minigrid": minigrid.__version__,
+        "gymnasium": gymnasium.__version__,
+        "command": "python scripts/reference/nearest_frontier.py " + " ".join(
+            sys.argv[1:] if argv is None else argv),
+        "env": args.env,
+        "first_seed": first,
+        "seeds": n,
+        "max_steps": args.max_steps,
+        "fields": "per run, lists indexed by seed - first_seed: covered (coverage 1.0 reached), "
+                  "steps (low-level steps taken), subgoals (decisions), reachable (cells)",
     }
-    for mode in args.modes:
-        eps = [run_episode(args.env, s, mode, args.max_steps, args.target_cost, args.check)
-               for s in range(first, first + n)]
-        out["modes"][mode] = eps
-        mean = sum(e["steps"] for e in eps) / len(eps)
-        sub = sum(e["subgoals"] for e in eps) / len(eps)
-        cov = sum(e["covered"] for e in eps)
-        print(f"{mode}: covered {cov}/{len(eps)}, mean steps {mean:.2f}, mean subgoals {sub:.2f}",
-              file=sys.stderr)
+    runs = []
+    for variant in args.variants:
+        target_cost, plan_ties = variant.split(":")
+        assert target_cost in ("cell-reach", "reach", "cell"), variant
+        assert plan_ties in ("lex", "bfs", "fwd"), variant
+        for mode in args.modes:
+            eps = [run_episode(args.env, s, mode, args.max_steps, target_cost, plan_ties,
+                               args.check)
+                   for s in range(first, first + n)]
+            run = {"target_cost": target_cost, "plan_ties": plan_ties, "mode": mode}
+            for k in ("covered", "steps", "subgoals", "reachable"):
+                run[k] = [e[k] for e in eps]
+            runs.append(run)
+            print(f"{target_cost} {plan_ties} {mode}: covered {sum(run['covered'])}/{n}, "
+                  f"mean steps {sum(run['steps']) / n:.3f}, "
+                  f"mean subgoals {sum(run['subgoals']) / n:.3f}", file=sys.stderr)
     with open(args.out, "w") as f:
-        f.write("{\n")
-        f.write(' "header": ' + json.dumps(out["header"]) + ",\n")
-        f.write(' "modes": {\n')
-        for i, (mode, eps) in enumerate(out["modes"].items()):
-            f.write(f'  "{mode}": [\n')
-            f.write(",\n".join("   " + json.dumps(e) for e in eps))
-            f.write("\n  ]" + ("," if i + 1 < len(out["modes"]) else "") + "\n")
-        f.write(" }\n}\n")
+        f.write('{\n "header": ' + json.dumps(header) + ',\n "runs": [\n')
+        f.write(",\n".join("  " + json.dumps(r, separators=(",", ":")) for r in runs))
+        f.write("\n ]\n}\n")
 
 
 if __name__ == "__main__":
