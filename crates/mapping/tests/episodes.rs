@@ -3,7 +3,7 @@
 
 use fnav_mapping::{
     DecisionRecord, EpisodeObserver, EpisodeRunner, EpisodeStats, Executor, ExploreConfig,
-    ExploreSummary, ExplorerKind, Replan, StepRecord,
+    ExplorerKind, Replan, StepRecord,
 };
 use fnav_world::Action;
 
@@ -14,35 +14,162 @@ fn run_all(cfg: ExploreConfig, seeds: std::ops::Range<u64>) -> Vec<EpisodeStats>
     seeds.map(|s| r.run(s)).collect()
 }
 
+/// Per-seed reference from `scripts/reference/nearest_frontier.py`: an independent
+/// nearest-frontier explorer on pip's MiniGrid 3.2.0 (its own env, step rules and occluded 7x7
+/// observation), written from DESIGN.md's definitions; `scripts/reference/README.md` regenerates it.
+const REFERENCE: &str = include_str!("data/nearest_frontier_reference.json");
+
+/// One reference run: a replan mode under one reading of the choices DESIGN.md leaves open.
+struct RefRun {
+    covered: Vec<bool>,
+    steps: Vec<u32>,
+    subgoals: Vec<u32>,
+    reachable: Vec<u32>,
+}
+
+fn reference_seeds() -> std::ops::Range<u64> {
+    let v: serde_json::Value = serde_json::from_str(REFERENCE).unwrap();
+    assert_eq!(v["header"]["minigrid"], "3.2.0");
+    assert_eq!(v["header"]["env"], FOURROOMS);
+    assert_eq!(v["header"]["max_steps"], 2000);
+    let first = v["header"]["first_seed"].as_u64().unwrap();
+    first..first + v["header"]["seeds"].as_u64().unwrap()
+}
+
+fn reference(target_cost: &str, plan_ties: &str, mode: &str) -> RefRun {
+    let v: serde_json::Value = serde_json::from_str(REFERENCE).unwrap();
+    let run = v["runs"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|r| {
+            r["target_cost"] == target_cost && r["plan_ties"] == plan_ties && r["mode"] == mode
+        })
+        .unwrap_or_else(|| panic!("no reference run {target_cost}:{plan_ties} {mode}"));
+    let list = |k: &str| -> Vec<u32> {
+        run[k]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|x| x.as_u64().unwrap() as u32)
+            .collect()
+    };
+    RefRun {
+        covered: run["covered"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|x| x.as_bool().unwrap())
+            .collect(),
+        steps: list("steps"),
+        subgoals: list("subgoals"),
+        reachable: list("reachable"),
+    }
+}
+
+/// Step agreement of our explorer with a reference run over the same seeds.
+#[derive(Debug)]
+#[allow(dead_code)] // read through Debug in the test's report
+struct Agreement {
+    equal: usize,
+    mean_abs_diff: f64,
+    max_abs_diff: u64,
+    /// Mean of (ours - reference).
+    mean_diff: f64,
+    ours_mean: f64,
+    ref_mean: f64,
+}
+
+fn agreement(ours: &[EpisodeStats], r: &RefRun) -> Agreement {
+    let n = r.steps.len() as f64;
+    let d: Vec<i64> = ours
+        .iter()
+        .zip(&r.steps)
+        .map(|(o, &s)| i64::from(o.steps) - i64::from(s))
+        .collect();
+    Agreement {
+        equal: d.iter().filter(|d| **d == 0).count(),
+        mean_abs_diff: d.iter().map(|d| d.abs() as f64).sum::<f64>() / n,
+        max_abs_diff: d.iter().map(|d| d.unsigned_abs()).max().unwrap_or(0),
+        mean_diff: d.iter().sum::<i64>() as f64 / n,
+        ours_mean: ours.iter().map(|o| f64::from(o.steps)).sum::<f64>() / n,
+        ref_mean: r.steps.iter().map(|&s| f64::from(s)).sum::<f64>() / n,
+    }
+}
+
+/// Nearest frontier against the independent Python reference on MiniGrid itself, per seed, on
+/// FourRooms seeds 100000..100199 in both replan modes.
+///
+/// The reference run `cell-reach:lex` reads DESIGN.md literally where it is explicit (a
+/// cluster's target is its cell cheapest over all headings, ties to the smaller (x, y); the
+/// nearest cluster is the one whose target's reach pose is cheapest, ties to the smaller target;
+/// the plan goes to the cheapest reach pose) and fixes what it leaves open: among equally cheap
+/// plans, the lexicographically smallest action sequence in MiniGrid's action order
+/// (left < right < forward). That is also the path a FIFO breadth-first search that tries the
+/// actions in that order records, which is what our pose planner's Dial queue does, and ties
+/// between equally cheap reach poses then never changed a step on these seeds. So everything
+/// must agree exactly, per seed: reachable count, covered, low-level steps and sub-goals. Any
+/// difference is a real divergence (map update, occlusion, frontier rule, replan rule, coverage
+/// or the end of the episode), never tie-breaking.
+///
+/// Two more runs are compared only for reachable and covered, and their step agreement is
+/// printed, to show what the choices DESIGN.md leaves open are worth (measured when vendored):
+/// `cell-reach:fwd` (equal plans broken forward first) equals ours on 113 (commit) / 43
+/// (on-change) of 200 seeds, mean |diff| 3.2 / 4.1 steps, largest 50 / 37, mean 95.3 / 75.1
+/// against our 97.1 / 75.4; `reach:lex` (a cluster's target is its cell with the cheapest reach
+/// pose) equals ours on 31 / 22 seeds, mean |diff| 9.3 / 6.0, largest 66 / 43, mean 94.8 / 73.9:
+/// DESIGN.md's "about 95 / 74" matches that reading, not the literal one we implement.
 #[test]
-fn nearest_frontier_covers_fourrooms_seeds_100000_to_100199_in_both_modes() {
-    for (replan, lo, hi) in [
-        (Replan::Commit, 85.0, 105.0),
-        (Replan::OnChange, 65.0, 85.0),
-    ] {
+fn nearest_frontier_matches_the_minigrid_reference_per_seed_in_both_modes() {
+    let seeds = reference_seeds();
+    assert_eq!(seeds, 100000..100200);
+    for (replan, mode) in [(Replan::Commit, "commit"), (Replan::OnChange, "on-change")] {
         let cfg = ExploreConfig {
             replan,
             ..ExploreConfig::default()
         };
-        let stats = run_all(cfg, 100000..100200);
-        for s in &stats {
-            assert!(
-                s.covered && s.steps <= 2000,
-                "{replan:?} seed {}: {s:?}",
-                s.seed
+        let ours = run_all(cfg, seeds.clone());
+        let exact = reference("cell-reach", "lex", mode);
+        // DESIGN.md: 260 reachable cells in every FourRooms layout.
+        assert!(exact.reachable.iter().all(|&r| r == 260), "{mode}");
+        for (i, o) in ours.iter().enumerate() {
+            let seed = o.seed;
+            assert_eq!(
+                o.reachable, exact.reachable[i],
+                "{mode} seed {seed}: reachable"
             );
-            assert_eq!(s.reachable, 260);
-            assert!((s.coverage - 1.0).abs() < 1e-12);
+            assert_eq!(o.covered, exact.covered[i], "{mode} seed {seed}: covered");
+            assert!(o.covered && o.steps <= 2000, "{mode} seed {seed}: {o:?}");
+            assert!((o.coverage - 1.0).abs() < 1e-12);
+            assert_eq!(o.steps, exact.steps[i], "{mode} seed {seed}: steps");
+            assert_eq!(
+                o.decisions, exact.subgoals[i],
+                "{mode} seed {seed}: sub-goals"
+            );
         }
-        let sum = ExploreSummary::from_stats(&stats);
-        // The independent Python implementation on MiniGrid measured ~95 (commit) and ~74
-        // (on-change) on these seeds; the layouts are seed-compatible.
-        assert!(
-            sum.steps_mean > lo && sum.steps_mean < hi,
-            "{replan:?}: mean steps {}",
-            sum.steps_mean
-        );
-        eprintln!("{replan:?}: {sum:?}");
+        for (target_cost, plan_ties) in [
+            ("cell-reach", "lex"),
+            ("cell-reach", "fwd"),
+            ("reach", "lex"),
+        ] {
+            let r = reference(target_cost, plan_ties, mode);
+            for (i, o) in ours.iter().enumerate() {
+                assert_eq!(
+                    o.reachable, r.reachable[i],
+                    "{target_cost}:{plan_ties} {mode} seed {}",
+                    o.seed
+                );
+                assert_eq!(
+                    o.covered, r.covered[i],
+                    "{target_cost}:{plan_ties} {mode} seed {}",
+                    o.seed
+                );
+            }
+            eprintln!(
+                "{mode} vs {target_cost}:{plan_ties}: {:?}",
+                agreement(&ours, &r)
+            );
+        }
     }
 }
 
