@@ -110,6 +110,13 @@ pub struct LocalTaskConfig {
     pub view_unseen_as_wall: bool,
     /// Append the goal embedding to the observation; always on for `global` (default: true).
     pub goal_vector: bool,
+    /// Side of the `global` view's window in the `agent` frame, independent of the canvas
+    /// (issue 13: one network for every map size); 0 (the default, as older checkpoints) uses
+    /// the canvas side, so a policy trained on one canvas reads only that canvas. A policy
+    /// trained on canvas side `S` reads exactly the same values with `window = S` there, and
+    /// any canvas through the `S x S` window around the agent; the goal embedding is scaled
+    /// by `window / 2` then.
+    pub window: usize,
 }
 
 impl Default for LocalTaskConfig {
@@ -123,6 +130,7 @@ impl Default for LocalTaskConfig {
             view_size: 7,
             view_unseen_as_wall: true,
             goal_vector: true,
+            window: 0,
         }
     }
 }
@@ -139,6 +147,21 @@ impl LocalTaskConfig {
         if !self.goal_reward.is_finite() {
             return Err(Error::Config("task.goal_reward must be finite".into()));
         }
+        if self.window > 0
+            && (self.frame != Frame::Agent || self.observation != LocalObservation::Global)
+        {
+            return Err(Error::Config(format!(
+                "task.window = {} needs observation = \"global\" and frame = \"agent\" (a \
+                 world-frame view is the whole canvas)",
+                self.window
+            )));
+        }
+        if self.window > 1024 {
+            return Err(Error::Config(format!(
+                "task.window = {} is over 1024 cells",
+                self.window
+            )));
+        }
         if self.view_size < 3 || self.view_size.is_multiple_of(2) || self.view_size > 31 {
             return Err(Error::Config(format!(
                 "task.view_size = {} must be odd and in 3..=31",
@@ -153,10 +176,18 @@ impl LocalTaskConfig {
         self.observation == LocalObservation::Global || self.goal_vector
     }
 
+    /// Side of the `global` view on a canvas of side `side`: the window, or the canvas.
+    pub fn view_side(&self, side: usize) -> usize {
+        if self.window > 0 { self.window } else { side }
+    }
+
     /// `(channels, height, width)` of the observation's planes on a canvas of side `side`.
     pub fn planes(&self, side: usize) -> (usize, usize, usize) {
         match self.observation {
-            LocalObservation::Global => (GLOBAL_CHANNELS, side, side),
+            LocalObservation::Global => {
+                let w = self.view_side(side);
+                (GLOBAL_CHANNELS, w, w)
+            }
             LocalObservation::View => (VIEW_CHANNELS, self.view_size, self.view_size),
         }
     }
@@ -529,7 +560,8 @@ impl LocalEpisode {
             }
         }
         if self.config.has_goal_vector() {
-            goal_embedding(self.pose, self.task.goal, side, &mut out[planes..]);
+            let scale_side = self.config.view_side(side);
+            goal_embedding(self.pose, self.task.goal, scale_side, &mut out[planes..]);
         }
     }
 }

@@ -35,6 +35,10 @@ pub struct DataConfig {
     pub val_episodes: u64,
     /// Which snapshots become submaps (default: every decision and the final map).
     pub submaps: SubmapConfig,
+    /// Further env ids whose expert episodes (the same seeds and counts) join the submaps: a
+    /// mixture of layout families and sizes (default: none). Canvases of different sides need
+    /// `task.window` (one network input for all).
+    pub more_envs: Vec<String>,
 }
 
 impl Default for DataConfig {
@@ -46,23 +50,36 @@ impl Default for DataConfig {
             val_seed: 90_000,
             val_episodes: 20,
             submaps: SubmapConfig::default(),
+            more_envs: Vec::new(),
         }
     }
 }
 
 impl DataConfig {
+    /// `env` and then `more_envs`.
+    pub fn envs(&self) -> impl Iterator<Item = &str> {
+        std::iter::once(self.env.as_str()).chain(self.more_envs.iter().map(String::as_str))
+    }
+
     /// The submaps of `episodes` expert episodes from `seed` (below 100000 on layouts that are
     /// not held out; from 100000 only held-out layouts if `held_out_only`).
     pub fn source(&self, seed: u64, episodes: u64, held_out_only: bool) -> Result<SubmapSource> {
-        let expert = ExpertConfig {
-            env: self.env.clone(),
-            episodes,
-            seed,
-            held_out_layouts: held_out_only,
-            ..ExpertConfig::default()
-        };
-        let s = SubmapSource::generate(&expert, self.submaps.clone())
-            .with_context(|| format!("expert submaps of seeds {seed}..{}", seed + episodes))?;
+        let mut all = Vec::new();
+        for env in self.envs() {
+            let expert = ExpertConfig {
+                env: env.to_string(),
+                episodes,
+                seed,
+                held_out_layouts: held_out_only,
+                ..ExpertConfig::default()
+            };
+            let part =
+                SubmapSource::generate(&expert, self.submaps.clone()).with_context(|| {
+                    format!("{env}: expert submaps of seeds {seed}..{}", seed + episodes)
+                })?;
+            all.extend_from_slice(part.submaps());
+        }
+        let s = SubmapSource::from_submaps(all, self.submaps.clone());
         if s.is_empty() {
             bail!("expert seeds {seed}..{} gave no submaps", seed + episodes);
         }
@@ -180,6 +197,18 @@ impl RunConfig for TrainLocalConfig {
             .validate_for(self.curriculum.num_envs, true)
             .context("[ppo] with [curriculum] num_envs")?;
         self.net.validate().context("[net]")?;
+        let sides: Vec<Option<usize>> = self.data.envs().map(canvas_side).collect();
+        if let Some(k) = sides.iter().position(Option::is_none) {
+            let env = self.data.envs().nth(k).unwrap_or_default();
+            bail!("[data] env {env:?} is not a layout id");
+        }
+        if sides.windows(2).any(|w| w[0] != w[1]) && self.task.window == 0 {
+            bail!(
+                "[data] envs of different canvas sides ({:?}) need task.window (one network \
+                 input for every canvas)",
+                sides.iter().flatten().collect::<Vec<_>>()
+            );
+        }
         if self.data.train_episodes == 0 || self.data.val_episodes == 0 {
             bail!("[data] train_episodes and val_episodes must be positive");
         }

@@ -15,6 +15,20 @@
 //! the map is covered, when the episode's step budget is spent, or — with the on-change rule,
 //! like the classical runner's `Replan::OnChange` — as soon as a goal that was a frontier cell
 //! is no longer one.
+//!
+//! **Any map size, doors (issue 13).** A policy that reads the agent frame sees a fixed
+//! window around the agent (`LocalTaskConfig::window`; a policy trained on one canvas of side
+//! `S` is given `window = S` when it is loaded, which changes nothing on that canvas), so it
+//! runs on every canvas. A goal farther than the window reaches is approached through
+//! *waypoints*: the pose planner's cheapest plan to the goal on the observed map (closed doors
+//! passable at one `toggle`, as DESIGN.md counts them) is followed up to its last cell within
+//! `(window - 1) / 2` of the agent (Chebyshev), and that cell is the local policy's goal; on
+//! reaching it the next waypoint is planned. A closed door on the plan ends the waypoint in
+//! front of it; standing there, the driver turns and toggles by the plan (the local policy has
+//! no `toggle`, and a closed door is a wall in its observation), after which the open door is
+//! free and the policy drives on. With every cell of the map within reach (FourRooms on its
+//! 40x40 canvas) and no closed door, the waypoint is the goal and a drive is exactly the
+//! policy's own. The drive's budget is `2 * optimal + 10` for the whole plan to the goal.
 
 use std::path::Path;
 
@@ -102,11 +116,33 @@ pub struct LocalDriver {
     mode: ActMode,
     acted: Acted,
     first: bool,
+    /// The drive's goal (the sub-goal of the whole drive; the policy's goal is `waypoint`).
+    goal: Pos,
+    /// The current waypoint (the goal when it is within reach).
+    waypoint: Pos,
+    /// The action the driver takes itself next (turning to and toggling a closed door).
+    script: Option<Action>,
+    /// The planner's plan to the goal (scratch).
+    plan: Vec<Action>,
+}
+
+/// Chebyshev distance between two cells.
+fn chebyshev(a: Pos, b: Pos) -> i32 {
+    (a.x - b.x).abs().max((a.y - b.y).abs())
 }
 
 impl LocalDriver {
     /// A driver for `net` trained with task settings `task` (its observation and frame).
-    pub fn new(net: &ConvLstmPolicy, task: LocalTaskConfig) -> Result<LocalDriver> {
+    pub fn new(net: &ConvLstmPolicy, mut task: LocalTaskConfig) -> Result<LocalDriver> {
+        // An agent-frame policy trained on one canvas reads any canvas through a window of
+        // that side (see the module docs).
+        if task.window == 0
+            && task.frame == fnav_mapping::Frame::Agent
+            && task.observation == fnav_tasks::local_task::LocalObservation::Global
+            && net.height == net.width
+        {
+            task.window = net.height;
+        }
         task.validate().map_err(|e| Error::Config(e.to_string()))?;
         if net.action_space() != (ActionSpace::Discrete { n: NUM_ACTIONS }) {
             return Err(Error::Mismatch(format!(
@@ -126,7 +162,74 @@ impl LocalDriver {
             mode: ActMode::Deterministic,
             acted: Acted::default(),
             first: true,
+            goal: Pos::new(0, 0),
+            waypoint: Pos::new(0, 0),
+            script: None,
+            plan: Vec::new(),
         })
+    }
+
+    /// How far (Chebyshev) from the agent a waypoint may lie: `(window - 1) / 2` for a
+    /// windowed view, unlimited for a view of the whole canvas.
+    fn reach(&self) -> Option<i32> {
+        (self.task.window > 0).then(|| ((self.task.window - 1) / 2) as i32)
+    }
+
+    /// Plans from the agent's pose to the goal on `map` (doors passable) and sets the next
+    /// leg: a scripted action (`script`, at a closed door) or a waypoint for the policy, whose
+    /// local episode starts afresh (LSTM state zeroed). Returns the plan's cost, `None` when
+    /// the goal cannot be reached.
+    fn plan_leg(&mut self, map: &ObservedMap) -> Option<u32> {
+        let start = map.agent();
+        let cost =
+            self.planner
+                .plan_to_cells(map.plan_grid(), start, &[self.goal], &mut self.plan)?;
+        let reach = self.reach();
+        let (mut pose, mut moved, mut last) = (start, false, start.pos);
+        self.script = None;
+        for &a in &self.plan {
+            match a {
+                Action::Forward => {
+                    let next = pose.pos + pose.dir.vec();
+                    if reach.is_some_and(|r| chebyshev(next, start.pos) > r) {
+                        break;
+                    }
+                    pose.pos = next;
+                    last = next;
+                    moved = true;
+                }
+                Action::Left => pose.dir = pose.dir.left(),
+                Action::Right => pose.dir = pose.dir.right(),
+                _ => {
+                    // A toggle (closed door): the waypoint stops in front of it; standing
+                    // there already, the driver turns and toggles itself.
+                    if !moved {
+                        self.script = Some(self.plan[0]);
+                    }
+                    break;
+                }
+            }
+        }
+        if self.script.is_none() {
+            self.waypoint = last;
+            let submap = Submap::from_map(map, SubmapOrigin::default());
+            let optimal = submap
+                .optimal_actions(&mut self.planner, start, last)
+                .unwrap_or(cost);
+            let nav = NavTask {
+                start,
+                goal: last,
+                optimal,
+            };
+            match &mut self.episode {
+                Some(e) => e.restart(&submap, nav),
+                None => self.episode = Some(LocalEpisode::new(&self.task, &submap, nav)),
+            }
+            self.submap = Some(submap);
+            self.nav = Some(nav);
+            self.first = true;
+        }
+        Some(cost)
     }
 
     /// Loads `path` ([`load_local_policy`]) onto `device`.
@@ -155,8 +258,8 @@ impl LocalDriver {
         &self.task
     }
 
-    /// Checks that the policy reads the observation a canvas of side `side` gives (the local
-    /// policy's conv stack is sized for one canvas).
+    /// Checks that the policy reads the observation a canvas of side `side` gives (always, for
+    /// a windowed agent-frame policy; a world-frame policy reads only its own canvas).
     pub fn check_side(&self, side: usize) -> Result<()> {
         let want = self.agent.policy().obs_dim();
         let got = self.task.obs_dim(side);
@@ -171,27 +274,20 @@ impl LocalDriver {
         Ok(())
     }
 
-    /// Starts a drive from the agent's pose on `map` to `goal`: builds the submap, computes
-    /// the optimal action count and zeroes the LSTM state. `None` when `goal` cannot be
-    /// reached on the map by left/right/forward. Panics if the map's side does not fit the
-    /// policy ([`LocalDriver::check_side`]).
+    /// Starts a drive from the agent's pose on `map` to `goal`: plans to it (closed doors
+    /// passable), sets the first leg (see the module docs) and zeroes the LSTM state. Returns
+    /// the drive's task, whose `optimal` is the plan's cost (toggles included); `None` when
+    /// `goal` cannot be reached on the map. Panics if the map's side does not fit the policy
+    /// ([`LocalDriver::check_side`]).
     pub fn start(&mut self, map: &ObservedMap, goal: Pos) -> Option<NavTask> {
-        let submap = Submap::from_map(map, SubmapOrigin::default());
         let start = map.agent();
-        let optimal = submap.optimal_actions(&mut self.planner, start, goal)?;
-        let nav = NavTask {
+        self.goal = goal;
+        let optimal = self.plan_leg(map)?;
+        Some(NavTask {
             start,
             goal,
             optimal,
-        };
-        match &mut self.episode {
-            Some(e) => e.restart(&submap, nav),
-            None => self.episode = Some(LocalEpisode::new(&self.task, &submap, nav)),
-        }
-        self.submap = Some(submap);
-        self.nav = Some(nav);
-        self.first = true;
-        Some(nav)
+        })
     }
 
     /// The observation the next [`LocalDriver::act`] reads (also written by it), for tests.
@@ -266,9 +362,21 @@ impl LocalDriver {
         limits: &DriveLimits,
         on_step: &mut dyn FnMut(&Executor, &StepReport),
     ) -> DriveOutcome {
-        let nav = self.nav.expect("LocalDriver::drive_started before start");
-        let goal = nav.goal;
-        let budget = nav.budget();
+        assert!(
+            self.nav.is_some() || self.script.is_some(),
+            "LocalDriver::drive_started before start"
+        );
+        let goal = self.goal;
+        let optimal = self
+            .planner
+            .plan_to_cells(
+                exec.map().plan_grid(),
+                exec.map().agent(),
+                &[goal],
+                &mut self.plan,
+            )
+            .unwrap_or(0);
+        let budget = 2 * optimal + 10;
         let was_frontier = exec.map().is_frontier(goal);
         let mut steps = 0u32;
         let mut changed = false;
@@ -288,16 +396,30 @@ impl LocalDriver {
             if limits.on_change && was_frontier && !exec.map().is_frontier(goal) {
                 break DriveEnd::TargetGone;
             }
-            let a = self.act(exec.map(), changed);
+            if self.script.is_none() && exec.map().agent().pos == self.waypoint {
+                // The waypoint is reached: plan the next leg from here.
+                if self.plan_leg(exec.map()).is_none() {
+                    break DriveEnd::Unreachable;
+                }
+                changed = false;
+                continue;
+            }
+            let a = match self.script {
+                Some(a) => a,
+                None => self.act(exec.map(), changed),
+            };
             let rep = exec.step(a);
             steps += 1;
             on_step(exec, &rep);
             changed = rep.update.newly_seen > 0 || rep.update.changed > 0;
+            if self.script.is_some() && self.plan_leg(exec.map()).is_none() {
+                break DriveEnd::Unreachable;
+            }
         };
         DriveOutcome {
             end,
             steps,
-            optimal: nav.optimal,
+            optimal,
         }
     }
 }
@@ -373,11 +495,10 @@ mod tests {
     #[test]
     fn drives_reach_nearby_goals_and_respect_every_budget() {
         let mut d = shipped();
+        // The shipped agent-frame policy reads any canvas through its 40x40 window.
         d.check_side(40).unwrap();
-        assert!(
-            d.check_side(52).is_err(),
-            "a MultiRoom canvas does not fit a 40x40 net"
-        );
+        d.check_side(52).unwrap();
+        d.check_side(258).unwrap();
         let mut exec = Executor::new(make("MiniGrid-FourRooms-v0").unwrap(), 7).unwrap();
         let mut fr = fnav_mapping::Frontiers::new();
         let mut pl = PosePlanner::new();
@@ -479,6 +600,65 @@ mod tests {
             argmax,
             run(&mut d, None),
             "argmax after sampling is argmax again"
+        );
+    }
+
+    fn text_exec(text: &str) -> Executor {
+        let state = fnav_world::textmap::parse(text, Path::new("test.txt")).unwrap();
+        let layout: std::sync::Arc<dyn fnav_world::Layout> =
+            std::sync::Arc::new(fnav_world::layout::FixedLayout::new(state));
+        Executor::new(layout, 7).unwrap()
+    }
+
+    const OPEN: DriveLimits = DriveLimits {
+        max_steps: 2000,
+        coverage_threshold: 1.1,
+        on_change: false,
+    };
+
+    /// A goal behind a closed door: the driver drives to the door, toggles it (the local
+    /// policy has no toggle and sees the door as a wall) and goes through. Before issue 13 the
+    /// door made the goal unreachable and the drive ended at once.
+    #[test]
+    fn drives_open_closed_doors_on_the_way() {
+        let mut d = shipped();
+        let mut exec = text_exec("#########\n#>..#...#\n#...D...#\n#...#...#\n#########\n");
+        exec.reset(0);
+        let door = exec.map().to_canvas(Pos::new(4, 2));
+        assert_eq!(exec.map().passage_at(door), fnav_mapping::Passage::Door);
+        let mut actions = Vec::new();
+        let out = d.drive(&mut exec, door, &OPEN, &mut |_, rep| {
+            actions.push(rep.action.unwrap())
+        });
+        assert_eq!(out.end, DriveEnd::Reached, "{out:?} {actions:?}");
+        assert!(actions.contains(&Action::Toggle), "{actions:?}");
+        assert!(out.steps <= 2 * out.optimal + 10);
+    }
+
+    /// A goal far beyond the 40x40 window (a 47-cell corridor on a 100x100 canvas) is reached
+    /// through waypoints within the window's reach.
+    #[test]
+    fn reaches_goals_beyond_the_window_through_waypoints() {
+        let mut d = shipped();
+        let wall = "#".repeat(49);
+        let row = format!("#{}#", ".".repeat(47));
+        let start = format!("#>{}#", ".".repeat(46));
+        let text = format!("{wall}\n{start}\n{row}\n{row}\n{wall}\n");
+        let mut exec = text_exec(&text);
+        exec.reset(0);
+        assert_eq!(exec.map().side(), 100);
+        let home = exec.map().agent().pos;
+        // Walk to the far end so the corridor is on the map, then turn around.
+        for _ in 0..46 {
+            exec.step(Action::Forward);
+        }
+        exec.step(Action::Left);
+        exec.step(Action::Left);
+        let out = d.drive(&mut exec, home, &OPEN, &mut |_, _| {});
+        assert_eq!(out.end, DriveEnd::Reached, "{out:?}");
+        assert!(
+            out.optimal >= 46 && out.steps <= out.optimal + 10,
+            "{out:?}"
         );
     }
 }
