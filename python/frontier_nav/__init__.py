@@ -9,6 +9,8 @@ Importing the package registers every id under the ``frontier_nav/`` namespace::
 
 Observations, rewards, termination, truncation and ``reset(seed=S)`` layouts are MiniGrid
 3.2.0's for the MiniGrid ids (checked step for step against pip's ``minigrid`` by the tests).
+The exploration tasks (``frontier_nav/GlobalTask-v0``, ``FrontierTask-v0``, ``LocalTask-v0``)
+are in :mod:`frontier_nav.tasks`.
 """
 
 from frontier_nav._frontier_nav import (
@@ -19,6 +21,12 @@ from frontier_nav._frontier_nav import (
     minigrid_ids,
 )
 from frontier_nav.envs import FrontierNavEnv, make, make_text_map
+from frontier_nav.tasks import (
+    FrontierTaskEnv,
+    GlobalTaskEnv,
+    LocalTaskEnv,
+    TaskVectorEnv,
+)
 from frontier_nav.registration import NAMESPACE, register_envs, registered_ids
 from frontier_nav.vector import FrontierNavVectorEnv
 
@@ -28,6 +36,10 @@ __all__ = [
     "NAMESPACE",
     "FrontierNavEnv",
     "FrontierNavVectorEnv",
+    "FrontierTaskEnv",
+    "GlobalTaskEnv",
+    "LocalTaskEnv",
+    "TaskVectorEnv",
     "__version__",
     "canonical_id",
     "explore",

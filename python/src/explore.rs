@@ -78,10 +78,13 @@ pub fn explore<'py>(
     };
     config.validate().map_err(mapping_err)?;
     let (layout, env_name): (Arc<dyn Layout>, String) = match text {
-        None => (fnav_world::make(env).map_err(errors::to_py)?, env.to_string()),
+        None => (
+            fnav_world::make(env).map_err(errors::to_py)?,
+            env.to_string(),
+        ),
         Some(t) => {
-            let state = fnav_world::textmap::parse(t, Path::new("<text map>"))
-                .map_err(errors::to_py)?;
+            let state =
+                fnav_world::textmap::parse(t, Path::new("<text map>")).map_err(errors::to_py)?;
             (Arc::new(FixedLayout::new(state)), "<text map>".to_string())
         }
     };

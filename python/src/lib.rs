@@ -12,6 +12,7 @@ mod errors;
 mod explore;
 mod layout;
 mod single;
+mod tasks;
 mod vector;
 
 use pyo3::prelude::*;
@@ -61,6 +62,8 @@ fn canonical_id(layout: &str) -> PyResult<String> {
 fn _frontier_nav(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<single::CoreEnv>()?;
     m.add_class::<vector::CoreVecEnv>()?;
+    m.add_class::<tasks::CoreTask>()?;
+    m.add_class::<tasks::CoreTaskVec>()?;
     m.add_function(wrap_pyfunction!(minigrid_ids, m)?)?;
     m.add_function(wrap_pyfunction!(frontiernav_ids, m)?)?;
     m.add_function(wrap_pyfunction!(canonical_id, m)?)?;

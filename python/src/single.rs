@@ -1,8 +1,8 @@
 //! One env for `frontier_nav.FrontierNavEnv`: MiniGrid's `reset` / `step` / `render`.
 
+use fnav_world::Env;
 use fnav_world::np_rng::NpRandom;
 use fnav_world::render::{self, TileRenderer};
-use fnav_world::Env;
 use numpy::{PyArray3, PyArrayMethods};
 use pyo3::prelude::*;
 
@@ -214,4 +214,3 @@ impl CoreEnv {
         Ok(arr)
     }
 }
-

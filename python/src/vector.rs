@@ -83,7 +83,9 @@ pub struct CoreVecEnv {
 impl CoreVecEnv {
     fn check_open(&self, call: &str) -> PyResult<()> {
         if self.closed {
-            return Err(errors::lifecycle(&format!("{call}() on a closed vector env")));
+            return Err(errors::lifecycle(&format!(
+                "{call}() on a closed vector env"
+            )));
         }
         Ok(())
     }
@@ -229,7 +231,11 @@ impl CoreVecEnv {
             }
         });
         for a in [&self.terminated, &self.truncated] {
-            a.bind(py).readwrite().as_slice_mut().map_err(slice_err)?.fill(false);
+            a.bind(py)
+                .readwrite()
+                .as_slice_mut()
+                .map_err(slice_err)?
+                .fill(false);
         }
         self.reward
             .bind(py)
@@ -258,9 +264,8 @@ impl CoreVecEnv {
         }
         let acts = actions.as_slice().map_err(slice_err)?;
         for (i, (&a, slot)) in acts.iter().zip(self.actions.iter_mut()).enumerate() {
-            *slot = layout::action(a).map_err(|e| {
-                errors::value(format!("env {i}: {}", e.value(py).to_string()))
-            })?;
+            *slot = layout::action(a)
+                .map_err(|e| errors::value(format!("env {i}: {}", e.value(py).to_string())))?;
         }
         let image = self.image.bind(py);
         let mut image = image.readwrite();

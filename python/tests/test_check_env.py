@@ -7,8 +7,11 @@ from gymnasium.utils.env_checker import check_env
 
 import frontier_nav
 
-# Every registered id but the two generic ones, which need a kwarg (checked below).
-CHECKED = [i for i in frontier_nav.registered_ids() if not i.endswith(("/Layout-v0", "/TextMap-v0"))]
+# Every registered world id but the two generic ones, which need a kwarg (checked below); the
+# exploration tasks (which do not render) are checked in test_tasks.py.
+TASKS = tuple(f"/{t}" for t in frontier_nav.tasks.TASK_IDS)
+CHECKED = [i for i in frontier_nav.registered_ids()
+           if not i.endswith(("/Layout-v0", "/TextMap-v0") + TASKS)]
 
 
 @pytest.mark.parametrize("gid", CHECKED)
