@@ -129,8 +129,9 @@ class _TaskEnv(gym.Env):
 
     def __init__(self, config: dict[str, Any], *, held_out_layouts: bool = False,
                  render_mode: str | None = None) -> None:
-        if render_mode is not None:
-            raise ValueError(f"the task envs do not render, got render_mode={render_mode!r}")
+        # The tasks do not render; a render_mode is accepted (SB3's make_vec_env passes
+        # "rgb_array") and render() returns None.
+        self.render_mode = render_mode
         self.config = dict(config)
         self._core = CoreTask(self._kind, _config_json(self._kind, config),
                               held_out_layouts=bool(held_out_layouts))
@@ -176,6 +177,10 @@ class _TaskEnv(gym.Env):
         if not 0 <= a < n:
             raise ValueError(f"action must be in 0..{n - 1}, got {a}")
         return self._finish(self._core.step(a))
+
+    def render(self):
+        """The tasks do not render: ``None``."""
+        return None
 
     def close(self):
         """Later ``reset``/``step`` raise ``RuntimeError``."""
@@ -324,8 +329,6 @@ class TaskVectorEnv(VectorEnv):
     def __init__(self, *, num_envs: int, num_threads: int = 1, copy: bool = False,
                  held_out_layouts: bool = False, render_mode: str | None = None,
                  **config: Any) -> None:
-        if render_mode is not None:
-            raise ValueError(f"the task envs do not render, got render_mode={render_mode!r}")
         if self._kind == "local":
             config = {"task": {k: v for k, v in config.items() if k not in ("data", "curriculum")},
                       "data": dict(config.get("data") or {}),
@@ -346,7 +349,7 @@ class TaskVectorEnv(VectorEnv):
          self._final_obs, self._final_mask) = self._core.buffers()
         self._copy = bool(copy)
         self._seeded = False
-        self.render_mode = None
+        self.render_mode = render_mode  # accepted, not used: the tasks do not render
 
     def _out(self, a: np.ndarray) -> np.ndarray:
         return a.copy() if self._copy else a
