@@ -863,6 +863,56 @@ mod tests {
         Submap::from_cells(6, &cells, SubmapOrigin::default()).unwrap()
     }
 
+    /// The window: as wide as the canvas it is the old observation, value for value; on a
+    /// canvas 3 times wider, the same window around the same agent sees the same cells, with
+    /// the goal embedding scaled by the window, not the canvas.
+    #[test]
+    fn a_window_reads_any_canvas_and_equals_the_canvas_view_at_its_side() {
+        let small = corridor();
+        // The corridor copied into the middle of an 18x18 canvas (offset 6, 6).
+        let mut cells = vec![U; 18 * 18];
+        for (i, &c) in small.cells().iter().enumerate() {
+            let p = small.pos(i);
+            cells[(p.x as usize + 6) * 18 + p.y as usize + 6] = c;
+        }
+        let big = Submap::from_cells(18, &cells, SubmapOrigin::default()).unwrap();
+        let agent = Pose::new(Pos::new(1, 1), Dir::Right);
+        let shift = |p: Pos| Pos::new(p.x + 6, p.y + 6);
+        let canvas = LocalTaskConfig {
+            frame: Frame::Agent,
+            ..LocalTaskConfig::default()
+        };
+        let window = LocalTaskConfig {
+            window: 6,
+            ..canvas.clone()
+        };
+        let obs = |cfg: &LocalTaskConfig, s: &Submap, pose: Pose, goal: Pos| {
+            let mut e = LocalEpisode::new(cfg, s, task(pose, goal, s));
+            let mut out = vec![0.0; cfg.obs_dim(s.side())];
+            e.write_obs(s, &mut out);
+            out
+        };
+        let goal = Pos::new(4, 4);
+        let a = obs(&canvas, &small, agent, goal);
+        assert_eq!(a, obs(&window, &small, agent, goal));
+        let b = obs(
+            &window,
+            &big,
+            Pose::new(shift(agent.pos), agent.dir),
+            shift(goal),
+        );
+        assert_eq!(b.len(), a.len());
+        assert_eq!(a, b);
+        // Without the window the big canvas is a bigger input.
+        assert_eq!(canvas.obs_dim(18), 4 * 18 * 18 + GOAL_DIM);
+        // A window needs the agent frame.
+        let bad = LocalTaskConfig {
+            window: 6,
+            ..LocalTaskConfig::default()
+        };
+        assert!(bad.validate().unwrap_err().to_string().contains("frame"));
+    }
+
     fn task(start: Pose, goal: Pos, s: &Submap) -> NavTask {
         let mut pl = PosePlanner::new();
         NavTask {

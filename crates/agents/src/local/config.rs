@@ -244,3 +244,33 @@ pub fn canvas_side(env: &str) -> Option<usize> {
     let g = e.grid();
     Some(2 * g.width().max(g.height()) + 2)
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A mixture of canvases needs one network input (`task.window`); with it, the submaps of
+    /// every env are in the source, each on its own canvas.
+    #[test]
+    fn a_mixture_of_canvas_sizes_needs_a_window_and_keeps_every_env() {
+        let mut cfg = TrainLocalConfig::default();
+        cfg.task.frame = fnav_mapping::Frame::Agent;
+        cfg.data.more_envs = vec!["FrontierNav-Maze-15x15-v0".into()];
+        cfg.complete();
+        let e = cfg.validate().unwrap_err().to_string();
+        assert!(e.contains("task.window"), "{e}");
+        cfg.task.window = 40;
+        cfg.complete();
+        cfg.validate().unwrap();
+        assert_eq!((cfg.net.height, cfg.net.width), (40, 40));
+        let s = cfg.data.source(0, 3, false).unwrap();
+        let mut sides: Vec<usize> = s.submaps().iter().map(|m| m.side()).collect();
+        sides.dedup();
+        sides.sort();
+        sides.dedup();
+        assert_eq!(sides, vec![32, 40]);
+        cfg.data.more_envs = vec!["MiniGrid-Bogus-v9".into()];
+        let e = cfg.validate().unwrap_err().to_string();
+        assert!(e.contains("MiniGrid-Bogus-v9"), "{e}");
+    }
+}
