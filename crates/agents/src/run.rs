@@ -205,6 +205,17 @@ impl TrainingRun {
         Ok(MetricsLog::open(self.path("metrics.jsonl"))?)
     }
 
+    /// The metrics log of a PPO run resumed at update `update` (`None`: a fresh run): lines
+    /// logged after that checkpoint by the interrupted session are dropped first
+    /// ([`MetricsLog::open_resumed`]), so no update appears twice.
+    pub fn metrics_resumed(&self, update: Option<u64>) -> Result<MetricsLog> {
+        let path = self.path("metrics.jsonl");
+        Ok(match update {
+            Some(u) => MetricsLog::open_resumed(path, u)?,
+            None => MetricsLog::open(path)?,
+        })
+    }
+
     /// A progress bar of `len` units at `pos` drawn with `template` on a terminal, hidden
     /// otherwise.
     pub fn progress(&self, len: u64, pos: u64, template: &str) -> ProgressBar {

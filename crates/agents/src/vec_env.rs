@@ -267,19 +267,72 @@ impl<T: Task> VecEnv for TaskVecEnv<T> {
         Ok(())
     }
 
+    /// The tasks' state ([`Task::save_slots`]) behind a header with the reset seed and each
+    /// slot's return so far, so that a resumed run reports its episodes as the uninterrupted
+    /// one would.
     fn save_state(&self) -> Option<Vec<u8>> {
         let tasks: Vec<&T> = self.tasks().collect();
         let finished: Vec<u64> = (0..self.slots.len()).map(|k| self.finished_in(k)).collect();
-        T::save_slots(&tasks, &finished)
+        let inner = T::save_slots(&tasks, &finished)?;
+        let mut out = Vec::with_capacity(inner.len() + 20 + 8 * self.slots.len());
+        out.extend_from_slice(STATE_MAGIC);
+        out.extend_from_slice(&self.seed.to_le_bytes());
+        out.extend_from_slice(&(self.slots.len() as u32).to_le_bytes());
+        for s in &self.slots {
+            out.extend_from_slice(&s.ret.to_le_bytes());
+        }
+        out.extend_from_slice(&inner);
+        Some(out)
     }
 
     fn load_state(&mut self, state: &[u8]) -> fnav_learning::Result<()> {
+        // Older checkpoints hold the tasks' state alone.
+        let (header, inner) = match state.strip_prefix(STATE_MAGIC) {
+            Some(rest) => {
+                let bad = || env_err("env state: truncated header".into());
+                let seed = u64::from_le_bytes(
+                    rest.get(..8)
+                        .ok_or_else(bad)?
+                        .try_into()
+                        .map_err(|_| bad())?,
+                );
+                let n = u32::from_le_bytes(
+                    rest.get(8..12)
+                        .ok_or_else(bad)?
+                        .try_into()
+                        .map_err(|_| bad())?,
+                ) as usize;
+                if n != self.slots.len() {
+                    return Err(env_err(format!(
+                        "saved state holds {n} envs, this env has {}",
+                        self.slots.len()
+                    )));
+                }
+                let rets = rest.get(12..12 + 8 * n).ok_or_else(bad)?;
+                let rets: Vec<f64> = rets
+                    .chunks_exact(8)
+                    .map(|c| f64::from_le_bytes(c.try_into().expect("8 bytes")))
+                    .collect();
+                (Some((seed, rets)), &rest[12 + 8 * n..])
+            }
+            None => (None, state),
+        };
         let mut tasks: Vec<&mut T> = self.slots.iter_mut().map(|s| &mut s.task).collect();
-        let finished = T::load_slots(&mut tasks, state).map_err(env_err)?;
+        let finished = T::load_slots(&mut tasks, inner).map_err(env_err)?;
         self.restore_counters(&finished)
-            .map_err(|e| env_err(e.to_string()))
+            .map_err(|e| env_err(e.to_string()))?;
+        if let Some((seed, rets)) = header {
+            self.seed = seed;
+            for (s, r) in self.slots.iter_mut().zip(rets) {
+                s.ret = r;
+            }
+        }
+        Ok(())
     }
 }
+
+/// The header of [`TaskVecEnv`]'s saved state (version 1).
+const STATE_MAGIC: &[u8; 8] = b"FNAVENV1";
 
 fn env_err(e: String) -> fnav_learning::Error {
     fnav_learning::Error::Env(e)

@@ -62,6 +62,38 @@ impl MetricsLog {
         Ok(Self { path, file })
     }
 
+    /// Opens `path` for a run resumed at update `update`: the lines of later updates (written
+    /// after the checkpoint, before the run was killed) and a partial last line are dropped
+    /// first (the file is rewritten atomically), so the resumed run's lines follow on without
+    /// duplicates. Lines without an `update` field are kept.
+    pub fn open_resumed(path: impl AsRef<Path>, update: u64) -> Result<Self> {
+        let path = path.as_ref().to_path_buf();
+        if let Ok(text) = std::fs::read_to_string(&path) {
+            let mut kept = String::with_capacity(text.len());
+            let mut dropped = false;
+            for line in text.split_inclusive('\n') {
+                let keep = line.ends_with('\n')
+                    && serde_json::from_str::<Value>(line).is_ok_and(|v| {
+                        v.get("update")
+                            .and_then(Value::as_u64)
+                            .is_none_or(|u| u <= update)
+                    });
+                if keep {
+                    kept.push_str(line);
+                } else {
+                    dropped = true;
+                }
+            }
+            if dropped {
+                fnav_base::write_atomic(&path, kept.as_bytes()).map_err(|source| Error::Io {
+                    path: path.clone(),
+                    source,
+                })?;
+            }
+        }
+        Self::open(path)
+    }
+
     /// The file written to.
     pub fn path(&self) -> &Path {
         &self.path
@@ -147,5 +179,41 @@ mod tests {
         assert_eq!(lines[1]["charts/coverage"], json!(0.5));
         assert_eq!(lines[0]["charts/episodic_length"], Value::Null);
         assert_eq!(lines[0]["losses/explained_variance"], Value::Null);
+    }
+
+    /// A run killed after logging updates past its last checkpoint resumes without repeating
+    /// them: later lines and a torn last line are dropped, earlier ones kept byte for byte.
+    #[test]
+    fn resumed_logs_drop_lines_after_the_checkpoint() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("metrics.jsonl");
+        let mut log = MetricsLog::open(&path).unwrap();
+        for u in 1..=5 {
+            log.log(&stats(u), &[]).unwrap();
+        }
+        drop(log);
+        let full = std::fs::read_to_string(&path).unwrap();
+        std::fs::write(&path, format!("{full}{{\"update\": 6, \"glo")).unwrap();
+        let mut log = MetricsLog::open_resumed(&path, 3).unwrap();
+        log.log(&stats(4), &[]).unwrap();
+        let text = std::fs::read_to_string(&path).unwrap();
+        let updates: Vec<u64> = text
+            .lines()
+            .map(|l| {
+                serde_json::from_str::<Value>(l).unwrap()["update"]
+                    .as_u64()
+                    .unwrap()
+            })
+            .collect();
+        assert_eq!(updates, vec![1, 2, 3, 4]);
+        assert!(
+            text.starts_with(
+                &full
+                    .lines()
+                    .take(3)
+                    .map(|l| format!("{l}\n"))
+                    .collect::<String>()
+            )
+        );
     }
 }

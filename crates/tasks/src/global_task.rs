@@ -252,6 +252,9 @@ pub struct GlobalTask {
     history_len: usize,
     /// Consecutive wasted proposals, ending with the latest one.
     streak: u32,
+    /// The cells proposed this episode, in order: with the episode's seed they replay the
+    /// whole state (checkpoints that resume exactly, [`GlobalTask::replay`]).
+    proposed: Vec<Pos>,
 }
 
 /// Layout of the observation vector (all `f32`).
@@ -310,6 +313,7 @@ impl GlobalTask {
             history: [(Pos::new(0, 0), false); HISTORY],
             history_len: 0,
             streak: 0,
+            proposed: Vec::new(),
         })
     }
 
@@ -325,6 +329,21 @@ impl GlobalTask {
         self.used = 0;
         self.history_len = 0;
         self.streak = 0;
+        self.proposed.clear();
+    }
+
+    /// The current episode as its seed and the cells proposed so far.
+    pub fn episode_log(&self) -> (u64, &[Pos]) {
+        (self.exec.seed(), &self.proposed)
+    }
+
+    /// Rebuilds the state of an episode from its [`episode_log`](Self::episode_log): a reset
+    /// with `seed`, then every proposal again (the task is deterministic).
+    pub fn replay(&mut self, seed: u64, proposed: &[Pos]) {
+        self.reset(seed);
+        for &g in proposed {
+            self.propose(g);
+        }
     }
 
     /// The executor (world, observed map, coverage).
@@ -385,6 +404,7 @@ impl GlobalTask {
     /// proposers under the same protocol): validity, execution, reward, bookkeeping.
     pub fn propose(&mut self, g: Pos) -> ProposalOutcome {
         self.proposals += 1;
+        self.proposed.push(g);
         let map = self.exec.map();
         let agent = map.agent().pos;
         let waste = if map.index(g).is_none() {

@@ -151,7 +151,8 @@ fn continuous(action: TaskAction<'_>, dim: usize) -> Result<&[f32], String> {
 }
 
 /// The paper's polar proposal task: one continuous `(u, v)` per step; training episodes on
-/// [`EpisodeIndex::train_layout_seed`], held-out layouts skipped.
+/// [`EpisodeIndex::train_layout_seed`], held-out layouts skipped; saved for exact resumes as
+/// each slot's seed and actions, replayed on load.
 impl Task for GlobalTask {
     type Outcome = CoverageOutcome;
 
@@ -183,6 +184,32 @@ impl Task for GlobalTask {
         })
     }
 
+    fn save_slots(slots: &[&Self], finished: &[u64]) -> Option<Vec<u8>> {
+        let logs: Vec<(u64, u64, Vec<(i32, i32)>)> = slots
+            .iter()
+            .zip(finished)
+            .map(|(t, &n)| {
+                let (seed, cells) = t.episode_log();
+                (n, seed, cells.iter().map(|p| (p.x, p.y)).collect())
+            })
+            .collect();
+        serde_json::to_vec(&logs).ok()
+    }
+
+    fn load_slots(slots: &mut [&mut Self], state: &[u8]) -> Result<Vec<u64>, String> {
+        let logs: Vec<(u64, u64, Vec<(i32, i32)>)> =
+            serde_json::from_slice(state).map_err(|e| format!("global env state: {e}"))?;
+        check_slots(logs.len(), slots.len(), "global")?;
+        for (t, (_, seed, cells)) in slots.iter_mut().zip(&logs) {
+            let cells: Vec<fnav_world::Pos> = cells
+                .iter()
+                .map(|&(x, y)| fnav_world::Pos::new(x, y))
+                .collect();
+            t.replay(*seed, &cells);
+        }
+        Ok(logs.iter().map(|l| l.0).collect())
+    }
+
     fn write_obs(&mut self, obs: &mut [f32], _mask: &mut [bool]) {
         GlobalTask::write_obs(self, obs);
     }
@@ -201,7 +228,8 @@ impl Task for GlobalTask {
 }
 
 /// The frontier-selection task: one masked candidate index per step; training episodes on
-/// [`EpisodeIndex::train_layout_seed`], held-out layouts skipped.
+/// [`EpisodeIndex::train_layout_seed`], held-out layouts skipped; saved for exact resumes as
+/// each slot's seed and actions, replayed on load.
 impl Task for FrontierTask {
     type Outcome = CoverageOutcome;
 
@@ -240,6 +268,29 @@ impl Task for FrontierTask {
         })
     }
 
+    fn save_slots(slots: &[&Self], finished: &[u64]) -> Option<Vec<u8>> {
+        let logs: Vec<(u64, u64, &[u32])> = slots
+            .iter()
+            .zip(finished)
+            .map(|(t, &n)| {
+                let (seed, picks) = t.episode_log();
+                (n, seed, picks)
+            })
+            .collect();
+        serde_json::to_vec(&logs).ok()
+    }
+
+    fn load_slots(slots: &mut [&mut Self], state: &[u8]) -> Result<Vec<u64>, String> {
+        let logs: Vec<(u64, u64, Vec<u32>)> =
+            serde_json::from_slice(state).map_err(|e| format!("frontier env state: {e}"))?;
+        check_slots(logs.len(), slots.len(), "frontier")?;
+        for (t, (_, seed, picks)) in slots.iter_mut().zip(&logs) {
+            t.replay(*seed, picks)
+                .map_err(|e| format!("frontier env state does not replay: {e}"))?;
+        }
+        Ok(logs.iter().map(|l| l.0).collect())
+    }
+
     fn write_obs(&mut self, obs: &mut [f32], mask: &mut [bool]) {
         FrontierTask::write_obs(self, obs, mask);
     }
@@ -254,5 +305,16 @@ impl Task for FrontierTask {
             decisions: FrontierTask::decisions(self),
             steps: self.steps(),
         }
+    }
+}
+
+/// Checks that a saved env state holds as many slots as the env.
+fn check_slots(saved: usize, have: usize, what: &str) -> Result<(), String> {
+    if saved == have {
+        Ok(())
+    } else {
+        Err(format!(
+            "{what} env state holds {saved} envs, this env has {have}"
+        ))
     }
 }

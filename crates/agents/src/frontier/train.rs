@@ -302,7 +302,8 @@ pub fn train(opts: &RunOptions, expert: Option<&Path>) -> Result<()> {
         return Ok(());
     }
     let env = frontier_env(&cfg.task, cfg.num_envs)?;
-    let mut trainer = if training.resuming() && last.exists() {
+    let resumed = training.resuming() && last.exists();
+    let mut trainer = if resumed {
         let t = resume_with_total(&last, cfg.ppo.total_timesteps, policy, env, device.clone())?;
         eprintln!(
             "ppo: resumed {} at update {}, global_step {}",
@@ -314,7 +315,7 @@ pub fn train(opts: &RunOptions, expert: Option<&Path>) -> Result<()> {
     } else {
         Trainer::new(cfg.ppo.clone(), policy, env, device.clone())?
     };
-    let mut log = training.metrics()?;
+    let mut log = training.metrics_resumed(resumed.then(|| trainer.updates_done()))?;
     let total = trainer.num_updates() * cfg.ppo.batch_size(cfg.num_envs) as u64;
     let b = training.progress(
         total,

@@ -109,7 +109,7 @@ pub fn train(opts: &RunOptions) -> Result<()> {
         Trainer::new(cfg.ppo.clone(), template, env, device.clone())?
     };
     run.save_config(&cfg)?;
-    let mut log = run.metrics()?;
+    let mut log = run.metrics_resumed(run.resuming().then(|| trainer.updates_done()))?;
 
     let total = trainer.num_updates() * cfg.ppo.batch_size(cfg.num_envs) as u64;
     let tty = run.tty();

@@ -275,6 +275,8 @@ pub struct FrontierTask {
     count: usize,
     decisions: u32,
     stuck: bool,
+    /// The candidates picked this episode, in order: with the seed they replay the state.
+    picks: Vec<u32>,
 }
 
 impl FrontierTask {
@@ -301,6 +303,7 @@ impl FrontierTask {
             count: 0,
             decisions: 0,
             stuck: false,
+            picks: Vec::new(),
             cfg,
         })
     }
@@ -323,7 +326,23 @@ impl FrontierTask {
         self.exec.reset(seed);
         self.decisions = 0;
         self.stuck = false;
+        self.picks.clear();
         self.prepare();
+    }
+
+    /// The current episode as its seed and the candidates picked so far.
+    pub fn episode_log(&self) -> (u64, &[u32]) {
+        (self.exec.seed(), &self.picks)
+    }
+
+    /// Rebuilds the state of an episode from its [`episode_log`](Self::episode_log): a reset
+    /// with `seed`, then every pick again (the task is deterministic).
+    pub fn replay(&mut self, seed: u64, picks: &[u32]) -> Result<()> {
+        self.reset(seed);
+        for &k in picks {
+            self.step(k as usize)?;
+        }
+        Ok(())
     }
 
     /// Computes the frontiers and candidates of the next decision (none once done).
@@ -386,6 +405,7 @@ impl FrontierTask {
                 self.count
             )));
         }
+        self.picks.push(k as u32);
         let c = self.frontiers.clusters()[self.cluster_index[k]];
         let (Some(target), Some(reach)) = (c.target, c.reach) else {
             unreachable!("candidates are reachable clusters");
