@@ -101,6 +101,16 @@ pub fn run(args: Args) -> Result<ExitCode> {
     let name = explorer.name();
     let cfg = args.opts.config(kind)?;
     let (layout, env_name) = args.opts.layout()?;
+    if args.opts.map.is_some() && layout.max_steps() != cfg.max_steps {
+        // DESIGN.md: explorers run to coverage under their own step budget; a map's
+        // `max_steps` is MiniGrid's episode limit, which exploration does not use.
+        eprintln!(
+            "note: {env_name} sets max_steps = {}, MiniGrid's episode limit; explore stops at \
+             --budget {} low-level steps instead",
+            layout.max_steps(),
+            cfg.max_steps
+        );
+    }
     let (seed, n) = (args.opts.seed, args.opts.episodes);
     if let LoadedExplorer::Hierarchical(g, _) = &explorer {
         eprintln!(

@@ -89,6 +89,19 @@ fn explore_runs_a_text_map_and_renders_a_gif() {
     let frames = gif_frames(&t.join("room.gif"));
     // Every episode of a fixed map is the same: frames = steps + 1.
     assert_eq!(frames as f64, v["steps_mean"].as_f64().unwrap() + 1.0);
+    // A map's max_steps is MiniGrid's episode limit, not the explorer's budget: said, not
+    // silently ignored (issue 16, #8).
+    t.write(
+        "limited.txt",
+        "max_steps = 5\n#########\n#>..#...#\n#...D...#\n#...#...#\n#########\n",
+    );
+    let o = t.run("explore --map limited.txt --episodes 1 --json");
+    assert!(o.status.success());
+    let err = stderr(&o);
+    assert!(
+        err.contains("max_steps = 5") && err.contains("--budget 2000"),
+        "{err}"
+    );
 }
 
 fn gif_frames(path: &Path) -> usize {
