@@ -45,7 +45,7 @@ use crate::util::progress;
 #[derive(clap::Args)]
 #[command(
     after_help = "With --json, prints one object: {\"explorer\", \"env\", \"replan\", \
-    \"seed\", \"episodes\", \"covered\", \"steps_mean\", \"steps_median\", \"steps_p90\", \
+    \"seed\", \"layouts\" (\"all\" or \"held-out\"), \"episodes\", \"covered\", \"steps_mean\", \"steps_median\", \"steps_p90\", \
     \"subgoals_mean\", \"coverage_at\": {\"25\", \"50\", \"75\", \"100\"}}. Step statistics are \
     over covered episodes (low-level steps; numpy's linear percentiles); subgoals = frontier \
     decisions. coverage_at[k] is the mean, over all episodes, of the fraction of reachable cells \
