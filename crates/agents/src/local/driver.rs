@@ -56,7 +56,7 @@ pub fn load_local_policy(
 ) -> Result<(ConvLstmPolicy, LocalTaskConfig)> {
     let info = checkpoint::read_info(path)?;
     let (net_cfg, task) = super::meta::LocalMeta::policy_and_task(path, &info)?;
-    let net = checkpoint::load_policy(path, net_cfg.init(device, 0)?)?;
+    let net = checkpoint::load_policy(path, net_cfg.init_for_load(device)?)?;
     Ok((net, task))
 }
 

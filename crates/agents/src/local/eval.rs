@@ -35,7 +35,7 @@ pub struct LoadedPolicy {
 pub fn load_policy(path: &Path) -> Result<LoadedPolicy> {
     let meta = LocalMeta::read(path)?;
     let device = fnav_learning::default_device();
-    let net = checkpoint::load_policy(path, meta.policy.init(&device, 0)?)?;
+    let net = checkpoint::load_policy(path, meta.policy.init_for_load(&device)?)?;
     Ok(LoadedPolicy {
         net,
         task: meta.task,

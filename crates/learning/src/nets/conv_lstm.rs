@@ -111,28 +111,46 @@ impl ConvLstmPolicyConfig {
     /// Builds the network on `device` with weights drawn from `seed` (orthogonal: gain
     /// sqrt(2) for convs, 1 for the LSTM, 0.01 for the actor, 1 for the critic; zero biases).
     pub fn init(&self, device: &burn::tensor::Device, seed: u64) -> Result<ConvLstmPolicy> {
-        self.validate()?;
         let mut rng = ChaCha8Rng::seed_from_u64(seed);
+        self.build(|d_in, d_out, gain| init::linear(d_in, d_out, gain, &mut rng, device))
+    }
+
+    /// The network's shape with zero weights, as a template for
+    /// [`checkpoint::load_policy`](crate::checkpoint::load_policy), which overwrites every
+    /// parameter: the orthogonal draws of [`init`](Self::init) (a Gram-Schmidt over the
+    /// 1031x512 LSTM input matrix) took about 3 s of a load that needs none of them (issue 17).
+    pub fn init_for_load(&self, device: &burn::tensor::Device) -> Result<ConvLstmPolicy> {
+        self.build(|d_in, d_out, _| init::zeros_linear(d_in, d_out, device))
+    }
+
+    /// The network with each linear layer made by `make(d_in, d_out, gain)`, in a fixed order.
+    fn build(
+        &self,
+        mut make: impl FnMut(usize, usize, f32) -> burn::nn::Linear,
+    ) -> Result<ConvLstmPolicy> {
+        self.validate()?;
         let gain = std::f32::consts::SQRT_2;
         let mut convs = Vec::new();
         let mut c_in = self.channels;
         for _ in &self.strides {
             let patch = c_in * self.kernel * self.kernel;
-            convs.push(init::linear(patch, self.filters, gain, &mut rng, device));
+            convs.push(make(patch, self.filters, gain));
             c_in = self.filters;
         }
         let (h, w) = self.conv_output().unwrap_or((1, 1));
         let features = self.filters * h * w + self.goal_dim;
         let hidden = self.lstm_hidden;
-        let lstm_input = init::linear(features, 4 * hidden, 1.0, &mut rng, device);
-        let mut lstm_hidden = init::linear(hidden, 4 * hidden, 1.0, &mut rng, device);
+        let lstm_input = make(features, 4 * hidden, 1.0);
+        let mut lstm_hidden = make(hidden, 4 * hidden, 1.0);
         lstm_hidden.bias = None;
+        let actor = make(hidden, self.num_actions, 0.01);
+        let critic = make(hidden, 1, 1.0);
         Ok(ConvLstmPolicy {
             convs,
             lstm_input,
             lstm_hidden,
-            actor: init::linear(hidden, self.num_actions, 0.01, &mut rng, device),
-            critic: init::linear(hidden, 1, 1.0, &mut rng, device),
+            actor,
+            critic,
             channels: self.channels,
             height: self.height,
             width: self.width,
@@ -289,6 +307,44 @@ impl Policy for ConvLstmPolicy {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// Loading into the zero template gives exactly the saved network (every parameter is in
+    /// the file and overwritten), so the cheap template changes no loaded policy.
+    #[test]
+    fn the_load_template_loads_every_parameter() {
+        let dev = crate::default_device();
+        let cfg = ConvLstmPolicyConfig {
+            channels: 2,
+            goal_dim: 3,
+            lstm_hidden: 8,
+            filters: 4,
+            ..Default::default()
+        };
+        let net = cfg.init(&dev, 9).unwrap();
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("p.safetensors");
+        let tensors: Vec<_> = crate::params::named_params(&net)
+            .into_iter()
+            .map(|p| crate::checkpoint::f32s(format!("policy.{}", p.name), p.shape, &p.values))
+            .collect();
+        let meta = [("format".to_string(), crate::checkpoint::FORMAT.to_string())].into();
+        crate::checkpoint::write_tensors(&path, &tensors, meta).unwrap();
+        let loaded =
+            crate::checkpoint::load_policy(&path, cfg.init_for_load(&dev).unwrap()).unwrap();
+        let values = |n: &ConvLstmPolicy| -> Vec<Vec<f32>> {
+            crate::params::named_params(n)
+                .into_iter()
+                .map(|p| p.values)
+                .collect()
+        };
+        assert_eq!(values(&loaded), values(&net));
+        assert!(
+            values(&cfg.init_for_load(&dev).unwrap())
+                .iter()
+                .flatten()
+                .all(|&v| v == 0.0)
+        );
+    }
 
     #[test]
     fn shapes_strides_and_state_resets() {

@@ -80,6 +80,20 @@ pub fn linear<R: Rng + ?Sized>(
     }
 }
 
+/// A [`Linear`] layer `d_in -> d_out` with zero weight and bias: a shape to load weights into.
+pub fn zeros_linear(d_in: usize, d_out: usize, device: &Device) -> Linear {
+    Linear {
+        weight: Param::from_data(
+            TensorData::new(vec![0.0f32; d_in * d_out], [d_in, d_out]),
+            device,
+        ),
+        bias: Some(Param::from_data(
+            TensorData::new(vec![0.0f32; d_out], [d_out]),
+            device,
+        )),
+    }
+}
+
 /// A [`Conv2d`] layer (`c_in -> c_out`, square `kernel`, `stride`, no padding) with an
 /// orthogonal weight of `gain` and zero bias.
 pub fn conv2d<R: Rng + ?Sized>(
