@@ -428,6 +428,15 @@ impl<P: Policy> Imitator<P> {
             }
             chosen.truncate(take);
             let [p, v] = self.train_step(&chosen, per_rollout, n, d, hidden, lr);
+            // A NaN loss poisons every later step: stop before the caller validates or saves
+            // (issue 16, as PPO does).
+            if !(p.is_finite() && v.is_finite()) {
+                return Err(Error::Diverged(format!(
+                    "imitation iteration {}: the loss is not finite (policy {p}, value {v}); \
+                     lower imitation.learning_rate or max_grad_norm",
+                    self.iteration + 1
+                )));
+            }
             pl += p as f64;
             vl += v as f64;
         }
@@ -694,6 +703,31 @@ mod tests {
     /// On a tiny submap a short DAgger run drives to goals near-optimally, far beyond what a
     /// random policy (measured here, on the same episodes) manages; the run's file resumes to
     /// the same network and progress, and the weights-only export loads back bit for bit.
+    /// A learning rate that blows the weights up stops imitation with "diverged" instead of
+    /// training on NaNs into the checkpoints (issue 16).
+    #[test]
+    fn imitation_divergence_is_an_error() {
+        let (source, task, cur) = two_rooms_setup();
+        let env = crate::local::env::local_env(source, task, &cur, 0.01).unwrap();
+        let device = fnav_learning::default_device();
+        let cfg = DaggerConfig {
+            total_frames: 40_960,
+            num_steps: 32,
+            seq_len: 16,
+            updates_per_iter: 2,
+            minibatch_seqs: 16,
+            learning_rate: 1e30,
+            max_grad_norm: 1e30,
+            ..DaggerConfig::default()
+        };
+        let mut im =
+            Imitator::new(cfg, small_net().init(&device, 3).unwrap(), env, device).unwrap();
+        let err = (0..20)
+            .find_map(|_| im.iterate().err())
+            .expect("a learning rate of 1e30 must diverge within 20 iterations");
+        assert!(err.to_string().contains("not finite"), "{err}");
+    }
+
     #[test]
     fn short_imitation_beats_a_random_policy_and_resumes() {
         let (source, task, cur) = two_rooms_setup();
