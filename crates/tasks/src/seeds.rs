@@ -8,7 +8,7 @@
 //! 90,000 training seeds see every one of them many times and a "new" evaluation seed is a new
 //! start pose on a known map. One layout in [`HELD_OUT_EVERY`] (by [`Grid::structure_hash`] of
 //! its walls, doors and lava) is therefore reserved for evaluation: training episodes, expert
-//! data and validation skip seeds whose layout is held out ([`training_seed`],
+//! data and validation skip seeds whose layout is held out ([`training_seed_by`],
 //! [`Layouts::NotHeldOut`]), and evaluation can keep only those ([`Layouts::HeldOut`],
 //! `--held-out-layouts`), which are maps never trained on. A family whose structure does not
 //! change with the seed (a text map, Empty) has nothing to hold out: it is used as it is.
@@ -72,14 +72,10 @@ impl LayoutProbe {
 }
 
 /// The training seed for a scheduled `candidate` (below 90000): the first of `candidate`,
-/// `candidate + 1`, ... (wrapping within `0..90000`) whose layout is not held out; `candidate`
-/// itself when none of the next 256 is (a family whose layout does not vary with the seed).
-pub fn training_seed(probe: &mut LayoutProbe, candidate: u64) -> u64 {
-    training_seed_by(candidate, |s| probe.held_out(s))
-}
-
-/// [`training_seed`] with the held-out test given as `held_out(seed)` (a task that resets
-/// itself to look at the layout, then keeps the last reset).
+/// `candidate + 1`, ... (wrapping within `0..90000`) whose layout is not held out by
+/// `held_out(seed)`; `candidate` itself when none of the next 256 is (a family whose layout
+/// does not vary with the seed). The test is a closure so that a task can reset itself to
+/// look at the layout and keep the last reset (or a [`LayoutProbe`] can build the grid).
 pub fn training_seed_by(candidate: u64, mut held_out: impl FnMut(u64) -> bool) -> u64 {
     let mut s = candidate % TRAIN_SEEDS;
     for _ in 0..PROBE_LIMIT {
@@ -189,22 +185,6 @@ impl EpisodeSeeds {
             found: Vec::new(),
             next: start,
         }
-    }
-
-    /// Every seed from `start`, `start + k` (no layout needed).
-    pub fn all(start: u64) -> Self {
-        EpisodeSeeds {
-            start,
-            filter: Layouts::All,
-            probe: None,
-            found: Vec::new(),
-            next: start,
-        }
-    }
-
-    /// The filter.
-    pub fn filter(&self) -> Layouts {
-        self.filter
     }
 
     /// The seed of episode `k`. Errors when it would lie past `u64::MAX`, or when 256
@@ -324,7 +304,12 @@ mod tests {
         let l = fourrooms();
         let mut probe = LayoutProbe::new(l.clone());
         let training: std::collections::HashSet<u64> = (0..6000)
-            .map(|k| structure(&l, training_seed(&mut probe, train_layout_seed(3, 0, k, 1))))
+            .map(|k| {
+                structure(
+                    &l,
+                    training_seed_by(train_layout_seed(3, 0, k, 1), |s| probe.held_out(s)),
+                )
+            })
             .collect();
         let validation = Seeds::from(VALIDATION_SEED).first(&l, 500).unwrap();
         let held_out = Seeds::new(EVAL_SEED, true).first(&l, 300).unwrap();
@@ -373,7 +358,7 @@ mod tests {
         ] {
             let l = fnav_world::make(id).unwrap();
             let mut probe = LayoutProbe::new(l.clone());
-            assert_eq!(training_seed(&mut probe, 77), 77, "{id}");
+            assert_eq!(training_seed_by(77, |s| probe.held_out(s)), 77, "{id}");
             for (start, held) in [(EVAL_SEED, true), (VALIDATION_SEED, false)] {
                 match Seeds::new(start, held).first(&l, 3) {
                     Ok(s) => assert_eq!(s, vec![start, start + 1, start + 2], "{id}"),

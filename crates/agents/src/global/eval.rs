@@ -180,15 +180,14 @@ impl GlobalProposer {
         mode: Mode,
     ) -> Result<ProtocolSummary> {
         let seeds: Seeds = seeds.into();
-        let seed = seeds;
         let rng_seed = derive_seed(seeds.start, 21);
         match self {
             GlobalProposer::Net(net) => {
-                evaluate_policy(net, task, seed, budget, parallel, mode, rng_seed)
+                evaluate_policy(net, task, seeds, budget, parallel, mode, rng_seed)
             }
             GlobalProposer::Random => {
                 let mut rng = ChaCha8Rng::seed_from_u64(rng_seed);
-                evaluate(task, seed, budget, parallel, |_, _, out| {
+                evaluate(task, seeds, budget, parallel, |_, _, out| {
                     for c in out.iter_mut() {
                         *c = Choice::Polar(
                             rng.random_range(-1.0..=1.0),
@@ -198,7 +197,7 @@ impl GlobalProposer {
                 })
             }
             GlobalProposer::NearestFrontier => {
-                evaluate(task, seed, budget, parallel, |_, _, out| {
+                evaluate(task, seeds, budget, parallel, |_, _, out| {
                     out.fill(Choice::NearestFrontier)
                 })
             }

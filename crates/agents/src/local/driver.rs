@@ -124,6 +124,9 @@ pub struct LocalDriver {
     script: Option<Action>,
     /// The planner's plan to the goal (scratch).
     plan: Vec<Action>,
+    /// The cost of the whole plan to the goal when [`LocalDriver::start`] set it (the
+    /// drive's budget is `2 * optimal + 10`).
+    optimal: u32,
 }
 
 /// Chebyshev distance between two cells.
@@ -166,6 +169,7 @@ impl LocalDriver {
             waypoint: Pos::new(0, 0),
             script: None,
             plan: Vec::new(),
+            optimal: 0,
         })
     }
 
@@ -283,6 +287,7 @@ impl LocalDriver {
         let start = map.agent();
         self.goal = goal;
         let optimal = self.plan_leg(map)?;
+        self.optimal = optimal;
         Some(NavTask {
             start,
             goal,
@@ -366,16 +371,7 @@ impl LocalDriver {
             self.nav.is_some() || self.script.is_some(),
             "LocalDriver::drive_started before start"
         );
-        let goal = self.goal;
-        let optimal = self
-            .planner
-            .plan_to_cells(
-                exec.map().plan_grid(),
-                exec.map().agent(),
-                &[goal],
-                &mut self.plan,
-            )
-            .unwrap_or(0);
+        let (goal, optimal) = (self.goal, self.optimal);
         let budget = 2 * optimal + 10;
         let was_frontier = exec.map().is_frontier(goal);
         let mut steps = 0u32;
