@@ -10,7 +10,10 @@
 //! `{"policy", "episodes", "success_rate", "spl", "mean_return", "by_size": [{"known_cells_max",
 //! "episodes", "success_rate", "spl"}]}`, where `by_size` buckets the episodes by their submap's
 //! known-area size in steps of 50 cells: the bucket with `known_cells_max = 50k` holds sizes in
-//! `(50(k-1), 50k]`; empty buckets are left out.
+//! `(50(k-1), 50k]`; empty buckets are left out. `by_side` does the same per canvas side
+//! (`{"side", ...}`; `2 * max(W, H) + 2` for a `W x H` layout) and `by_distance` per optimal
+//! action count (`{"optimal_max", ...}`, edges 10, 20, 40, ..., 640, then `null`: longer).
+//! `--env ID` (repeatable) takes the expert episodes from other layouts than the policy's own.
 //!
 //! `--policy random` plays uniformly random actions (seeded by `--seed`), the baseline; its
 //! task settings come from `--config` (a train-local TOML) or the defaults. A checkpoint
@@ -27,7 +30,7 @@ use fnav_agents::RunConfig;
 use fnav_agents::local::TrainLocalConfig;
 use fnav_agents::local::eval::{load_policy, play, report};
 use fnav_tasks::Submap;
-use fnav_tasks::local_task::{EvalSummary, LocalEpisode};
+use fnav_tasks::local_task::{EvalSummary, LocalEpisode, LocalObservation};
 use fnav_world::render::TileRenderer;
 use image::RgbImage;
 
@@ -70,6 +73,11 @@ pub struct Args {
     /// Episodes in the GIF.
     #[arg(long, default_value_t = 4)]
     gif_episodes: u64,
+    /// Take the expert episodes from this env id instead of the policy's training envs
+    /// (repeat it for a mixture; e.g. `--env FrontierNav-Floorplan-128x128-v0`). An
+    /// agent-frame policy reads any canvas through its window.
+    #[arg(long)]
+    env: Vec<String>,
 }
 
 /// Runs `eval local`.
@@ -89,6 +97,26 @@ pub fn run(args: Args) -> Result<ExitCode> {
         let p = load_policy(Path::new(&args.policy))?;
         (Some(p.net), p.task, p.data)
     };
+    let mut data = data;
+    if let Some((first, rest)) = args.env.split_first() {
+        data.env = first.clone();
+        data.more_envs = rest.to_vec();
+        for env in &args.env {
+            fnav_world::make(env).map_err(|e| anyhow!("--env {env}: {e}"))?;
+        }
+        if task.window == 0 && task.observation == LocalObservation::Global {
+            // A world-frame policy reads its own canvas only.
+            let side = |env: &str| fnav_agents::local::config::canvas_side(env).unwrap_or(0);
+            let want = net.as_ref().map_or(side(&args.env[0]), |n| n.height);
+            if let Some(env) = args.env.iter().find(|e| side(e) != want) {
+                anyhow::bail!(
+                    "--env {env}: its canvas has side {}, the policy reads a {want}x{want} \
+                     world-frame canvas only",
+                    side(env)
+                );
+            }
+        }
+    }
     let source = data.source(args.seed, args.expert_episodes, args.held_out_layouts)?;
     eprintln!(
         "{} held-out submaps from {} expert episodes from seed {} ({})",
@@ -128,6 +156,19 @@ pub fn run(args: Args) -> Result<ExitCode> {
             "{}: {} episodes, success {:.3}, SPL {:.3}, mean return {:.1}",
             args.policy, sum.episodes, sum.success_rate, sum.spl, sum.mean_return
         );
+        for b in &sum.by_side {
+            println!(
+                "  canvas {:>3}: {:>5} episodes, success {:.3}, SPL {:.3}",
+                b.side, b.episodes, b.success_rate, b.spl
+            );
+        }
+        for b in &sum.by_distance {
+            let max = b.optimal_max.map_or("any".to_string(), |m| m.to_string());
+            println!(
+                "  optimal <= {:>3}: {:>5} episodes, success {:.3}, SPL {:.3}",
+                max, b.episodes, b.success_rate, b.spl
+            );
+        }
         for b in &sum.by_size {
             println!(
                 "  known <= {:>3}: {:>5} episodes, success {:.3}, SPL {:.3}",

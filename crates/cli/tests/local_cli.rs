@@ -57,12 +57,36 @@ fn smoke_train_then_eval_local_and_bad_configs() {
                 "spl",
                 "mean_return",
                 "by_size",
+                "by_side",
+                "by_distance",
             ],
         );
         assert_eq!(v["episodes"], 20);
         let b = &v["by_size"][0];
         assert_keys(b, &["known_cells_max", "episodes", "success_rate", "spl"]);
+        // FourRooms: canvas 40; every episode in exactly one distance bucket.
+        assert_eq!(v["by_side"][0]["side"], 40);
+        let n: u64 = v["by_distance"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|b| b["episodes"].as_u64().unwrap())
+            .sum();
+        assert_eq!(n, 20);
     }
+    // Another layout through --env (canvas side 2 * 25 + 2); the tiny world-frame policy reads
+    // only its own 40x40 canvas, which the error says.
+    let v = t.run_json(
+        "eval local --policy random --env MiniGrid-MultiRoom-N6-v0 --episodes 8 \
+         --expert-episodes 2 --seed 100000 --json",
+    );
+    assert_eq!(v["by_side"][0]["side"], 52);
+    let e = t.run_fail(
+        "eval local --policy run/best.safetensors --env MiniGrid-MultiRoom-N6-v0 --episodes 2",
+    );
+    let e = common::stderr(&e);
+    assert!(e.contains("side 52") && e.contains("40x40"), "{e}");
+    t.run_fail("eval local --policy random --env MiniGrid-Bogus-v0 --episodes 2");
 
     // A GIF of the policy.
     t.run(

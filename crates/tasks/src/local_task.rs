@@ -26,6 +26,14 @@
 //!   the goal embedding, [`GOAL_DIM`] values: the goal's offset in the agent's frame
 //!   (ahead, right) and its Euclidean distance, each divided by `side / 2`, and the heading
 //!   one-hot (4 values; it tells a `world`-frame network where "forward" points).
+//!   With [`LocalTaskConfig::distance_plane`] a fifth plane, [`CH_DIST`], holds each cell's
+//!   shortest-path distance to the goal relative to the agent's: `(d(agent) - d(p)) / s`
+//!   clamped to `[-1, 1]`, `s = side / 2` (positive: closer to the goal than the agent; 0 on
+//!   cells that are not traversable; -1 on known free cells the goal cannot be reached from),
+//!   and the goal embedding's offsets are clamped to `[-1, 1]`. A fixed window cannot show the
+//!   route to a goal beyond it (in a maze it can leave the window and come back); the plane
+//!   carries that route into the window, so one network drives to goals at any distance on
+//!   any canvas (issue 13).
 //! - `view` (the baseline): the 7x7 egocentric view of the submap ([`fnav_world::view`] on a
 //!   grid built from the submap, MiniGrid's occlusion; unseen cells are walls or stay unseen,
 //!   see [`LocalTaskConfig::view_unseen_as_wall`]), [`VIEW_CHANNELS`] planes `[i][j]` with the
@@ -59,8 +67,10 @@ pub const CH_BLOCKED: usize = 1;
 pub const CH_AGENT: usize = 2;
 /// Channel of the goal cell.
 pub const CH_GOAL: usize = 3;
-/// Planes of the global view.
+/// Planes of the global view (without the distance plane).
 pub const GLOBAL_CHANNELS: usize = 4;
+/// Global view with [`LocalTaskConfig::distance_plane`]: the relative goal distance.
+pub const CH_DIST: usize = 4;
 /// Planes of the egocentric view.
 pub const VIEW_CHANNELS: usize = 4;
 /// Length of the goal embedding: ahead, right, distance, heading one-hot.
@@ -117,6 +127,10 @@ pub struct LocalTaskConfig {
     /// any canvas through the `S x S` window around the agent; the goal embedding is scaled
     /// by `window / 2` then.
     pub window: usize,
+    /// Add the goal-distance plane [`CH_DIST`] to the `global` view and clamp the goal
+    /// embedding (see the module docs); needs the `agent` frame (default: false, as older
+    /// checkpoints).
+    pub distance_plane: bool,
 }
 
 impl Default for LocalTaskConfig {
@@ -131,6 +145,7 @@ impl Default for LocalTaskConfig {
             view_unseen_as_wall: true,
             goal_vector: true,
             window: 0,
+            distance_plane: false,
         }
     }
 }
@@ -155,6 +170,13 @@ impl LocalTaskConfig {
                  world-frame view is the whole canvas)",
                 self.window
             )));
+        }
+        if self.distance_plane
+            && (self.frame != Frame::Agent || self.observation != LocalObservation::Global)
+        {
+            return Err(Error::Config(
+                "task.distance_plane needs observation = \"global\" and frame = \"agent\"".into(),
+            ));
         }
         if self.window > 1024 {
             return Err(Error::Config(format!(
@@ -186,7 +208,7 @@ impl LocalTaskConfig {
         match self.observation {
             LocalObservation::Global => {
                 let w = self.view_side(side);
-                (GLOBAL_CHANNELS, w, w)
+                (GLOBAL_CHANNELS + self.distance_plane as usize, w, w)
             }
             LocalObservation::View => (VIEW_CHANNELS, self.view_size, self.view_size),
         }
@@ -297,6 +319,8 @@ pub struct LocalStep {
 pub struct LocalOutcome {
     /// Known-area size of its submap.
     pub known_cells: u32,
+    /// Canvas side of its submap (`2 * max(W, H) + 2` for a `W x H` layout).
+    pub side: u32,
     /// Optimal action count.
     pub optimal: u32,
     /// Actions taken.
@@ -340,6 +364,7 @@ pub struct LocalEpisode {
     /// Whether it ended at the goal.
     pub reached: bool,
     known_cells: u32,
+    side: u32,
     field: DistanceField,
     /// Egocentric-view scratch: the submap as a grid (rebuilt per submap) and the view.
     grid: Option<Grid>,
@@ -362,6 +387,7 @@ impl LocalEpisode {
             done: false,
             reached: false,
             known_cells: submap.known_cells(),
+            side: submap.side() as u32,
             field: DistanceField::new(),
             grid: None,
             view_cells: Vec::new(),
@@ -382,10 +408,11 @@ impl LocalEpisode {
         self.done = false;
         self.reached = false;
         self.known_cells = submap.known_cells();
+        self.side = submap.side() as u32;
         if let Some(o) = &mut self.oracle {
             o.valid = false;
         }
-        if self.config.reward == RewardKind::ShortestPath {
+        if self.config.reward == RewardKind::ShortestPath || self.config.distance_plane {
             submap.distance_to(task.goal, &mut self.field);
         }
         if self.config.observation == LocalObservation::View {
@@ -477,6 +504,7 @@ impl LocalEpisode {
     pub fn outcome(&self) -> LocalOutcome {
         LocalOutcome {
             known_cells: self.known_cells,
+            side: self.side,
             optimal: self.task.optimal,
             actions: self.actions,
             success: self.reached,
@@ -527,6 +555,22 @@ impl LocalEpisode {
                         }
                     }
                 }
+                if self.config.distance_plane {
+                    let s = (h / 2).max(1) as f32;
+                    let da = self.field.get(a.pos).map_or(0.0, |d| d as f32);
+                    for i in 0..h {
+                        for j in 0..w {
+                            let p = cell_at(i, j);
+                            if !submap.is_traversable(p) {
+                                continue;
+                            }
+                            out[CH_DIST * plane + i * w + j] = match self.field.get(p) {
+                                Some(d) => ((da - d as f32) / s).clamp(-1.0, 1.0),
+                                None => -1.0,
+                            };
+                        }
+                    }
+                }
             }
             LocalObservation::View => {
                 let v = self.config.view_size;
@@ -561,7 +605,13 @@ impl LocalEpisode {
         }
         if self.config.has_goal_vector() {
             let scale_side = self.config.view_side(side);
-            goal_embedding(self.pose, self.task.goal, scale_side, &mut out[planes..]);
+            let g = &mut out[planes..];
+            goal_embedding(self.pose, self.task.goal, scale_side, g);
+            if self.config.distance_plane {
+                for v in &mut g[..3] {
+                    *v = v.clamp(-1.0, 1.0);
+                }
+            }
         }
     }
 }
@@ -624,6 +674,36 @@ pub struct SizeBucket {
     pub spl: f64,
 }
 
+/// The episodes on canvases of one side (one map size).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct SideBucket {
+    /// Canvas side of the submaps (`2 * max(W, H) + 2` for a `W x H` layout).
+    pub side: u32,
+    /// Episodes in it.
+    pub episodes: usize,
+    /// Their success rate.
+    pub success_rate: f64,
+    /// Their mean SPL.
+    pub spl: f64,
+}
+
+/// Upper edges of the goal-distance buckets of [`EvalSummary::by_distance`] (optimal action
+/// counts; the last bucket holds everything longer).
+pub const DISTANCE_EDGES: [u32; 7] = [10, 20, 40, 80, 160, 320, 640];
+
+/// The episodes whose optimal action count lies in one range.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct DistanceBucket {
+    /// The range's upper edge (inclusive; `None`: unbounded), after the previous edge.
+    pub optimal_max: Option<u32>,
+    /// Episodes in it.
+    pub episodes: usize,
+    /// Their success rate.
+    pub success_rate: f64,
+    /// Their mean SPL.
+    pub spl: f64,
+}
+
 /// Success, SPL and return over evaluation episodes.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct EvalSummary {
@@ -637,32 +717,71 @@ pub struct EvalSummary {
     pub mean_return: f64,
     /// The same per known-area bucket (empty buckets left out), smallest first.
     pub by_size: Vec<SizeBucket>,
+    /// The same per canvas side, smallest first.
+    pub by_side: Vec<SideBucket>,
+    /// The same per goal distance (optimal actions, [`DISTANCE_EDGES`]; empty buckets left
+    /// out), nearest first.
+    pub by_distance: Vec<DistanceBucket>,
+}
+
+/// `(episodes, successes, SPL sum)` per key, in key order.
+fn tally<K: Ord>(
+    outcomes: &[LocalOutcome],
+    key: impl Fn(&LocalOutcome) -> K,
+) -> Vec<(K, usize, f64, f64)> {
+    let mut m: std::collections::BTreeMap<K, (usize, f64, f64)> = Default::default();
+    for o in outcomes {
+        let b = m.entry(key(o)).or_default();
+        b.0 += 1;
+        b.1 += o.success as u8 as f64;
+        b.2 += o.spl;
+    }
+    m.into_iter()
+        .map(|(k, (e, s, p))| (k, e, s / e as f64, p / e as f64))
+        .collect()
 }
 
 impl EvalSummary {
     /// Summarises `outcomes`.
     pub fn of(outcomes: &[LocalOutcome]) -> EvalSummary {
         let n = outcomes.len().max(1) as f64;
-        let mut buckets: std::collections::BTreeMap<u32, (usize, f64, f64)> = Default::default();
-        for o in outcomes {
-            let k = o.known_cells.saturating_sub(1) / BUCKET_CELLS;
-            let b = buckets.entry((k + 1) * BUCKET_CELLS).or_default();
-            b.0 += 1;
-            b.1 += o.success as u8 as f64;
-            b.2 += o.spl;
-        }
+        let by_size = tally(outcomes, |o| {
+            (o.known_cells.saturating_sub(1) / BUCKET_CELLS + 1) * BUCKET_CELLS
+        });
+        let by_side = tally(outcomes, |o| o.side);
+        let by_distance = tally(outcomes, |o| {
+            DISTANCE_EDGES.iter().position(|&e| o.optimal <= e).unwrap_or(DISTANCE_EDGES.len())
+        });
         EvalSummary {
             episodes: outcomes.len(),
             success_rate: outcomes.iter().filter(|o| o.success).count() as f64 / n,
             spl: outcomes.iter().map(|o| o.spl).sum::<f64>() / n,
             mean_return: outcomes.iter().map(|o| o.episode_return).sum::<f64>() / n,
-            by_size: buckets
+            by_size: by_size
                 .into_iter()
-                .map(|(max, (e, s, p))| SizeBucket {
+                .map(|(max, e, s, p)| SizeBucket {
                     known_cells_max: max,
                     episodes: e,
-                    success_rate: s / e as f64,
-                    spl: p / e as f64,
+                    success_rate: s,
+                    spl: p,
+                })
+                .collect(),
+            by_side: by_side
+                .into_iter()
+                .map(|(side, e, s, p)| SideBucket {
+                    side,
+                    episodes: e,
+                    success_rate: s,
+                    spl: p,
+                })
+                .collect(),
+            by_distance: by_distance
+                .into_iter()
+                .map(|(k, e, s, p)| DistanceBucket {
+                    optimal_max: DISTANCE_EDGES.get(k).copied(),
+                    episodes: e,
+                    success_rate: s,
+                    spl: p,
                 })
                 .collect(),
         }
@@ -908,6 +1027,82 @@ mod tests {
         // A window needs the agent frame.
         let bad = LocalTaskConfig {
             window: 6,
+            ..LocalTaskConfig::default()
+        };
+        assert!(bad.validate().unwrap_err().to_string().contains("frame"));
+    }
+
+    /// The distance plane against a BFS written here: every window cell holds
+    /// `clamp((d(agent) - d(cell)) / (window / 2))` on traversable cells and 0 elsewhere, with
+    /// any reward (the field is built for the plane, not only for the shortest-path reward);
+    /// the goal offsets are clamped; without the flag the observation is the old one.
+    #[test]
+    fn the_distance_plane_matches_a_bfs_in_the_agent_frame() {
+        let s = corridor();
+        let bfs = |goal: Pos| {
+            let mut d = std::collections::HashMap::new();
+            let mut q = VecDeque::from([goal]);
+            d.insert(goal, 0i32);
+            while let Some(p) = q.pop_front() {
+                for v in [Pos::new(1, 0), Pos::new(-1, 0), Pos::new(0, 1), Pos::new(0, -1)] {
+                    let n = Pos::new(p.x + v.x, p.y + v.y);
+                    if s.is_traversable(n) && !d.contains_key(&n) {
+                        d.insert(n, d[&p] + 1);
+                        q.push_back(n);
+                    }
+                }
+            }
+            d
+        };
+        for (pose, goal, window) in [
+            (Pose::new(Pos::new(1, 1), Dir::Right), Pos::new(4, 4), 6),
+            (Pose::new(Pos::new(4, 3), Dir::Up), Pos::new(1, 1), 4),
+            (Pose::new(Pos::new(3, 1), Dir::Left), Pos::new(4, 2), 8),
+        ] {
+            let cfg = LocalTaskConfig {
+                reward: RewardKind::Sparse,
+                frame: Frame::Agent,
+                window,
+                distance_plane: true,
+                ..LocalTaskConfig::default()
+            };
+            cfg.validate().unwrap();
+            assert_eq!(cfg.planes(6), (5, window, window));
+            let mut e = LocalEpisode::new(&cfg, &s, task(pose, goal, &s));
+            let mut out = vec![0.0; cfg.obs_dim(6)];
+            e.write_obs(&s, &mut out);
+            let d = bfs(goal);
+            let half = (window / 2) as i32;
+            let (f, r) = (pose.dir.vec(), pose.dir.right_vec());
+            let plane = window * window;
+            for i in 0..window {
+                for j in 0..window {
+                    let (di, dj) = (i as i32 - half, j as i32 - half);
+                    let p = Pos::new(
+                        pose.pos.x + di * f.x + dj * r.x,
+                        pose.pos.y + di * f.y + dj * r.y,
+                    );
+                    let want = match d.get(&p) {
+                        Some(&dp) => ((d[&pose.pos] - dp) as f32 / half as f32).clamp(-1.0, 1.0),
+                        None => 0.0,
+                    };
+                    assert_eq!(out[CH_DIST * plane + i * window + j], want, "{p:?}");
+                }
+            }
+            let g = &out[5 * plane..];
+            assert!(g[..3].iter().all(|v| (-1.0..=1.0).contains(v)), "{g:?}");
+            // Without the plane: four planes, the same first four.
+            let old = LocalTaskConfig {
+                distance_plane: false,
+                ..cfg.clone()
+            };
+            let mut e = LocalEpisode::new(&old, &s, task(pose, goal, &s));
+            let mut o4 = vec![0.0; old.obs_dim(6)];
+            e.write_obs(&s, &mut o4);
+            assert_eq!(o4[..4 * plane], out[..4 * plane]);
+        }
+        let bad = LocalTaskConfig {
+            distance_plane: true,
             ..LocalTaskConfig::default()
         };
         assert!(bad.validate().unwrap_err().to_string().contains("frame"));
@@ -1181,6 +1376,7 @@ mod tests {
     fn summary_buckets_by_known_area() {
         let o = |k: u32, s: bool| LocalOutcome {
             known_cells: k,
+            side: 40,
             optimal: 4,
             actions: 8,
             success: s,
@@ -1195,5 +1391,19 @@ mod tests {
         assert_eq!(sum.by_size[0].known_cells_max, 50);
         assert_eq!(sum.by_size[0].episodes, 2);
         assert_eq!(sum.by_size[1].known_cells_max, 100);
+        // Every episode has optimal 4 on a 40 canvas: one side bucket, one distance bucket.
+        assert_eq!(sum.by_side.len(), 1);
+        assert_eq!((sum.by_side[0].side, sum.by_side[0].episodes), (40, 3));
+        assert_eq!(sum.by_distance.len(), 1);
+        assert_eq!(sum.by_distance[0].optimal_max, Some(10));
+        let far = |opt: u32| LocalOutcome {
+            optimal: opt,
+            side: 130,
+            ..o(10, true)
+        };
+        let sum = EvalSummary::of(&[far(10), far(11), far(640), far(641), o(1, false)]);
+        let edges: Vec<_> = sum.by_distance.iter().map(|b| (b.optimal_max, b.episodes)).collect();
+        assert_eq!(edges, [(Some(10), 2), (Some(20), 1), (Some(640), 1), (None, 1)]);
+        assert_eq!(sum.by_side.iter().map(|b| b.side).collect::<Vec<_>>(), [40, 130]);
     }
 }

@@ -36,9 +36,19 @@ pub fn load_policy(path: &Path) -> Result<LoadedPolicy> {
     let meta = LocalMeta::read(path)?;
     let device = fnav_learning::default_device();
     let net = checkpoint::load_policy(path, meta.policy.init_for_load(&device)?)?;
+    let mut task = meta.task;
+    // An agent-frame policy trained on one canvas reads any canvas through a window of that
+    // side, as the hierarchical explorer's driver gives it (nothing changes on its canvas).
+    if task.window == 0
+        && task.frame == fnav_mapping::Frame::Agent
+        && task.observation == fnav_tasks::local_task::LocalObservation::Global
+        && net.height == net.width
+    {
+        task.window = net.height;
+    }
     Ok(LoadedPolicy {
         net,
-        task: meta.task,
+        task,
         data: meta.data,
     })
 }
@@ -104,5 +114,7 @@ pub fn report(policy: &str, sum: &EvalSummary) -> Value {
         "spl": sum.spl,
         "mean_return": sum.mean_return,
         "by_size": sum.by_size,
+        "by_side": sum.by_side,
+        "by_distance": sum.by_distance,
     })
 }
