@@ -11,7 +11,7 @@ import pytest
 import frontier_nav
 
 REPO = pathlib.Path(__file__).resolve().parents[2]
-CLASSICAL = ["nearest-frontier", "utility", "random-frontier", "random-walk", "oracle"]
+CLASSICAL = ["nearest-frontier", "utility", "frontier-tour", "random-frontier", "random-walk", "oracle"]
 
 # `frontier-nav explore --episodes 200 --json` (and `--replan commit`) on FourRooms seeds
 # 100000..100199, as the CLI printed them.

@@ -5,12 +5,14 @@
 //! (random walk), or stops. Planning, execution, the `replan` rule and the budget are the
 //! episode runner's ([`crate::episode`]), so every explorer is measured under the same rules.
 
+mod frontier_tour;
 mod nearest_frontier;
 mod oracle;
 mod random_frontier;
 mod random_walk;
 mod utility;
 
+pub use frontier_tour::FrontierTour;
 pub use nearest_frontier::NearestFrontier;
 pub use oracle::{Oracle, Tour, TourPlanner};
 pub use random_frontier::RandomFrontier;
@@ -87,6 +89,8 @@ pub enum ExplorerKind {
     NearestFrontier,
     /// `gain - lambda * cost` over clusters.
     Utility,
+    /// The first cluster of a short open tour through the clusters (Kulich et al. 2011, FUEL).
+    FrontierTour,
     /// A uniformly random reachable cluster (seeded).
     RandomFrontier,
     /// Uniformly random primitive actions (seeded).
@@ -98,9 +102,10 @@ pub enum ExplorerKind {
 
 impl ExplorerKind {
     /// Every kind.
-    pub const ALL: [ExplorerKind; 5] = [
+    pub const ALL: [ExplorerKind; 6] = [
         ExplorerKind::NearestFrontier,
         ExplorerKind::Utility,
+        ExplorerKind::FrontierTour,
         ExplorerKind::RandomFrontier,
         ExplorerKind::RandomWalk,
         ExplorerKind::Oracle,
@@ -111,6 +116,7 @@ impl ExplorerKind {
         match self {
             ExplorerKind::NearestFrontier => "nearest-frontier",
             ExplorerKind::Utility => "utility",
+            ExplorerKind::FrontierTour => "frontier-tour",
             ExplorerKind::RandomFrontier => "random-frontier",
             ExplorerKind::RandomWalk => "random-walk",
             ExplorerKind::Oracle => "oracle",
@@ -164,6 +170,9 @@ pub struct ExploreConfig {
     pub lambda: f64,
     /// Coverage at which an episode counts as covered and ends, in (0, 1] (default: 1.0).
     pub coverage_threshold: f64,
+    /// `frontier-tour`'s number of clusters in the tour, the cheapest first, at least 1
+    /// (default: 16).
+    pub tour_clusters: usize,
     /// Low-level step budget per episode (default: 2000).
     pub max_steps: u32,
     /// Seed of the random explorers' streams, mixed with each env seed (default: 0).
@@ -180,6 +189,7 @@ impl Default for ExploreConfig {
             explorer: ExplorerKind::NearestFrontier,
             replan: Replan::OnChange,
             lambda: 0.3,
+            tour_clusters: 16,
             coverage_threshold: 1.0,
             max_steps: 2000,
             seed: 0,
@@ -201,6 +211,12 @@ impl ExploreConfig {
         if self.max_steps == 0 {
             return Err(Error::Config("max_steps must be at least 1".into()));
         }
+        if !(1..=256).contains(&self.tour_clusters) {
+            return Err(Error::Config(format!(
+                "tour_clusters = {} must be in 1..=256",
+                self.tour_clusters
+            )));
+        }
         if !(self.lambda.is_finite() && self.lambda >= 0.0) {
             return Err(Error::Config(format!(
                 "lambda = {} must be finite and >= 0",
@@ -221,6 +237,7 @@ impl ExploreConfig {
         match self.explorer {
             ExplorerKind::NearestFrontier => Box::new(NearestFrontier),
             ExplorerKind::Utility => Box::new(Utility::new(self.lambda, self.view_size)),
+            ExplorerKind::FrontierTour => Box::new(FrontierTour::new(self.tour_clusters)),
             ExplorerKind::RandomFrontier => Box::new(RandomFrontier::new(self.seed)),
             ExplorerKind::RandomWalk => Box::new(RandomWalk::new(self.seed)),
             ExplorerKind::Oracle => Box::new(Oracle::new(self.view_size, self.replan)),
