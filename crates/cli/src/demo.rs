@@ -32,7 +32,7 @@ pub struct Args {
     /// Frontier-selection weights (default: the shipped assets/frontier_policy.safetensors).
     #[arg(long)]
     global: Option<String>,
-    /// Local-policy weights (default: the shipped assets/local_policy.safetensors).
+    /// Local-policy weights (default: the shipped assets/local_any.safetensors, any map size).
     #[arg(long)]
     local: Option<PathBuf>,
     /// Run the classical demo instead: nearest-frontier with the pose planner.

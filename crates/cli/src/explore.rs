@@ -16,7 +16,7 @@
 //!   `assets/frontier_policy.safetensors`), a polar `train global` checkpoint
 //!   (`assets/global_sparse.safetensors`; always *sampled*, from a stream seeded per episode by
 //!   its env seed), or `nearest-frontier` (the classical proposer). `--local PATH` is a `train
-//!   local` checkpoint (default `assets/local_policy.safetensors`), loaded as `eval local` does.
+//!   local` checkpoint (default `assets/local_any.safetensors`, any map size), loaded as `eval local` does.
 //!
 //! What `--global` holds is read from the file (`--global-kind auto`): a frontier-policy file
 //! (format tag `fnav-frontier-policy-v1`, or a PPO checkpoint whose policy config is a frontier
@@ -67,7 +67,7 @@ pub struct Args {
     #[arg(long, value_enum, default_value = "auto")]
     global_kind: GlobalKindArg,
     /// Local policy of hierarchical, a `train local` checkpoint
-    /// [default: assets/local_policy.safetensors].
+    /// [default: assets/local_any.safetensors].
     #[arg(long, value_name = "PATH")]
     local: Option<PathBuf>,
     /// Also render the first episode (seed SEED) to this GIF: true map beside observed map,

@@ -10,7 +10,8 @@
 //! training. The episode ends covered (coverage threshold), at the step budget (2000 low-level
 //! steps), at the proposal cap (1000, as the global task: a wasted proposal costs no step, so
 //! without a cap a proposer that only wastes would never end), or *stuck* when the proposer has
-//! nothing to propose. With [`Replan::OnChange`] a drive toward a frontier cell also ends as soon
+//! nothing to propose (after turning on the spot where a frontier's reach pose is a turn on
+//! the agent's own cell, which no cell goal expresses). With [`Replan::OnChange`] a drive toward a frontier cell also ends as soon
 //! as that cell stops being a frontier (the classical on-change rule); the default is
 //! [`Replan::Commit`], DESIGN.md's "until the sub-goal is reached or its budget ends".
 //!
@@ -104,6 +105,12 @@ pub struct HierarchicalEpisode {
     pub budget_ends: u32,
     /// Drives stopped by the on-change rule.
     pub target_gone: u32,
+    /// Turns on the spot the explorer took itself (nothing else left to propose).
+    pub turns: u32,
+    /// Actions the planner took for a spinning local policy ([`crate::local::DriveOutcome::rescues`]).
+    pub rescues: u32,
+    /// Actions the local policy took.
+    pub policy_actions: u32,
 }
 
 /// Proposer + local driver on one layout (see the module docs); reuses every buffer.
@@ -182,7 +189,7 @@ impl RunEpisode for HierarchicalExplorer {
         stats: &mut EpisodeStats,
         observer: &mut dyn EpisodeObserver,
     ) {
-        let cfg = &self.cfg;
+        let cfg = self.cfg.clone();
         let threshold = cfg.explore.coverage_threshold;
         let record_curve = cfg.explore.record_curve;
         let limits = DriveLimits {
@@ -215,6 +222,9 @@ impl RunEpisode for HierarchicalExplorer {
                 avoid: &self.avoid,
             };
             let Some(g) = self.proposer.propose(&ctx) else {
+                if self.turn_on_the_spot(stats, observer) {
+                    continue;
+                }
                 stats.stuck = true;
                 break;
             };
@@ -264,6 +274,8 @@ impl RunEpisode for HierarchicalExplorer {
                     .drive_started(&mut self.exec, &limits, &mut |e, rep| {
                         record_step(e, rep, stats, record_curve, observer)
                     });
+                self.last.rescues += out.rescues;
+                self.last.policy_actions += out.policy_actions;
                 match out.end {
                     DriveEnd::Reached => self.last.reached += 1,
                     DriveEnd::Budget => {
@@ -287,6 +299,61 @@ impl RunEpisode for HierarchicalExplorer {
         stats.steps = self.exec.steps();
         stats.coverage = self.exec.coverage().fraction();
         stats.covered = covered(&self.exec);
+    }
+}
+
+impl HierarchicalExplorer {
+    /// When nothing is left to propose but a frontier cluster's reach pose is a turn on the
+    /// agent's own cell (a dead end at the start: the unseen cell behind, walls either side),
+    /// which no cell goal expresses and the local policy cannot drive, the explorer turns there
+    /// itself by the planner's plan, as the driver toggles doors: one sub-goal, its actions
+    /// recorded like the policy's. Returns whether it turned.
+    fn turn_on_the_spot(
+        &mut self,
+        stats: &mut EpisodeStats,
+        observer: &mut dyn EpisodeObserver,
+    ) -> bool {
+        if !self.proposer.uses_frontiers() {
+            return false;
+        }
+        let agent = self.exec.map().agent();
+        let Some((k, reach)) = (0..self.frontiers.clusters().len())
+            .filter_map(|k| {
+                let c = &self.frontiers.clusters()[k];
+                c.reach
+                    .filter(|r| r.pos == agent.pos && *r != agent)
+                    .map(|r| (c.reach_cost, k, r))
+            })
+            .min_by_key(|&(cost, k, _)| (cost, k))
+            .map(|(_, k, r)| (k, r))
+        else {
+            return false;
+        };
+        let mut plan = Vec::new();
+        if !self.planner.path(reach, &mut plan) || plan.is_empty() {
+            return false;
+        }
+        observer.on_decision(&DecisionRecord {
+            index: stats.decisions,
+            step: self.exec.steps(),
+            map: self.exec.map(),
+            agent,
+            frontiers: &self.frontiers,
+            chosen: k,
+            target: agent.pos,
+            reach,
+            plan: &plan,
+        });
+        for &a in &plan {
+            if self.exec.steps() >= self.cfg.explore.max_steps {
+                break;
+            }
+            let rep = self.exec.step(a);
+            record_step(&self.exec, &rep, stats, self.cfg.explore.record_curve, observer);
+        }
+        stats.decisions += 1;
+        self.last.turns += 1;
+        true
     }
 }
 

@@ -14,7 +14,7 @@
 //!   `global` is a frontier-selection policy (default), a polar `train global` checkpoint
 //!   (always *sampled*, from a stream seeded per episode by its env seed), or
 //!   `nearest-frontier` (the classical proposer); `local` a `train local` checkpoint (default
-//!   `assets/local_policy.safetensors`).
+//!   `assets/local_any.safetensors`, the any-size policy; `assets/local_policy.safetensors` is the paper's FourRooms one).
 //!
 //! What `global` holds is read from the file ([`GlobalKind::Auto`]): a frontier-policy file
 //! (format tag `fnav-frontier-policy-v1`, or a PPO checkpoint whose policy config is a frontier
@@ -251,7 +251,7 @@ fn load_learned(explorer: &str, opts: &ExplorerOptions) -> Result<LoadedExplorer
             let local = opts
                 .local
                 .clone()
-                .unwrap_or_else(|| default_asset("local_policy.safetensors"));
+                .unwrap_or_else(|| default_asset("local_any.safetensors"));
             if !local.is_file() {
                 bail!("--local {}: no such weights file", local.display());
             }

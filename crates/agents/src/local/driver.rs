@@ -29,6 +29,13 @@
 //! free and the policy drives on. With every cell of the map within reach (FourRooms on its
 //! 40x40 canvas) and no closed door, the waypoint is the goal and a drive is exactly the
 //! policy's own. The drive's budget is `2 * optimal + 10` for the whole plan to the goal.
+//!
+//! **Spins.** Three turns in a row are never on a shortest path (one turn the other way does
+//! the same), and a deterministic policy that spins once on a map spins until the budget ends
+//! (a few hundred wasted steps on a large map). After the policy's third turn in a row the
+//! planner takes over toward the waypoint up to and including its next `forward`, then the
+//! policy drives on; [`DriveOutcome::rescues`] counts those actions and
+//! [`DriveOutcome::policy_actions`] the policy's own, so the share is reported.
 
 use std::path::Path;
 
@@ -98,6 +105,12 @@ pub struct DriveOutcome {
     pub steps: u32,
     /// Optimal action count when the goal was set (0 when unreachable).
     pub optimal: u32,
+    /// Actions the planner took after the policy turned three times in a row (see
+    /// [`LocalDriver::drive_started`]).
+    pub rescues: u32,
+    /// Actions the local policy took (the rest: scripted turns and toggles at closed doors,
+    /// and rescues).
+    pub policy_actions: u32,
 }
 
 /// The local policy as a sub-goal driver (see the module docs). Holds its own copy of the
@@ -354,6 +367,8 @@ impl LocalDriver {
                 end: DriveEnd::Unreachable,
                 steps: 0,
                 optimal: 0,
+                rescues: 0,
+                policy_actions: 0,
             };
         }
         self.drive_started(exec, limits, on_step)
@@ -376,6 +391,7 @@ impl LocalDriver {
         let was_frontier = exec.map().is_frontier(goal);
         let mut steps = 0u32;
         let mut changed = false;
+        let (mut turns, mut rescues, mut policy_actions) = (0u32, 0u32, 0u32);
         let end = loop {
             if exec.coverage().fraction() >= limits.coverage_threshold {
                 break DriveEnd::Covered;
@@ -402,7 +418,34 @@ impl LocalDriver {
             }
             let a = match self.script {
                 Some(a) => a,
-                None => self.act(exec.map(), changed),
+                None if turns >= 3 => {
+                    // Three turns in a row are never on a shortest path (one turn the other
+                    // way does the same): the policy is spinning, and being deterministic it
+                    // would spin until the budget ends. The planner takes over toward the
+                    // waypoint up to and including its next forward; then the policy drives
+                    // on (its LSTM state kept).
+                    rescues += 1;
+                    let m = exec.map();
+                    let a = match self.planner.plan_to_cells(
+                        m.plan_grid(),
+                        m.agent(),
+                        &[self.waypoint],
+                        &mut self.plan,
+                    ) {
+                        Some(_) if !self.plan.is_empty() => self.plan[0],
+                        _ => break DriveEnd::Unreachable,
+                    };
+                    if a == Action::Forward {
+                        turns = 0;
+                    }
+                    a
+                }
+                None => {
+                    let a = self.act(exec.map(), changed);
+                    policy_actions += 1;
+                    turns = if a == Action::Forward { 0 } else { turns + 1 };
+                    a
+                }
             };
             let rep = exec.step(a);
             steps += 1;
@@ -416,6 +459,8 @@ impl LocalDriver {
             end,
             steps,
             optimal,
+            rescues,
+            policy_actions,
         }
     }
 }

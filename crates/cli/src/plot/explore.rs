@@ -42,7 +42,7 @@ const EXPLORERS_HELP: &str = "\
   NAME    nearest-frontier, utility, random-frontier, random-walk, oracle (classical; oracle
           knows the true map, the lower-bound yardstick), learned-frontier
           (the frontier-selection policy, sub-goals executed by the pose planner) or hierarchical
-          (a global policy proposes, the local policy assets/local_policy.safetensors drives).
+          (a global policy proposes, the local policy assets/local_any.safetensors drives).
   GLOBAL  hierarchical only, its global policy: frontier (default,
           assets/frontier_policy.safetensors), polar-sparse (assets/global_sparse.safetensors),
           polar-dense (assets/global_dense_agent.safetensors; polar policies are sampled, seeded
