@@ -414,6 +414,39 @@ mod tests {
         }
     }
 
+    /// A dead-end start facing the wall: the only frontier is the agent's own cell (the cell
+    /// behind it is unseen), whose reach pose is a turn on the spot that no cell goal
+    /// expresses. The explorer turns there itself (two turns: left, left) and then explores
+    /// the map to the end; before, the episode ended stuck after 0 steps.
+    #[test]
+    fn a_dead_end_start_turns_on_the_spot() {
+        let state = fnav_world::textmap::parse(
+            "#######\n#.....#\n#.#.#.#\n#.#v#.#\n#######\n",
+            std::path::Path::new("dead_end.txt"),
+        )
+        .unwrap();
+        let layout: Arc<dyn Layout> = Arc::new(fnav_world::layout::FixedLayout::new(state));
+        let mut h = HierarchicalExplorer::new(
+            layout,
+            HierarchicalConfig::default(),
+            driver(),
+            Box::new(NearestFrontierProposer),
+        )
+        .unwrap();
+        let mut rec = Vec::new();
+        struct Actions<'a>(&'a mut Vec<fnav_world::Action>);
+        impl fnav_mapping::EpisodeObserver for Actions<'_> {
+            fn on_step(&mut self, _: &Executor, r: &fnav_mapping::StepRecord) {
+                self.0.push(r.action);
+            }
+        }
+        let mut stats = EpisodeStats::default();
+        h.run_with(0, &mut stats, &mut Actions(&mut rec));
+        assert_eq!(h.last_episode().turns, 1, "{:?}", h.last_episode());
+        assert_eq!(rec[..2], [fnav_world::Action::Left; 2], "{rec:?}");
+        assert!(stats.covered && !stats.stuck, "{stats:?}");
+    }
+
     #[test]
     fn the_loop_ends_within_its_budgets_even_with_bad_proposers() {
         let mut cfg = HierarchicalConfig {

@@ -657,6 +657,35 @@ mod tests {
         on_change: false,
     };
 
+    /// A policy that spins is rescued: a zero-weight network's logits tie, so its argmax is
+    /// always `left` and without the rescue it spins until the budget ends. With it, after the
+    /// third left (right -> up -> left -> down) the planner turns once more (left: facing the
+    /// goal again) and steps forward onto it: 5 actions, 3 of them the policy's.
+    #[test]
+    fn a_spinning_policy_is_rescued_by_the_planner() {
+        let (net_cfg, task) = {
+            let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../assets/local_any.safetensors");
+            let info = checkpoint::read_info(&path).unwrap();
+            let n: ConvLstmPolicyConfig =
+                info.extra_json(&path, "policy_config", "train local").unwrap();
+            let t: LocalTaskConfig = info.extra_json(&path, "task_config", "train local").unwrap();
+            (n, t)
+        };
+        let zero = net_cfg.init_for_load(&fnav_learning::default_device()).unwrap();
+        let mut d = LocalDriver::new(&zero, task).unwrap();
+        let mut exec = text_exec("#######\n#>....#\n#######\n");
+        exec.reset(0);
+        let goal = exec.map().agent().pos + fnav_world::Dir::Right.vec();
+        let mut actions = Vec::new();
+        let out = d.drive(&mut exec, goal, &OPEN, &mut |_, rep| {
+            actions.push(rep.action.unwrap())
+        });
+        use Action::{Forward, Left};
+        assert_eq!(actions, [Left, Left, Left, Left, Forward], "{out:?}");
+        assert_eq!(out.end, DriveEnd::Reached);
+        assert_eq!((out.rescues, out.policy_actions), (2, 3));
+    }
+
     /// A goal behind a closed door: the driver drives to the door, toggles it (the local
     /// policy has no toggle and sees the door as a wall) and goes through. Before issue 13 the
     /// door made the goal unreachable and the drive ended at once.
