@@ -11,7 +11,7 @@ use std::sync::Arc;
 
 use fnav_mapping::{
     COVERAGE_AT, EpisodeRunner, EpisodeStats, ExploreConfig, ExploreSummary, ExplorerKind,
-    NoObserver, Replan, mean_coverage_after,
+    NoObserver, Replan, mean_coverage_after, mean_steps_to,
 };
 use fnav_world::Layout;
 use fnav_world::layout::FixedLayout;
@@ -28,7 +28,7 @@ fn mapping_err(e: fnav_mapping::Error) -> PyErr {
 /// Runs `episodes` exploration episodes of a classical explorer on a layout id (or a text
 /// map: every episode on that one map) and returns the CLI's `explore --json` object:
 /// `explorer, env, replan, seed, episodes, covered, steps_mean, steps_median, steps_p90,
-/// subgoals_mean, coverage_at {"25", "50", "75", "100"}` (step statistics over covered
+/// subgoals_mean, coverage_at {"25", "50", "75", "100"}, steps_to {"0.9", "0.95"}` (step statistics over covered
 /// episodes; NaN when none is covered).
 ///
 /// Seeds below 100000 (training and validation layouts) need `any_seed=True`, as the CLI's
@@ -123,5 +123,10 @@ pub fn explore<'py>(
         cov.set_item(k.to_string(), mean_coverage_after(&stats, k))?;
     }
     out.set_item("coverage_at", cov)?;
+    let to = PyDict::new(py);
+    for f in ["0.9", "0.95"] {
+        to.set_item(f, mean_steps_to(&stats, f.parse().expect("a number")))?;
+    }
+    out.set_item("steps_to", to)?;
     Ok(out)
 }

@@ -34,7 +34,7 @@ use std::time::Instant;
 
 use anyhow::Result;
 use fnav_agents::explore::registry::{ExplorerOptions, ExplorerSpec, LoadedExplorer};
-use fnav_mapping::{COVERAGE_AT, ExploreSummary, ExplorerKind, mean_coverage_after};
+use fnav_mapping::{COVERAGE_AT, ExploreSummary, ExplorerKind, mean_coverage_after, mean_steps_to};
 use serde_json::json;
 
 use crate::explore_args::{ExploreOpts, GlobalKindArg};
@@ -46,13 +46,16 @@ use crate::util::progress;
 #[command(
     after_help = "With --json, prints one object: {\"explorer\", \"env\", \"replan\", \
     \"seed\", \"layouts\" (\"all\" or \"held-out\"), \"episodes\", \"covered\", \"steps_mean\", \"steps_median\", \"steps_p90\", \
-    \"subgoals_mean\", \"coverage_at\": {\"25\", \"50\", \"75\", \"100\"}}. Step statistics are \
+    \"subgoals_mean\", \"coverage_at\": {\"25\", \"50\", \"75\", \"100\"}, \"steps_to\": \
+    {\"0.9\", \"0.95\"}}. Step statistics are \
     over covered episodes (low-level steps; numpy's linear percentiles); subgoals = frontier \
     decisions. coverage_at[k] is the mean, over all episodes, of the fraction of reachable cells \
-    seen after k low-level steps; an episode that ended earlier counts with its final coverage."
+    seen after k low-level steps; an episode that ended earlier counts with its final coverage. \
+    steps_to[f] is the mean first step count at which coverage reached f, over the episodes that \
+    reached it (null if none did)."
 )]
 pub struct Args {
-    /// Explorer: nearest-frontier, utility, random-frontier, random-walk, oracle (knows the
+    /// Explorer: nearest-frontier, utility, frontier-tour, random-frontier, random-walk, oracle (knows the
     /// true map: the lower-bound yardstick), learned-frontier or hierarchical.
     #[arg(long, default_value = "nearest-frontier")]
     explorer: String,
@@ -172,6 +175,10 @@ pub fn run(args: Args) -> Result<ExitCode> {
                 "steps_p90": s.steps_p90,
                 "subgoals_mean": s.subgoals_mean,
                 "coverage_at": coverage_at,
+                "steps_to": {
+                    "0.9": mean_steps_to(&stats, 0.9),
+                    "0.95": mean_steps_to(&stats, 0.95),
+                },
             })
         );
     } else {

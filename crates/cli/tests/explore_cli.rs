@@ -25,9 +25,16 @@ fn explore_json_covers_every_episode_with_the_documented_keys() {
             "steps_p90",
             "subgoals_mean",
             "coverage_at",
+            "steps_to",
         ],
     );
     assert_eq!(v["explorer"], "nearest-frontier");
+    // Every episode was covered, so reached 90% and 95% first: 0 < to 90% <= to 95% <= mean.
+    let (s90, s95) = (
+        v["steps_to"]["0.9"].as_f64().unwrap(),
+        v["steps_to"]["0.95"].as_f64().unwrap(),
+    );
+    assert!(0.0 < s90 && s90 <= s95 && s95 <= v["steps_mean"].as_f64().unwrap(), "{v}");
     assert_eq!(v["env"], "MiniGrid-FourRooms-v0");
     assert_eq!(v["episodes"], 20);
     assert_eq!(v["covered"], 20);

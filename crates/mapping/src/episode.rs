@@ -371,6 +371,13 @@ pub fn mean_coverage_after(stats: &[EpisodeStats], step: u32) -> f64 {
     stats.iter().map(|s| s.coverage_after(step)).sum::<f64>() / stats.len().max(1) as f64
 }
 
+/// Mean of [`EpisodeStats::steps_to`]`(fraction)` over the episodes that reached `fraction`
+/// (`None` when none did).
+pub fn mean_steps_to(stats: &[EpisodeStats], fraction: f64) -> Option<f64> {
+    let v: Vec<u32> = stats.iter().filter_map(|s| s.steps_to(fraction)).collect();
+    (!v.is_empty()).then(|| v.iter().map(|&x| x as f64).sum::<f64>() / v.len() as f64)
+}
+
 /// Aggregates over episodes, as the CLI's `explore --json` and the README table report them.
 #[derive(Clone, Debug, Default, PartialEq, serde::Serialize)]
 pub struct ExploreSummary {

@@ -46,7 +46,7 @@ pub use coverage::Coverage;
 pub use distance_field::DistanceField;
 pub use episode::{
     COVERAGE_AT, DecisionRecord, EpisodeObserver, EpisodeRunner, EpisodeStats, ExploreSummary,
-    NoObserver, RunEpisode, StepRecord, mean_coverage_after, record_step,
+    NoObserver, RunEpisode, StepRecord, mean_coverage_after, mean_steps_to, record_step,
 };
 pub use error::{Error, Result};
 pub use executor::{Control, Executor, FollowEnd, NavEnd, StepReport};
