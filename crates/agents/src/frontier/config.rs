@@ -24,6 +24,10 @@ pub struct NetConfig {
     pub conv_channels: Vec<usize>,
     /// Width of the map embedding, candidate MLP and critic (default: 64).
     pub hidden: usize,
+    /// Candidate features the network does not read, for ablations: `[1]` drops "this is
+    /// nearest-frontier's pick" (fnav_tasks::frontier_task's feature table) (default: none).
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub ignore_features: Vec<usize>,
 }
 
 impl Default for NetConfig {
@@ -32,6 +36,7 @@ impl Default for NetConfig {
         NetConfig {
             conv_channels: d.conv_channels,
             hidden: d.hidden,
+            ignore_features: Vec::new(),
         }
     }
 }
@@ -107,6 +112,12 @@ pub struct FrontierTrainConfig {
     pub ppo: PpoConfig,
     /// Skip PPO fine-tuning entirely (default: false).
     pub skip_ppo: bool,
+    /// Start PPO from this frontier-policy file instead of stage 1 (which is then skipped):
+    /// any canvas side (the network pools over the map), the same `[net]` shape and
+    /// candidate rows; e.g. the shipped FourRooms policy fine-tuned on another family
+    /// (default: none). Ignored on `--resume` once PPO has started.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub init: Option<PathBuf>,
     /// Validation for best.safetensors.
     pub eval: ValidationConfig,
     /// Checkpoints.
@@ -134,6 +145,7 @@ impl Default for FrontierTrainConfig {
                 ..PpoConfig::default()
             },
             skip_ppo: false,
+            init: None,
             eval: ValidationConfig::default(),
             checkpoint: CheckpointConfig::default(),
         }
@@ -148,6 +160,7 @@ impl FrontierTrainConfig {
             max_candidates: self.task.max_candidates,
             conv_channels: self.net.conv_channels.clone(),
             hidden: self.net.hidden,
+            ignore_features: self.net.ignore_features.clone(),
             ..FrontierPolicyConfig::default()
         }
     }
@@ -161,6 +174,11 @@ impl RunConfig for FrontierTrainConfig {
         }
         self.task.validate().context("[task]")?;
         self.net_config(40).validate().context("[net]")?;
+        if let Some(p) = &self.init
+            && !p.is_file()
+        {
+            bail!("init = {:?}: no such file", p.display().to_string());
+        }
         if self.imitation.epochs > 0 {
             self.imitation.validate().context("[imitation]")?;
         }

@@ -202,7 +202,33 @@ pub fn train(opts: &RunOptions, expert: Option<&Path>) -> Result<()> {
     };
 
     // Stage 1: imitation.
-    let policy = if imit_final.exists() {
+    let policy = if let Some(init) = &cfg.init {
+        let mut p = FrontierPolicy::load(init, &device)?;
+        let (got, want) = (p.config().clone(), &net_cfg);
+        if got.conv_channels != want.conv_channels
+            || got.hidden != want.hidden
+            || got.max_candidates != want.max_candidates
+            || got.cand_features != want.cand_features
+        {
+            bail!(
+                "init {}: its network (conv {:?}, hidden {}, {} candidates x {} features) is not \
+                 the config's (conv {:?}, hidden {}, {} x {})",
+                init.display(),
+                got.conv_channels,
+                got.hidden,
+                got.max_candidates,
+                got.cand_features,
+                want.conv_channels,
+                want.hidden,
+                want.max_candidates,
+                want.cand_features
+            );
+        }
+        // The weights read any canvas; the flat observation is this task's.
+        p.config.side = side;
+        eprintln!("imitation: skipped, PPO starts from {}", init.display());
+        p
+    } else if imit_final.exists() {
         eprintln!(
             "imitation: done before ({}), loading it",
             imit_final.display()

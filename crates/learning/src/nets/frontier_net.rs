@@ -72,6 +72,11 @@ pub struct FrontierPolicyConfig {
     pub conv_channels: Vec<usize>,
     /// Width of the map embedding, the candidate MLP and the critic (default: 64).
     pub hidden: usize,
+    /// Candidate features the network does not read (set to 0 at its input), for ablations:
+    /// e.g. `[1]`, "this is nearest-frontier's pick" (default: none; feature 0, which tells
+    /// real rows from padding, cannot be dropped).
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub ignore_features: Vec<usize>,
 }
 
 impl Default for FrontierPolicyConfig {
@@ -83,6 +88,7 @@ impl Default for FrontierPolicyConfig {
             cand_features: 16,
             conv_channels: vec![16, 32, 32],
             hidden: 64,
+            ignore_features: Vec::new(),
         }
     }
 }
@@ -104,6 +110,16 @@ impl FrontierPolicyConfig {
         }
         if self.conv_channels.is_empty() || self.conv_channels.contains(&0) {
             return bad("conv_channels must list at least one layer, none of width 0");
+        }
+        if let Some(f) = self
+            .ignore_features
+            .iter()
+            .find(|&&f| f == 0 || f >= self.cand_features)
+        {
+            return bad(&format!(
+                "ignore_features: {f} is not in 1..{} (feature 0 marks real rows)",
+                self.cand_features
+            ));
         }
         Ok(())
     }
@@ -212,9 +228,18 @@ impl FrontierPolicy {
         let valid_f = valid.clone().float();
         let count = valid_f.clone().sum_dim(1).clamp_min(1.0); // [B, 1, 1]
 
+        let read = if self.config.ignore_features.is_empty() {
+            cands
+        } else {
+            let keep: Vec<f32> = (0..f)
+                .map(|i| (!self.config.ignore_features.contains(&i)) as u8 as f32)
+                .collect();
+            let keep = Tensor::<1>::from_floats(keep.as_slice(), &cands.device()).reshape([1, 1, f]);
+            cands * keep
+        };
         let hc = self
             .cand_in
-            .forward(cands.reshape([b * k, f]))
+            .forward(read.reshape([b * k, f]))
             .reshape([b, k, h]);
         let hm = self.cand_map.forward(emb.clone()).reshape([b, 1, h]);
         let h1 = relu(hc + hm); // [B, K, H]
@@ -432,6 +457,42 @@ mod tests {
             panic!("categorical")
         };
         logits.into_data().try_to_vec::<f32>().unwrap()
+    }
+
+    /// `ignore_features = [1]`: changing feature 1 of every row leaves the logits as they
+    /// are; the same weights without the mask read it (the logits change); the config
+    /// round-trips and feature 0 cannot be dropped.
+    #[test]
+    fn ignored_features_are_not_read() {
+        let dev = crate::default_device();
+        let cfg = FrontierPolicyConfig {
+            ignore_features: vec![1],
+            ..small()
+        };
+        cfg.validate().unwrap();
+        let net = cfg.init(&dev, 3).unwrap();
+        let mut full = net.clone();
+        full.config.ignore_features.clear();
+        let o = obs(&cfg, 2, 4, 1);
+        let mut o2 = o.clone();
+        let map_len = cfg.map_channels * cfg.side * cfg.side;
+        for n in 0..2 {
+            for k in 0..4 {
+                o2[n * cfg.obs_dim() + map_len + k * cfg.cand_features + 1] += 3.0;
+            }
+        }
+        assert_eq!(logits_of(&net, &o, 2), logits_of(&net, &o2, 2));
+        assert_ne!(logits_of(&full, &o, 2), logits_of(&full, &o2, 2));
+        let json = serde_json::to_string(&cfg).unwrap();
+        assert_eq!(serde_json::from_str::<FrontierPolicyConfig>(&json).unwrap(), cfg);
+        assert!(!serde_json::to_string(&small()).unwrap().contains("ignore_features"));
+        for bad in [vec![0], vec![16]] {
+            let c = FrontierPolicyConfig {
+                ignore_features: bad,
+                ..small()
+            };
+            assert!(c.validate().is_err());
+        }
     }
 
     #[test]
