@@ -43,6 +43,16 @@ fn smoke_train_then_eval_local_and_bad_configs() {
     let rows = jsonl(&t.join("run/metrics.jsonl")).len();
     t.run(&format!("{train} --resume"));
     assert_eq!(jsonl(&t.join("run/metrics.jsonl")).len(), rows);
+    // Rows written after the last checkpoint (a run killed between the two) and a torn last
+    // line are dropped on resume, so the log has no duplicates: append a later update and half
+    // a line, resume, and the log is the finished run's again.
+    let log = t.join("run/metrics.jsonl");
+    let before = std::fs::read_to_string(&log).unwrap();
+    let mut later: serde_json::Value = jsonl(&log).last().unwrap().clone();
+    later["update"] = serde_json::json!(999_999);
+    std::fs::write(&log, format!("{before}{later}\n{{\"update\": 1, \"glo")).unwrap();
+    t.run(&format!("{train} --resume"));
+    assert_eq!(std::fs::read_to_string(&log).unwrap(), before);
 
     for policy in ["run/best.safetensors", "random"] {
         let v = t.run_json(&format!(

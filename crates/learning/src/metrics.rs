@@ -67,18 +67,28 @@ impl MetricsLog {
     /// first (the file is rewritten atomically), so the resumed run's lines follow on without
     /// duplicates. Lines without an `update` field are kept.
     pub fn open_resumed(path: impl AsRef<Path>, update: u64) -> Result<Self> {
+        Self::open_resumed_keeping(path, |v| {
+            v.get("update")
+                .and_then(Value::as_u64)
+                .is_none_or(|u| u <= update)
+        })
+    }
+
+    /// Like [`open_resumed`](Self::open_resumed) with the rule for which complete lines stay
+    /// given by `keep` (e.g. per training phase); a partial last line is always dropped.
+    /// Open it before any other handle on the file: the rewrite replaces the file.
+    pub fn open_resumed_keeping(
+        path: impl AsRef<Path>,
+        keep: impl Fn(&Value) -> bool,
+    ) -> Result<Self> {
         let path = path.as_ref().to_path_buf();
         if let Ok(text) = std::fs::read_to_string(&path) {
             let mut kept = String::with_capacity(text.len());
             let mut dropped = false;
             for line in text.split_inclusive('\n') {
-                let keep = line.ends_with('\n')
-                    && serde_json::from_str::<Value>(line).is_ok_and(|v| {
-                        v.get("update")
-                            .and_then(Value::as_u64)
-                            .is_none_or(|u| u <= update)
-                    });
-                if keep {
+                let ok = line.ends_with('\n')
+                    && serde_json::from_str::<Value>(line).is_ok_and(|v| keep(&v));
+                if ok {
                     kept.push_str(line);
                 } else {
                     dropped = true;

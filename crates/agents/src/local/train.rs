@@ -43,6 +43,7 @@ use std::sync::Arc;
 use std::time::Instant;
 
 use fnav_learning::checkpoint;
+use fnav_learning::metrics::MetricsLog;
 use fnav_learning::nets::ConvLstmPolicy;
 use fnav_learning::ppo::{Trainer, UpdateStats, derive_seed, streams};
 use fnav_tasks::local_task::EvalSummary;
@@ -178,7 +179,22 @@ pub fn train(opts: &RunOptions) -> Result<()> {
         },
         dir: out.clone(),
     };
-    let mut log = run.metrics()?;
+    // A resumed run opens its log once it knows where its checkpoint stopped (rows written
+    // after it are dropped, per phase); a fresh one now.
+    let metrics_path = out.join("metrics.jsonl");
+    let resumed_log = |keep: &dyn Fn(&str, u64) -> bool| {
+        MetricsLog::open_resumed_keeping(&metrics_path, |v| {
+            let phase = v.get("charts/phase").and_then(Value::as_str).unwrap_or("");
+            v.get("update")
+                .and_then(Value::as_u64)
+                .is_none_or(|u| keep(phase, u))
+        })
+    };
+    let mut log = if run.resuming() {
+        None
+    } else {
+        Some(run.metrics()?)
+    };
     // --total-steps caps this session's env steps over both phases.
     let stop_at = opts.total_steps.unwrap_or(u64::MAX);
     let mut session_steps = 0u64;
@@ -196,6 +212,11 @@ pub fn train(opts: &RunOptions) -> Result<()> {
         } else {
             Imitator::new(icfg.clone(), p, make_env()?, device.clone())?
         };
+        if log.is_none() {
+            let done = im.iterations();
+            log = Some(resumed_log(&|phase, u| phase == "imitation" && u <= done)?);
+        }
+        let log = log.as_mut().expect("opened above");
         let mut last_ckpt = Instant::now();
         let mut last_val: Option<EvalSummary> = None;
         let ckpt = |im: &Imitator<ConvLstmPolicy>, v: Option<&EvalSummary>| -> Result<()> {
@@ -291,6 +312,12 @@ pub fn train(opts: &RunOptions) -> Result<()> {
     } else {
         Trainer::new(cfg.ppo.clone(), p, make_env()?, device.clone())?
     };
+    if log.is_none() {
+        // Resumed in PPO: every imitation row stays, PPO rows up to the checkpoint.
+        let done = trainer.updates_done();
+        log = Some(resumed_log(&|phase, u| phase != "ppo" || u <= done)?);
+    }
+    let mut log = log.expect("opened above");
     let ppo_extras = |v: Option<&EvalSummary>| {
         let mut m = meta(&cfg, v);
         m.phase = Some("ppo".into());
