@@ -1,11 +1,11 @@
 //! `frontier-nav bench`: `env` (environment throughput, single-threaded and vectorised) and
-//! `explore` (covered nearest-frontier episodes per second over all cores).
+//! `explore` (covered episodes per second of an explorer over all cores).
 
 use std::process::ExitCode;
 use std::time::Instant;
 
 use anyhow::{Context, Result, bail};
-use fnav_agents::explore::registry::LoadedExplorer;
+use fnav_agents::explore::registry::{ExplorerOptions, ExplorerSpec, LoadedExplorer};
 use fnav_world::{Action, Env, VecEnv};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -25,10 +25,13 @@ pub struct Args {
     /// Envs in the vectorised run (enough to keep every core busy, few enough to stay in cache).
     #[arg(long, default_value_t = 256)]
     num_envs: usize,
-    /// Episodes of `bench explore` (nearest-frontier, on-change, FourRooms by default; each
-    /// must be covered).
+    /// Episodes of `bench explore` (on-change, FourRooms by default; each must be covered).
     #[arg(long, default_value_t = 20_000)]
     episodes: u64,
+    /// Explorer of `bench explore`, any `explore --explorer` name with the shipped weights
+    /// (`learned-frontier`, `hierarchical`, ...).
+    #[arg(long, default_value = "nearest-frontier")]
+    explorer: String,
     /// Seed of the first layout and of the action stream.
     #[arg(long, default_value_t = 100_000)]
     seed: u64,
@@ -114,8 +117,8 @@ fn bench_env(args: &Args) -> Result<ExitCode> {
     Ok(ExitCode::SUCCESS)
 }
 
-/// `bench explore`: nearest-frontier (DESIGN.md's default, re-deciding on change) on episodes
-/// `seed ..`, parallel over rayon's threads; fails unless every episode is covered.
+/// `bench explore`: an explorer (nearest-frontier by default; on-change, DESIGN.md's default)
+/// on episodes `seed ..`, parallel over rayon's threads; fails unless every episode is covered.
 fn bench_explore(args: &Args) -> Result<ExitCode> {
     if args.episodes == 0 {
         bail!("--episodes must be positive");
@@ -126,7 +129,15 @@ fn bench_explore(args: &Args) -> Result<ExitCode> {
         record_curve: false,
         ..fnav_mapping::ExploreConfig::default()
     };
-    let explorer = LoadedExplorer::Classical(fnav_mapping::ExplorerKind::NearestFrontier);
+    let explorer = ExplorerSpec::parse(&args.explorer)?.load(&ExplorerOptions::default())?;
+    let kind = match &explorer {
+        LoadedExplorer::Classical(k) => *k,
+        _ => fnav_mapping::ExplorerKind::NearestFrontier,
+    };
+    let cfg = fnav_mapping::ExploreConfig {
+        explorer: kind,
+        ..cfg
+    };
     // Warm up (thread pool, page faults) on a few episodes outside the timed range's count.
     explorer.run_episodes(&layout, &cfg, args.seed, 200.min(args.episodes), &|| {})?;
     let t = Instant::now();
@@ -155,12 +166,13 @@ fn bench_explore(args: &Args) -> Result<ExitCode> {
     if args.json {
         println!(
             "{}",
-            json!({"episodes_per_s": eps.round(), "threads": threads})
+            json!({"explorer": explorer.name(), "episodes_per_s": eps.round(), "threads": threads})
         );
     } else {
         println!(
-            "{}: {eps:.0} covered nearest-frontier episodes/s ({threads} threads)",
-            args.env
+            "{}: {eps:.0} covered {} episodes/s ({threads} threads)",
+            args.env,
+            explorer.name()
         );
     }
     Ok(ExitCode::SUCCESS)

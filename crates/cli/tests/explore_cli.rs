@@ -177,8 +177,16 @@ fn bench_explore_reports_episodes_per_second_and_bench_env_still_works() {
     let t = Scratch::new();
     let v = t.run_json("bench explore --episodes 100 --json");
     let keys: Vec<&String> = v.as_object().unwrap().keys().collect();
-    assert_eq!(keys, ["episodes_per_s", "threads"]);
+    assert_eq!(keys, ["episodes_per_s", "explorer", "threads"]);
+    assert_eq!(v["explorer"], "nearest-frontier");
     assert!(v["episodes_per_s"].as_f64().unwrap() > 0.0);
+    // The learned explorers with the shipped weights.
+    for ex in ["learned-frontier", "hierarchical"] {
+        let l = t.run_json(&format!("bench explore --explorer {ex} --episodes 20 --json"));
+        assert_eq!(l["explorer"], ex);
+        assert!(l["episodes_per_s"].as_f64().unwrap() > 0.0);
+    }
+    t.run_fail("bench explore --explorer nope --episodes 2");
     let e = t.run_json("bench env --steps 1000 --num-envs 8 --json");
     assert_keys(
         &e,
