@@ -8,8 +8,8 @@
 //! on the observed map); otherwise it is *used* and counts as a sub-goal (`decisions`). These
 //! are the global task's rules, so the polar policy's used/wasted history means what it meant in
 //! training. The episode ends covered (coverage threshold), at the step budget (2000 low-level
-//! steps), at the proposal cap (1000, as the global task: a wasted proposal costs no step, so
-//! without a cap a proposer that only wastes would never end), or *stuck* when the proposer has
+//! steps), at the proposal cap (1000, as the global task, or half a larger step budget: a
+//! wasted proposal costs no step, so without a cap a proposer that only wastes would never end), or *stuck* when the proposer has
 //! nothing to propose (after turning on the spot where a frontier's reach pose is a turn on
 //! the agent's own cell, which no cell goal expresses). With [`Replan::OnChange`] a drive toward a frontier cell also ends as soon
 //! as that cell stops being a frontier (the classical on-change rule); the default is
@@ -71,11 +71,15 @@ impl Default for HierarchicalConfig {
 }
 
 impl HierarchicalConfig {
-    /// The settings of a hierarchical episode under the classical rules `explore`.
+    /// The settings of a hierarchical episode under the classical rules `explore`: the
+    /// proposal cap is 1000 (the global task's) up to the default 2000-step budget and half the
+    /// step budget beyond, so a large map explored under a large budget is not cut off by the
+    /// cap (a 128x128 floorplan takes over 2000 sub-goals) while a proposer that only wastes
+    /// still ends.
     pub fn with(explore: &ExploreConfig) -> HierarchicalConfig {
         HierarchicalConfig {
             explore: explore.clone(),
-            ..HierarchicalConfig::default()
+            max_proposals: 1000.max(explore.max_steps / 2),
         }
     }
 
