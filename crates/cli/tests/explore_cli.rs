@@ -61,7 +61,17 @@ fn explore_json_covers_every_episode_with_the_documented_keys() {
 fn bad_inputs_fail_naming_the_problem() {
     let t = Scratch::new();
     t.write("bad.txt", "#####\n#>..#\n###\n");
-    let cases: [(&str, &[&str]); 5] = [
+    // Walls all round the agent: only its own cell is reachable.
+    t.write("boxed.txt", "#####\n#>#.#\n#####\n");
+    let cases: [(&str, &[&str]); 7] = [
+        (
+            "explore --map boxed.txt --episodes 1",
+            &["boxed.txt", "nothing is reachable"],
+        ),
+        (
+            "explore --explorer hierarchical --map boxed.txt --episodes 1",
+            &["boxed.txt", "nothing is reachable"],
+        ),
         (
             "explore --explorer nearest --episodes 1",
             &["nearest", "nearest-frontier", "random-walk"],
