@@ -48,6 +48,20 @@ fn smoke_train_frontier_runs_resumes_and_evaluates() {
         t.run_json("eval global --policy run/best.safetensors --proposals 60 --seed 100000 --json");
     assert_eq!(v["proposals"], 60);
     assert!(v["episodes_covered"].as_u64().unwrap() >= 1, "{v}");
+
+    // PPO from another policy's weights (`init`): imitation is skipped; a missing file fails
+    // before the run folder is written.
+    t.write(
+        "init.toml",
+        format!("init = \"run/best.safetensors\"\n{TINY_FRONTIER}"),
+    );
+    let err = stderr(&t.run("train frontier --config init.toml --out run2"));
+    assert!(err.contains("PPO starts from run/best.safetensors"), "{err}");
+    assert!(!t.join("run2/imitation.safetensors").exists());
+    t.write("noinit.toml", format!("init = \"nope.safetensors\"\n{TINY_FRONTIER}"));
+    let err = stderr(&t.run_fail("train frontier --config noinit.toml --out run3"));
+    assert!(err.contains("nope.safetensors") && err.contains("no such file"), "{err}");
+    assert!(!t.join("run3").exists());
 }
 
 #[test]

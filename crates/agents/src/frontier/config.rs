@@ -174,11 +174,6 @@ impl RunConfig for FrontierTrainConfig {
         }
         self.task.validate().context("[task]")?;
         self.net_config(40).validate().context("[net]")?;
-        if let Some(p) = &self.init
-            && !p.is_file()
-        {
-            bail!("init = {:?}: no such file", p.display().to_string());
-        }
         if self.imitation.epochs > 0 {
             self.imitation.validate().context("[imitation]")?;
         }

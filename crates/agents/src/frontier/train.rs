@@ -175,6 +175,13 @@ pub fn train(opts: &RunOptions, expert: Option<&Path>) -> Result<()> {
     if let Some(d) = expert {
         check_expert_flag(d)?;
     }
+    // So is a missing `init` file (relative paths are the working directory's).
+    if let Some(p) = &cfg.init
+        && !training.resuming()
+        && !p.is_file()
+    {
+        bail!("init = {:?}: no such file", p.display().to_string());
+    }
     training.create_dir()?;
     training.save_config(&cfg)?;
 
