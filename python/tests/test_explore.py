@@ -73,6 +73,7 @@ def test_settings_and_text_maps():
         ({"lambda_": -1.0}, "lambda"),
         ({"budget": 0}, "max_steps"),
         ({"env": "MiniGrid-Foo-v0"}, "MiniGrid-Foo-v0"),
+        ({"text": "#####\n#>#.#\n#####\n"}, "nothing is reachable"),
         ({"text": "###\n"}, "agent"),
     ],
 )
