@@ -34,7 +34,10 @@ fn explore_json_covers_every_episode_with_the_documented_keys() {
         v["steps_to"]["0.9"].as_f64().unwrap(),
         v["steps_to"]["0.95"].as_f64().unwrap(),
     );
-    assert!(0.0 < s90 && s90 <= s95 && s95 <= v["steps_mean"].as_f64().unwrap(), "{v}");
+    assert!(
+        0.0 < s90 && s90 <= s95 && s95 <= v["steps_mean"].as_f64().unwrap(),
+        "{v}"
+    );
     assert_eq!(v["env"], "MiniGrid-FourRooms-v0");
     assert_eq!(v["episodes"], 20);
     assert_eq!(v["covered"], 20);
@@ -192,7 +195,9 @@ fn bench_explore_reports_episodes_per_second_and_bench_env_still_works() {
     assert!(v["episodes_per_s"].as_f64().unwrap() > 0.0);
     // The learned explorers with the shipped weights.
     for ex in ["learned-frontier", "hierarchical"] {
-        let l = t.run_json(&format!("bench explore --explorer {ex} --episodes 20 --json"));
+        let l = t.run_json(&format!(
+            "bench explore --explorer {ex} --episodes 20 --json"
+        ));
         assert_eq!(l["explorer"], ex);
         assert!(l["episodes_per_s"].as_f64().unwrap() > 0.0);
     }

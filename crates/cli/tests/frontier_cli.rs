@@ -56,11 +56,20 @@ fn smoke_train_frontier_runs_resumes_and_evaluates() {
         format!("init = \"run/best.safetensors\"\n{TINY_FRONTIER}"),
     );
     let err = stderr(&t.run("train frontier --config init.toml --out run2"));
-    assert!(err.contains("PPO starts from run/best.safetensors"), "{err}");
+    assert!(
+        err.contains("PPO starts from run/best.safetensors"),
+        "{err}"
+    );
     assert!(!t.join("run2/imitation.safetensors").exists());
-    t.write("noinit.toml", format!("init = \"nope.safetensors\"\n{TINY_FRONTIER}"));
+    t.write(
+        "noinit.toml",
+        format!("init = \"nope.safetensors\"\n{TINY_FRONTIER}"),
+    );
     let err = stderr(&t.run_fail("train frontier --config noinit.toml --out run3"));
-    assert!(err.contains("nope.safetensors") && err.contains("no such file"), "{err}");
+    assert!(
+        err.contains("nope.safetensors") && err.contains("no such file"),
+        "{err}"
+    );
     assert!(!t.join("run3").exists());
 }
 

@@ -750,7 +750,10 @@ impl EvalSummary {
         });
         let by_side = tally(outcomes, |o| o.side);
         let by_distance = tally(outcomes, |o| {
-            DISTANCE_EDGES.iter().position(|&e| o.optimal <= e).unwrap_or(DISTANCE_EDGES.len())
+            DISTANCE_EDGES
+                .iter()
+                .position(|&e| o.optimal <= e)
+                .unwrap_or(DISTANCE_EDGES.len())
         });
         EvalSummary {
             episodes: outcomes.len(),
@@ -1044,7 +1047,12 @@ mod tests {
             let mut q = VecDeque::from([goal]);
             d.insert(goal, 0i32);
             while let Some(p) = q.pop_front() {
-                for v in [Pos::new(1, 0), Pos::new(-1, 0), Pos::new(0, 1), Pos::new(0, -1)] {
+                for v in [
+                    Pos::new(1, 0),
+                    Pos::new(-1, 0),
+                    Pos::new(0, 1),
+                    Pos::new(0, -1),
+                ] {
                     let n = Pos::new(p.x + v.x, p.y + v.y);
                     if s.is_traversable(n) && !d.contains_key(&n) {
                         d.insert(n, d[&p] + 1);
@@ -1402,8 +1410,18 @@ mod tests {
             ..o(10, true)
         };
         let sum = EvalSummary::of(&[far(10), far(11), far(640), far(641), o(1, false)]);
-        let edges: Vec<_> = sum.by_distance.iter().map(|b| (b.optimal_max, b.episodes)).collect();
-        assert_eq!(edges, [(Some(10), 2), (Some(20), 1), (Some(640), 1), (None, 1)]);
-        assert_eq!(sum.by_side.iter().map(|b| b.side).collect::<Vec<_>>(), [40, 130]);
+        let edges: Vec<_> = sum
+            .by_distance
+            .iter()
+            .map(|b| (b.optimal_max, b.episodes))
+            .collect();
+        assert_eq!(
+            edges,
+            [(Some(10), 2), (Some(20), 1), (Some(640), 1), (None, 1)]
+        );
+        assert_eq!(
+            sum.by_side.iter().map(|b| b.side).collect::<Vec<_>>(),
+            [40, 130]
+        );
     }
 }

@@ -353,7 +353,13 @@ impl HierarchicalExplorer {
                 break;
             }
             let rep = self.exec.step(a);
-            record_step(&self.exec, &rep, stats, self.cfg.explore.record_curve, observer);
+            record_step(
+                &self.exec,
+                &rep,
+                stats,
+                self.cfg.explore.record_curve,
+                observer,
+            );
         }
         stats.decisions += 1;
         self.last.turns += 1;

@@ -664,14 +664,20 @@ mod tests {
     #[test]
     fn a_spinning_policy_is_rescued_by_the_planner() {
         let (net_cfg, task) = {
-            let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../assets/local_any.safetensors");
+            let path =
+                Path::new(env!("CARGO_MANIFEST_DIR")).join("../../assets/local_any.safetensors");
             let info = checkpoint::read_info(&path).unwrap();
-            let n: ConvLstmPolicyConfig =
-                info.extra_json(&path, "policy_config", "train local").unwrap();
-            let t: LocalTaskConfig = info.extra_json(&path, "task_config", "train local").unwrap();
+            let n: ConvLstmPolicyConfig = info
+                .extra_json(&path, "policy_config", "train local")
+                .unwrap();
+            let t: LocalTaskConfig = info
+                .extra_json(&path, "task_config", "train local")
+                .unwrap();
             (n, t)
         };
-        let zero = net_cfg.init_for_load(&fnav_learning::default_device()).unwrap();
+        let zero = net_cfg
+            .init_for_load(&fnav_learning::default_device())
+            .unwrap();
         let mut d = LocalDriver::new(&zero, task).unwrap();
         let mut exec = text_exec("#######\n#>....#\n#######\n");
         exec.reset(0);

@@ -234,7 +234,8 @@ impl FrontierPolicy {
             let keep: Vec<f32> = (0..f)
                 .map(|i| (!self.config.ignore_features.contains(&i)) as u8 as f32)
                 .collect();
-            let keep = Tensor::<1>::from_floats(keep.as_slice(), &cands.device()).reshape([1, 1, f]);
+            let keep =
+                Tensor::<1>::from_floats(keep.as_slice(), &cands.device()).reshape([1, 1, f]);
             cands * keep
         };
         let hc = self
@@ -484,8 +485,15 @@ mod tests {
         assert_eq!(logits_of(&net, &o, 2), logits_of(&net, &o2, 2));
         assert_ne!(logits_of(&full, &o, 2), logits_of(&full, &o2, 2));
         let json = serde_json::to_string(&cfg).unwrap();
-        assert_eq!(serde_json::from_str::<FrontierPolicyConfig>(&json).unwrap(), cfg);
-        assert!(!serde_json::to_string(&small()).unwrap().contains("ignore_features"));
+        assert_eq!(
+            serde_json::from_str::<FrontierPolicyConfig>(&json).unwrap(),
+            cfg
+        );
+        assert!(
+            !serde_json::to_string(&small())
+                .unwrap()
+                .contains("ignore_features")
+        );
         for bad in [vec![0], vec![16]] {
             let c = FrontierPolicyConfig {
                 ignore_features: bad,

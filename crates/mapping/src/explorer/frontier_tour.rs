@@ -139,7 +139,10 @@ impl Explorer for FrontierTour {
         self.cands.truncate(self.max_clusters);
         let n = self.cands.len();
         if n <= 1 {
-            return self.cands.first().map_or(Choice::Stop, |c| Choice::Cluster(c.2));
+            return self
+                .cands
+                .first()
+                .map_or(Choice::Stop, |c| Choice::Cluster(c.2));
         }
         self.between.clear();
         self.between.resize(n * n, 0);
@@ -152,8 +155,10 @@ impl Explorer for FrontierTour {
                 if i != j {
                     // Targets are reachable from the agent, so from each other; a miss (not
                     // expected) costs as much as a detour can.
-                    self.between[i * n + j] =
-                        self.field.get(self.cands[j].1).map_or(u32::MAX / 4, |d| d + 1);
+                    self.between[i * n + j] = self
+                        .field
+                        .get(self.cands[j].1)
+                        .map_or(u32::MAX / 4, |d| d + 1);
                 }
             }
         }
@@ -186,8 +191,9 @@ mod tests {
         for _ in 0..trials {
             let n = rng.random_range(2..=7usize);
             // Points on a plane: Manhattan distances (a metric, like BFS lengths).
-            let pts: Vec<(i32, i32)> =
-                (0..n).map(|_| (rng.random_range(0..30), rng.random_range(0..30))).collect();
+            let pts: Vec<(i32, i32)> = (0..n)
+                .map(|_| (rng.random_range(0..30), rng.random_range(0..30)))
+                .collect();
             let agent = (15, 15);
             let l1 = |a: (i32, i32), b: (i32, i32)| ((a.0 - b.0).abs() + (a.1 - b.1).abs()) as u32;
             let mut t = FrontierTour::new(16);
@@ -202,7 +208,11 @@ mod tests {
                 t.build(s);
                 let mut sorted = t.seq.clone();
                 sorted.sort();
-                assert_eq!(sorted, (0..n).collect::<Vec<_>>(), "a tour visits every cluster once");
+                assert_eq!(
+                    sorted,
+                    (0..n).collect::<Vec<_>>(),
+                    "a tour visits every cluster once"
+                );
                 best = best.min(path_cost(&t.seq, &t.cands, &t.between, n));
             }
             // Exhaustive optimum over all permutations.
