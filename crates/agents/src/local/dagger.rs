@@ -700,9 +700,19 @@ mod tests {
         )
     }
 
-    /// On a tiny submap a short DAgger run drives to goals near-optimally, far beyond what a
-    /// random policy (measured here, on the same episodes) manages; the run's file resumes to
-    /// the same network and progress, and the weights-only export loads back bit for bit.
+    /// The short run both tests below start from: 40960 frames, 32-step rollouts, two updates
+    /// of 16 sequences of 16 steps per iteration.
+    fn short_run() -> DaggerConfig {
+        DaggerConfig {
+            total_frames: 40_960,
+            num_steps: 32,
+            seq_len: 16,
+            updates_per_iter: 2,
+            minibatch_seqs: 16,
+            ..DaggerConfig::default()
+        }
+    }
+
     /// A learning rate that blows the weights up stops imitation with "diverged" instead of
     /// training on NaNs into the checkpoints (issue 16).
     #[test]
@@ -711,14 +721,9 @@ mod tests {
         let env = crate::local::env::local_env(source, task, &cur, 0.01).unwrap();
         let device = fnav_learning::default_device();
         let cfg = DaggerConfig {
-            total_frames: 40_960,
-            num_steps: 32,
-            seq_len: 16,
-            updates_per_iter: 2,
-            minibatch_seqs: 16,
             learning_rate: 1e30,
             max_grad_norm: 1e30,
-            ..DaggerConfig::default()
+            ..short_run()
         };
         let mut im =
             Imitator::new(cfg, small_net().init(&device, 3).unwrap(), env, device).unwrap();
@@ -728,6 +733,9 @@ mod tests {
         assert!(err.to_string().contains("not finite"), "{err}");
     }
 
+    /// On a tiny submap a short DAgger run drives to goals near-optimally, far beyond what a
+    /// random policy (measured here, on the same episodes) manages; the run's file resumes to
+    /// the same network and progress, and the weights-only export loads back bit for bit.
     #[test]
     fn short_imitation_beats_a_random_policy_and_resumes() {
         let (source, task, cur) = two_rooms_setup();
@@ -736,15 +744,10 @@ mod tests {
         let net = small_net();
         let device = fnav_learning::default_device();
         let cfg = DaggerConfig {
-            total_frames: 40_960,
-            num_steps: 32,
-            seq_len: 16,
-            updates_per_iter: 2,
-            minibatch_seqs: 16,
             replay_iters: 4,
             learning_rate: 3e-3,
             expert_mix_frames: 8_000,
-            ..DaggerConfig::default()
+            ..short_run()
         };
         let started = std::time::Instant::now();
         let mut im =

@@ -308,18 +308,23 @@ impl Policy for ConvLstmPolicy {
 mod tests {
     use super::*;
 
-    /// Loading into the zero template gives exactly the saved network (every parameter is in
-    /// the file and overwritten), so the cheap template changes no loaded policy.
-    #[test]
-    fn the_load_template_loads_every_parameter() {
-        let dev = crate::default_device();
-        let cfg = ConvLstmPolicyConfig {
+    /// A 2-channel, 4-filter, LSTM-8 network with the default strides.
+    fn tiny() -> ConvLstmPolicyConfig {
+        ConvLstmPolicyConfig {
             channels: 2,
             goal_dim: 3,
             lstm_hidden: 8,
             filters: 4,
             ..Default::default()
-        };
+        }
+    }
+
+    /// Loading into the zero template gives exactly the saved network (every parameter is in
+    /// the file and overwritten), so the cheap template changes no loaded policy.
+    #[test]
+    fn the_load_template_loads_every_parameter() {
+        let dev = crate::default_device();
+        let cfg = tiny();
         let net = cfg.init(&dev, 9).unwrap();
         let dir = tempfile::tempdir().unwrap();
         let path = dir.path().join("p.safetensors");
@@ -349,13 +354,7 @@ mod tests {
     #[test]
     fn shapes_strides_and_state_resets() {
         let dev = crate::default_device();
-        let cfg = ConvLstmPolicyConfig {
-            channels: 2,
-            goal_dim: 3,
-            lstm_hidden: 8,
-            filters: 4,
-            ..Default::default()
-        };
+        let cfg = tiny();
         assert_eq!(cfg.conv_output(), Some((4, 4)));
         let net = cfg.init(&dev, 0).unwrap();
         let obs = Tensor::<3>::random(
