@@ -91,16 +91,9 @@ pub fn explore<'py>(
     // One runner here, so that a settings error surfaces before the threads start.
     EpisodeRunner::with_layout(layout.clone(), config.clone()).map_err(mapping_err)?;
     // As the CLI: a start from which only the agent's own cell is reachable has nothing to
-    // explore (it would count as covered in 0 steps).
-    let mut probe =
-        fnav_mapping::Executor::new(layout.clone(), config.view_size).map_err(mapping_err)?;
-    probe.reset(seed);
-    if probe.coverage().reachable_cells() <= 1 {
-        return Err(errors::value(format!(
-            "{env_name}: nothing is reachable from the agent's start (layout seed {seed}): only \
-             its own cell, so there is nothing to explore"
-        )));
-    }
+    // explore.
+    fnav_mapping::Executor::check_explorable(layout.clone(), config.view_size, seed)
+        .map_err(|e| errors::value(format!("{env_name}: {e}")))?;
     let stats: Vec<EpisodeStats> = py
         .detach(|| {
             (0..episodes)

@@ -115,18 +115,8 @@ pub fn run(args: Args) -> Result<ExitCode> {
         );
     }
     let (seed, n) = (args.opts.seed, args.opts.episodes);
-    // A start from which nothing but the agent's own cell is reachable leaves nothing to
-    // explore: every episode would count as covered in 0 steps. (Procedural families connect
-    // every free cell; this catches text maps and odd parameters.)
-    let mut probe = fnav_mapping::Executor::new(layout.clone(), cfg.view_size)
-        .with_context(|| format!("{env_name}: cannot build the layout"))?;
-    probe.reset(seed);
-    if probe.coverage().reachable_cells() <= 1 {
-        anyhow::bail!(
-            "{env_name}: nothing is reachable from the agent's start (layout seed {seed}): \
-             only its own cell, so there is nothing to explore"
-        );
-    }
+    fnav_mapping::Executor::check_explorable(layout.clone(), cfg.view_size, seed)
+        .with_context(|| env_name.clone())?;
     if let LoadedExplorer::Hierarchical(g, _) = &explorer {
         eprintln!(
             "hierarchical: global policy {}, local policy argmax",

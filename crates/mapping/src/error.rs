@@ -9,6 +9,16 @@ pub enum Error {
     /// A buffer or grid whose size does not match what the call needs.
     #[error("size mismatch: {0}")]
     Size(String),
+    /// A start from which only the agent's own cell is reachable: nothing to explore (every
+    /// episode would count as covered in 0 steps).
+    #[error(
+        "nothing is reachable from the agent's start (layout seed {seed}): only its own cell, so \
+         there is nothing to explore"
+    )]
+    NothingToExplore {
+        /// The layout seed checked.
+        seed: u64,
+    },
     /// A failure in the world layer (unknown env id, bad state, ...).
     #[error(transparent)]
     World(#[from] fnav_world::Error),

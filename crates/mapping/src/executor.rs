@@ -72,6 +72,18 @@ pub struct Executor {
 }
 
 impl Executor {
+    /// Checks that layout seed `seed` leaves something to explore: fails with
+    /// [`Error::NothingToExplore`] when only the agent's start cell is reachable (procedural
+    /// families connect every free cell; this catches text maps and odd parameters).
+    pub fn check_explorable(layout: Arc<dyn Layout>, view: usize, seed: u64) -> Result<()> {
+        let mut probe = Executor::new(layout, view)?;
+        probe.reset(seed);
+        if probe.coverage().reachable_cells() <= 1 {
+            return Err(Error::NothingToExplore { seed });
+        }
+        Ok(())
+    }
+
     /// An executor on `layout` with a `view`-sized view. MiniGrid's `max_steps` is lifted
     /// (exploration has its own budget) and the goal is plain floor: termination is ignored.
     pub fn new(layout: Arc<dyn Layout>, view: usize) -> Result<Executor> {

@@ -193,6 +193,19 @@ impl LocalTaskConfig {
         Ok(())
     }
 
+    /// An agent-frame global view without a window, read by a square `side x side` network,
+    /// gets `window = side`: the same values on the canvas it was trained on, and a window onto
+    /// any other canvas (how the driver and `eval local` load older checkpoints).
+    pub fn window_for_net(&mut self, height: usize, width: usize) {
+        if self.window == 0
+            && self.frame == Frame::Agent
+            && self.observation == LocalObservation::Global
+            && height == width
+        {
+            self.window = height;
+        }
+    }
+
     /// Whether the goal embedding is part of the observation.
     pub fn has_goal_vector(&self) -> bool {
         self.observation == LocalObservation::Global || self.goal_vector

@@ -152,13 +152,7 @@ impl LocalDriver {
     pub fn new(net: &ConvLstmPolicy, mut task: LocalTaskConfig) -> Result<LocalDriver> {
         // An agent-frame policy trained on one canvas reads any canvas through a window of
         // that side (see the module docs).
-        if task.window == 0
-            && task.frame == fnav_mapping::Frame::Agent
-            && task.observation == fnav_tasks::local_task::LocalObservation::Global
-            && net.height == net.width
-        {
-            task.window = net.height;
-        }
+        task.window_for_net(net.height, net.width);
         task.validate().map_err(|e| Error::Config(e.to_string()))?;
         if net.action_space() != (ActionSpace::Discrete { n: NUM_ACTIONS }) {
             return Err(Error::Mismatch(format!(

@@ -37,15 +37,7 @@ pub fn load_policy(path: &Path) -> Result<LoadedPolicy> {
     let device = fnav_learning::default_device();
     let net = checkpoint::load_policy(path, meta.policy.init_for_load(&device)?)?;
     let mut task = meta.task;
-    // An agent-frame policy trained on one canvas reads any canvas through a window of that
-    // side, as the hierarchical explorer's driver gives it (nothing changes on its canvas).
-    if task.window == 0
-        && task.frame == fnav_mapping::Frame::Agent
-        && task.observation == fnav_tasks::local_task::LocalObservation::Global
-        && net.height == net.width
-    {
-        task.window = net.height;
-    }
+    task.window_for_net(net.height, net.width);
     Ok(LoadedPolicy {
         net,
         task,
