@@ -311,7 +311,7 @@ fn bad_directories_give_errors_naming_the_file() {
     let dir = tmp.path().join("d");
     generate(&dir, ExplorerKind::NearestFrontier, 2);
     assert!(ImitationSet::load(&dir, 0, None).is_err());
-    // A manifest whose canvas side disagrees with the shards.
+    // A manifest whose canvas side disagrees with its world size.
     let mpath = dir.join("manifest.json");
     let text = std::fs::read_to_string(&mpath).unwrap();
     std::fs::write(
@@ -319,6 +319,16 @@ fn bad_directories_give_errors_naming_the_file() {
         text.replace("\"canvas_side\": 40", "\"canvas_side\": 30"),
     )
     .unwrap();
+    let e = ImitationSet::load(&dir, 32, None).unwrap_err().to_string();
+    assert!(
+        e.contains("manifest.json") && e.contains("canvas_side 30"),
+        "{e}"
+    );
+    // A manifest, consistent in itself, whose canvas side disagrees with the shards.
+    let mut v: serde_json::Value = serde_json::from_str(&text).unwrap();
+    v["world_size"] = serde_json::json!([14, 14]);
+    v["canvas_side"] = serde_json::json!(30);
+    std::fs::write(&mpath, v.to_string()).unwrap();
     let e = ImitationSet::load(&dir, 32, None).unwrap_err().to_string();
     assert!(e.contains("shard-00000.npz") && e.contains("cells"), "{e}");
     std::fs::write(&mpath, &text).unwrap();

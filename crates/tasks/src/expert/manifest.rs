@@ -138,6 +138,48 @@ impl Manifest {
                 m.format
             )));
         }
+        m.check()
+            .map_err(|problem| Error::Format(format!("{}: {problem}", path.display())))?;
         Ok(m)
+    }
+
+    /// Checks what readers size their buffers by against each other, so that a corrupt
+    /// manifest is an error and never an allocation of its own choosing: the world size is a
+    /// legal grid (at most 1024 a side), the canvas side is the one it implies, and the counts
+    /// are the sums over the listed shards.
+    fn check(&self) -> std::result::Result<(), String> {
+        let [w, h] = self.world_size;
+        if w == 0 || h == 0 || w > 1024 || h > 1024 {
+            return Err(format!("world_size {w}x{h} is not in 1..=1024 a side"));
+        }
+        let side = ObservedMap::side_for(w, h);
+        if self.canvas_side != side {
+            return Err(format!(
+                "canvas_side {} does not match world_size {w}x{h} (expected {side})",
+                self.canvas_side
+            ));
+        }
+        let sum = |f: fn(&ShardInfo) -> u64| {
+            self.shards
+                .iter()
+                .try_fold(0u64, |a, s| a.checked_add(f(s)))
+        };
+        let totals = [
+            ("episodes", self.counts.episodes, sum(|s| s.episodes)),
+            ("covered", self.counts.covered, sum(|s| s.covered)),
+            ("decisions", self.counts.decisions, sum(|s| s.decisions)),
+            ("clusters", self.counts.clusters, sum(|s| s.clusters)),
+            ("steps", self.counts.steps, sum(|s| s.steps)),
+            ("shards", self.counts.shards, Some(self.shards.len() as u64)),
+        ];
+        for (name, count, total) in totals {
+            if Some(count) != total {
+                return Err(format!(
+                    "counts.{name} is {count} but the shards list {}",
+                    total.map_or("more than 2^64".into(), |t| t.to_string())
+                ));
+            }
+        }
+        Ok(())
     }
 }

@@ -165,7 +165,8 @@ impl ImitationSet {
         let side = manifest.canvas_side;
         let n = side * side;
         let limit = max_decisions.unwrap_or(usize::MAX);
-        let hint = (manifest.counts.decisions as usize).min(limit);
+        // A capacity hint only: the file's count is not trusted with an allocation.
+        let hint = (manifest.counts.decisions as usize).min(limit).min(1 << 16);
         let mut set = ImitationSet {
             layout: FrontierObsLayout {
                 side,
