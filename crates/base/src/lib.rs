@@ -5,12 +5,15 @@
 //!   by mixing (SplitMix64), never from the OS;
 //! - [`write_atomic`] / [`write_atomic_with`]: every output is written to a temporary file
 //!   beside its target, synced, then renamed over it, so an interrupted job never leaves a
-//!   half-written file.
+//!   half-written file;
+//! - [`fuzz`]: the seeded mutation fuzzing that every parser's tests use.
 //!
 //! No dependencies, so the light crates (world, mapping, tasks) and the learning crate can all
 //! use it without pulling anything in.
 
 #![warn(missing_docs)]
+
+pub mod fuzz;
 
 use std::fs::File;
 use std::io::{self, BufWriter, Write};

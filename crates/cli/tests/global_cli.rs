@@ -251,3 +251,79 @@ fn unclear_errors_are_clear() {
     assert!(err.contains("[data] dir"), "{err}");
     assert!(!elsewhere.exists());
 }
+
+/// `kill -9` in the middle of `train global`, then `--resume`: the same metrics (one line per
+/// update, equal but for the wall-clock fields) and the same final files, bit for bit, as the
+/// run that was never interrupted (issue 16's principle; `crates/agents/tests/resume_exact.rs`
+/// holds the same at the trainer level without a process).
+#[test]
+fn a_run_killed_with_sigkill_resumes_exactly() {
+    let t = Scratch::new();
+    // 16 updates of 4 envs x 32 proposals, a checkpoint after every update.
+    let config = TINY_GLOBAL
+        .replace("total_timesteps = 512", "total_timesteps = 2048")
+        .replace(
+            "[checkpoint]\nevery_updates = 2",
+            "[checkpoint]\nevery_updates = 1",
+        );
+    assert!(config.contains("total_timesteps = 2048") && config.contains("every_updates = 1"));
+    t.write("tiny.toml", &config);
+    t.run("train global --config tiny.toml --out straight --seed 5");
+    let rows = |dir: &str| -> Vec<serde_json::Value> {
+        jsonl(&t.join(dir).join("metrics.jsonl"))
+            .into_iter()
+            .map(|mut v| {
+                // Wall-clock fields differ between any two runs.
+                v.as_object_mut().unwrap().retain(|k, _| {
+                    !(k.ends_with("SPS") || k.starts_with("perf/") || k.ends_with("seconds"))
+                });
+                v
+            })
+            .collect()
+    };
+    let straight = rows("straight");
+    assert_eq!(straight.len(), 16);
+
+    let mut child = t
+        .cmd("train global --config tiny.toml --out killed --seed 5")
+        .stdout(std::process::Stdio::null())
+        .stderr(std::process::Stdio::null())
+        .spawn()
+        .unwrap();
+    let metrics = t.join("killed/metrics.jsonl");
+    let lines = || {
+        std::fs::read_to_string(&metrics)
+            .map(|s| s.lines().count())
+            .unwrap_or(0)
+    };
+    while lines() < 3 {
+        assert!(
+            child.try_wait().unwrap().is_none(),
+            "the run ended before it was killed"
+        );
+        std::thread::sleep(std::time::Duration::from_millis(2));
+    }
+    child.kill().unwrap(); // SIGKILL
+    child.wait().unwrap();
+    let at_kill = lines();
+    assert!(
+        at_kill < 16,
+        "killed after its last update ({at_kill} lines)"
+    );
+
+    t.run("train global --out killed --resume");
+    let resumed = rows("killed");
+    assert_eq!(resumed.len(), straight.len(), "one line per update");
+    for (a, b) in straight.iter().zip(&resumed) {
+        assert_eq!(a, b, "killed at {at_kill} lines");
+    }
+    for file in [
+        "last.safetensors",
+        "best.safetensors",
+        "best_policy.safetensors",
+    ] {
+        let a = std::fs::read(t.join("straight").join(file)).unwrap();
+        let b = std::fs::read(t.join("killed").join(file)).unwrap();
+        assert!(a == b, "{file} differs after the kill at {at_kill} lines");
+    }
+}

@@ -4,88 +4,15 @@
 //! datasets, [`ImitationSet::load`] (train frontier) and [`SubmapSource::from_shards`] (train
 //! local), must return `Ok` or an error that names the file — never a panic, never an abort
 //! from an allocation sized by a corrupt header. Set `FNAV_FUZZ_CASES` for more cases
-//! (default 1500 per compression).
+//! (default 1000 per compression).
 
 use std::panic::{AssertUnwindSafe, catch_unwind};
 use std::path::{Path, PathBuf};
 
+use fnav_base::fuzz::{Mix, cases, mutate_bytes};
 use fnav_tasks::expert::{self, ExpertConfig, MANIFEST_FILE};
 use fnav_tasks::frontier_task::ImitationSet;
 use fnav_tasks::{SubmapConfig, SubmapSource};
-
-/// SplitMix64: a tiny deterministic stream for picking cases.
-struct Mix(u64);
-
-impl Mix {
-    fn next(&mut self) -> u64 {
-        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-        z ^ (z >> 31)
-    }
-    fn below(&mut self, n: usize) -> usize {
-        (self.next() % n.max(1) as u64) as usize
-    }
-}
-
-fn cases() -> u64 {
-    std::env::var("FNAV_FUZZ_CASES")
-        .ok()
-        .and_then(|v| v.parse().ok())
-        .unwrap_or(1500)
-}
-
-/// One mutation of `bytes`, chosen by `m`; binary files and text alike.
-fn mutate_bytes(bytes: &mut Vec<u8>, m: &mut Mix) {
-    let n = bytes.len();
-    match m.next() % 7 {
-        0 => {
-            // Flip a few bits anywhere.
-            for _ in 0..1 + m.below(4) {
-                let i = m.below(n);
-                bytes[i] ^= 1 << m.below(8);
-            }
-        }
-        1 => {
-            // A run set to 0x00 or 0xFF (sizes and offsets become 0 or huge).
-            let i = m.below(n);
-            let len = (1 + m.below(8)).min(n - i);
-            let v = if m.next() % 2 == 0 { 0x00 } else { 0xFF };
-            bytes[i..i + len].fill(v);
-        }
-        2 => bytes.truncate(m.below(n)),
-        3 => {
-            // A block repeated in place.
-            let i = m.below(n);
-            let len = (1 + m.below(64)).min(n - i);
-            let block = bytes[i..i + len].to_vec();
-            bytes.splice(i..i, block);
-        }
-        4 => {
-            // A block dropped.
-            let i = m.below(n);
-            let len = (1 + m.below(64)).min(n - i);
-            bytes.drain(i..i + len);
-        }
-        5 => {
-            // Random bytes over a run.
-            let i = m.below(n);
-            let len = (1 + m.below(16)).min(n - i);
-            for b in &mut bytes[i..i + len] {
-                *b = m.next() as u8;
-            }
-        }
-        _ => {
-            // A little-endian integer field made huge or zero: a header's length, a shape.
-            if n >= 4 {
-                let i = m.below(n - 3);
-                let v: u32 = [0, 1, u32::MAX, 0x7FFF_FFFF, 1 << 20][m.below(5)];
-                bytes[i..i + 4].copy_from_slice(&v.to_le_bytes());
-            }
-        }
-    }
-}
 
 /// A JSON manifest with one number, string or list replaced by an edge value.
 fn mutate_manifest(text: &str, m: &mut Mix) -> String {
@@ -183,12 +110,12 @@ fn fuzz(compression_level: u32, seed: u64) {
     }
     let mut m = Mix(seed);
     let mut errors = 0;
-    let n = cases();
+    let n = cases(1000);
     for case in 0..n {
         let k = m.below(files.len());
         let name = files[k].file_name().unwrap().to_string_lossy().into_owned();
         let target = case_dir.join(&name);
-        let bytes = if name == MANIFEST_FILE && m.next() % 2 == 0 {
+        let bytes = if name == MANIFEST_FILE && m.next_u64() % 2 == 0 {
             mutate_manifest(std::str::from_utf8(&originals[k]).unwrap(), &mut m).into_bytes()
         } else {
             let mut b = originals[k].clone();

@@ -468,7 +468,7 @@ mod tests {
 
         proptest! {
             #![proptest_config(ProptestConfig::with_cases(
-                std::env::var("FNAV_FUZZ_CASES").ok().and_then(|v| v.parse().ok()).unwrap_or(2000)
+                fnav_base::fuzz::cases(2000) as u32
             ))]
             #[test]
             fn random_texts_never_panic(chars in prop::collection::vec(0..ALPHABET.len(), 0..80)) {

@@ -5,23 +5,8 @@
 
 use std::panic::{AssertUnwindSafe, catch_unwind};
 
+use fnav_base::fuzz::{Mix, cases};
 use fnav_world::{Env, make};
-
-/// SplitMix64: a tiny deterministic stream for picking cases.
-struct Mix(u64);
-
-impl Mix {
-    fn next(&mut self) -> u64 {
-        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-        z ^ (z >> 31)
-    }
-    fn pick<'a>(&mut self, from: &[&'a str]) -> &'a str {
-        from[(self.next() % from.len() as u64) as usize]
-    }
-}
 
 const NUMBERS: [&str; 24] = [
     "0", "1", "2", "3", "4", "5", "6", "7", "8", "9", "10", "11", "12", "13", "15", "16", "24",
@@ -31,7 +16,7 @@ const PROBS: [&str; 8] = ["0", "0.0", "0.3", "1", "1.0", "-0.1", "1.5", "nan"];
 
 fn case(m: &mut Mix) -> String {
     let side = |m: &mut Mix| m.pick(&NUMBERS);
-    match m.next() % 8 {
+    match m.next_u64() % 8 {
         0 => format!("MiniGrid-Empty-{0}x{0}-v0", side(m)),
         1 => format!("MiniGrid-Empty-Random-{0}x{0}-v0", side(m)),
         2 => format!("MiniGrid-DoorKey-{0}x{0}-v0", side(m)),
@@ -89,7 +74,7 @@ fn case(m: &mut Mix) -> String {
                     ],
                 ),
             };
-            let n = m.next() % 4;
+            let n = m.next_u64() % 4;
             let pairs: Vec<String> = (0..n)
                 .map(|_| {
                     let key = m.pick(keys);
@@ -116,10 +101,7 @@ fn case(m: &mut Mix) -> String {
 
 #[test]
 fn make_never_panics_and_accepted_ids_reset() {
-    let cases: u64 = std::env::var("FNAV_FUZZ_CASES")
-        .ok()
-        .and_then(|v| v.parse().ok())
-        .unwrap_or(3000);
+    let cases = cases(3000);
     let mut m = Mix(16);
     let (mut accepted, mut failures) = (0, Vec::new());
     for _ in 0..cases {
