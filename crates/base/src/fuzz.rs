@@ -56,7 +56,11 @@ pub fn mutate_bytes(bytes: &mut Vec<u8>, m: &mut Mix) {
         1 => {
             let i = m.below(n);
             let len = run(m, i, 8);
-            let v = if m.next_u64() % 2 == 0 { 0x00 } else { 0xFF };
+            let v = if m.next_u64().is_multiple_of(2) {
+                0x00
+            } else {
+                0xFF
+            };
             bytes[i..i + len].fill(v);
         }
         2 => bytes.truncate(m.below(n)),

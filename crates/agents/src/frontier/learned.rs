@@ -5,7 +5,8 @@
 //! ([`Explorer::needs_all_targets`]); [`FrontierScorer`] writes the task's map planes and
 //! candidate rows ([`fnav_tasks::frontier_task::write_map_planes`] and
 //! [`write_candidates`](fnav_tasks::frontier_task::write_candidates), the very functions the
-//! policy was trained on), runs [`FrontierPolicy::logits_any`] at batch 1 and takes the argmax
+//! policy was trained on), runs the policy's acting kernel ([`FrontierInference`]: the same
+//! function as [`FrontierPolicy::logits_any`] at batch 1, hand-written) and takes the argmax
 //! over the real candidates; the choice is that candidate's cluster, so the pose planner
 //! executes it under the classical replan rules and budget
 //! ([`fnav_mapping::EpisodeRunner::with_explorer`]). The map embedding pools over the canvas
@@ -13,40 +14,43 @@
 
 use std::path::Path;
 
-use fnav_learning::burn::tensor::{Device, Tensor, TensorData};
+use fnav_learning::burn::tensor::Device;
 use fnav_mapping::{Choice, DecisionContext, Explorer, Frontiers, ObservedMap};
-use fnav_tasks::frontier_task::{CAND_FEATURES, MAP_CHANNELS, write_candidates, write_map_planes};
+use fnav_tasks::frontier_task::{
+    CAND_FEATURES, MAP_CHANNELS, UNSEEN_PLANES, write_candidates, write_map_planes,
+};
 
 use crate::Result;
-use fnav_learning::nets::FrontierPolicy;
+use fnav_learning::nets::{FrontierInference, FrontierPolicy};
 
 /// Scores the frontier clusters of a map with a [`FrontierPolicy`] (see the module docs).
 #[derive(Clone, Debug)]
 pub struct FrontierScorer {
-    net: FrontierPolicy,
-    device: Device,
+    kernel: FrontierInference,
     max_candidates: usize,
     planes: Vec<f32>,
     feats: Vec<f32>,
     mask: Vec<bool>,
     index: Vec<usize>,
+    logits: Vec<f32>,
     ranked: Vec<(f32, usize)>,
 }
 
 impl FrontierScorer {
-    /// A scorer with a non-autodiff copy of `net`; candidates per decision are the network's
-    /// `max_candidates` (the cheapest clusters, as in training).
+    /// A scorer with `net`'s weights, run by the hand-written acting kernel
+    /// ([`FrontierInference`], which skips the unseen background of the canvas); candidates
+    /// per decision are the network's `max_candidates` (the cheapest clusters, as in
+    /// training).
     pub fn new(net: &FrontierPolicy) -> FrontierScorer {
-        let (net, device) = super::eval::inference(net);
         let max_candidates = net.config().max_candidates;
         FrontierScorer {
-            net,
-            device,
+            kernel: FrontierInference::new(net, &UNSEEN_PLANES),
             max_candidates,
             planes: Vec::new(),
             feats: vec![0.0; max_candidates * CAND_FEATURES],
             mask: vec![false; max_candidates],
             index: Vec::with_capacity(max_candidates),
+            logits: Vec::with_capacity(max_candidates),
             ranked: Vec::with_capacity(max_candidates),
         }
     }
@@ -74,21 +78,9 @@ impl FrontierScorer {
         let s = map.side();
         self.planes.resize(MAP_CHANNELS * s * s, 0.0);
         write_map_planes(map, &mut self.planes);
-        let planes = Tensor::<4>::from_data(
-            TensorData::new(self.planes.clone(), [1, MAP_CHANNELS, s, s]),
-            &self.device,
-        );
-        let k = self.max_candidates;
-        let cands = Tensor::<3>::from_data(
-            TensorData::new(self.feats.clone(), [1, k, CAND_FEATURES]),
-            &self.device,
-        );
-        let logits = self
-            .net
-            .logits_any(planes, cands)
-            .into_data()
-            .try_to_vec::<f32>()
-            .unwrap_or_default();
+        self.kernel
+            .logits(&self.planes, s, &self.feats, &mut self.logits);
+        let logits = &self.logits;
         self.ranked
             .extend((0..count).map(|j| (logits.get(j).copied().unwrap_or(f32::MIN), j)));
         // Best logit first; ties keep the candidate order (nearest-frontier's).

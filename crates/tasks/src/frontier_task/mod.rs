@@ -79,6 +79,9 @@ use features::{CandInfo, cand_of, order_key, write_planes, write_rows};
 
 /// Map planes: 0 seen traversable, 1 seen blocked, 2 unseen, 3 the agent's cell.
 pub const MAP_CHANNELS: usize = 4;
+/// The map planes of an unseen cell (plane 2 set): most of any canvas, which the acting
+/// kernel of the frontier policy skips (`fnav_learning::nets::FrontierInference`).
+pub const UNSEEN_PLANES: [f32; MAP_CHANNELS] = [0.0, 0.0, 1.0, 0.0];
 /// Features per candidate (see the module docs); feature 0 is 1.0 for a real candidate.
 pub const CAND_FEATURES: usize = 16;
 /// Pose-space cost scale (actions) of features 3, 4 and 8.

@@ -1,0 +1,573 @@
+//! A hand-written forward pass of [`FrontierPolicy`] for acting (logits only, no critic, no
+//! autodiff), the hot loop of `explore --explorer learned-frontier`: the burn forward at batch
+//! 1 spent about 0.15 ms per decision in tensor bookkeeping (copies, layout changes,
+//! allocation) around 0.6 M multiply-adds, most of which multiply zeros.
+//!
+//! What it skips, exactly (it computes the same function as
+//! [`FrontierPolicy::logits_any`], up to the rounding of a different summation order):
+//!
+//! - **Background regions.** The input cells that hold the `background` vector (the planes of
+//!   an unseen cell, most of any canvas early in an episode and all of the canvas margin) give
+//!   every conv layer one fixed output wherever its whole 2x2 receptive field is background;
+//!   that output is computed once, when the kernel is built, and copied. Padding cells (an odd
+//!   side) are zeros, not background, as in the network.
+//! - **Zero inputs.** A dense layer adds `x_i * W_i` only for non-zero `x_i`: the map planes
+//!   are one-hot and ReLU outputs are about half zeros, and a skipped term adds exactly zero.
+//! - **Padding candidates.** Only rows whose feature 0 is at least 0.5 are scored (the network
+//!   masks the others with [`MASKED_LOGIT`], which is what they get here).
+//!
+//! Everything runs on flat `Vec<f32>` scratch owned by the kernel: no allocation per decision
+//! once the largest canvas has been seen.
+
+use burn::nn::Linear;
+
+use super::FrontierPolicy;
+use crate::distributions::MASKED_LOGIT;
+
+/// A dense layer `y = b + x W` with `W` stored `[d_in][d_out]` row-major (burn's layout).
+#[derive(Clone, Debug)]
+struct Dense {
+    w: Vec<f32>,
+    b: Vec<f32>,
+    d_out: usize,
+}
+
+impl Dense {
+    fn of(l: &Linear) -> Dense {
+        let [_, d_out] = l.weight.dims();
+        let w = l
+            .weight
+            .val()
+            .into_data()
+            .try_to_vec::<f32>()
+            .unwrap_or_default();
+        let b = match &l.bias {
+            Some(b) => b.val().into_data().try_to_vec::<f32>().unwrap_or_default(),
+            None => vec![0.0; d_out],
+        };
+        Dense { w, b, d_out }
+    }
+
+    /// `out = b + x W`, terms with `x_i == 0` skipped (they add exactly zero).
+    #[inline(always)]
+    fn forward(&self, x: &[f32], out: &mut [f32]) {
+        out.copy_from_slice(&self.b);
+        self.add(x, out);
+    }
+
+    /// `out += x W` (no bias), zero terms skipped.
+    #[inline(always)]
+    fn add(&self, x: &[f32], out: &mut [f32]) {
+        let d = self.d_out;
+        for (i, &xi) in x.iter().enumerate() {
+            if xi == 0.0 {
+                continue;
+            }
+            let row = &self.w[i * d..(i + 1) * d];
+            for (o, &w) in out.iter_mut().zip(row) {
+                *o += xi * w;
+            }
+        }
+    }
+}
+
+#[inline(always)]
+fn relu(v: &mut [f32]) {
+    for x in v {
+        *x = x.max(0.0);
+    }
+}
+
+/// One conv layer's output kept between calls.
+#[derive(Clone, Debug, Default)]
+struct LayerCache {
+    act: Vec<f32>,
+    bg: Vec<bool>,
+    dirty: Vec<bool>,
+}
+
+/// The acting forward pass of a [`FrontierPolicy`] (see the module docs).
+#[derive(Clone, Debug)]
+pub struct FrontierInference {
+    convs: Vec<Dense>,
+    /// Each conv layer's output where its receptive field is all background.
+    bg_out: Vec<Vec<f32>>,
+    background: Vec<f32>,
+    map_fc: Dense,
+    cand_in: Dense,
+    cand_map: Dense,
+    cand_hidden: Dense,
+    cand_ctx: Dense,
+    cand_out: Dense,
+    /// Per candidate feature: read (true) or ignored (the config's `ignore_features`).
+    keep: Vec<bool>,
+    map_channels: usize,
+    cand_features: usize,
+    hidden: usize,
+    /// The last input (its side, and planes): cells equal to it are not recomputed.
+    prev_side: usize,
+    prev_planes: Vec<f32>,
+    /// Which input cells are background, and which differ from the last input.
+    in_bg: Vec<bool>,
+    in_dirty: Vec<bool>,
+    /// Each conv layer's output as of the last call (channels last), with its background
+    /// and changed flags per cell.
+    layers: Vec<LayerCache>,
+    // Scratch.
+    patch: Vec<f32>,
+    h1: Vec<f32>,
+    tmp: Vec<f32>,
+}
+
+impl FrontierInference {
+    /// The kernel of `net`'s current weights; `background` is the map-plane vector of the
+    /// cells to skip (one value per map channel; any vector is correct, a common one is fast).
+    pub fn new(net: &FrontierPolicy, background: &[f32]) -> FrontierInference {
+        let cfg = net.config();
+        assert_eq!(
+            background.len(),
+            cfg.map_channels,
+            "one background value per channel"
+        );
+        let convs: Vec<Dense> = net.convs.iter().map(Dense::of).collect();
+        let mut bg_out = Vec::with_capacity(convs.len());
+        let mut prev = background.to_vec();
+        for conv in &convs {
+            let patch: Vec<f32> = (0..4).flat_map(|_| prev.iter().copied()).collect();
+            let mut out = vec![0.0; conv.d_out];
+            conv.forward(&patch, &mut out);
+            relu(&mut out);
+            bg_out.push(out.clone());
+            prev = out;
+        }
+        let h = cfg.hidden;
+        FrontierInference {
+            convs,
+            bg_out,
+            background: background.to_vec(),
+            map_fc: Dense::of(&net.map_fc),
+            cand_in: Dense::of(&net.cand_in),
+            cand_map: Dense::of(&net.cand_map),
+            cand_hidden: Dense::of(&net.cand_hidden),
+            cand_ctx: Dense::of(&net.cand_ctx),
+            cand_out: Dense::of(&net.cand_out),
+            keep: (0..cfg.cand_features)
+                .map(|f| !cfg.ignore_features.contains(&f))
+                .collect(),
+            map_channels: cfg.map_channels,
+            cand_features: cfg.cand_features,
+            hidden: h,
+            prev_side: 0,
+            prev_planes: Vec::new(),
+            in_bg: Vec::new(),
+            in_dirty: Vec::new(),
+            layers: Vec::new(),
+            patch: Vec::new(),
+            h1: Vec::new(),
+            tmp: vec![0.0; 3 * h],
+        }
+    }
+
+    /// The map embedding of `planes` (`[map_channels][side * side]`, channel-major, canvas
+    /// index `x * side + y`, as `fnav_tasks::frontier_task` writes them) into `self.tmp[..h]`.
+    #[inline(always)]
+    fn embed(&mut self, planes: &[f32], side: usize) {
+        let c = self.map_channels;
+        let n = side * side;
+        assert_eq!(planes.len(), c * n, "map planes of side {side}");
+        // Which cells are background, and which changed since the last call (all of them
+        // on a new side): one contiguous pass per plane.
+        let fresh = side != self.prev_side;
+        self.in_bg.clear();
+        self.in_bg.resize(n, true);
+        self.in_dirty.clear();
+        self.in_dirty.resize(n, fresh);
+        if fresh {
+            self.prev_planes.clear();
+            self.prev_planes.resize(c * n, 0.0);
+        }
+        for (ch, &b) in self.background.iter().enumerate() {
+            let plane = &planes[ch * n..(ch + 1) * n];
+            let prev = &self.prev_planes[ch * n..(ch + 1) * n];
+            for (((bg, dirty), &v), &p) in self
+                .in_bg
+                .iter_mut()
+                .zip(self.in_dirty.iter_mut())
+                .zip(plane)
+                .zip(prev)
+            {
+                *bg &= v == b;
+                // Bitwise: a changed NaN or -0.0 counts as a change.
+                *dirty |= v.to_bits() != p.to_bits();
+            }
+        }
+        self.prev_planes.copy_from_slice(planes);
+        self.prev_side = side;
+        self.layers.resize(self.convs.len(), LayerCache::default());
+        let (mut h, mut w, mut c_in) = (side, side, c);
+        for (l, conv) in self.convs.iter().enumerate() {
+            let (ho, wo) = (h.div_ceil(2), w.div_ceil(2));
+            let c_out = conv.d_out;
+            // The layer's input: the planes, or the layer below as of this call.
+            let (below, out_layers) = self.layers.split_at_mut(l);
+            let (in_bg, in_dirty, in_act): (&[bool], &[bool], Option<&[f32]>) = match below.last() {
+                None => (&self.in_bg, &self.in_dirty, None),
+                Some(b) => (&b.bg, &b.dirty, Some(&b.act)),
+            };
+            let cache = &mut out_layers[0];
+            if fresh {
+                cache.act.clear();
+                cache.act.resize(ho * wo * c_out, 0.0);
+                cache.bg.clear();
+                cache.bg.resize(ho * wo, false);
+            }
+            cache.dirty.clear();
+            cache.dirty.resize(ho * wo, false);
+            self.patch.resize(4 * c_in, 0.0);
+            for ox in 0..ho {
+                for oy in 0..wo {
+                    let o = ox * wo + oy;
+                    // The 2x2 field, entries ordered (dx, dy, channel) as the network's
+                    // patch reshape; off-grid cells are zero padding (never changed).
+                    let (mut all_bg, mut changed) = (true, fresh);
+                    for dx in 0..2 {
+                        for dy in 0..2 {
+                            let (x, y) = (2 * ox + dx, 2 * oy + dy);
+                            if x < h && y < w {
+                                all_bg &= in_bg[x * w + y];
+                                changed |= in_dirty[x * w + y];
+                            } else {
+                                all_bg = false;
+                            }
+                        }
+                    }
+                    if !changed {
+                        continue;
+                    }
+                    cache.dirty[o] = true;
+                    cache.bg[o] = all_bg;
+                    let out = &mut cache.act[o * c_out..(o + 1) * c_out];
+                    if all_bg {
+                        out.copy_from_slice(&self.bg_out[l]);
+                        continue;
+                    }
+                    for dx in 0..2 {
+                        for dy in 0..2 {
+                            let (x, y) = (2 * ox + dx, 2 * oy + dy);
+                            let at = (dx * 2 + dy) * c_in;
+                            let dst = &mut self.patch[at..at + c_in];
+                            let i = x * w + y;
+                            if x >= h || y >= w {
+                                dst.fill(0.0);
+                            } else if let Some(act) = in_act {
+                                dst.copy_from_slice(&act[i * c_in..(i + 1) * c_in]);
+                            } else {
+                                // The input planes, channel-major: no transposed copy.
+                                for (ch, d) in dst.iter_mut().enumerate() {
+                                    *d = planes[ch * n + i];
+                                }
+                            }
+                        }
+                    }
+                    conv.forward(&self.patch, out);
+                    relu(out);
+                }
+            }
+            (h, w, c_in) = (ho, wo, c_out);
+        }
+        let top = &self
+            .layers
+            .last()
+            .expect("validate() requires a conv layer")
+            .act;
+        // [mean, max] over the cells, then the embedding layer.
+        let cells = h * w;
+        let pooled = &mut self.patch;
+        pooled.clear();
+        pooled.resize(2 * c_in, 0.0);
+        for ch in 0..c_in {
+            let (mut sum, mut max) = (0.0f32, f32::NEG_INFINITY);
+            for i in 0..cells {
+                let v = top[i * c_in + ch];
+                sum += v;
+                max = max.max(v);
+            }
+            pooled[ch] = sum / cells as f32;
+            pooled[c_in + ch] = max;
+        }
+        let hd = self.hidden;
+        self.map_fc.forward(pooled, &mut self.tmp[..hd]);
+        relu(&mut self.tmp[..hd]);
+    }
+
+    /// Logits of the `cands.len() / cand_features` candidate rows for map planes of side
+    /// `side` into `out` (resized to one per row): [`MASKED_LOGIT`] for rows whose feature 0
+    /// is below 0.5, as [`FrontierPolicy::logits_any`] at batch 1.
+    pub fn logits(&mut self, planes: &[f32], side: usize, cands: &[f32], out: &mut Vec<f32>) {
+        /// The kernel compiled for AVX2 where the CPU has it (pulp's runtime dispatch), else
+        /// for the build's baseline (SSE2). Auto-vectorised adds and multiplies, never fused: the same
+        /// bits on either path.
+        struct Run<'a> {
+            kernel: &'a mut FrontierInference,
+            planes: &'a [f32],
+            side: usize,
+            cands: &'a [f32],
+            out: &'a mut Vec<f32>,
+        }
+        impl pulp::WithSimd for Run<'_> {
+            type Output = ();
+            #[inline(always)]
+            fn with_simd<S: pulp::Simd>(self, _: S) {
+                self.kernel
+                    .logits_inline(self.planes, self.side, self.cands, self.out);
+            }
+        }
+        let run = Run {
+            kernel: self,
+            planes,
+            side,
+            cands,
+            out,
+        };
+        #[cfg(target_arch = "x86_64")]
+        if let Some(simd) = pulp::x86::V3::try_new() {
+            return pulp::Simd::vectorize(simd, run);
+        }
+        pulp::Simd::vectorize(pulp::Scalar::new(), run);
+    }
+
+    #[inline(always)]
+    fn logits_inline(&mut self, planes: &[f32], side: usize, cands: &[f32], out: &mut Vec<f32>) {
+        let (f, hd) = (self.cand_features, self.hidden);
+        let k = cands.len() / f;
+        self.embed(planes, side);
+        // hm = emb W_map (no bias), in tmp[h..2h].
+        let (emb, rest) = self.tmp.split_at_mut(hd);
+        let (hm, mean) = rest.split_at_mut(hd);
+        hm.fill(0.0);
+        self.cand_map.add(emb, hm);
+        // h1 of the real rows, and their mean.
+        self.h1.resize(k * hd, 0.0);
+        self.patch.resize(f.max(hd), 0.0);
+        mean.fill(0.0);
+        let mut count = 0usize;
+        for r in 0..k {
+            let row = &cands[r * f..(r + 1) * f];
+            if row[0] < 0.5 || row[0].is_nan() {
+                continue;
+            }
+            count += 1;
+            let x = &mut self.patch[..f];
+            for ((xi, &v), &keep) in x.iter_mut().zip(row).zip(&self.keep) {
+                *xi = if keep { v } else { 0.0 };
+            }
+            let h1 = &mut self.h1[r * hd..(r + 1) * hd];
+            self.cand_in.forward(x, h1);
+            for (a, &b) in h1.iter_mut().zip(hm.iter()) {
+                *a = (*a + b).max(0.0);
+            }
+            for (m, &v) in mean.iter_mut().zip(h1.iter()) {
+                *m += v;
+            }
+        }
+        let denom = count.max(1) as f32;
+        for m in mean.iter_mut() {
+            *m /= denom;
+        }
+        // ctx = mean W_ctx (no bias), in tmp[h..2h] (hm is no longer needed).
+        hm.fill(0.0);
+        self.cand_ctx.add(mean, hm);
+        out.clear();
+        out.resize(k, MASKED_LOGIT);
+        let mut logit = [0.0f32];
+        for (r, o) in out.iter_mut().enumerate() {
+            let row0 = cands[r * f];
+            if row0 < 0.5 || row0.is_nan() {
+                continue;
+            }
+            let h2 = &mut self.patch[..hd];
+            self.cand_hidden.forward(&self.h1[r * hd..(r + 1) * hd], h2);
+            for (a, &b) in h2.iter_mut().zip(hm.iter()) {
+                *a = (*a + b).max(0.0);
+            }
+            self.cand_out.forward(h2, &mut logit);
+            *o = logit[0];
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::nets::FrontierPolicyConfig;
+    use burn::tensor::{Tensor, TensorData};
+    use rand::{Rng, SeedableRng};
+    use rand_chacha::ChaCha8Rng;
+
+    /// Random one-hot map planes (mostly background, like a canvas early in an episode) and
+    /// candidate rows, `real` of them marked real.
+    fn inputs(
+        rng: &mut ChaCha8Rng,
+        c: usize,
+        side: usize,
+        k: usize,
+        f: usize,
+        real: usize,
+    ) -> (Vec<f32>, Vec<f32>) {
+        let n = side * side;
+        let mut planes = vec![0.0; c * n];
+        for i in 0..n {
+            let ch = if rng.random::<f32>() < 0.6 {
+                2 % c
+            } else {
+                rng.random_range(0..c)
+            };
+            planes[ch * n + i] = 1.0;
+        }
+        let mut cands = vec![0.0; k * f];
+        for r in 0..real.min(k) {
+            cands[r * f] = 1.0;
+            for j in 1..f {
+                cands[r * f + j] = if rng.random::<f32>() < 0.3 {
+                    0.0
+                } else {
+                    rng.random_range(-1.5..1.5)
+                };
+            }
+        }
+        (planes, cands)
+    }
+
+    fn burn_logits(
+        net: &FrontierPolicy,
+        planes: &[f32],
+        side: usize,
+        cands: &[f32],
+        k: usize,
+    ) -> Vec<f32> {
+        let c = net.config().map_channels;
+        let f = net.config().cand_features;
+        let dev = crate::default_device();
+        let map =
+            Tensor::<4>::from_data(TensorData::new(planes.to_vec(), [1, c, side, side]), &dev);
+        let rows = Tensor::<3>::from_data(TensorData::new(cands.to_vec(), [1, k, f]), &dev);
+        net.logits_any(map, rows)
+            .into_data()
+            .try_to_vec::<f32>()
+            .unwrap()
+    }
+
+    /// Differential test against the burn network: random weights (several shapes, ignored
+    /// features included), odd and even sides (padding), few and many real candidates. The
+    /// logits agree to float rounding, and so does their order wherever it is not a near-tie.
+    #[test]
+    fn the_kernel_computes_the_networks_logits() {
+        let dev = crate::default_device();
+        let shapes = [
+            FrontierPolicyConfig::default(),
+            FrontierPolicyConfig {
+                conv_channels: vec![8, 12],
+                hidden: 24,
+                ignore_features: vec![1, 4],
+                ..FrontierPolicyConfig::default()
+            },
+            FrontierPolicyConfig {
+                conv_channels: vec![16, 32, 32, 16],
+                hidden: 32,
+                ..FrontierPolicyConfig::default()
+            },
+        ];
+        let mut rng = ChaCha8Rng::seed_from_u64(9);
+        let mut checked = 0;
+        for (s, cfg) in shapes.iter().enumerate() {
+            let net = cfg.init(&dev, 40 + s as u64).unwrap();
+            let mut bg = vec![0.0; cfg.map_channels];
+            bg[2] = 1.0;
+            let mut kernel = FrontierInference::new(&net, &bg);
+            let mut out = Vec::new();
+            for (side, k, real) in [
+                (40, 32, 5),
+                (33, 32, 32),
+                (7, 4, 1),
+                (1, 3, 2),
+                (64, 16, 0),
+                (18, 32, 12),
+            ] {
+                let (planes, cands) =
+                    inputs(&mut rng, cfg.map_channels, side, k, cfg.cand_features, real);
+                let want = burn_logits(&net, &planes, side, &cands, k);
+                kernel.logits(&planes, side, &cands, &mut out);
+                assert_eq!(out.len(), k);
+                for (j, (&a, &b)) in out.iter().zip(&want).enumerate() {
+                    let tol = 1e-5 * (1.0 + b.abs());
+                    assert!(
+                        (a - b).abs() <= tol,
+                        "shape {s}, side {side}, row {j}: {a} vs {b}"
+                    );
+                }
+                checked += 1;
+            }
+        }
+        assert_eq!(checked, 18);
+    }
+
+    /// The background shortcut changes nothing: the same logits, bit for bit, with a
+    /// background that never occurs (every cell computed) as with the common one.
+    #[test]
+    fn the_background_shortcut_is_exact() {
+        let dev = crate::default_device();
+        let net = FrontierPolicyConfig::default().init(&dev, 5).unwrap();
+        let mut fast = FrontierInference::new(&net, &[0.0, 0.0, 1.0, 0.0]);
+        let mut slow = FrontierInference::new(&net, &[0.5, 0.5, 0.5, 0.5]);
+        let mut rng = ChaCha8Rng::seed_from_u64(3);
+        let (a, b) = (&mut Vec::new(), &mut Vec::new());
+        for side in [40, 41, 12] {
+            let (planes, cands) = inputs(&mut rng, 4, side, 32, 16, 9);
+            fast.logits(&planes, side, &cands, a);
+            slow.logits(&planes, side, &cands, b);
+            assert_eq!(a, b, "side {side}");
+        }
+    }
+
+    /// Reuse between calls changes nothing: a kernel fed a sequence of slowly changing maps
+    /// (a few cells and the agent each step, a new episode now and then, another side) gives,
+    /// bit for bit, the logits of a kernel built afresh for each input.
+    #[test]
+    fn reuse_between_calls_is_exact() {
+        let dev = crate::default_device();
+        let net = FrontierPolicyConfig::default().init(&dev, 8).unwrap();
+        let bg = [0.0, 0.0, 1.0, 0.0];
+        let mut reused = FrontierInference::new(&net, &bg);
+        let mut rng = ChaCha8Rng::seed_from_u64(4);
+        let (a, b) = (&mut Vec::new(), &mut Vec::new());
+        let mut side = 40;
+        let (mut planes, mut cands) = inputs(&mut rng, 4, side, 32, 16, 6);
+        let mut scored = 0;
+        for step in 0..60 {
+            if step % 20 == 19 {
+                side = if side == 40 { 27 } else { 40 };
+                (planes, cands) = inputs(&mut rng, 4, side, 32, 16, 6);
+            } else if step % 7 == 6 {
+                (planes, cands) = inputs(&mut rng, 4, side, 32, 16, 3);
+            } else {
+                let n = side * side;
+                for _ in 0..rng.random_range(0..6) {
+                    let i = rng.random_range(0..n);
+                    for ch in 0..4 {
+                        planes[ch * n + i] = 0.0;
+                    }
+                    planes[rng.random_range(0..3) * n + i] = 1.0;
+                }
+            }
+            reused.logits(&planes, side, &cands, a);
+            FrontierInference::new(&net, &bg).logits(&planes, side, &cands, b);
+            assert_eq!(a, b, "step {step}");
+            scored += a
+                .iter()
+                .zip(b.iter())
+                .filter(|(x, _)| **x != MASKED_LOGIT)
+                .count();
+        }
+        assert!(scored > 100);
+    }
+}
