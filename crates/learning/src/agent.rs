@@ -31,7 +31,7 @@ pub enum ActMode {
 
 impl ActMode {
     /// Whether this env's action at this step is the most likely one.
-    fn take_mode<R: Rng + ?Sized>(self, rng: &mut R) -> bool {
+    pub fn take_mode<R: Rng + ?Sized>(self, rng: &mut R) -> bool {
         match self {
             ActMode::Sample => false,
             ActMode::Deterministic => true,

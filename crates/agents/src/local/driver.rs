@@ -4,7 +4,8 @@
 //! grows while it moves. Each step the driver builds the observation exactly as the local task
 //! does — [`LocalEpisode::write_obs`] on [`Submap::from_map`] of the current map, the submap
 //! rebuilt whenever the last step changed the map — with the agent's live pose and the
-//! sub-goal, runs the ConvLSTM at batch 1 carrying its LSTM state, takes the most likely action
+//! sub-goal, runs the ConvLSTM's acting step carrying its LSTM state
+//! ([`ConvLstmInference`], the network's function hand-written), takes the most likely action
 //! (left, right or forward; DESIGN.md evaluates the local policy by argmax) and steps the
 //! [`Executor`], which observes, so the map grows.
 //!
@@ -48,9 +49,11 @@ use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 
 use crate::{Error, Result};
-use fnav_learning::agent::{ActMode, Acted, Agent};
+use fnav_learning::agent::ActMode;
 use fnav_learning::checkpoint;
+use fnav_learning::distributions::{categorical_argmax, sample_categorical};
 use fnav_learning::env::ActionSpace;
+use fnav_learning::nets::ConvLstmInference;
 use fnav_learning::nets::ConvLstmPolicy;
 use fnav_learning::policy::Policy;
 
@@ -117,7 +120,10 @@ pub struct DriveOutcome {
 /// network, so one driver per thread runs episodes in parallel.
 #[derive(Clone, Debug)]
 pub struct LocalDriver {
-    agent: Agent<ConvLstmPolicy>,
+    /// The network's acting step (hand-written, [`ConvLstmInference`]) and its LSTM state.
+    net: ConvLstmInference,
+    /// The canvas the network reads, for the error message of [`LocalDriver::check_side`].
+    net_canvas: (usize, usize),
     task: LocalTaskConfig,
     obs: Vec<f32>,
     submap: Option<Submap>,
@@ -127,7 +133,7 @@ pub struct LocalDriver {
     /// Draws the actions of a sampled drive ([`LocalDriver::set_sampling`]); unused by argmax.
     rng: ChaCha8Rng,
     mode: ActMode,
-    acted: Acted,
+    logits: Vec<f32>,
     first: bool,
     /// The drive's goal (the sub-goal of the whole drive; the policy's goal is `waypoint`).
     goal: Pos,
@@ -161,7 +167,8 @@ impl LocalDriver {
             )));
         }
         Ok(LocalDriver {
-            agent: Agent::new(net, 1),
+            net: ConvLstmInference::new(net),
+            net_canvas: (net.height, net.width),
             obs: vec![0.0; net.obs_dim()],
             task,
             submap: None,
@@ -170,7 +177,7 @@ impl LocalDriver {
             planner: PosePlanner::new(),
             rng: ChaCha8Rng::seed_from_u64(0),
             mode: ActMode::Deterministic,
-            acted: Acted::default(),
+            logits: Vec::with_capacity(NUM_ACTIONS),
             first: true,
             goal: Pos::new(0, 0),
             waypoint: Pos::new(0, 0),
@@ -272,14 +279,13 @@ impl LocalDriver {
     /// Checks that the policy reads the observation a canvas of side `side` gives (always, for
     /// a windowed agent-frame policy; a world-frame policy reads only its own canvas).
     pub fn check_side(&self, side: usize) -> Result<()> {
-        let want = self.agent.policy().obs_dim();
+        let want = self.net.obs_dim();
         let got = self.task.obs_dim(side);
         if want != got {
-            let p = self.agent.policy();
+            let (h, w) = self.net_canvas;
             return Err(Error::Mismatch(format!(
-                "the local policy reads a {}x{} canvas ({want} values) but this layout's \
-                 observed map has side {side} ({got} values)",
-                p.height, p.width
+                "the local policy reads a {h}x{w} canvas ({want} values) but this layout's \
+                 observed map has side {side} ({got} values)"
             )));
         }
         Ok(())
@@ -331,17 +337,15 @@ impl LocalDriver {
     /// unless sampling is on, [`LocalDriver::set_sampling`]), advancing the LSTM state.
     pub fn act(&mut self, map: &ObservedMap, map_changed: bool) -> Action {
         self.observe(map, map_changed);
-        let first = [self.first];
-        self.first = false;
-        self.agent.act(
-            &self.obs,
-            &first,
-            None,
-            self.mode,
-            &mut self.rng,
-            &mut self.acted,
-        );
-        match self.acted.discrete[0] {
+        let first = std::mem::replace(&mut self.first, false);
+        self.net.step(&self.obs, first, &mut self.logits);
+        // As `Agent::act` at batch 1: the mode's draw, then argmax or a sample.
+        let action = if self.mode.take_mode(&mut self.rng) {
+            categorical_argmax(&self.logits, None).0
+        } else {
+            sample_categorical(&self.logits, None, &mut self.rng).0
+        };
+        match action {
             0 => Action::Left,
             1 => Action::Right,
             _ => Action::Forward,

@@ -19,64 +19,9 @@
 //! Everything runs on flat `Vec<f32>` scratch owned by the kernel: no allocation per decision
 //! once the largest canvas has been seen.
 
-use burn::nn::Linear;
-
 use super::FrontierPolicy;
+use super::dense::{Dense, dispatch, relu};
 use crate::distributions::MASKED_LOGIT;
-
-/// A dense layer `y = b + x W` with `W` stored `[d_in][d_out]` row-major (burn's layout).
-#[derive(Clone, Debug)]
-struct Dense {
-    w: Vec<f32>,
-    b: Vec<f32>,
-    d_out: usize,
-}
-
-impl Dense {
-    fn of(l: &Linear) -> Dense {
-        let [_, d_out] = l.weight.dims();
-        let w = l
-            .weight
-            .val()
-            .into_data()
-            .try_to_vec::<f32>()
-            .unwrap_or_default();
-        let b = match &l.bias {
-            Some(b) => b.val().into_data().try_to_vec::<f32>().unwrap_or_default(),
-            None => vec![0.0; d_out],
-        };
-        Dense { w, b, d_out }
-    }
-
-    /// `out = b + x W`, terms with `x_i == 0` skipped (they add exactly zero).
-    #[inline(always)]
-    fn forward(&self, x: &[f32], out: &mut [f32]) {
-        out.copy_from_slice(&self.b);
-        self.add(x, out);
-    }
-
-    /// `out += x W` (no bias), zero terms skipped.
-    #[inline(always)]
-    fn add(&self, x: &[f32], out: &mut [f32]) {
-        let d = self.d_out;
-        for (i, &xi) in x.iter().enumerate() {
-            if xi == 0.0 {
-                continue;
-            }
-            let row = &self.w[i * d..(i + 1) * d];
-            for (o, &w) in out.iter_mut().zip(row) {
-                *o += xi * w;
-            }
-        }
-    }
-}
-
-#[inline(always)]
-fn relu(v: &mut [f32]) {
-    for x in v {
-        *x = x.max(0.0);
-    }
-}
 
 /// One conv layer's output kept between calls.
 #[derive(Clone, Debug, Default)]
@@ -304,9 +249,6 @@ impl FrontierInference {
     /// `side` into `out` (resized to one per row): [`MASKED_LOGIT`] for rows whose feature 0
     /// is below 0.5, as [`FrontierPolicy::logits_any`] at batch 1.
     pub fn logits(&mut self, planes: &[f32], side: usize, cands: &[f32], out: &mut Vec<f32>) {
-        /// The kernel compiled for AVX2 where the CPU has it (pulp's runtime dispatch), else
-        /// for the build's baseline (SSE2). Auto-vectorised adds and multiplies, never fused: the same
-        /// bits on either path.
         struct Run<'a> {
             kernel: &'a mut FrontierInference,
             planes: &'a [f32],
@@ -322,18 +264,13 @@ impl FrontierInference {
                     .logits_inline(self.planes, self.side, self.cands, self.out);
             }
         }
-        let run = Run {
+        dispatch(Run {
             kernel: self,
             planes,
             side,
             cands,
             out,
-        };
-        #[cfg(target_arch = "x86_64")]
-        if let Some(simd) = pulp::x86::V3::try_new() {
-            return pulp::Simd::vectorize(simd, run);
-        }
-        pulp::Simd::vectorize(pulp::Scalar::new(), run);
+        });
     }
 
     #[inline(always)]
