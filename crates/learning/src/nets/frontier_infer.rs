@@ -27,8 +27,10 @@ use crate::distributions::MASKED_LOGIT;
 #[derive(Clone, Debug, Default)]
 struct LayerCache {
     act: Vec<f32>,
-    bg: Vec<bool>,
-    dirty: Vec<bool>,
+    /// 1 where the output is the background output.
+    bg: Vec<u8>,
+    /// Marks of the cells already on this call's changed list.
+    marked: Vec<u8>,
 }
 
 /// The acting forward pass of a [`FrontierPolicy`] (see the module docs).
@@ -52,9 +54,13 @@ pub struct FrontierInference {
     /// The last input (its side, and planes): cells equal to it are not recomputed.
     prev_side: usize,
     prev_planes: Vec<f32>,
-    /// Which input cells are background, and which differ from the last input.
-    in_bg: Vec<bool>,
-    in_dirty: Vec<bool>,
+    /// Which input cells are background, and which differ from the last input (0 or 1:
+    /// bytes vectorise where `bool`s did not).
+    in_bg: Vec<u8>,
+    in_dirty: Vec<u8>,
+    /// The changed cells of the layer input being read, and those of its output.
+    dirty_in: Vec<u32>,
+    dirty_out: Vec<u32>,
     /// Each conv layer's output as of the last call (channels last), with its background
     /// and changed flags per cell.
     layers: Vec<LayerCache>,
@@ -106,6 +112,8 @@ impl FrontierInference {
             prev_planes: Vec::new(),
             in_bg: Vec::new(),
             in_dirty: Vec::new(),
+            dirty_in: Vec::new(),
+            dirty_out: Vec::new(),
             layers: Vec::new(),
             patch: Vec::new(),
             h1: Vec::new(),
@@ -121,12 +129,12 @@ impl FrontierInference {
         let n = side * side;
         assert_eq!(planes.len(), c * n, "map planes of side {side}");
         // Which cells are background, and which changed since the last call (all of them
-        // on a new side): one contiguous pass per plane.
+        // on a new side): one contiguous, vectorised pass per plane.
         let fresh = side != self.prev_side;
         self.in_bg.clear();
-        self.in_bg.resize(n, true);
+        self.in_bg.resize(n, 1);
         self.in_dirty.clear();
-        self.in_dirty.resize(n, fresh);
+        self.in_dirty.resize(n, 0);
         if fresh {
             self.prev_planes.clear();
             self.prev_planes.resize(c * n, 0.0);
@@ -134,20 +142,29 @@ impl FrontierInference {
         for (ch, &b) in self.background.iter().enumerate() {
             let plane = &planes[ch * n..(ch + 1) * n];
             let prev = &self.prev_planes[ch * n..(ch + 1) * n];
-            for (((bg, dirty), &v), &p) in self
-                .in_bg
-                .iter_mut()
-                .zip(self.in_dirty.iter_mut())
-                .zip(plane)
-                .zip(prev)
-            {
-                *bg &= v == b;
+            for (bg, &v) in self.in_bg.iter_mut().zip(plane) {
+                *bg &= (v == b) as u8;
+            }
+            for ((dirty, &v), &p) in self.in_dirty.iter_mut().zip(plane).zip(prev) {
                 // Bitwise: a changed NaN or -0.0 counts as a change.
-                *dirty |= v.to_bits() != p.to_bits();
+                *dirty |= (v.to_bits() != p.to_bits()) as u8;
             }
         }
         self.prev_planes.copy_from_slice(planes);
         self.prev_side = side;
+        // The changed input cells as a list (unused on a fresh side: everything is redone).
+        self.dirty_in.clear();
+        if !fresh {
+            for (j, block) in self.in_dirty.chunks(64).enumerate() {
+                if block.iter().any(|&d| d != 0) {
+                    for (i, &d) in block.iter().enumerate() {
+                        if d != 0 {
+                            self.dirty_in.push((j * 64 + i) as u32);
+                        }
+                    }
+                }
+            }
+        }
         self.layers.resize(self.convs.len(), LayerCache::default());
         let (mut h, mut w, mut c_in) = (side, side, c);
         for (l, conv) in self.convs.iter().enumerate() {
@@ -155,69 +172,76 @@ impl FrontierInference {
             let c_out = conv.d_out;
             // The layer's input: the planes, or the layer below as of this call.
             let (below, out_layers) = self.layers.split_at_mut(l);
-            let (in_bg, in_dirty, in_act): (&[bool], &[bool], Option<&[f32]>) = match below.last() {
-                None => (&self.in_bg, &self.in_dirty, None),
-                Some(b) => (&b.bg, &b.dirty, Some(&b.act)),
+            let (in_bg, in_act): (&[u8], Option<&[f32]>) = match below.last() {
+                None => (&self.in_bg, None),
+                Some(b) => (&b.bg, Some(&b.act)),
             };
             let cache = &mut out_layers[0];
+            // The outputs to compute: all of them on a fresh side, else those whose field
+            // holds a changed cell (each listed once).
+            self.dirty_out.clear();
             if fresh {
                 cache.act.clear();
                 cache.act.resize(ho * wo * c_out, 0.0);
                 cache.bg.clear();
-                cache.bg.resize(ho * wo, false);
-            }
-            cache.dirty.clear();
-            cache.dirty.resize(ho * wo, false);
-            self.patch.resize(4 * c_in, 0.0);
-            for ox in 0..ho {
-                for oy in 0..wo {
-                    let o = ox * wo + oy;
-                    // The 2x2 field, entries ordered (dx, dy, channel) as the network's
-                    // patch reshape; off-grid cells are zero padding (never changed).
-                    let (mut all_bg, mut changed) = (true, fresh);
-                    for dx in 0..2 {
-                        for dy in 0..2 {
-                            let (x, y) = (2 * ox + dx, 2 * oy + dy);
-                            if x < h && y < w {
-                                all_bg &= in_bg[x * w + y];
-                                changed |= in_dirty[x * w + y];
-                            } else {
-                                all_bg = false;
-                            }
-                        }
+                cache.bg.resize(ho * wo, 0);
+                cache.marked.clear();
+                cache.marked.resize(ho * wo, 0);
+                self.dirty_out.extend(0..(ho * wo) as u32);
+            } else {
+                for &i in &self.dirty_in {
+                    let (x, y) = (i as usize / w, i as usize % w);
+                    let o = (x / 2) * wo + y / 2;
+                    if cache.marked[o] == 0 {
+                        cache.marked[o] = 1;
+                        self.dirty_out.push(o as u32);
                     }
-                    if !changed {
-                        continue;
-                    }
-                    cache.dirty[o] = true;
-                    cache.bg[o] = all_bg;
-                    let out = &mut cache.act[o * c_out..(o + 1) * c_out];
-                    if all_bg {
-                        out.copy_from_slice(&self.bg_out[l]);
-                        continue;
-                    }
-                    for dx in 0..2 {
-                        for dy in 0..2 {
-                            let (x, y) = (2 * ox + dx, 2 * oy + dy);
-                            let at = (dx * 2 + dy) * c_in;
-                            let dst = &mut self.patch[at..at + c_in];
-                            let i = x * w + y;
-                            if x >= h || y >= w {
-                                dst.fill(0.0);
-                            } else if let Some(act) = in_act {
-                                dst.copy_from_slice(&act[i * c_in..(i + 1) * c_in]);
-                            } else {
-                                // The input planes, channel-major: no transposed copy.
-                                for (ch, d) in dst.iter_mut().enumerate() {
-                                    *d = planes[ch * n + i];
-                                }
-                            }
-                        }
-                    }
-                    conv.forward(&self.patch, out);
-                    relu(out);
+                }
+                for &o in &self.dirty_out {
+                    cache.marked[o as usize] = 0;
                 }
             }
+            self.patch.resize(4 * c_in, 0.0);
+            for &o in &self.dirty_out {
+                let o = o as usize;
+                let (ox, oy) = (o / wo, o % wo);
+                // The 2x2 field, entries ordered (dx, dy, channel) as the network's patch
+                // reshape; off-grid cells are zero padding.
+                let mut all_bg = true;
+                for dx in 0..2 {
+                    for dy in 0..2 {
+                        let (x, y) = (2 * ox + dx, 2 * oy + dy);
+                        all_bg &= x < h && y < w && in_bg[x * w + y] != 0;
+                    }
+                }
+                cache.bg[o] = all_bg as u8;
+                let out = &mut cache.act[o * c_out..(o + 1) * c_out];
+                if all_bg {
+                    out.copy_from_slice(&self.bg_out[l]);
+                    continue;
+                }
+                for dx in 0..2 {
+                    for dy in 0..2 {
+                        let (x, y) = (2 * ox + dx, 2 * oy + dy);
+                        let at = (dx * 2 + dy) * c_in;
+                        let dst = &mut self.patch[at..at + c_in];
+                        let i = x * w + y;
+                        if x >= h || y >= w {
+                            dst.fill(0.0);
+                        } else if let Some(act) = in_act {
+                            dst.copy_from_slice(&act[i * c_in..(i + 1) * c_in]);
+                        } else {
+                            // The input planes, channel-major: no transposed copy.
+                            for (ch, d) in dst.iter_mut().enumerate() {
+                                *d = planes[ch * n + i];
+                            }
+                        }
+                    }
+                }
+                conv.forward(&self.patch, out);
+                relu(out);
+            }
+            std::mem::swap(&mut self.dirty_in, &mut self.dirty_out);
             (h, w, c_in) = (ho, wo, c_out);
         }
         let top = &self
