@@ -103,7 +103,7 @@ fn logits(c: &mut Criterion) {
     let mut r = EpisodeRunner::with_explorer(
         fnav_world::make("MiniGrid-FourRooms-v0").unwrap(),
         ExploreConfig::default(),
-        Box::new(LearnedFrontier::load(&root, &dev).unwrap()),
+        Box::new(fnav_agents::frontier::learned::load_learned_frontier(&root, &dev).unwrap()),
     )
     .unwrap();
     let mut seed = 100_000u64;

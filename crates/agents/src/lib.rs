@@ -21,6 +21,7 @@ mod error;
 pub mod explore;
 pub mod frontier;
 pub mod global;
+pub mod kernels;
 pub mod kind;
 pub mod local;
 pub mod run;

@@ -502,7 +502,8 @@ mod tests {
         let net = fnav_learning::nets::FrontierPolicyConfig::default()
             .init(&fnav_learning::default_device(), 11)
             .unwrap();
-        let p = crate::frontier::FrontierProposer::new(crate::frontier::FrontierScorer::new(&net));
+        let p =
+            crate::frontier::FrontierProposer::new(crate::frontier::learned::scorer(&net).unwrap());
         let mut cfg = HierarchicalConfig::default();
         cfg.explore.max_steps = 300;
         let mut h = explorer(Box::new(p), cfg);

@@ -155,7 +155,9 @@ impl GlobalPolicy {
         let device = fnav_learning::default_device();
         let frontier = || -> Result<GlobalPolicy> {
             let net = FrontierPolicy::load(path, &device)?;
-            Ok(GlobalPolicy::Frontier(FrontierScorer::new(&net)))
+            Ok(GlobalPolicy::Frontier(crate::frontier::learned::scorer(
+                &net,
+            )?))
         };
         let polar = || -> Result<GlobalPolicy> {
             let (net, task) = load_global_policy(path, &device)?;

@@ -10,7 +10,7 @@ use std::path::Path;
 use fnav_learning::burn::tensor::Device;
 use fnav_world::Pos;
 
-use super::learned::FrontierScorer;
+use super::learned::{FrontierScorer, load_scorer};
 use crate::Result;
 use crate::explore::proposer::{ProposalContext, Proposer, cluster_goal, first_goal};
 
@@ -28,7 +28,7 @@ impl FrontierProposer {
 
     /// Loads frontier-policy weights; errors name the file.
     pub fn load(path: &Path, device: &Device) -> Result<FrontierProposer> {
-        Ok(FrontierProposer::new(FrontierScorer::load(path, device)?))
+        Ok(FrontierProposer::new(load_scorer(path, device)?))
     }
 }
 

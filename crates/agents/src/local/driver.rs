@@ -49,11 +49,11 @@ use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 
 use crate::{Error, Result};
+use fnav_infer::ConvLstmInference;
 use fnav_learning::agent::ActMode;
 use fnav_learning::checkpoint;
 use fnav_learning::distributions::{categorical_argmax, sample_categorical};
 use fnav_learning::env::ActionSpace;
-use fnav_learning::nets::ConvLstmInference;
 use fnav_learning::nets::ConvLstmPolicy;
 use fnav_learning::policy::Policy;
 
@@ -167,7 +167,7 @@ impl LocalDriver {
             )));
         }
         Ok(LocalDriver {
-            net: ConvLstmInference::new(net),
+            net: crate::kernels::conv_lstm_kernel(net)?,
             net_canvas: (net.height, net.width),
             obs: vec![0.0; net.obs_dim()],
             task,

@@ -1,9 +1,6 @@
 //! The networks: the paper's global-policy MLP and the local policy's recurrent conv net.
 
 pub mod conv_lstm;
-pub mod conv_lstm_infer;
-mod dense;
-pub mod frontier_infer;
 pub mod frontier_net;
 pub mod init;
 pub mod mlp;
@@ -11,7 +8,5 @@ pub mod mlp;
 pub use mlp::{MlpPolicy, MlpPolicyConfig};
 
 pub use conv_lstm::{ConvLstmPolicy, ConvLstmPolicyConfig};
-pub use conv_lstm_infer::ConvLstmInference;
 
-pub use frontier_infer::FrontierInference;
 pub use frontier_net::{FrontierPolicy, FrontierPolicyConfig};

@@ -1,14 +1,33 @@
-//! A hand-written acting step of [`ConvLstmPolicy`] (one frame, batch 1: logits only, no
+//! A hand-written acting step of the local policy's ConvLSTM (`fnav-learning`'s
+//! `ConvLstmPolicy`) (one frame, batch 1: logits only, no
 //! critic, no autodiff), the hot loop of the hierarchical explorer's local policy: burn's
 //! forward at batch 1 spent about 0.1 ms a step in tensor bookkeeping around some 0.3 M
-//! multiply-adds. It computes the same function as [`ConvLstmPolicy`]'s forward, up to the
+//! multiply-adds. It computes the same function as the network's forward, up to the
 //! rounding of another summation order: the same patch order, channels-last features, gate
 //! order (input, forget, cell, output) and burn's sigmoid formula. Zero inputs are skipped in
 //! every dense layer (the canvas planes are mostly zeros, ReLU outputs about half). All scratch
 //! is owned: no allocation per step.
 
-use super::ConvLstmPolicy;
-use super::dense::{Dense, dispatch, relu};
+use crate::dense::{Dense, dispatch, relu};
+use crate::params::{Params, Result};
+
+/// The input and conv shape of a ConvLSTM policy (the fields of `fnav-learning`'s
+/// `ConvLstmPolicyConfig` that the weights do not tell).
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct ConvLstmShape {
+    /// Canvas channels.
+    pub channels: usize,
+    /// Canvas height.
+    pub height: usize,
+    /// Canvas width.
+    pub width: usize,
+    /// Goal-embedding values after the canvas.
+    pub goal_dim: usize,
+    /// Square kernel side of every conv layer.
+    pub kernel: usize,
+    /// Stride of each conv layer.
+    pub strides: Vec<usize>,
+}
 
 /// burn-flex's sigmoid, branch for branch.
 #[inline(always)]
@@ -21,7 +40,7 @@ fn sigmoid(x: f32) -> f32 {
     }
 }
 
-/// The acting step of a [`ConvLstmPolicy`] with its LSTM state (see the module docs).
+/// The acting step of a ConvLSTM policy with its LSTM state (see the module docs).
 #[derive(Clone, Debug)]
 pub struct ConvLstmInference {
     convs: Vec<Dense>,
@@ -45,20 +64,53 @@ pub struct ConvLstmInference {
 }
 
 impl ConvLstmInference {
-    /// The kernel of `net`'s current weights, with a zero LSTM state.
-    pub fn new(net: &ConvLstmPolicy) -> ConvLstmInference {
-        let hidden = net.hidden;
-        ConvLstmInference {
-            convs: net.convs.iter().map(Dense::of).collect(),
-            strides: net.strides.clone(),
-            kernel: net.kernel,
-            channels: net.channels,
-            height: net.height,
-            width: net.width,
-            goal_dim: net.goal_dim,
-            lstm_input: Dense::of(&net.lstm_input),
-            lstm_hidden: Dense::of(&net.lstm_hidden),
-            actor: Dense::of(&net.actor),
+    /// The kernel of a ConvLSTM policy's weights (`convs.{i}`, `lstm_input`, `lstm_hidden`,
+    /// `actor`: the network's module paths) for a `channels x height x width` canvas plus
+    /// `goal_dim` goal values, `kernel x kernel` convolutions with these `strides` (each 1 or
+    /// the kernel size), with a zero LSTM state. Shapes are checked against each other.
+    pub fn from_params(params: &Params, shape: &ConvLstmShape) -> Result<ConvLstmInference> {
+        let ConvLstmShape {
+            channels,
+            height,
+            width,
+            goal_dim,
+            kernel,
+            ref strides,
+        } = *shape;
+        if kernel == 0 || strides.iter().any(|&s| s != 1 && s != kernel) || strides.is_empty() {
+            return Err(params.error("every stride must be 1 or the kernel size"));
+        }
+        let (mut h, mut w, mut c_in) = (height, width, channels);
+        let mut convs = Vec::new();
+        for (i, &s) in strides.iter().enumerate() {
+            if h < kernel || w < kernel {
+                return Err(params.error("the conv stack shrinks the canvas to nothing"));
+            }
+            let conv = params.dense(&format!("convs.{i}"), Some(kernel * kernel * c_in))?;
+            (h, w, c_in) = ((h - kernel) / s + 1, (w - kernel) / s + 1, conv.d_out);
+            convs.push(conv);
+        }
+        let lstm_input = params.dense("lstm_input", Some(h * w * c_in + goal_dim))?;
+        if lstm_input.d_out % 4 != 0 {
+            return Err(params.error("`lstm_input` must have 4 x hidden outputs"));
+        }
+        let hidden = lstm_input.d_out / 4;
+        let lstm_hidden = params.dense("lstm_hidden", Some(hidden))?;
+        if lstm_hidden.d_out != 4 * hidden {
+            return Err(params.error("`lstm_hidden` must have 4 x hidden outputs"));
+        }
+        let actor = params.dense("actor", Some(hidden))?;
+        Ok(ConvLstmInference {
+            convs,
+            strides: strides.clone(),
+            kernel,
+            channels,
+            height,
+            width,
+            goal_dim,
+            lstm_input,
+            lstm_hidden,
+            actor,
             hidden,
             h: vec![0.0; hidden],
             c: vec![0.0; hidden],
@@ -66,7 +118,13 @@ impl ConvLstmInference {
             next: Vec::new(),
             patch: Vec::new(),
             gates: vec![0.0; 4 * hidden],
-        }
+        })
+    }
+
+    /// Zeroes the LSTM state (as a `start` step does).
+    pub fn reset(&mut self) {
+        self.h.fill(0.0);
+        self.c.fill(0.0);
     }
 
     /// Length of the flat observation it reads: the canvas, then the goal embedding.
@@ -159,97 +217,5 @@ impl ConvLstmInference {
         }
         logits.resize(self.actor.d_out, 0.0);
         self.actor.forward(&self.h, logits);
-    }
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-    use crate::nets::ConvLstmPolicyConfig;
-    use crate::policy::Policy;
-    use burn::tensor::{Tensor, TensorData};
-    use rand::{Rng, SeedableRng};
-    use rand_chacha::ChaCha8Rng;
-
-    /// Differential test against the burn network over whole sequences: random weights of
-    /// several shapes (the shipped local_any shape, the paper's strides, a stride-1 stack),
-    /// sparse random observations, episode starts in the middle. Logits agree to rounding at
-    /// every step, the LSTM state carried by both.
-    #[test]
-    fn the_kernel_steps_like_the_network() {
-        let dev = crate::default_device();
-        let shapes = [
-            ConvLstmPolicyConfig {
-                channels: 5,
-                height: 16,
-                width: 16,
-                goal_dim: 7,
-                filters: 32,
-                strides: vec![2, 2, 1],
-                ..ConvLstmPolicyConfig::default()
-            },
-            ConvLstmPolicyConfig {
-                channels: 4,
-                height: 12,
-                width: 10,
-                goal_dim: 0,
-                filters: 8,
-                strides: vec![2, 2, 1],
-                lstm_hidden: 16,
-                ..ConvLstmPolicyConfig::default()
-            },
-            ConvLstmPolicyConfig {
-                channels: 3,
-                height: 7,
-                width: 9,
-                goal_dim: 2,
-                filters: 6,
-                kernel: 3,
-                strides: vec![1, 3],
-                lstm_hidden: 10,
-                num_actions: 4,
-                ..ConvLstmPolicyConfig::default()
-            },
-        ];
-        let mut rng = ChaCha8Rng::seed_from_u64(2);
-        for (s, cfg) in shapes.iter().enumerate() {
-            let net = cfg.init(&dev, 70 + s as u64).unwrap();
-            let mut kernel = ConvLstmInference::new(&net);
-            assert_eq!(kernel.obs_dim(), net.obs_dim());
-            let mut state = None;
-            let mut logits = Vec::new();
-            for t in 0..12 {
-                let obs: Vec<f32> = (0..net.obs_dim())
-                    .map(|_| {
-                        if rng.random::<f32>() < 0.7 {
-                            0.0
-                        } else {
-                            rng.random_range(-1.0..1.0)
-                        }
-                    })
-                    .collect();
-                let start = t == 0 || t == 7;
-                let o =
-                    Tensor::<3>::from_data(TensorData::new(obs.clone(), [1, 1, obs.len()]), &dev);
-                let st =
-                    Tensor::<2>::from_data(TensorData::new(vec![start as u8 as f32], [1, 1]), &dev);
-                let out = net.forward(o, st, state.take());
-                state = out.state;
-                let want = match out.dist {
-                    crate::policy::DistParams::Categorical { logits } => {
-                        logits.into_data().try_to_vec::<f32>().unwrap()
-                    }
-                    _ => unreachable!(),
-                };
-                kernel.step(&obs, start, &mut logits);
-                assert_eq!(logits.len(), cfg.num_actions);
-                for (a, b) in logits.iter().zip(&want) {
-                    assert!(
-                        (a - b).abs() <= 1e-5 * (1.0 + b.abs()),
-                        "shape {s} step {t}: {logits:?} vs {want:?}"
-                    );
-                }
-            }
-        }
     }
 }

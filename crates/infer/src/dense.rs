@@ -1,9 +1,7 @@
 //! The dense layer and activation of the hand-written acting kernels
-//! ([`super::frontier_infer`], [`super::conv_lstm_infer`]): burn's `Linear` weights copied into
-//! flat arrays, applied with zero inputs skipped. Everything here is `#[inline(always)]`, so
+//! ([`crate::frontier`], [`crate::conv_lstm`]): a linear layer's weights in flat arrays,
+//! applied with zero inputs skipped. Everything here is `#[inline(always)]`, so
 //! it is compiled into each kernel's vectorised (pulp-dispatched) body.
-
-use burn::nn::Linear;
 
 /// A dense layer `y = b + x W` with `W` stored `[d_in][d_out]` row-major (burn's layout).
 #[derive(Clone, Debug)]
@@ -14,20 +12,15 @@ pub(crate) struct Dense {
 }
 
 impl Dense {
-    /// The weights and bias (zeros when it has none) of `l`.
-    pub(crate) fn of(l: &Linear) -> Dense {
-        let [_, d_out] = l.weight.dims();
-        let w = l
-            .weight
-            .val()
-            .into_data()
-            .try_to_vec::<f32>()
-            .unwrap_or_default();
-        let b = match &l.bias {
-            Some(b) => b.val().into_data().try_to_vec::<f32>().unwrap_or_default(),
-            None => vec![0.0; d_out],
-        };
+    /// A layer of weights `w` (`[d_in][d_out]`, row-major) and bias `b` (`[d_out]`).
+    pub(crate) fn new(w: Vec<f32>, b: Vec<f32>, d_out: usize) -> Dense {
+        debug_assert!(d_out > 0 && b.len() == d_out && w.len() % d_out == 0);
         Dense { w, b, d_out }
+    }
+
+    /// Inputs it reads.
+    pub(crate) fn d_in(&self) -> usize {
+        self.w.len() / self.d_out
     }
 
     /// `out = b + x W`, terms with `x_i == 0` skipped (they add exactly zero).

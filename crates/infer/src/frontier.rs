@@ -1,10 +1,11 @@
-//! A hand-written forward pass of [`FrontierPolicy`] for acting (logits only, no critic, no
+//! A hand-written forward pass of the frontier-selection policy (`fnav-learning`'s
+//! `FrontierPolicy`) for acting (logits only, no critic, no
 //! autodiff), the hot loop of `explore --explorer learned-frontier`: the burn forward at batch
 //! 1 spent about 0.15 ms per decision in tensor bookkeeping (copies, layout changes,
 //! allocation) around 0.6 M multiply-adds, most of which multiply zeros.
 //!
-//! What it skips, exactly (it computes the same function as
-//! [`FrontierPolicy::logits_any`], up to the rounding of a different summation order):
+//! What it skips, exactly (it computes the same function as `fnav-learning`'s
+//! `FrontierPolicy::logits_any`, up to the rounding of a different summation order):
 //!
 //! - **Background regions.** The input cells that hold the `background` vector (the planes of
 //!   an unseen cell, most of any canvas early in an episode and all of the canvas margin) give
@@ -19,9 +20,9 @@
 //! Everything runs on flat `Vec<f32>` scratch owned by the kernel: no allocation per decision
 //! once the largest canvas has been seen.
 
-use super::FrontierPolicy;
-use super::dense::{Dense, dispatch, relu};
-use crate::distributions::MASKED_LOGIT;
+use crate::dense::{Dense, dispatch, relu};
+use crate::params::{Params, Result};
+use crate::{CHECKPOINT_FORMAT, FRONTIER_FORMAT, MASKED_LOGIT};
 
 /// One conv layer's output kept between calls.
 #[derive(Clone, Debug, Default)]
@@ -33,7 +34,7 @@ struct LayerCache {
     marked: Vec<u8>,
 }
 
-/// The acting forward pass of a [`FrontierPolicy`] (see the module docs).
+/// The acting forward pass of a frontier-selection policy (see the module docs).
 #[derive(Clone, Debug)]
 pub struct FrontierInference {
     convs: Vec<Dense>,
@@ -71,16 +72,60 @@ pub struct FrontierInference {
 }
 
 impl FrontierInference {
-    /// The kernel of `net`'s current weights; `background` is the map-plane vector of the
-    /// cells to skip (one value per map channel; any vector is correct, a common one is fast).
-    pub fn new(net: &FrontierPolicy, background: &[f32]) -> FrontierInference {
-        let cfg = net.config();
-        assert_eq!(
-            background.len(),
-            cfg.map_channels,
-            "one background value per channel"
-        );
-        let convs: Vec<Dense> = net.convs.iter().map(Dense::of).collect();
+    /// The kernel of a frontier policy's weights (`convs.{i}`, `map_fc`, `cand_in`,
+    /// `cand_map`, `cand_hidden`, `cand_ctx`, `cand_out`: the network's module paths) with
+    /// candidate features `ignore_features` zeroed at the input (the config's ablation);
+    /// `background` is the map-plane vector of the cells to skip (one value per map channel;
+    /// any vector is correct, a common one is fast). Shapes are checked against each other.
+    pub fn from_params(
+        params: &Params,
+        ignore_features: &[usize],
+        background: &[f32],
+    ) -> Result<FrontierInference> {
+        let map_channels = background.len();
+        if map_channels == 0 {
+            return Err(params.error("the background names no map channel"));
+        }
+        let mut convs = Vec::new();
+        let mut c_in = map_channels;
+        while params
+            .map
+            .contains_key(&format!("convs.{}.weight", convs.len()))
+        {
+            let conv = params.dense(&format!("convs.{}", convs.len()), Some(4 * c_in))?;
+            c_in = conv.d_out;
+            convs.push(conv);
+        }
+        if convs.is_empty() {
+            return Err(params.error("no conv layer (`convs.0.weight`)"));
+        }
+        let map_fc = params.dense("map_fc", Some(2 * c_in))?;
+        let h = map_fc.d_out;
+        let cand_in = params.dense("cand_in", None)?;
+        let cand_features = cand_in.d_in();
+        let cand_map = params.dense("cand_map", Some(h))?;
+        let cand_hidden = params.dense("cand_hidden", Some(h))?;
+        let cand_ctx = params.dense("cand_ctx", Some(h))?;
+        let cand_out = params.dense("cand_out", Some(h))?;
+        for (name, d) in [
+            ("cand_in", &cand_in),
+            ("cand_map", &cand_map),
+            ("cand_hidden", &cand_hidden),
+            ("cand_ctx", &cand_ctx),
+        ] {
+            if d.d_out != h {
+                return Err(params.error(format!("`{name}` has {} outputs, not {h}", d.d_out)));
+            }
+        }
+        if cand_out.d_out != 1 {
+            return Err(params.error("`cand_out` must have one output"));
+        }
+        if let Some(f) = ignore_features
+            .iter()
+            .find(|&&f| f == 0 || f >= cand_features)
+        {
+            return Err(params.error(format!("ignore_features: {f} is not in 1..{cand_features}")));
+        }
         let mut bg_out = Vec::with_capacity(convs.len());
         let mut prev = background.to_vec();
         for conv in &convs {
@@ -91,22 +136,21 @@ impl FrontierInference {
             bg_out.push(out.clone());
             prev = out;
         }
-        let h = cfg.hidden;
-        FrontierInference {
+        Ok(FrontierInference {
             convs,
             bg_out,
             background: background.to_vec(),
-            map_fc: Dense::of(&net.map_fc),
-            cand_in: Dense::of(&net.cand_in),
-            cand_map: Dense::of(&net.cand_map),
-            cand_hidden: Dense::of(&net.cand_hidden),
-            cand_ctx: Dense::of(&net.cand_ctx),
-            cand_out: Dense::of(&net.cand_out),
-            keep: (0..cfg.cand_features)
-                .map(|f| !cfg.ignore_features.contains(&f))
+            map_fc,
+            cand_in,
+            cand_map,
+            cand_hidden,
+            cand_ctx,
+            cand_out,
+            keep: (0..cand_features)
+                .map(|f| !ignore_features.contains(&f))
                 .collect(),
-            map_channels: cfg.map_channels,
-            cand_features: cfg.cand_features,
+            map_channels,
+            cand_features,
             hidden: h,
             prev_side: 0,
             prev_planes: Vec::new(),
@@ -118,7 +162,44 @@ impl FrontierInference {
             patch: Vec::new(),
             h1: Vec::new(),
             tmp: vec![0.0; 3 * h],
+        })
+    }
+
+    /// Loads a frontier-policy file (`frontier-nav train frontier`'s `best_policy` or
+    /// `best.safetensors`, e.g. `assets/frontier_policy.safetensors`) without burn: the
+    /// weights under `policy.`, and from the config in the metadata the candidate rows per
+    /// decision and the ignored features. Returns the kernel and `max_candidates`.
+    pub fn load(path: &std::path::Path, background: &[f32]) -> Result<(FrontierInference, usize)> {
+        let (params, meta) = Params::read(path, "policy.")?;
+        let config = match meta.get("format").map(String::as_str) {
+            Some(FRONTIER_FORMAT) => meta.get("policy_config"),
+            Some(CHECKPOINT_FORMAT)
+                if meta.get("extra.task").map(String::as_str) == Some("frontier") =>
+            {
+                meta.get("extra.policy_config")
+            }
+            Some(other) => {
+                return Err(params.error(format!("format `{other}`: not a frontier-policy file")));
+            }
+            None => return Err(params.error("no format tag: not a frontier-policy file")),
         }
+        .ok_or_else(|| params.error("no policy_config in the metadata"))?;
+        let config: serde_json::Value = serde_json::from_str(config)
+            .map_err(|e| params.error(format!("policy_config: {e}")))?;
+        let max_candidates = config["max_candidates"]
+            .as_u64()
+            .filter(|&k| k > 0)
+            .ok_or_else(|| params.error("policy_config has no positive max_candidates"))?
+            as usize;
+        let ignore: Vec<usize> = match config.get("ignore_features") {
+            None => Vec::new(),
+            Some(v) => serde_json::from_value(v.clone())
+                .map_err(|e| params.error(format!("policy_config.ignore_features: {e}")))?,
+        };
+        Ok((
+            FrontierInference::from_params(&params, &ignore, background)?,
+            max_candidates,
+        ))
     }
 
     /// The map embedding of `planes` (`[map_channels][side * side]`, channel-major, canvas
@@ -271,7 +352,7 @@ impl FrontierInference {
 
     /// Logits of the `cands.len() / cand_features` candidate rows for map planes of side
     /// `side` into `out` (resized to one per row): [`MASKED_LOGIT`] for rows whose feature 0
-    /// is below 0.5, as [`FrontierPolicy::logits_any`] at batch 1.
+    /// is below 0.5, as the network's `logits_any` at batch 1.
     pub fn logits(&mut self, planes: &[f32], side: usize, cands: &[f32], out: &mut Vec<f32>) {
         struct Run<'a> {
             kernel: &'a mut FrontierInference,
@@ -354,181 +435,5 @@ impl FrontierInference {
             self.cand_out.forward(h2, &mut logit);
             *o = logit[0];
         }
-    }
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-    use crate::nets::FrontierPolicyConfig;
-    use burn::tensor::{Tensor, TensorData};
-    use rand::{Rng, SeedableRng};
-    use rand_chacha::ChaCha8Rng;
-
-    /// Random one-hot map planes (mostly background, like a canvas early in an episode) and
-    /// candidate rows, `real` of them marked real.
-    fn inputs(
-        rng: &mut ChaCha8Rng,
-        c: usize,
-        side: usize,
-        k: usize,
-        f: usize,
-        real: usize,
-    ) -> (Vec<f32>, Vec<f32>) {
-        let n = side * side;
-        let mut planes = vec![0.0; c * n];
-        for i in 0..n {
-            let ch = if rng.random::<f32>() < 0.6 {
-                2 % c
-            } else {
-                rng.random_range(0..c)
-            };
-            planes[ch * n + i] = 1.0;
-        }
-        let mut cands = vec![0.0; k * f];
-        for r in 0..real.min(k) {
-            cands[r * f] = 1.0;
-            for j in 1..f {
-                cands[r * f + j] = if rng.random::<f32>() < 0.3 {
-                    0.0
-                } else {
-                    rng.random_range(-1.5..1.5)
-                };
-            }
-        }
-        (planes, cands)
-    }
-
-    fn burn_logits(
-        net: &FrontierPolicy,
-        planes: &[f32],
-        side: usize,
-        cands: &[f32],
-        k: usize,
-    ) -> Vec<f32> {
-        let c = net.config().map_channels;
-        let f = net.config().cand_features;
-        let dev = crate::default_device();
-        let map =
-            Tensor::<4>::from_data(TensorData::new(planes.to_vec(), [1, c, side, side]), &dev);
-        let rows = Tensor::<3>::from_data(TensorData::new(cands.to_vec(), [1, k, f]), &dev);
-        net.logits_any(map, rows)
-            .into_data()
-            .try_to_vec::<f32>()
-            .unwrap()
-    }
-
-    /// Differential test against the burn network: random weights (several shapes, ignored
-    /// features included), odd and even sides (padding), few and many real candidates. The
-    /// logits agree to float rounding, and so does their order wherever it is not a near-tie.
-    #[test]
-    fn the_kernel_computes_the_networks_logits() {
-        let dev = crate::default_device();
-        let shapes = [
-            FrontierPolicyConfig::default(),
-            FrontierPolicyConfig {
-                conv_channels: vec![8, 12],
-                hidden: 24,
-                ignore_features: vec![1, 4],
-                ..FrontierPolicyConfig::default()
-            },
-            FrontierPolicyConfig {
-                conv_channels: vec![16, 32, 32, 16],
-                hidden: 32,
-                ..FrontierPolicyConfig::default()
-            },
-        ];
-        let mut rng = ChaCha8Rng::seed_from_u64(9);
-        let mut checked = 0;
-        for (s, cfg) in shapes.iter().enumerate() {
-            let net = cfg.init(&dev, 40 + s as u64).unwrap();
-            let mut bg = vec![0.0; cfg.map_channels];
-            bg[2] = 1.0;
-            let mut kernel = FrontierInference::new(&net, &bg);
-            let mut out = Vec::new();
-            for (side, k, real) in [
-                (40, 32, 5),
-                (33, 32, 32),
-                (7, 4, 1),
-                (1, 3, 2),
-                (64, 16, 0),
-                (18, 32, 12),
-            ] {
-                let (planes, cands) =
-                    inputs(&mut rng, cfg.map_channels, side, k, cfg.cand_features, real);
-                let want = burn_logits(&net, &planes, side, &cands, k);
-                kernel.logits(&planes, side, &cands, &mut out);
-                assert_eq!(out.len(), k);
-                for (j, (&a, &b)) in out.iter().zip(&want).enumerate() {
-                    let tol = 1e-5 * (1.0 + b.abs());
-                    assert!(
-                        (a - b).abs() <= tol,
-                        "shape {s}, side {side}, row {j}: {a} vs {b}"
-                    );
-                }
-                checked += 1;
-            }
-        }
-        assert_eq!(checked, 18);
-    }
-
-    /// The background shortcut changes nothing: the same logits, bit for bit, with a
-    /// background that never occurs (every cell computed) as with the common one.
-    #[test]
-    fn the_background_shortcut_is_exact() {
-        let dev = crate::default_device();
-        let net = FrontierPolicyConfig::default().init(&dev, 5).unwrap();
-        let mut fast = FrontierInference::new(&net, &[0.0, 0.0, 1.0, 0.0]);
-        let mut slow = FrontierInference::new(&net, &[0.5, 0.5, 0.5, 0.5]);
-        let mut rng = ChaCha8Rng::seed_from_u64(3);
-        let (a, b) = (&mut Vec::new(), &mut Vec::new());
-        for side in [40, 41, 12] {
-            let (planes, cands) = inputs(&mut rng, 4, side, 32, 16, 9);
-            fast.logits(&planes, side, &cands, a);
-            slow.logits(&planes, side, &cands, b);
-            assert_eq!(a, b, "side {side}");
-        }
-    }
-
-    /// Reuse between calls changes nothing: a kernel fed a sequence of slowly changing maps
-    /// (a few cells and the agent each step, a new episode now and then, another side) gives,
-    /// bit for bit, the logits of a kernel built afresh for each input.
-    #[test]
-    fn reuse_between_calls_is_exact() {
-        let dev = crate::default_device();
-        let net = FrontierPolicyConfig::default().init(&dev, 8).unwrap();
-        let bg = [0.0, 0.0, 1.0, 0.0];
-        let mut reused = FrontierInference::new(&net, &bg);
-        let mut rng = ChaCha8Rng::seed_from_u64(4);
-        let (a, b) = (&mut Vec::new(), &mut Vec::new());
-        let mut side = 40;
-        let (mut planes, mut cands) = inputs(&mut rng, 4, side, 32, 16, 6);
-        let mut scored = 0;
-        for step in 0..60 {
-            if step % 20 == 19 {
-                side = if side == 40 { 27 } else { 40 };
-                (planes, cands) = inputs(&mut rng, 4, side, 32, 16, 6);
-            } else if step % 7 == 6 {
-                (planes, cands) = inputs(&mut rng, 4, side, 32, 16, 3);
-            } else {
-                let n = side * side;
-                for _ in 0..rng.random_range(0..6) {
-                    let i = rng.random_range(0..n);
-                    for ch in 0..4 {
-                        planes[ch * n + i] = 0.0;
-                    }
-                    planes[rng.random_range(0..3) * n + i] = 1.0;
-                }
-            }
-            reused.logits(&planes, side, &cands, a);
-            FrontierInference::new(&net, &bg).logits(&planes, side, &cands, b);
-            assert_eq!(a, b, "step {step}");
-            scored += a
-                .iter()
-                .zip(b.iter())
-                .filter(|(x, _)| **x != MASKED_LOGIT)
-                .count();
-        }
-        assert!(scored > 100);
     }
 }

@@ -1,0 +1,369 @@
+//! The hand-written acting kernels (`fnav-infer`) against the burn networks they stand for:
+//! random weights of several shapes, the logits at every call (and the LSTM state over whole
+//! sequences) agree to float rounding; the kernels' shortcuts (background skipping, reuse
+//! between calls) are exact, bit for bit; and the learned-frontier explorer built on the kernel
+//! picks reachable clusters. `scripts/explore_ab.sh` compares whole explore runs against the
+//! burn forward (identical JSON on six families).
+
+use fnav_agents::frontier::LearnedFrontier;
+use fnav_agents::frontier::learned::scorer;
+use fnav_agents::kernels::{conv_lstm_kernel, params_of};
+use fnav_infer::{FrontierInference, MASKED_LOGIT};
+use fnav_learning::burn::tensor::{Tensor, TensorData};
+use fnav_learning::nets::{ConvLstmPolicyConfig, FrontierPolicy, FrontierPolicyConfig};
+use fnav_learning::policy::{DistParams, Policy};
+use fnav_mapping::{EpisodeRunner, ExploreConfig, Frontiers, Replan};
+use fnav_world::make;
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+
+/// The constants the burn-free crate repeats are the learning crate's.
+#[test]
+fn the_kernels_constants_are_the_networks() {
+    assert_eq!(
+        fnav_infer::MASKED_LOGIT,
+        fnav_learning::distributions::MASKED_LOGIT
+    );
+    assert_eq!(
+        fnav_infer::FRONTIER_FORMAT,
+        fnav_learning::nets::frontier_net::FORMAT
+    );
+    assert_eq!(
+        fnav_infer::CHECKPOINT_FORMAT,
+        fnav_learning::checkpoint::FORMAT
+    );
+}
+
+/// The shipped policy loaded without burn (`FrontierInference::load`, the Python package's
+/// path) scores like the one loaded through burn.
+#[test]
+fn the_burn_free_loader_reads_the_shipped_policy() {
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../../assets/frontier_policy.safetensors");
+    let dev = fnav_learning::default_device();
+    let net = FrontierPolicy::load(&path, &dev).unwrap();
+    let (mut direct, k) =
+        FrontierInference::load(&path, &fnav_tasks::frontier_task::UNSEEN_PLANES).unwrap();
+    assert_eq!(k, net.config().max_candidates);
+    let mut bridged = FrontierInference::from_params(
+        &params_of(&net),
+        &[],
+        &fnav_tasks::frontier_task::UNSEEN_PLANES,
+    )
+    .unwrap();
+    let mut rng = ChaCha8Rng::seed_from_u64(1);
+    let (planes, cands) = inputs(&mut rng, 4, 40, 32, 16, 7);
+    let (a, b) = (&mut Vec::new(), &mut Vec::new());
+    direct.logits(&planes, 40, &cands, a);
+    bridged.logits(&planes, 40, &cands, b);
+    assert_eq!(a, b);
+    // A file of another kind is refused, naming it.
+    let other = path.with_file_name("local_any.safetensors");
+    let e = FrontierInference::load(&other, &[0.0, 0.0, 1.0, 0.0])
+        .map(|_| ())
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("local_any.safetensors") && e.contains("not a frontier-policy file"),
+        "{e}"
+    );
+}
+
+/// Random one-hot map planes (mostly background, like a canvas early in an episode) and
+/// candidate rows, `real` of them marked real.
+fn inputs(
+    rng: &mut ChaCha8Rng,
+    c: usize,
+    side: usize,
+    k: usize,
+    f: usize,
+    real: usize,
+) -> (Vec<f32>, Vec<f32>) {
+    let n = side * side;
+    let mut planes = vec![0.0; c * n];
+    for i in 0..n {
+        let ch = if rng.random::<f32>() < 0.6 {
+            2 % c
+        } else {
+            rng.random_range(0..c)
+        };
+        planes[ch * n + i] = 1.0;
+    }
+    let mut cands = vec![0.0; k * f];
+    for r in 0..real.min(k) {
+        cands[r * f] = 1.0;
+        for j in 1..f {
+            cands[r * f + j] = if rng.random::<f32>() < 0.3 {
+                0.0
+            } else {
+                rng.random_range(-1.5..1.5)
+            };
+        }
+    }
+    (planes, cands)
+}
+
+fn burn_logits(
+    net: &FrontierPolicy,
+    planes: &[f32],
+    side: usize,
+    cands: &[f32],
+    k: usize,
+) -> Vec<f32> {
+    let c = net.config().map_channels;
+    let f = net.config().cand_features;
+    let dev = fnav_learning::default_device();
+    let map = Tensor::<4>::from_data(TensorData::new(planes.to_vec(), [1, c, side, side]), &dev);
+    let rows = Tensor::<3>::from_data(TensorData::new(cands.to_vec(), [1, k, f]), &dev);
+    net.logits_any(map, rows)
+        .into_data()
+        .try_to_vec::<f32>()
+        .unwrap()
+}
+
+/// Differential test against the burn network: random weights (several shapes, ignored
+/// features included), odd and even sides (padding), few and many real candidates. The
+/// logits agree to float rounding, and so does their order wherever it is not a near-tie.
+#[test]
+fn the_kernel_computes_the_networks_logits() {
+    let dev = fnav_learning::default_device();
+    let shapes = [
+        FrontierPolicyConfig::default(),
+        FrontierPolicyConfig {
+            conv_channels: vec![8, 12],
+            hidden: 24,
+            ignore_features: vec![1, 4],
+            ..FrontierPolicyConfig::default()
+        },
+        FrontierPolicyConfig {
+            conv_channels: vec![16, 32, 32, 16],
+            hidden: 32,
+            ..FrontierPolicyConfig::default()
+        },
+    ];
+    let mut rng = ChaCha8Rng::seed_from_u64(9);
+    let mut checked = 0;
+    for (s, cfg) in shapes.iter().enumerate() {
+        let net: FrontierPolicy = cfg.init(&dev, 40 + s as u64).unwrap();
+        let mut bg = vec![0.0; cfg.map_channels];
+        bg[2] = 1.0;
+        let mut kernel =
+            FrontierInference::from_params(&params_of(&net), &net.config().ignore_features, &bg)
+                .unwrap();
+        let mut out = Vec::new();
+        for (side, k, real) in [
+            (40, 32, 5),
+            (33, 32, 32),
+            (7, 4, 1),
+            (1, 3, 2),
+            (64, 16, 0),
+            (18, 32, 12),
+        ] {
+            let (planes, cands) =
+                inputs(&mut rng, cfg.map_channels, side, k, cfg.cand_features, real);
+            let want = burn_logits(&net, &planes, side, &cands, k);
+            kernel.logits(&planes, side, &cands, &mut out);
+            assert_eq!(out.len(), k);
+            for (j, (&a, &b)) in out.iter().zip(&want).enumerate() {
+                let tol = 1e-5 * (1.0 + b.abs());
+                assert!(
+                    (a - b).abs() <= tol,
+                    "shape {s}, side {side}, row {j}: {a} vs {b}"
+                );
+            }
+            checked += 1;
+        }
+    }
+    assert_eq!(checked, 18);
+}
+
+/// The background shortcut changes nothing: the same logits, bit for bit, with a
+/// background that never occurs (every cell computed) as with the common one.
+#[test]
+fn the_background_shortcut_is_exact() {
+    let dev = fnav_learning::default_device();
+    let net = FrontierPolicyConfig::default().init(&dev, 5).unwrap();
+    let mut fast =
+        FrontierInference::from_params(&params_of(&net), &[], &[0.0, 0.0, 1.0, 0.0]).unwrap();
+    let mut slow =
+        FrontierInference::from_params(&params_of(&net), &[], &[0.5, 0.5, 0.5, 0.5]).unwrap();
+    let mut rng = ChaCha8Rng::seed_from_u64(3);
+    let (a, b) = (&mut Vec::new(), &mut Vec::new());
+    for side in [40, 41, 12] {
+        let (planes, cands) = inputs(&mut rng, 4, side, 32, 16, 9);
+        fast.logits(&planes, side, &cands, a);
+        slow.logits(&planes, side, &cands, b);
+        assert_eq!(a, b, "side {side}");
+    }
+}
+
+/// Reuse between calls changes nothing: a kernel fed a sequence of slowly changing maps
+/// (a few cells and the agent each step, a new episode now and then, another side) gives,
+/// bit for bit, the logits of a kernel built afresh for each input.
+#[test]
+fn reuse_between_calls_is_exact() {
+    let dev = fnav_learning::default_device();
+    let net = FrontierPolicyConfig::default().init(&dev, 8).unwrap();
+    let bg = [0.0, 0.0, 1.0, 0.0];
+    let mut reused =
+        FrontierInference::from_params(&params_of(&net), &net.config().ignore_features, &bg)
+            .unwrap();
+    let mut rng = ChaCha8Rng::seed_from_u64(4);
+    let (a, b) = (&mut Vec::new(), &mut Vec::new());
+    let mut side = 40;
+    let (mut planes, mut cands) = inputs(&mut rng, 4, side, 32, 16, 6);
+    let mut scored = 0;
+    for step in 0..60 {
+        if step % 20 == 19 {
+            side = if side == 40 { 27 } else { 40 };
+            (planes, cands) = inputs(&mut rng, 4, side, 32, 16, 6);
+        } else if step % 7 == 6 {
+            (planes, cands) = inputs(&mut rng, 4, side, 32, 16, 3);
+        } else {
+            let n = side * side;
+            for _ in 0..rng.random_range(0..6) {
+                let i = rng.random_range(0..n);
+                for ch in 0..4 {
+                    planes[ch * n + i] = 0.0;
+                }
+                planes[rng.random_range(0..3) * n + i] = 1.0;
+            }
+        }
+        reused.logits(&planes, side, &cands, a);
+        FrontierInference::from_params(&params_of(&net), &net.config().ignore_features, &bg)
+            .unwrap()
+            .logits(&planes, side, &cands, b);
+        assert_eq!(a, b, "step {step}");
+        scored += a
+            .iter()
+            .zip(b.iter())
+            .filter(|(x, _)| **x != MASKED_LOGIT)
+            .count();
+    }
+    assert!(scored > 100);
+}
+
+/// Differential test against the burn network over whole sequences: random weights of
+/// several shapes (the shipped local_any shape, the paper's strides, a stride-1 stack),
+/// sparse random observations, episode starts in the middle. Logits agree to rounding at
+/// every step, the LSTM state carried by both.
+#[test]
+fn the_kernel_steps_like_the_network() {
+    let dev = fnav_learning::default_device();
+    let shapes = [
+        ConvLstmPolicyConfig {
+            channels: 5,
+            height: 16,
+            width: 16,
+            goal_dim: 7,
+            filters: 32,
+            strides: vec![2, 2, 1],
+            ..ConvLstmPolicyConfig::default()
+        },
+        ConvLstmPolicyConfig {
+            channels: 4,
+            height: 12,
+            width: 10,
+            goal_dim: 0,
+            filters: 8,
+            strides: vec![2, 2, 1],
+            lstm_hidden: 16,
+            ..ConvLstmPolicyConfig::default()
+        },
+        ConvLstmPolicyConfig {
+            channels: 3,
+            height: 7,
+            width: 9,
+            goal_dim: 2,
+            filters: 6,
+            kernel: 3,
+            strides: vec![1, 3],
+            lstm_hidden: 10,
+            num_actions: 4,
+            ..ConvLstmPolicyConfig::default()
+        },
+    ];
+    let mut rng = ChaCha8Rng::seed_from_u64(2);
+    for (s, cfg) in shapes.iter().enumerate() {
+        let net = cfg.init(&dev, 70 + s as u64).unwrap();
+        let mut kernel = conv_lstm_kernel(&net).unwrap();
+        assert_eq!(kernel.obs_dim(), net.obs_dim());
+        let mut state = None;
+        let mut logits = Vec::new();
+        for t in 0..12 {
+            let obs: Vec<f32> = (0..net.obs_dim())
+                .map(|_| {
+                    if rng.random::<f32>() < 0.7 {
+                        0.0
+                    } else {
+                        rng.random_range(-1.0..1.0)
+                    }
+                })
+                .collect();
+            let start = t == 0 || t == 7;
+            let o = Tensor::<3>::from_data(TensorData::new(obs.clone(), [1, 1, obs.len()]), &dev);
+            let st =
+                Tensor::<2>::from_data(TensorData::new(vec![start as u8 as f32], [1, 1]), &dev);
+            let out = net.forward(o, st, state.take());
+            state = out.state;
+            let want = match out.dist {
+                DistParams::Categorical { logits } => {
+                    logits.into_data().try_to_vec::<f32>().unwrap()
+                }
+                _ => unreachable!(),
+            };
+            kernel.step(&obs, start, &mut logits);
+            assert_eq!(logits.len(), cfg.num_actions);
+            for (a, b) in logits.iter().zip(&want) {
+                assert!(
+                    (a - b).abs() <= 1e-5 * (1.0 + b.abs()),
+                    "shape {s} step {t}: {logits:?} vs {want:?}"
+                );
+            }
+        }
+    }
+}
+
+/// An untrained network (any weights): the masked argmax only ever picks a reachable
+/// cluster, the episode ends within the budget, and the runner's decision loop works.
+#[test]
+fn picks_are_reachable_clusters_and_episodes_end_in_budget() {
+    let dev = fnav_learning::default_device();
+    let net = FrontierPolicyConfig::default().init(&dev, 3).unwrap();
+    let mut scorer = scorer(&net).unwrap();
+    let mut exec = fnav_mapping::Executor::new(make("MiniGrid-FourRooms-v0").unwrap(), 7).unwrap();
+    let mut fr = Frontiers::new();
+    let mut pl = fnav_mapping::PosePlanner::new();
+    for seed in [100_000u64, 100_005] {
+        exec.reset(seed);
+        let mut plan = Vec::new();
+        for _ in 0..6 {
+            fr.update(exec.map(), &mut pl);
+            let ranked = scorer.rank(exec.map(), &fr).to_vec();
+            let reachable = fr.clusters().iter().filter(|c| c.reach.is_some()).count();
+            assert_eq!(ranked.len(), reachable.min(32));
+            assert!(ranked.windows(2).all(|w| w[0].0 >= w[1].0));
+            for &(_, k) in &ranked {
+                assert!(fr.clusters()[k].reach.is_some(), "cluster {k} is reachable");
+            }
+            let Some(&(_, k)) = ranked.first() else { break };
+            let reach = fr.clusters()[k].reach.unwrap();
+            assert!(pl.path(reach, &mut plan));
+            exec.follow(&plan, |_, _| fnav_mapping::Control::Continue);
+        }
+    }
+    let cfg = ExploreConfig {
+        replan: Replan::Commit,
+        max_steps: 600,
+        ..ExploreConfig::default()
+    };
+    let mut r = EpisodeRunner::with_explorer(
+        make("MiniGrid-FourRooms-v0").unwrap(),
+        cfg,
+        Box::new(LearnedFrontier::new(scorer)),
+    )
+    .unwrap();
+    let s = r.run(100_001);
+    assert!(s.steps <= 600 && s.decisions > 0, "{s:?}");
+    assert!(s.covered || s.steps == 600 || s.stuck);
+}

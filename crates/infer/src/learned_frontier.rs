@@ -1,0 +1,137 @@
+//! The frontier-selection policy as a classical [`Explorer`]: `explore --explorer
+//! learned-frontier`.
+//!
+//! At each decision the episode runner updates the frontiers with every target
+//! ([`Explorer::needs_all_targets`]); [`FrontierScorer`] writes the task's map planes and
+//! candidate rows ([`fnav_tasks::frontier_task::write_map_planes`] and
+//! [`write_candidates`](fnav_tasks::frontier_task::write_candidates), the very functions the
+//! policy was trained on), runs the policy's acting kernel ([`FrontierInference`]: the same
+//! function as the network's `logits_any` at batch 1, hand-written) and takes the argmax
+//! over the real candidates; the choice is that candidate's cluster, so the pose planner
+//! executes it under the classical replan rules and budget
+//! ([`fnav_mapping::EpisodeRunner::with_explorer`]). The map embedding pools over the canvas
+//! and the scorer takes any number of candidates, so the same weights run on any layout.
+
+use std::path::Path;
+
+use fnav_mapping::{Choice, DecisionContext, Explorer, Frontiers, ObservedMap};
+use fnav_tasks::frontier_task::{
+    CAND_FEATURES, MAP_CHANNELS, UNSEEN_PLANES, write_candidates, write_map_planes,
+};
+
+use crate::{FrontierInference, Params, Result};
+
+/// Scores the frontier clusters of a map with a frontier-selection policy (see the module
+/// docs).
+#[derive(Clone, Debug)]
+pub struct FrontierScorer {
+    kernel: FrontierInference,
+    max_candidates: usize,
+    planes: Vec<f32>,
+    feats: Vec<f32>,
+    mask: Vec<bool>,
+    index: Vec<usize>,
+    logits: Vec<f32>,
+    ranked: Vec<(f32, usize)>,
+}
+
+impl FrontierScorer {
+    /// A scorer of a frontier policy's weights ([`FrontierInference::from_params`], the
+    /// unseen background skipped) scoring `max_candidates` rows per decision (the cheapest
+    /// clusters, as in training).
+    pub fn new(
+        params: &Params,
+        ignore_features: &[usize],
+        max_candidates: usize,
+    ) -> Result<FrontierScorer> {
+        let kernel = FrontierInference::from_params(params, ignore_features, &UNSEEN_PLANES)?;
+        Ok(FrontierScorer::with_kernel(kernel, max_candidates))
+    }
+
+    /// A scorer around `kernel`, `max_candidates` rows per decision.
+    pub fn with_kernel(kernel: FrontierInference, max_candidates: usize) -> FrontierScorer {
+        FrontierScorer {
+            kernel,
+            max_candidates,
+            planes: Vec::new(),
+            feats: vec![0.0; max_candidates * CAND_FEATURES],
+            mask: vec![false; max_candidates],
+            index: Vec::with_capacity(max_candidates),
+            logits: Vec::with_capacity(max_candidates),
+            ranked: Vec::with_capacity(max_candidates),
+        }
+    }
+
+    /// Loads a frontier-policy file ([`FrontierInference::load`]); errors name the file.
+    pub fn load(path: &Path) -> Result<FrontierScorer> {
+        let (kernel, k) = FrontierInference::load(path, &UNSEEN_PLANES)?;
+        Ok(FrontierScorer::with_kernel(kernel, k))
+    }
+
+    /// Candidate clusters of `frontiers` (updated on `map` with every target) ranked by the
+    /// policy, best first: `(logit, cluster index)`. Empty when no cluster is reachable.
+    pub fn rank(&mut self, map: &ObservedMap, frontiers: &Frontiers) -> &[(f32, usize)] {
+        self.ranked.clear();
+        let count = write_candidates(
+            map,
+            frontiers,
+            self.max_candidates,
+            &mut self.feats,
+            &mut self.mask,
+            &mut self.index,
+        );
+        if count == 0 {
+            return &self.ranked;
+        }
+        let s = map.side();
+        self.planes.resize(MAP_CHANNELS * s * s, 0.0);
+        write_map_planes(map, &mut self.planes);
+        self.kernel
+            .logits(&self.planes, s, &self.feats, &mut self.logits);
+        let logits = &self.logits;
+        self.ranked
+            .extend((0..count).map(|j| (logits.get(j).copied().unwrap_or(f32::MIN), j)));
+        // Best logit first; ties keep the candidate order (nearest-frontier's).
+        self.ranked
+            .sort_by(|a, b| b.0.total_cmp(&a.0).then(a.1.cmp(&b.1)));
+        for r in &mut self.ranked {
+            r.1 = self.index[r.1];
+        }
+        &self.ranked
+    }
+
+    /// The argmax cluster, `None` when no cluster is reachable.
+    pub fn pick(&mut self, map: &ObservedMap, frontiers: &Frontiers) -> Option<usize> {
+        self.rank(map, frontiers).first().map(|r| r.1)
+    }
+}
+
+/// The frontier-selection policy as an [`Explorer`] (see the module docs).
+#[derive(Clone, Debug)]
+pub struct LearnedFrontier {
+    scorer: FrontierScorer,
+}
+
+impl LearnedFrontier {
+    /// An explorer with `scorer`'s policy.
+    pub fn new(scorer: FrontierScorer) -> LearnedFrontier {
+        LearnedFrontier { scorer }
+    }
+
+    /// Loads a frontier-policy file; errors name the file.
+    pub fn load(path: &Path) -> Result<LearnedFrontier> {
+        Ok(LearnedFrontier::new(FrontierScorer::load(path)?))
+    }
+}
+
+impl Explorer for LearnedFrontier {
+    fn name(&self) -> &'static str {
+        "learned-frontier"
+    }
+
+    fn choose(&mut self, ctx: &DecisionContext<'_>) -> Choice {
+        self.scorer
+            .pick(ctx.map, ctx.frontiers)
+            .map_or(Choice::Stop, Choice::Cluster)
+    }
+}
