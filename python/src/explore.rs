@@ -2,13 +2,16 @@
 //! `explore --json` runs them, returning the same object.
 //!
 //! Episodes `seed .. seed + episodes` run in parallel on rayon's threads with the GIL released;
-//! each depends only on its seed, so the numbers do not depend on the thread count. Learned
-//! explorers (`learned-frontier`, `hierarchical`) live in `fnav-agents`, which needs burn, and
-//! are not offered here.
+//! each depends only on its seed, so the numbers do not depend on the thread count.
+//! `learned-frontier` runs the frontier-selection policy through `fnav-infer`'s hand-written
+//! kernel (no burn in the package): the shipped `assets/frontier_policy.safetensors` is
+//! embedded, `policy=PATH` loads another. The hierarchical explorer needs the local policy's
+//! driver, which lives in `fnav-agents` (burn), and is not offered here yet.
 
 use std::path::Path;
 use std::sync::Arc;
 
+use fnav_infer::{FrontierScorer, LearnedFrontier};
 use fnav_mapping::{
     COVERAGE_AT, EpisodeRunner, EpisodeStats, ExploreConfig, ExploreSummary, ExplorerKind,
     NoObserver, Replan, mean_coverage_after, mean_steps_to,
@@ -25,8 +28,42 @@ fn mapping_err(e: fnav_mapping::Error) -> PyErr {
     errors::value(e.to_string())
 }
 
-/// Runs `episodes` exploration episodes of a classical explorer on a layout id (or a text
-/// map: every episode on that one map) and returns the CLI's `explore --json` object:
+/// The shipped frontier-selection policy, embedded (the CLI's default `--global`).
+const SHIPPED_FRONTIER_POLICY: &[u8] = include_bytes!("../../assets/frontier_policy.safetensors");
+
+/// The explorer an episode runner drives: a classical kind, or the learned frontier scorer.
+enum Chosen {
+    Classical(ExplorerKind),
+    Learned(FrontierScorer),
+}
+
+impl Chosen {
+    fn name(&self) -> &'static str {
+        match self {
+            Chosen::Classical(k) => k.name(),
+            Chosen::Learned(_) => "learned-frontier",
+        }
+    }
+
+    fn runner(
+        &self,
+        layout: &Arc<dyn Layout>,
+        config: &ExploreConfig,
+    ) -> Result<EpisodeRunner, fnav_mapping::Error> {
+        match self {
+            Chosen::Classical(_) => EpisodeRunner::with_layout(layout.clone(), config.clone()),
+            Chosen::Learned(s) => EpisodeRunner::with_explorer(
+                layout.clone(),
+                config.clone(),
+                Box::new(LearnedFrontier::new(s.clone())),
+            ),
+        }
+    }
+}
+
+/// Runs `episodes` exploration episodes of an explorer (a classical one, or
+/// `learned-frontier` with the shipped policy or `policy=PATH`) on a layout id (or a text map:
+/// every episode on that one map) and returns the CLI's `explore --json` object:
 /// `explorer, env, replan, seed, episodes, covered, steps_mean, steps_median, steps_p90,
 /// subgoals_mean, coverage_at {"25", "50", "75", "100"}, steps_to {"0.9", "0.95"}` (step statistics over covered
 /// episodes; NaN when none is covered).
@@ -34,7 +71,7 @@ fn mapping_err(e: fnav_mapping::Error) -> PyErr {
 /// Seeds below 100000 (training and validation layouts) need `any_seed=True`, as the CLI's
 /// `--any-seed`.
 #[pyfunction]
-#[pyo3(signature = (env="MiniGrid-FourRooms-v0", *, explorer="nearest-frontier", seed=100_000, episodes=1000, replan="on-change", lambda_=0.3, threshold=1.0, budget=2000, text=None, any_seed=false))]
+#[pyo3(signature = (env="MiniGrid-FourRooms-v0", *, explorer="nearest-frontier", seed=100_000, episodes=1000, replan="on-change", lambda_=0.3, threshold=1.0, budget=2000, text=None, any_seed=false, policy=None))]
 pub fn explore<'py>(
     py: Python<'py>,
     env: &str,
@@ -47,13 +84,35 @@ pub fn explore<'py>(
     budget: u32,
     text: Option<&str>,
     any_seed: bool,
+    policy: Option<&str>,
 ) -> PyResult<Bound<'py, PyDict>> {
-    let kind = ExplorerKind::from_name(explorer).map_err(|e| {
-        errors::value(format!(
-            "{e} (learned explorers need the CLI: they are built on burn, which this package \
-             does not link)"
-        ))
-    })?;
+    let chosen = if explorer == "learned-frontier" {
+        let scorer = match policy {
+            None => FrontierScorer::from_bytes(
+                SHIPPED_FRONTIER_POLICY,
+                "the shipped assets/frontier_policy.safetensors",
+            ),
+            Some(p) => FrontierScorer::load(Path::new(p)),
+        }
+        .map_err(|e| errors::value(e.to_string()))?;
+        Chosen::Learned(scorer)
+    } else {
+        if policy.is_some() {
+            return Err(errors::value(format!(
+                "policy= is for learned-frontier, not {explorer}"
+            )));
+        }
+        Chosen::Classical(ExplorerKind::from_name(explorer).map_err(|e| {
+            errors::value(format!(
+                "{e} (or learned-frontier; the hierarchical explorer needs the CLI: its local \
+                 policy's driver is built on burn, which this package does not link)"
+            ))
+        })?)
+    };
+    let kind = match &chosen {
+        Chosen::Classical(k) => *k,
+        Chosen::Learned(_) => ExplorerKind::NearestFrontier,
+    };
     let replan = match replan {
         "on-change" => Replan::OnChange,
         "commit" => Replan::Commit,
@@ -89,7 +148,7 @@ pub fn explore<'py>(
         }
     };
     // One runner here, so that a settings error surfaces before the threads start.
-    EpisodeRunner::with_layout(layout.clone(), config.clone()).map_err(mapping_err)?;
+    chosen.runner(&layout, &config).map_err(mapping_err)?;
     // As the CLI: a start from which only the agent's own cell is reachable has nothing to
     // explore.
     fnav_mapping::Executor::check_explorable(layout.clone(), config.view_size, seed)
@@ -99,7 +158,7 @@ pub fn explore<'py>(
             (0..episodes)
                 .into_par_iter()
                 .map_init(
-                    || EpisodeRunner::with_layout(layout.clone(), config.clone()),
+                    || chosen.runner(&layout, &config),
                     |runner, i| {
                         let r = runner.as_mut().map_err(|e| e.to_string())?;
                         let mut s = EpisodeStats::default();
@@ -112,7 +171,7 @@ pub fn explore<'py>(
         .map_err(errors::value)?;
     let s = ExploreSummary::from_stats(&stats);
     let out = PyDict::new(py);
-    out.set_item("explorer", kind.name())?;
+    out.set_item("explorer", chosen.name())?;
     out.set_item("env", env_name)?;
     out.set_item("replan", replan.name())?;
     out.set_item("seed", seed)?;

@@ -51,6 +51,47 @@ def test_every_classical_explorer_matches_the_cli(explorer, replan):
         assert ref[k] == v, k
 
 
+# `frontier-nav explore --explorer learned-frontier --episodes 200 --json` (the shipped
+# policy, burn's forward at the time) on FourRooms seeds 100000..100199, as the CLI printed it.
+CLI_LEARNED = {"covered": 200, "steps_mean": 71.85, "steps_median": 70.0, "steps_p90": 87.0,
+               "subgoals_mean": 32.955, "steps_to": {"0.9": 55.735, "0.95": 59.935},
+               "coverage_at": {"25": 0.5598461543023586, "50": 0.8458269241452218,
+                               "75": 0.9937692266702652, "100": 0.9998269227147102}}
+
+
+def test_learned_frontier_matches_recorded_cli_output():
+    # The package's burn-free kernel and embedded weights give the CLI's numbers.
+    out = frontier_nav.explore(explorer="learned-frontier", episodes=200)
+    assert out["explorer"] == "learned-frontier"
+    for k, v in CLI_LEARNED.items():
+        assert out[k] == v, k
+    # The same file by path.
+    same = frontier_nav.explore(explorer="learned-frontier", episodes=20,
+                                policy=str(REPO / "assets" / "frontier_policy.safetensors"))
+    assert same == frontier_nav.explore(explorer="learned-frontier", episodes=20)
+
+
+@pytest.mark.parametrize("env", ["MiniGrid-MultiRoom-N6-v0", "FrontierNav-Floorplan-32x32-v0"])
+@pytest.mark.parametrize("replan", ["on-change", "commit"])
+def test_learned_frontier_matches_the_cli(env, replan):
+    args = ["explore", "--explorer", "learned-frontier", "--env", env, "--replan", replan,
+            "--episodes", "10", "--json"]
+    ref = json.loads(subprocess.run([cli(), *args], capture_output=True, check=True, text=True).stdout)
+    ours = frontier_nav.explore(env, explorer="learned-frontier", replan=replan, episodes=10)
+    for k, v in ours.items():
+        assert ref[k] == v, k
+
+
+def test_a_policy_of_another_kind_is_refused(tmp_path):
+    with pytest.raises(ValueError, match="local_any.safetensors.*not a frontier-policy file"):
+        frontier_nav.explore(explorer="learned-frontier", episodes=1,
+                             policy=str(REPO / "assets" / "local_any.safetensors"))
+    broken = tmp_path / "broken.safetensors"
+    broken.write_bytes(b"not weights")
+    with pytest.raises(ValueError, match="broken.safetensors"):
+        frontier_nav.explore(explorer="learned-frontier", episodes=1, policy=str(broken))
+
+
 def test_settings_and_text_maps():
     a = frontier_nav.explore("MiniGrid-DoorKey-8x8-v0", explorer="utility", lambda_=1.0, threshold=0.9,
                              budget=300, episodes=10)
@@ -64,7 +105,9 @@ def test_settings_and_text_maps():
 @pytest.mark.parametrize(
     "kwargs, needle",
     [
-        ({"explorer": "hierarchical"}, "learned explorers need the CLI"),
+        ({"explorer": "hierarchical"}, "hierarchical explorer needs the CLI"),
+        ({"explorer": "utility", "policy": "x.safetensors"}, "policy= is for learned-frontier"),
+        ({"explorer": "learned-frontier", "policy": "no/such.safetensors"}, "no/such.safetensors"),
         ({"explorer": "nope"}, "is not one of"),
         ({"replan": "sometimes"}, "on-change, commit"),
         ({"seed": 5}, "any_seed=True"),

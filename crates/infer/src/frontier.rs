@@ -171,6 +171,25 @@ impl FrontierInference {
     /// decision and the ignored features. Returns the kernel and `max_candidates`.
     pub fn load(path: &std::path::Path, background: &[f32]) -> Result<(FrontierInference, usize)> {
         let (params, meta) = Params::read(path, "policy.")?;
+        Self::from_file_params(&params, &meta, background)
+    }
+
+    /// [`FrontierInference::load`] of a file's bytes (e.g. a policy embedded in a binary);
+    /// `source` names it in errors.
+    pub fn from_bytes(
+        bytes: &[u8],
+        source: &str,
+        background: &[f32],
+    ) -> Result<(FrontierInference, usize)> {
+        let (params, meta) = Params::from_bytes(bytes, source, "policy.")?;
+        Self::from_file_params(&params, &meta, background)
+    }
+
+    fn from_file_params(
+        params: &Params,
+        meta: &std::collections::HashMap<String, String>,
+        background: &[f32],
+    ) -> Result<(FrontierInference, usize)> {
         let config = match meta.get("format").map(String::as_str) {
             Some(FRONTIER_FORMAT) => meta.get("policy_config"),
             Some(CHECKPOINT_FORMAT)

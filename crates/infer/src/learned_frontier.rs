@@ -68,6 +68,12 @@ impl FrontierScorer {
         Ok(FrontierScorer::with_kernel(kernel, k))
     }
 
+    /// [`FrontierScorer::load`] of a file's bytes; `source` names it in errors.
+    pub fn from_bytes(bytes: &[u8], source: &str) -> Result<FrontierScorer> {
+        let (kernel, k) = FrontierInference::from_bytes(bytes, source, &UNSEEN_PLANES)?;
+        Ok(FrontierScorer::with_kernel(kernel, k))
+    }
+
     /// Candidate clusters of `frontiers` (updated on `map` with every target) ranked by the
     /// policy, best first: `(logit, cluster index)`. Empty when no cluster is reachable.
     pub fn rank(&mut self, map: &ObservedMap, frontiers: &Frontiers) -> &[(f32, usize)] {

@@ -77,14 +77,23 @@ impl Params {
             path: path.to_path_buf(),
             source,
         })?;
+        Params::from_bytes(&bytes, &path.display().to_string(), prefix)
+    }
+
+    /// [`Params::read`] of a file's bytes; `source` names it in errors.
+    pub fn from_bytes(
+        bytes: &[u8],
+        source: &str,
+        prefix: &str,
+    ) -> Result<(Params, HashMap<String, String>)> {
         let bad = |problem: String| Error::Weights {
-            where_: path.display().to_string(),
+            where_: source.to_string(),
             problem,
         };
-        let (_, header) = SafeTensors::read_metadata(&bytes)
+        let (_, header) = SafeTensors::read_metadata(bytes)
             .map_err(|e| bad(format!("not a safetensors file: {e}")))?;
         let meta = header.metadata().clone().unwrap_or_default();
-        let st = SafeTensors::deserialize(&bytes)
+        let st = SafeTensors::deserialize(bytes)
             .map_err(|e| bad(format!("not a safetensors file: {e}")))?;
         let mut map = BTreeMap::new();
         for (name, view) in st.tensors() {
@@ -115,7 +124,7 @@ impl Params {
         }
         let params = Params {
             map,
-            source: path.display().to_string(),
+            source: source.to_string(),
         };
         Ok((params, meta))
     }
