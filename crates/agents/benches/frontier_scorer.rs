@@ -8,9 +8,10 @@ use std::hint::black_box;
 use std::path::Path;
 
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
-use fnav_agents::frontier::LearnedFrontier;
+use fnav_agents::kernels::params_of;
+use fnav_infer::FrontierInference;
 use fnav_learning::burn::tensor::{Tensor, TensorData};
-use fnav_learning::nets::{FrontierInference, FrontierPolicy};
+use fnav_learning::nets::FrontierPolicy;
 use fnav_mapping::{EpisodeRunner, ExploreConfig, Frontiers, PosePlanner};
 use fnav_tasks::frontier_task::{
     CAND_FEATURES, MAP_CHANNELS, UNSEEN_PLANES, write_candidates, write_map_planes,
@@ -69,7 +70,7 @@ fn logits(c: &mut Criterion) {
             .try_to_vec::<f32>()
             .unwrap()
     };
-    let mut kernel = FrontierInference::new(&net, &UNSEEN_PLANES);
+    let mut kernel = FrontierInference::from_params(&params_of(&net), &[], &UNSEEN_PLANES).unwrap();
     let mut out = Vec::new();
     for (s, planes, feats) in &states {
         kernel.logits(planes, *s, feats, &mut out);
