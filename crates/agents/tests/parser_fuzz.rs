@@ -2,8 +2,8 @@
 //! `assets/*.safetensors` is mutated (`fnav_base::fuzz`; for configs also lines dropped or
 //! repeated, values replaced by edge values, keys misspelt; for weights half the mutations
 //! land in the JSON header, where sizes and offsets live) and loaded with the loader its command
-//! uses. Each load must return `Ok` or an error that names the file: never a panic, never an
-//! abort. A weight file that loads must hold only finite weights (the loaders refuse NaN and
+//! uses (frontier files also with `fnav-infer`'s burn-free loader, the Python package's). Each
+//! load must return `Ok` or an error that names the file: never a panic, never an abort. A weight file that loads must hold only finite weights (the loaders refuse NaN and
 //! infinity). Set `FNAV_FUZZ_CASES` for more cases (default 200 per file).
 
 use std::panic::{AssertUnwindSafe, catch_unwind};
@@ -185,11 +185,23 @@ fn mutated_weight_files_load_or_name_the_file() {
             std::fs::write(&target, &b).unwrap();
             let what = format!("{name} case {case}");
             let ok = if name.starts_with("frontier") {
-                check(&target, &what, |p| {
+                // The burn-free loader (the Python package's) on the same bytes: it accepts
+                // what burn's accepts.
+                let direct = check(&target, &what, |p| {
+                    fnav_infer::FrontierScorer::load(p)
+                        .map_err(|e| fnav_agents::Error::Msg(e.to_string()))?;
+                    Ok(())
+                });
+                let burn = check(&target, &what, |p| {
                     let net = FrontierPolicy::load(p, &device)?;
                     assert!(finite(&net), "{what}: non-finite weights loaded");
                     Ok(())
-                })
+                });
+                assert!(
+                    !burn || direct,
+                    "{what}: burn loads it, fnav-infer does not"
+                );
+                burn
             } else if name.starts_with("local") {
                 check(&target, &what, |p| {
                     let (net, _) = load_local_policy(p, &device)?;

@@ -48,32 +48,33 @@ fn mutate_manifest(text: &str, m: &mut Mix) -> String {
 }
 
 /// Runs both readers on `dir`; a panic fails the test, an error must name a file of `dir`.
+/// Returns how many refused it.
 fn check(dir: &Path, what: &str) -> usize {
+    type Reader<'a> = (&'a str, Box<dyn Fn() -> fnav_tasks::Result<usize> + 'a>);
+    let readers: [Reader; 2] = [
+        (
+            "ImitationSet::load",
+            Box::new(|| ImitationSet::load(dir, 32, None).map(|s| s.len)),
+        ),
+        (
+            "SubmapSource::from_shards",
+            Box::new(|| SubmapSource::from_shards(dir, SubmapConfig::default()).map(|s| s.len())),
+        ),
+    ];
     let mut errors = 0;
-    let names_a_file = |msg: &str| msg.contains(&dir.display().to_string());
-    let r = catch_unwind(AssertUnwindSafe(|| {
-        ImitationSet::load(dir, 32, None).map(|s| s.len)
-    }));
-    match r {
-        Err(_) => panic!("ImitationSet::load panicked on {what}"),
-        Ok(Err(e)) => {
-            errors += 1;
-            let msg = e.to_string();
-            assert!(names_a_file(&msg), "{what}: the error names no file: {msg}");
+    for (name, read) in readers {
+        match catch_unwind(AssertUnwindSafe(read)) {
+            Err(_) => panic!("{name} panicked on {what}"),
+            Ok(Err(e)) => {
+                errors += 1;
+                let msg = e.to_string();
+                assert!(
+                    msg.contains(&dir.display().to_string()),
+                    "{what}: {name}'s error names no file: {msg}"
+                );
+            }
+            Ok(Ok(_)) => {}
         }
-        Ok(Ok(_)) => {}
-    }
-    let r = catch_unwind(AssertUnwindSafe(|| {
-        SubmapSource::from_shards(dir, SubmapConfig::default()).map(|s| s.len())
-    }));
-    match r {
-        Err(_) => panic!("SubmapSource::from_shards panicked on {what}"),
-        Ok(Err(e)) => {
-            errors += 1;
-            let msg = e.to_string();
-            assert!(names_a_file(&msg), "{what}: the error names no file: {msg}");
-        }
-        Ok(Ok(_)) => {}
     }
     errors
 }
