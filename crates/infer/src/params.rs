@@ -162,3 +162,52 @@ impl Params {
         Ok(Dense::new(w.values.clone(), b, d_out))
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn param(shape: &[usize], v: f32) -> Param {
+        Param {
+            shape: shape.to_vec(),
+            values: vec![v; shape.iter().product()],
+        }
+    }
+
+    /// Garbage, missing tensors and wrong shapes are errors that name the source; a good
+    /// layer reads its weights and bias.
+    #[test]
+    fn bad_weights_are_errors_naming_their_source() {
+        let e = Params::from_bytes(b"not a safetensors file", "w.safetensors", "policy.")
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.starts_with("w.safetensors: not a safetensors file"),
+            "{e}"
+        );
+        let e = Params::read(Path::new("/no/such/file.safetensors"), "policy.")
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("/no/such/file.safetensors"), "{e}");
+        let mut map = BTreeMap::new();
+        map.insert("fc.weight".to_string(), param(&[3, 2], 0.5));
+        map.insert("fc.bias".to_string(), param(&[2], 1.0));
+        map.insert("odd.weight".to_string(), param(&[3], 0.5));
+        let p = Params::in_memory(map);
+        let d = p.dense("fc", Some(3)).unwrap();
+        let mut out = [0.0; 2];
+        d.forward(&[1.0, 0.0, 2.0], &mut out);
+        assert_eq!(out, [2.5, 2.5]);
+        for (name, want_in, needle) in [
+            ("fc", Some(4), "expected [4, _]"),
+            ("odd", None, "not 2-d"),
+            ("none", None, "`none.weight` is missing"),
+        ] {
+            let e = p.dense(name, want_in).map(|_| ()).unwrap_err().to_string();
+            assert!(
+                e.starts_with("weights in memory: ") && e.contains(needle),
+                "{e}"
+            );
+        }
+    }
+}
