@@ -4,7 +4,7 @@
 //! At each decision the episode runner updates the frontiers with every target
 //! ([`Explorer::needs_all_targets`]); [`FrontierScorer`] writes the task's map planes and
 //! candidate rows ([`fnav_tasks::frontier_task::write_map_planes`] and
-//! [`write_candidates`](fnav_tasks::frontier_task::write_candidates), the very functions the
+//! [`fnav_tasks::frontier_task::write_candidates`], the very functions the
 //! policy was trained on), runs the policy's acting kernel ([`FrontierInference`]: the same
 //! function as the network's `logits_any` at batch 1, hand-written) and takes the argmax
 //! over the real candidates; the choice is that candidate's cluster, so the pose planner

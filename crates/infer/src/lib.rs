@@ -7,8 +7,9 @@
 //! work the inputs make unnecessary skipped, and runtime AVX2 dispatch. Without burn they also
 //! serve the Python package.
 //!
-//! Layer: with `fnav-learning` (networks), below it in the build: it depends on world, mapping
-//! and tasks only, so `fnav-python` can link it.
+//! Layer: beside `fnav-learning` (it runs the networks that crate trains) but below it in the
+//! build: it depends on mapping and tasks, never on learning or burn, so `fnav-python` can link
+//! it (ARCHITECTURE.md, layer 3b).
 
 #![warn(missing_docs)]
 
