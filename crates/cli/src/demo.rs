@@ -11,9 +11,9 @@ use std::process::ExitCode;
 use anyhow::{Context, Result};
 use fnav_mapping::{EpisodeRunner, EpisodeStats, ExploreConfig, ExplorerKind, Replan};
 
-use crate::gif_out::EpisodeGif;
 use fnav_agents::explore::GlobalKind;
 use fnav_agents::explore::registry::{ExplorerOptions, ExplorerSpec, LoadedExplorer};
+use fnav_viz::gif::{EpisodeGif, record_episode};
 
 /// Arguments of `demo` (none needed).
 #[derive(clap::Args)]
@@ -68,14 +68,10 @@ pub fn run(args: Args) -> Result<ExitCode> {
         )
     };
     let (shown, frames, bytes) = if args.classical {
-        let (s, frames, bytes) = crate::gif_out::record_episode(
-            &LoadedExplorer::Classical(ExplorerKind::NearestFrontier),
-            &layout,
-            &on_change,
-            args.seed,
-            args.tile,
-            &args.out,
-        )?;
+        let mut runner =
+            LoadedExplorer::Classical(ExplorerKind::NearestFrontier).runner(&layout, &on_change)?;
+        let (s, frames, bytes) = record_episode(runner.as_mut(), args.seed, args.tile, &args.out)
+            .with_context(|| format!("--gif {}", args.out.display()))?;
         println!(
             "{env} seed {}: {} reachable cells, low-level steps to cover them",
             args.seed, s.reachable

@@ -205,19 +205,20 @@ impl GifBuilder {
             return;
         }
         let k = i as usize;
-        let img = crate::map_render::submap_image(&mut self.renderer, submap, e.task.goal, e.pose);
+        let img =
+            fnav_viz::map_render::submap_image(&mut self.renderer, submap, e.task.goal, e.pose);
         // Status bar: episode, actions taken, budget (digits); green once the goal is
         // reached, red on a timeout.
-        let bar = crate::map_render::status_height(TILE);
+        let bar = fnav_viz::map_render::status_height(TILE);
         let colour = match (e.done, e.reached) {
             (true, true) => [40, 140, 40],
             (true, false) => [160, 40, 40],
             _ => [40, 40, 40],
         };
         let mut framed = RgbImage::from_pixel(img.width(), img.height() + bar, image::Rgb(colour));
-        crate::map_render::blit(&mut framed, &img, 0, 0);
+        fnav_viz::map_render::blit(&mut framed, &img, 0, 0);
         let status = format!("{}  {} {}", i, e.actions, e.task.budget());
-        crate::map_render::draw_text(
+        fnav_viz::map_render::draw_text(
             &mut framed,
             &status,
             4,
@@ -236,7 +237,7 @@ impl GifBuilder {
             .find(|f| !f.is_empty())
             .and_then(|f| f.first())
             .ok_or_else(|| anyhow!("no frames to write"))?;
-        let mut w = crate::gif_out::GifWriter::new(first.width(), first.height())?;
+        let mut w = fnav_viz::gif::GifWriter::new(first.width(), first.height())?;
         for f in self.frames.iter().flatten() {
             w.push(f)?;
         }

@@ -37,8 +37,9 @@ use fnav_agents::explore::registry::{ExplorerOptions, ExplorerSpec, LoadedExplor
 use fnav_mapping::{COVERAGE_AT, ExploreSummary, ExplorerKind, mean_coverage_after, mean_steps_to};
 use serde_json::json;
 
+use fnav_viz::gif::record_episode;
+
 use crate::explore_args::{ExploreOpts, GlobalKindArg};
-use crate::gif_out::record_episode;
 use crate::util::progress;
 
 /// Arguments of `explore`.
@@ -143,7 +144,9 @@ pub fn run(args: Args) -> Result<ExitCode> {
     if let Some(path) = &args.gif {
         // The first episode's seed (with --held-out-layouts, the first held-out one).
         let seed = stats.first().map_or(seed, |s| s.seed);
-        let (st, frames, bytes) = record_episode(&explorer, &layout, &cfg, seed, args.tile, path)?;
+        let mut runner = explorer.runner(&layout, &cfg)?;
+        let (st, frames, bytes) = record_episode(runner.as_mut(), seed, args.tile, path)
+            .with_context(|| format!("--gif {}", path.display()))?;
         eprintln!(
             "wrote {} (seed {seed}: {} steps, {frames} frames, {} KiB)",
             path.display(),

@@ -17,7 +17,7 @@ use fnav_mapping::{
 use fnav_world::Layout;
 use fnav_world::render::{self, TileRenderer};
 
-use crate::map_render::{self, Overlay, Window};
+use fnav_viz::map_render::{self, Overlay, Window};
 
 /// Arguments of `render`.
 #[derive(clap::Args)]

@@ -2,7 +2,6 @@
 
 use std::path::Path;
 
-use anyhow::{Context, Result};
 use fnav_mapping::{DecisionRecord, EpisodeObserver, Executor, Frontiers, StepRecord};
 use fnav_world::render::TileRenderer;
 use fnav_world::{Action, Pos};
@@ -10,6 +9,7 @@ use image::RgbImage;
 
 use super::GifWriter;
 use crate::map_render::{self, Overlay, Window};
+use crate::{Error, Result};
 
 /// An [`EpisodeObserver`] that renders every step of an episode into a [`GifWriter`].
 pub struct EpisodeGif {
@@ -24,7 +24,7 @@ pub struct EpisodeGif {
     trail: Vec<Pos>,
     driven: bool,
     target: Option<Pos>,
-    error: Option<anyhow::Error>,
+    error: Option<Error>,
 }
 
 impl EpisodeGif {
@@ -94,7 +94,10 @@ impl EpisodeGif {
         if let Some(e) = self.error.take() {
             return Err(e);
         }
-        let gif = self.gif.take().context("the episode produced no frame")?;
+        let gif = self
+            .gif
+            .take()
+            .ok_or_else(|| Error::Gif("the episode produced no frame".into()))?;
         let frames = gif.frames();
         Ok((frames, gif.save(path)?))
     }

@@ -11,31 +11,25 @@ mod episode;
 mod writer;
 
 use std::path::Path;
-use std::sync::Arc;
 
-use anyhow::{Context, Result};
-use fnav_agents::explore::registry::LoadedExplorer;
-use fnav_mapping::{EpisodeStats, ExploreConfig};
-use fnav_world::Layout;
+use fnav_mapping::{EpisodeStats, RunEpisode};
 
 pub use episode::EpisodeGif;
 pub use writer::GifWriter;
 
-/// Renders episode `seed` of `explorer` to a GIF at `path`; returns `(stats, frames, bytes)`.
+use crate::Result;
+
+/// Runs episode `seed` on `runner` (any explorer's) and renders it to a GIF at `path`;
+/// returns `(stats, frames, bytes)`.
 pub fn record_episode(
-    explorer: &LoadedExplorer,
-    layout: &Arc<dyn Layout>,
-    config: &ExploreConfig,
+    runner: &mut dyn RunEpisode,
     seed: u64,
     tile: u32,
     path: &Path,
 ) -> Result<(EpisodeStats, usize, usize)> {
-    let mut runner = explorer.runner(layout, config)?;
     let mut rec = EpisodeGif::new(tile);
     let mut stats = EpisodeStats::default();
     runner.run_with(seed, &mut stats, &mut rec);
-    let (frames, bytes) = rec
-        .save(path)
-        .with_context(|| format!("--gif {}", path.display()))?;
+    let (frames, bytes) = rec.save(path)?;
     Ok((stats, frames, bytes))
 }

@@ -1,11 +1,17 @@
 //! [`GifWriter`]: frames encoded into a looping GIF as they arrive (see the module docs of
-//! [`crate::gif_out`] for the palette and transparency rules).
+//! [`crate::gif`] for the palette and transparency rules).
 
 use std::collections::HashMap;
 use std::path::Path;
 
-use anyhow::{Context, Result, anyhow};
 use image::RgbImage;
+
+use crate::{Error, Result};
+
+/// An encoder error, with what was being done.
+fn gif_err(what: &str) -> impl FnOnce(gif::EncodingError) -> Error + '_ {
+    move |e| Error::Gif(format!("{what}: {e}"))
+}
 
 /// Display time of a frame, in hundredths of a second.
 pub const FRAME_DELAY: u16 = 12;
@@ -32,13 +38,14 @@ impl GifWriter {
     /// A looping GIF of `width x height` frames.
     pub fn new(width: u32, height: u32) -> Result<GifWriter> {
         let (w, h) = (
-            u16::try_from(width).context("GIF wider than 65535 px")?,
-            u16::try_from(height).context("GIF taller than 65535 px")?,
+            u16::try_from(width).map_err(|_| Error::Gif("GIF wider than 65535 px".into()))?,
+            u16::try_from(height).map_err(|_| Error::Gif("GIF taller than 65535 px".into()))?,
         );
-        let mut encoder = gif::Encoder::new(Vec::new(), w, h, &[]).context("starting the GIF")?;
+        let mut encoder =
+            gif::Encoder::new(Vec::new(), w, h, &[]).map_err(gif_err("starting the GIF"))?;
         encoder
             .set_repeat(gif::Repeat::Infinite)
-            .context("GIF repeat")?;
+            .map_err(gif_err("GIF repeat"))?;
         Ok(GifWriter {
             encoder,
             width: w,
@@ -60,12 +67,12 @@ impl GifWriter {
     /// Adds a frame (must have the GIF's size).
     pub fn push(&mut self, img: &RgbImage) -> Result<()> {
         if img.dimensions() != (self.width as u32, self.height as u32) {
-            return Err(anyhow!(
+            return Err(Error::Gif(format!(
                 "GIF frame is {:?}, the GIF is {}x{}",
                 img.dimensions(),
                 self.width,
                 self.height
-            ));
+            )));
         }
         let mut frame = match self.exact(img) {
             true => gif::Frame::from_palette_pixels(
@@ -87,7 +94,7 @@ impl GifWriter {
         if let Some(prev) = self.pending.replace(frame) {
             self.encoder
                 .write_frame(&prev)
-                .context("encoding a GIF frame")?;
+                .map_err(gif_err("encoding a GIF frame"))?;
         }
         self.frames += 1;
         Ok(())
@@ -130,15 +137,20 @@ impl GifWriter {
             last.delay = LAST_DELAY;
             self.encoder
                 .write_frame(&last)
-                .context("encoding a GIF frame")?;
+                .map_err(gif_err("encoding a GIF frame"))?;
         }
-        self.encoder.into_inner().context("finishing the GIF")
+        self.encoder
+            .into_inner()
+            .map_err(|e| Error::Gif(format!("finishing the GIF: {e}")))
     }
 
     /// Finishes the GIF and writes it atomically to `path`; returns its size in bytes.
     pub fn save(self, path: &Path) -> Result<usize> {
         let bytes = self.finish()?;
-        crate::util::write_atomic(path, &bytes).with_context(|| format!("{}", path.display()))?;
+        fnav_base::write_atomic(path, &bytes).map_err(|source| Error::Io {
+            path: path.to_path_buf(),
+            source,
+        })?;
         Ok(bytes.len())
     }
 }
