@@ -94,9 +94,9 @@ impl FrontierScorer {
         write_map_planes(map, &mut self.planes);
         self.kernel
             .logits(&self.planes, s, &self.feats, &mut self.logits);
+        // The kernel wrote one logit per row; the first `count` rows are the real ones.
         let logits = &self.logits;
-        self.ranked
-            .extend((0..count).map(|j| (logits.get(j).copied().unwrap_or(f32::MIN), j)));
+        self.ranked.extend((0..count).map(|j| (logits[j], j)));
         // Best logit first; ties keep the candidate order (nearest-frontier's).
         self.ranked
             .sort_by(|a, b| b.0.total_cmp(&a.0).then(a.1.cmp(&b.1)));

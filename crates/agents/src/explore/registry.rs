@@ -29,7 +29,6 @@ use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
 use fnav_learning::agent::ActMode;
-use fnav_learning::nets::FrontierPolicy;
 use fnav_mapping::{EpisodeRunner, EpisodeStats, ExploreConfig, ExplorerKind, RunEpisode};
 use fnav_tasks::seeds::Seeds;
 use fnav_world::Layout;
@@ -154,10 +153,9 @@ impl GlobalPolicy {
         }
         let device = fnav_learning::default_device();
         let frontier = || -> Result<GlobalPolicy> {
-            let net = FrontierPolicy::load(path, &device)?;
-            Ok(GlobalPolicy::Frontier(crate::frontier::learned::scorer(
-                &net,
-            )?))
+            Ok(GlobalPolicy::Frontier(
+                crate::frontier::learned::load_scorer(path, &device)?,
+            ))
         };
         let polar = || -> Result<GlobalPolicy> {
             let (net, task) = load_global_policy(path, &device)?;
