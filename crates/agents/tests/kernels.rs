@@ -8,7 +8,7 @@
 use fnav_agents::frontier::LearnedFrontier;
 use fnav_agents::frontier::learned::scorer;
 use fnav_agents::kernels::{conv_lstm_kernel, params_of};
-use fnav_infer::{FrontierInference, MASKED_LOGIT};
+use fnav_infer::{Changes, FrontierInference, MASKED_LOGIT};
 use fnav_learning::burn::tensor::{Tensor, TensorData};
 use fnav_learning::nets::{ConvLstmPolicyConfig, FrontierPolicy, FrontierPolicyConfig};
 use fnav_learning::policy::{DistParams, Policy};
@@ -199,26 +199,35 @@ fn the_background_shortcut_is_exact() {
 
 /// Reuse between calls changes nothing: a kernel fed a sequence of slowly changing maps
 /// (a few cells and the agent each step, a new episode now and then, another side) gives,
-/// bit for bit, the logits of a kernel built afresh for each input.
+/// bit for bit, the logits of a kernel built afresh for each input, whether it finds the
+/// changed cells itself (`logits`) or is told them (`Changes::Listed`, with `Changes::All` on
+/// a new map and a comparing call now and then in between).
 #[test]
 fn reuse_between_calls_is_exact() {
     let dev = fnav_learning::default_device();
     let net = FrontierPolicyConfig::default().init(&dev, 8).unwrap();
     let bg = [0.0, 0.0, 1.0, 0.0];
-    let mut reused =
+    let fresh_kernel = || {
         FrontierInference::from_params(&params_of(&net), &net.config().ignore_features, &bg)
-            .unwrap();
+            .unwrap()
+    };
+    let (mut reused, mut told) = (fresh_kernel(), fresh_kernel());
     let mut rng = ChaCha8Rng::seed_from_u64(4);
-    let (a, b) = (&mut Vec::new(), &mut Vec::new());
+    let (a, b, t) = (&mut Vec::new(), &mut Vec::new(), &mut Vec::new());
     let mut side = 40;
     let (mut planes, mut cands) = inputs(&mut rng, 4, side, 32, 16, 6);
-    let mut scored = 0;
-    for step in 0..60 {
+    let mut changed: Vec<u32> = Vec::new();
+    let (mut scored, mut listed) = (0, 0);
+    for step in 0..90 {
+        let mut whole = step == 0;
+        changed.clear();
         if step % 20 == 19 {
             side = if side == 40 { 27 } else { 40 };
             (planes, cands) = inputs(&mut rng, 4, side, 32, 16, 6);
+            whole = true;
         } else if step % 7 == 6 {
             (planes, cands) = inputs(&mut rng, 4, side, 32, 16, 3);
+            whole = true;
         } else {
             let n = side * side;
             for _ in 0..rng.random_range(0..6) {
@@ -227,20 +236,32 @@ fn reuse_between_calls_is_exact() {
                     planes[ch * n + i] = 0.0;
                 }
                 planes[rng.random_range(0..3) * n + i] = 1.0;
+                changed.push(i as u32);
+                if rng.random::<f32>() < 0.3 {
+                    changed.push(i as u32); // repeats are allowed
+                }
             }
         }
         reused.logits(&planes, side, &cands, a);
-        FrontierInference::from_params(&params_of(&net), &net.config().ignore_features, &bg)
-            .unwrap()
-            .logits(&planes, side, &cands, b);
+        fresh_kernel().logits(&planes, side, &cands, b);
+        let changes = if whole {
+            Changes::All
+        } else if step % 10 == 3 {
+            Changes::Compare
+        } else {
+            listed += 1;
+            Changes::Listed(&changed)
+        };
+        told.logits_with(&planes, side, changes, &cands, t);
         assert_eq!(a, b, "step {step}");
+        assert_eq!(t, b, "step {step}, told {changes:?}");
         scored += a
             .iter()
             .zip(b.iter())
             .filter(|(x, _)| **x != MASKED_LOGIT)
             .count();
     }
-    assert!(scored > 100);
+    assert!(scored > 100 && listed > 50, "{scored} {listed}");
 }
 
 /// Differential test against the burn network over whole sequences: random weights of

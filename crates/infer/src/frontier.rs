@@ -24,6 +24,20 @@ use crate::dense::{Dense, dispatch, relu};
 use crate::params::{Params, Result};
 use crate::{CHECKPOINT_FORMAT, FRONTIER_FORMAT, MASKED_LOGIT};
 
+/// Which input cells may differ from the last call's (the embedding is recomputed only where
+/// they do).
+#[derive(Clone, Copy, Debug)]
+pub enum Changes<'a> {
+    /// Unknown: the kernel compares the planes with its copy of the last ones.
+    Compare,
+    /// Exactly these cells (canvas indices, repeats allowed) may differ; the caller
+    /// guarantees every other cell is as in the last call (e.g.
+    /// `fnav_tasks::frontier_task::MapPlanes`). No canvas-wide pass runs.
+    Listed(&'a [u32]),
+    /// Everything may differ: the embedding is recomputed whole.
+    All,
+}
+
 /// One conv layer's output kept between calls.
 #[derive(Clone, Debug, Default)]
 struct LayerCache {
@@ -55,6 +69,8 @@ pub struct FrontierInference {
     /// The last input (its side, and planes): cells equal to it are not recomputed.
     prev_side: usize,
     prev_planes: Vec<f32>,
+    /// Whether `prev_planes` holds the last input (not after a [`Changes::Listed`] call).
+    prev_valid: bool,
     /// Which input cells are background, and which differ from the last input (0 or 1:
     /// bytes vectorise where `bool`s did not).
     in_bg: Vec<u8>,
@@ -154,6 +170,7 @@ impl FrontierInference {
             hidden: h,
             prev_side: 0,
             prev_planes: Vec::new(),
+            prev_valid: false,
             in_bg: Vec::new(),
             in_dirty: Vec::new(),
             dirty_in: Vec::new(),
@@ -222,49 +239,71 @@ impl FrontierInference {
     }
 
     /// The map embedding of `planes` (`[map_channels][side * side]`, channel-major, canvas
-    /// index `x * side + y`, as `fnav_tasks::frontier_task` writes them) into `self.tmp[..h]`.
+    /// index `x * side + y`, as `fnav_tasks::frontier_task` writes them) into `self.tmp[..h]`;
+    /// `changes` says which cells may differ from the last call's planes.
     #[inline(always)]
-    fn embed(&mut self, planes: &[f32], side: usize) {
+    fn embed(&mut self, planes: &[f32], side: usize, changes: Changes<'_>) {
         let c = self.map_channels;
         let n = side * side;
         assert_eq!(planes.len(), c * n, "map planes of side {side}");
-        // Which cells are background, and which changed since the last call (all of them
-        // on a new side): one contiguous, vectorised pass per plane.
-        let fresh = side != self.prev_side;
-        self.in_bg.clear();
-        self.in_bg.resize(n, 1);
-        self.in_dirty.clear();
-        self.in_dirty.resize(n, 0);
-        if fresh {
-            self.prev_planes.clear();
-            self.prev_planes.resize(c * n, 0.0);
-        }
-        for (ch, &b) in self.background.iter().enumerate() {
-            let plane = &planes[ch * n..(ch + 1) * n];
-            let prev = &self.prev_planes[ch * n..(ch + 1) * n];
-            for (bg, &v) in self.in_bg.iter_mut().zip(plane) {
-                *bg &= (v == b) as u8;
-            }
-            for ((dirty, &v), &p) in self.in_dirty.iter_mut().zip(plane).zip(prev) {
-                // Bitwise: a changed NaN or -0.0 counts as a change.
-                *dirty |= (v.to_bits() != p.to_bits()) as u8;
-            }
-        }
-        self.prev_planes.copy_from_slice(planes);
-        self.prev_side = side;
-        // The changed input cells as a list (unused on a fresh side: everything is redone).
+        let fresh = side != self.prev_side
+            || match changes {
+                Changes::All => true,
+                Changes::Compare => !self.prev_valid,
+                Changes::Listed(_) => false,
+            };
         self.dirty_in.clear();
-        if !fresh {
-            for (j, block) in self.in_dirty.chunks(64).enumerate() {
-                if block.iter().any(|&d| d != 0) {
-                    for (i, &d) in block.iter().enumerate() {
-                        if d != 0 {
-                            self.dirty_in.push((j * 64 + i) as u32);
+        if let (false, Changes::Listed(cells)) = (fresh, changes) {
+            // The caller names the changed cells: only they are looked at (their background
+            // flags are redone; the copy of the planes is no longer kept up to date).
+            for &i in cells {
+                let i = i as usize;
+                self.in_bg[i] = self
+                    .background
+                    .iter()
+                    .enumerate()
+                    .all(|(ch, &b)| planes[ch * n + i] == b) as u8;
+            }
+            self.dirty_in.extend_from_slice(cells);
+            self.prev_valid = false;
+        } else {
+            // Which cells are background, and which changed since the last call (all of them
+            // when fresh): one contiguous, vectorised pass per plane.
+            self.in_bg.clear();
+            self.in_bg.resize(n, 1);
+            self.in_dirty.clear();
+            self.in_dirty.resize(n, 0);
+            if fresh {
+                self.prev_planes.clear();
+                self.prev_planes.resize(c * n, 0.0);
+            }
+            for (ch, &b) in self.background.iter().enumerate() {
+                let plane = &planes[ch * n..(ch + 1) * n];
+                let prev = &self.prev_planes[ch * n..(ch + 1) * n];
+                for (bg, &v) in self.in_bg.iter_mut().zip(plane) {
+                    *bg &= (v == b) as u8;
+                }
+                for ((dirty, &v), &p) in self.in_dirty.iter_mut().zip(plane).zip(prev) {
+                    // Bitwise: a changed NaN or -0.0 counts as a change.
+                    *dirty |= (v.to_bits() != p.to_bits()) as u8;
+                }
+            }
+            self.prev_planes.copy_from_slice(planes);
+            self.prev_valid = true;
+            // The changed input cells as a list (unused when fresh: everything is redone).
+            if !fresh {
+                for (j, block) in self.in_dirty.chunks(64).enumerate() {
+                    if block.iter().any(|&d| d != 0) {
+                        for (i, &d) in block.iter().enumerate() {
+                            if d != 0 {
+                                self.dirty_in.push((j * 64 + i) as u32);
+                            }
                         }
                     }
                 }
             }
         }
+        self.prev_side = side;
         self.layers.resize(self.convs.len(), LayerCache::default());
         let (mut h, mut w, mut c_in) = (side, side, c);
         for (l, conv) in self.convs.iter().enumerate() {
@@ -349,20 +388,22 @@ impl FrontierInference {
             .last()
             .expect("validate() requires a conv layer")
             .act;
-        // [mean, max] over the cells, then the embedding layer.
+        // [mean, max] over the cells, then the embedding layer. Cells outer, channels inner
+        // (contiguous, vectorised); each channel still sums its cells in order.
         let cells = h * w;
         let pooled = &mut self.patch;
         pooled.clear();
         pooled.resize(2 * c_in, 0.0);
-        for ch in 0..c_in {
-            let (mut sum, mut max) = (0.0f32, f32::NEG_INFINITY);
-            for i in 0..cells {
-                let v = top[i * c_in + ch];
-                sum += v;
-                max = max.max(v);
+        let (sum, max) = pooled.split_at_mut(c_in);
+        max.fill(f32::NEG_INFINITY);
+        for cell in top[..cells * c_in].chunks_exact(c_in) {
+            for ((s, m), &v) in sum.iter_mut().zip(max.iter_mut()).zip(cell) {
+                *s += v;
+                *m = m.max(v);
             }
-            pooled[ch] = sum / cells as f32;
-            pooled[c_in + ch] = max;
+        }
+        for s in sum.iter_mut() {
+            *s /= cells as f32;
         }
         let hd = self.hidden;
         self.map_fc.forward(pooled, &mut self.tmp[..hd]);
@@ -373,10 +414,24 @@ impl FrontierInference {
     /// `side` into `out` (resized to one per row): [`MASKED_LOGIT`] for rows whose feature 0
     /// is below 0.5, as the network's `logits_any` at batch 1.
     pub fn logits(&mut self, planes: &[f32], side: usize, cands: &[f32], out: &mut Vec<f32>) {
+        self.logits_with(planes, side, Changes::Compare, cands, out);
+    }
+
+    /// [`FrontierInference::logits`] told which cells changed since the last call (see
+    /// [`Changes`]), so that nothing proportional to the canvas runs when few did.
+    pub fn logits_with(
+        &mut self,
+        planes: &[f32],
+        side: usize,
+        changes: Changes<'_>,
+        cands: &[f32],
+        out: &mut Vec<f32>,
+    ) {
         struct Run<'a> {
             kernel: &'a mut FrontierInference,
             planes: &'a [f32],
             side: usize,
+            changes: Changes<'a>,
             cands: &'a [f32],
             out: &'a mut Vec<f32>,
         }
@@ -384,24 +439,37 @@ impl FrontierInference {
             type Output = ();
             #[inline(always)]
             fn with_simd<S: pulp::Simd>(self, _: S) {
-                self.kernel
-                    .logits_inline(self.planes, self.side, self.cands, self.out);
+                self.kernel.logits_inline(
+                    self.planes,
+                    self.side,
+                    self.changes,
+                    self.cands,
+                    self.out,
+                );
             }
         }
         dispatch(Run {
             kernel: self,
             planes,
             side,
+            changes,
             cands,
             out,
         });
     }
 
     #[inline(always)]
-    fn logits_inline(&mut self, planes: &[f32], side: usize, cands: &[f32], out: &mut Vec<f32>) {
+    fn logits_inline(
+        &mut self,
+        planes: &[f32],
+        side: usize,
+        changes: Changes<'_>,
+        cands: &[f32],
+        out: &mut Vec<f32>,
+    ) {
         let (f, hd) = (self.cand_features, self.hidden);
         let k = cands.len() / f;
-        self.embed(planes, side);
+        self.embed(planes, side, changes);
         // hm = emb W_map (no bias), in tmp[h..2h].
         let (emb, rest) = self.tmp.split_at_mut(hd);
         let (hm, mean) = rest.split_at_mut(hd);

@@ -3,9 +3,10 @@
 //!
 //! At each decision the episode runner updates the frontiers with every target
 //! ([`Explorer::needs_all_targets`]); [`FrontierScorer`] writes the task's map planes and
-//! candidate rows ([`fnav_tasks::frontier_task::write_map_planes`] and
-//! [`fnav_tasks::frontier_task::write_candidates`], the very functions the
-//! policy was trained on), runs the policy's acting kernel ([`FrontierInference`]: the same
+//! candidate rows (the planes of [`fnav_tasks::frontier_task::write_map_planes`], kept up to
+//! date from the map's journal by [`fnav_tasks::frontier_task::MapPlanes`], and
+//! [`fnav_tasks::frontier_task::write_candidates`], the very encodings the policy was trained
+//! on), runs the policy's acting kernel ([`FrontierInference`]: the same
 //! function as the network's `logits_any` at batch 1, hand-written) and takes the argmax
 //! over the real candidates; the choice is that candidate's cluster, so the pose planner
 //! executes it under the classical replan rules and budget
@@ -15,11 +16,9 @@
 use std::path::Path;
 
 use fnav_mapping::{Choice, DecisionContext, Explorer, Frontiers, ObservedMap};
-use fnav_tasks::frontier_task::{
-    CAND_FEATURES, MAP_CHANNELS, UNSEEN_PLANES, write_candidates, write_map_planes,
-};
+use fnav_tasks::frontier_task::{CAND_FEATURES, MapPlanes, UNSEEN_PLANES, write_candidates};
 
-use crate::{FrontierInference, Params, Result};
+use crate::{Changes, FrontierInference, Params, Result};
 
 /// Scores the frontier clusters of a map with a frontier-selection policy (see the module
 /// docs).
@@ -27,7 +26,10 @@ use crate::{FrontierInference, Params, Result};
 pub struct FrontierScorer {
     kernel: FrontierInference,
     max_candidates: usize,
-    planes: Vec<f32>,
+    /// The map planes, rewritten only where the map changed since the last decision; the
+    /// kernel is told which cells those are, so a decision costs nothing proportional to
+    /// the canvas.
+    planes: MapPlanes,
     feats: Vec<f32>,
     mask: Vec<bool>,
     index: Vec<usize>,
@@ -53,7 +55,7 @@ impl FrontierScorer {
         FrontierScorer {
             kernel,
             max_candidates,
-            planes: Vec::new(),
+            planes: MapPlanes::new(),
             feats: vec![0.0; max_candidates * CAND_FEATURES],
             mask: vec![false; max_candidates],
             index: Vec::with_capacity(max_candidates),
@@ -89,11 +91,18 @@ impl FrontierScorer {
         if count == 0 {
             return &self.ranked;
         }
-        let s = map.side();
-        self.planes.resize(MAP_CHANNELS * s * s, 0.0);
-        write_map_planes(map, &mut self.planes);
-        self.kernel
-            .logits(&self.planes, s, &self.feats, &mut self.logits);
+        let changes = if self.planes.update(map) {
+            Changes::Listed(self.planes.changed())
+        } else {
+            Changes::All
+        };
+        self.kernel.logits_with(
+            self.planes.planes(),
+            self.planes.side(),
+            changes,
+            &self.feats,
+            &mut self.logits,
+        );
         // The kernel wrote one logit per row; the first `count` rows are the real ones.
         let logits = &self.logits;
         self.ranked.extend((0..count).map(|j| (logits[j], j)));

@@ -20,7 +20,7 @@ pub mod learned_frontier;
 pub mod params;
 
 pub use conv_lstm::{ConvLstmInference, ConvLstmShape};
-pub use frontier::FrontierInference;
+pub use frontier::{Changes, FrontierInference};
 pub use learned_frontier::{FrontierScorer, LearnedFrontier};
 pub use params::{Error, Param, Params, Result};
 

@@ -45,6 +45,26 @@ pub struct Update {
     pub changed: u32,
 }
 
+/// The id of one history of an observed map (see [`ObservedMap::history`]): unique in the
+/// process, fresh at every reset and on every clone, so a mirror kept in step with one map is
+/// never mistaken for the mirror of another.
+#[derive(Debug)]
+struct HistoryId(u64);
+
+impl HistoryId {
+    fn fresh() -> HistoryId {
+        static NEXT: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU64::new(1);
+        HistoryId(NEXT.fetch_add(1, std::sync::atomic::Ordering::Relaxed))
+    }
+}
+
+impl Clone for HistoryId {
+    /// A clone starts a history of its own: it diverges from the original from here on.
+    fn clone(&self) -> HistoryId {
+        HistoryId::fresh()
+    }
+}
+
 /// The observed map (see the module docs).
 #[derive(Clone, Debug)]
 pub struct ObservedMap {
@@ -60,6 +80,9 @@ pub struct ObservedMap {
     newly_seen: Vec<u32>,
     seen_count: u32,
     bbox: (Pos, Pos),
+    /// Every cell write since the reset (first seen or changed), in order.
+    journal: Vec<u32>,
+    history: HistoryId,
 }
 
 impl ObservedMap {
@@ -89,6 +112,8 @@ impl ObservedMap {
             newly_seen: Vec::new(),
             seen_count: 0,
             bbox: (Pos::new(0, 0), Pos::new(0, 0)),
+            journal: Vec::new(),
+            history: HistoryId::fresh(),
         };
         m.reset(width, height, Pos::new(0, 0), Dir::Right);
         Ok(m)
@@ -116,6 +141,8 @@ impl ObservedMap {
         self.newly_seen.clear();
         self.newly_seen.reserve(64);
         self.seen_count = 0;
+        self.journal.clear();
+        self.history = HistoryId::fresh();
         let c = self.centre();
         self.agent = Pose::new(c, dir);
         self.bbox = (c, c);
@@ -235,6 +262,26 @@ impl ObservedMap {
         &self.newly_seen
     }
 
+    /// The canvas cells whose encoding was written since the last reset, in order: one entry
+    /// each time a cell is first seen or its encoding changes (a door opened), so a cell may
+    /// appear more than once. With [`ObservedMap::history`] it lets a consumer that mirrors
+    /// the map (a network's input planes, a submap) bring its copy up to date by rewriting
+    /// only the cells listed after the position it last read, instead of rescanning the
+    /// canvas. It grows by at most the canvas size plus one entry per changed cell per step.
+    #[inline]
+    pub fn journal(&self) -> &[u32] {
+        &self.journal
+    }
+
+    /// The id of this map's history since its last reset, unique in the process: a reset and
+    /// a clone each start a new one. A mirror records the id and the [`ObservedMap::journal`]
+    /// length it has applied; while the id is the same, the entries after that length are
+    /// exactly the cells written since, and when it differs the mirror must rebuild.
+    #[inline]
+    pub fn history(&self) -> u64 {
+        self.history.0
+    }
+
     /// Number of seen canvas cells.
     #[inline]
     pub fn seen_count(&self) -> u32 {
@@ -263,6 +310,7 @@ impl ObservedMap {
             hi.y = hi.y.max(p.y);
         }
         if fresh || changed {
+            self.journal.push(i as u32);
             self.cells[i] = enc;
             self.objects[i] = enc[0];
             self.passage[i] = Passage::of_encoding(enc);
@@ -417,5 +465,73 @@ mod tests {
         // Integrating the same view again changes nothing.
         let again = m.integrate(&obs, env.visibility(), env.agent_pos(), env.agent_dir(), 7);
         assert_eq!(again, Update::default());
+    }
+
+    /// A mirror that copies only the journal's new entries stays equal to the map, cell for
+    /// cell, through random walks with doors opened and closed; a reset and a clone each start
+    /// a new history (a stale mirror would otherwise go unnoticed).
+    #[test]
+    fn a_mirror_fed_by_the_journal_stays_equal_to_the_map() {
+        use fnav_world::Action;
+        for (id, seeds) in [
+            ("MiniGrid-MultiRoom-N6-v0", 0..6u64),
+            ("MiniGrid-FourRooms-v0", 0..3),
+        ] {
+            let mut env = Env::new(make(id).unwrap(), 7).unwrap();
+            let (w, h) = (env.grid().width(), env.grid().height());
+            let mut m = ObservedMap::new(w, h).unwrap();
+            let mut mirror: Vec<[u8; 3]> = Vec::new();
+            let (mut history, mut read) = (0u64, 0usize);
+            let mut rng = 0x9E37_79B9_7F4A_7C15u64;
+            let mut histories = std::collections::HashSet::new();
+            let mut changes = 0u32;
+            for seed in seeds {
+                env.reset(seed);
+                m.reset(w, h, env.agent_pos(), env.agent_dir());
+                assert!(
+                    histories.insert(m.history()),
+                    "a reset starts a new history"
+                );
+                let mut obs = [0u8; 147];
+                for _ in 0..400 {
+                    env.observe(&mut obs);
+                    let up =
+                        m.integrate(&obs, env.visibility(), env.agent_pos(), env.agent_dir(), 7);
+                    changes += up.changed;
+                    if m.history() != history {
+                        (history, read) = (m.history(), 0);
+                        mirror.clear();
+                        mirror.resize(m.cells().len(), [0; 3]);
+                    }
+                    for &i in &m.journal()[read..] {
+                        mirror[i as usize] = m.cells()[i as usize];
+                    }
+                    read = m.journal().len();
+                    assert_eq!(mirror, m.cells(), "{id} seed {seed}");
+                    rng = rng
+                        .wrapping_mul(6364136223846793005)
+                        .wrapping_add(1442695040888963407);
+                    let a = match (rng >> 33) % 8 {
+                        0 => Action::Left,
+                        1 => Action::Right,
+                        2 | 3 => Action::Toggle,
+                        _ => Action::Forward,
+                    };
+                    if env.step(a).terminated {
+                        break;
+                    }
+                }
+                assert!(m.journal().len() >= m.seen_count() as usize);
+            }
+            if id.contains("MultiRoom") {
+                assert!(
+                    changes > 0,
+                    "the walks toggled no door: the test shows nothing"
+                );
+            }
+            let c = m.clone();
+            assert_ne!(c.history(), m.history(), "a clone starts a new history");
+            assert_eq!(c.journal(), m.journal());
+        }
     }
 }

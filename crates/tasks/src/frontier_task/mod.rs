@@ -65,8 +65,10 @@
 
 mod dataset;
 mod features;
+mod planes;
 
 pub use dataset::ImitationSet;
+pub use planes::MapPlanes;
 
 use std::sync::Arc;
 
