@@ -40,7 +40,7 @@ impl Coverage {
         self.field.compute(g, &[start], Passage::traversable);
         self.reachable.clear();
         self.reachable
-            .extend(self.field.distances().iter().map(|&d| d != u32::MAX));
+            .extend((0..self.width * self.height).map(|i| self.field.at(i).is_some()));
         self.total = self.reachable.iter().filter(|&&r| r).count() as u32;
         self.seen = 0;
     }

@@ -15,10 +15,15 @@ use crate::traversable::{Passage, PlanGrid};
 pub const UNREACHED: u32 = u32::MAX;
 
 /// A reusable BFS: holds the distance array and the queue so repeated calls do not allocate.
+/// Entries are stamped with the pass that wrote them, so a pass costs the cells it reaches,
+/// not the grid size (a local goal's field on a large canvas touches a small part of it).
 #[derive(Clone, Debug, Default)]
 pub struct DistanceField {
     height: usize,
+    len: usize,
     dist: Vec<u32>,
+    stamp: Vec<u32>,
+    generation: u32,
     queue: VecDeque<u32>,
 }
 
@@ -29,7 +34,7 @@ impl DistanceField {
     }
 
     /// Computes distances from `sources` over cells for which `passable` holds (sources are
-    /// expanded whatever their class). Unreached cells read [`UNREACHED`].
+    /// expanded whatever their class). Unreached cells read `None` ([`DistanceField::get`]).
     pub fn compute(
         &mut self,
         grid: PlanGrid<'_>,
@@ -38,13 +43,23 @@ impl DistanceField {
     ) {
         let n = grid.width() * grid.height();
         self.height = grid.height();
-        self.dist.clear();
-        self.dist.resize(n, UNREACHED);
+        self.len = n;
+        if self.stamp.len() < n {
+            self.stamp.resize(n, 0);
+            self.dist.resize(n, UNREACHED);
+        }
+        self.generation = self.generation.wrapping_add(1);
+        if self.generation == 0 {
+            self.stamp.fill(0);
+            self.generation = 1;
+        }
+        let g = self.generation;
         self.queue.clear();
         for &s in sources {
             if let Some(i) = grid.index(s)
-                && self.dist[i] != 0
+                && !(self.stamp[i] == g && self.dist[i] == 0)
             {
+                self.stamp[i] = g;
                 self.dist[i] = 0;
                 self.queue.push_back(i as u32);
             }
@@ -57,12 +72,21 @@ impl DistanceField {
                 let Some(j) = grid.index(p + dir.vec()) else {
                     continue;
                 };
-                if self.dist[j] == UNREACHED && passable(class[j]) {
+                if self.stamp[j] != g && passable(class[j]) {
+                    self.stamp[j] = g;
                     self.dist[j] = d;
                     self.queue.push_back(j as u32);
                 }
             }
         }
+    }
+
+    /// Distance of flat index `i` (`x * height + y`) from the nearest source, `None` if
+    /// unreached or outside.
+    #[inline]
+    pub fn at(&self, i: usize) -> Option<u32> {
+        (i < self.len && self.stamp[i] == self.generation && self.generation != 0)
+            .then(|| self.dist[i])
     }
 
     /// Distance to `p` from the nearest source, `None` if unreached or outside.
@@ -71,14 +95,7 @@ impl DistanceField {
         if self.height == 0 || p.x < 0 || p.y < 0 || p.y as usize >= self.height {
             return None;
         }
-        let i = p.x as usize * self.height + p.y as usize;
-        self.dist.get(i).copied().filter(|&d| d != UNREACHED)
-    }
-
-    /// All distances, `[x][y]` like the grid.
-    #[inline]
-    pub fn distances(&self) -> &[u32] {
-        &self.dist
+        self.at(p.x as usize * self.height + p.y as usize)
     }
 }
 

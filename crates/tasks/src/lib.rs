@@ -11,7 +11,8 @@
 //!   [`seeds`]: the training / validation / evaluation seed ranges.
 //! - [`submap`] and [`submap_source`]: the local task's submaps (observed-map snapshots of the
 //!   expert), start/goal sampling among mutually reachable known free cells, optimal action
-//!   counts, and the curriculum order by known-area size.
+//!   counts, and the curriculum order by known-area size; [`local_map`]: what the local task
+//!   reads of a map, and [`LiveSubmap`], a submap kept in step with a live observed map.
 //!
 //! ```
 //! use fnav_tasks::expert::ExpertConfig;
@@ -29,6 +30,7 @@ pub mod error;
 pub mod expert;
 pub mod frontier_task;
 pub mod global_task;
+pub mod local_map;
 pub mod local_task;
 pub mod local_train;
 pub mod npz;
@@ -42,5 +44,6 @@ pub use expert::{ExpertConfig, ExpertSummary, Manifest};
 pub use frontier_task::{
     FrontierObsLayout, FrontierStep, FrontierTask, FrontierTaskConfig, ImitationSet,
 };
+pub use local_map::{LiveSubmap, LocalMap};
 pub use submap::{NavTask, Submap, SubmapOrigin};
 pub use submap_source::{SubmapConfig, SubmapSource};

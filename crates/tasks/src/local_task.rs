@@ -47,7 +47,8 @@ use fnav_world::{Cell, Dir, Grid, Pos};
 use serde::{Deserialize, Serialize};
 
 use crate::error::{Error, Result};
-use crate::submap::{NavTask, Submap};
+use crate::local_map::LocalMap;
+use crate::submap::{NavTask, Submap, distance_to};
 use crate::submap_source::SubmapSource;
 
 /// Number of actions: left, right, forward.
@@ -390,7 +391,7 @@ pub struct LocalEpisode {
 
 impl LocalEpisode {
     /// A new episode of `task` on `submap`.
-    pub fn new(config: &LocalTaskConfig, submap: &Submap, task: NavTask) -> LocalEpisode {
+    pub fn new(config: &LocalTaskConfig, submap: &impl LocalMap, task: NavTask) -> LocalEpisode {
         let mut e = LocalEpisode {
             config: config.clone(),
             task,
@@ -412,7 +413,7 @@ impl LocalEpisode {
     }
 
     /// Starts `task` on `submap`, reusing the buffers. `same_submap` lets the view grid be kept.
-    pub fn restart(&mut self, submap: &Submap, task: NavTask) {
+    pub fn restart(&mut self, submap: &impl LocalMap, task: NavTask) {
         let same_submap = self.grid.is_some() && self.known_cells == submap.known_cells();
         self.task = task;
         self.pose = task.start;
@@ -426,7 +427,7 @@ impl LocalEpisode {
             o.valid = false;
         }
         if self.config.reward == RewardKind::ShortestPath || self.config.distance_plane {
-            submap.distance_to(task.goal, &mut self.field);
+            distance_to(submap, task.goal, &mut self.field);
         }
         if self.config.observation == LocalObservation::View {
             // Cheap enough to rebuild every episode; the check above only avoids doing it
@@ -527,7 +528,7 @@ impl LocalEpisode {
     }
 
     /// Writes the observation (see the module docs) into `out`, `obs_dim(side)` values.
-    pub fn write_obs(&mut self, submap: &Submap, out: &mut [f32]) {
+    pub fn write_obs(&mut self, submap: &impl LocalMap, out: &mut [f32]) {
         let side = submap.side();
         let (c, h, w) = self.config.planes(side);
         let planes = c * h * w;
@@ -646,7 +647,7 @@ pub fn goal_embedding(agent: Pose, goal: Pos, side: usize, out: &mut [f32]) {
 
 /// The submap as a world grid for the egocentric view: known cells as they are (closed doors
 /// as walls, since the local task cannot open them), unseen cells as walls or unseen.
-pub fn submap_grid(submap: &Submap, unseen_as_wall: bool) -> Grid {
+pub fn submap_grid(submap: &impl LocalMap, unseen_as_wall: bool) -> Grid {
     let side = submap.side();
     let mut g = Grid::new(side, side).expect("a submap has a positive side");
     for (i, &enc) in submap.cells().iter().enumerate() {

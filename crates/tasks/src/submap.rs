@@ -9,6 +9,7 @@
 //! shortest path (left/right/forward, each 1, any final heading) and the budget
 //! `2 * optimal + 10`.
 
+use crate::local_map::LocalMap;
 use fnav_mapping::{DistanceField, MapView, ObservedMap, Passage, PlanGrid, Pose, PosePlanner};
 use fnav_world::{Dir, Pos};
 use rand::Rng;
@@ -65,6 +66,22 @@ pub struct Submap {
     origin: SubmapOrigin,
 }
 
+/// BFS distances (4-connected, unit steps, free cells only) from `goal` over any
+/// [`LocalMap`] into `field` ([`Submap::distance_to`]).
+pub fn distance_to(map: &impl LocalMap, goal: Pos, field: &mut DistanceField) {
+    field.compute(map.plan_grid(), &[goal], |p| p == Passage::Free);
+}
+
+/// The local task's passage class of an encoding: the planners' class with closed doors
+/// blocked (the local task cannot open them).
+#[inline]
+pub(crate) fn local_passage(enc: [u8; 3]) -> Passage {
+    match Passage::of_encoding(enc) {
+        Passage::Door => Passage::Blocked,
+        p => p,
+    }
+}
+
 impl Submap {
     /// A submap from `side * side` MiniGrid encodings (`[x][y]`, `[0, 0, 0]` = unseen).
     pub fn from_cells(side: usize, cells: &[[u8; 3]], origin: SubmapOrigin) -> Result<Submap> {
@@ -77,13 +94,7 @@ impl Submap {
         }
         let objects: Vec<u8> = cells.iter().map(|c| c[0]).collect();
         let mask: Vec<bool> = objects.iter().map(|&o| o != 0).collect();
-        let passage: Vec<Passage> = cells
-            .iter()
-            .map(|&c| match Passage::of_encoding(c) {
-                Passage::Door => Passage::Blocked,
-                p => p,
-            })
-            .collect();
+        let passage: Vec<Passage> = cells.iter().map(|&c| local_passage(c)).collect();
         let known_cells = mask.iter().filter(|&&m| m).count() as u32;
         let mut s = Submap {
             side,
@@ -258,7 +269,7 @@ impl Submap {
     /// BFS distances (4-connected, unit steps, traversable cells only) from `goal` into
     /// `field`: the `shortest-path` reward's `d` is `field.get(agent)`.
     pub fn distance_to(&self, goal: Pos, field: &mut DistanceField) {
-        field.compute(self.plan_grid(), &[goal], |p| p == Passage::Free);
+        distance_to(self, goal, field);
     }
 
     /// Shortest pose-space action count (left/right/forward) from `start` to `goal` in any

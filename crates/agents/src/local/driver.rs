@@ -2,8 +2,10 @@
 //!
 //! The local policy was trained on frozen submaps ([`fnav_tasks::local_task`]); here the map
 //! grows while it moves. Each step the driver builds the observation exactly as the local task
-//! does — [`LocalEpisode::write_obs`] on [`Submap::from_map`] of the current map, the submap
-//! rebuilt whenever the last step changed the map — with the agent's live pose and the
+//! does — [`LocalEpisode::write_obs`] on the current map as a submap (a [`LiveSubmap`], which
+//! answers as `Submap::from_map` would and is brought up to date from the map's journal, so a
+//! step costs what it changed, not the canvas), refreshed whenever the last step changed the
+//! map — with the agent's live pose and the
 //! sub-goal, runs the ConvLSTM's acting step carrying its LSTM state
 //! ([`ConvLstmInference`], the network's function hand-written), takes the most likely action
 //! (left, right or forward; DESIGN.md evaluates the local policy by argmax) and steps the
@@ -43,7 +45,7 @@ use std::path::Path;
 use fnav_learning::burn::tensor::Device;
 use fnav_mapping::{Executor, ObservedMap, PosePlanner, StepReport};
 use fnav_tasks::local_task::{LocalEpisode, LocalTaskConfig, NUM_ACTIONS};
-use fnav_tasks::{NavTask, Submap, SubmapOrigin};
+use fnav_tasks::{LiveSubmap, LocalMap, NavTask};
 use fnav_world::{Action, Pos};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
@@ -126,7 +128,10 @@ pub struct LocalDriver {
     net_canvas: (usize, usize),
     task: LocalTaskConfig,
     obs: Vec<f32>,
-    submap: Option<Submap>,
+    /// The map as the local task reads it, as of the last refresh.
+    submap: LiveSubmap,
+    /// Whether a leg was planned (`submap` and `episode` are set).
+    has_leg: bool,
     episode: Option<LocalEpisode>,
     nav: Option<NavTask>,
     planner: PosePlanner,
@@ -171,7 +176,8 @@ impl LocalDriver {
             net_canvas: (net.height, net.width),
             obs: vec![0.0; net.obs_dim()],
             task,
-            submap: None,
+            submap: LiveSubmap::new(),
+            has_leg: false,
             episode: None,
             nav: None,
             planner: PosePlanner::new(),
@@ -230,20 +236,22 @@ impl LocalDriver {
         }
         if self.script.is_none() {
             self.waypoint = last;
-            let submap = Submap::from_map(map, SubmapOrigin::default());
-            let optimal = submap
-                .optimal_actions(&mut self.planner, start, last)
-                .unwrap_or(cost);
+            self.submap.update(map);
+            // The local task's optimal action count (closed doors are walls to it).
+            let optimal = self
+                .planner
+                .search_until(self.submap.plan_grid(), start, |p| p.pos == last)
+                .map_or(cost, |(_, c)| c);
             let nav = NavTask {
                 start,
                 goal: last,
                 optimal,
             };
             match &mut self.episode {
-                Some(e) => e.restart(&submap, nav),
-                None => self.episode = Some(LocalEpisode::new(&self.task, &submap, nav)),
+                Some(e) => e.restart(&self.submap, nav),
+                None => self.episode = Some(LocalEpisode::new(&self.task, &self.submap, nav)),
             }
-            self.submap = Some(submap);
+            self.has_leg = true;
             self.nav = Some(nav);
             self.first = true;
         }
@@ -315,22 +323,21 @@ impl LocalDriver {
 
     /// Writes the observation of the agent's pose on `map` for the started drive into the
     /// driver's buffer; `map_changed` says whether the map changed since the last call (or
-    /// [`LocalDriver::start`]), which rebuilds the submap.
+    /// [`LocalDriver::start`]), which refreshes the submap (every change since the last
+    /// refresh: the same as a submap rebuilt from the map).
     pub fn observe(&mut self, map: &ObservedMap, map_changed: bool) {
         let nav = self.nav.expect("LocalDriver::observe before start");
-        if map_changed || self.submap.is_none() {
-            let s = Submap::from_map(map, SubmapOrigin::default());
+        assert!(self.has_leg, "start built the episode and the submap");
+        if map_changed {
+            self.submap.update(map);
             if let Some(e) = &mut self.episode {
                 // Restart keeps the episode's buffers; the pose is set below.
-                e.restart(&s, nav);
+                e.restart(&self.submap, nav);
             }
-            self.submap = Some(s);
         }
-        let (Some(e), Some(s)) = (&mut self.episode, &self.submap) else {
-            unreachable!("start built the episode and the submap");
-        };
+        let e = self.episode.as_mut().expect("start built the episode");
         e.pose = map.agent();
-        e.write_obs(s, &mut self.obs);
+        e.write_obs(&self.submap, &mut self.obs);
     }
 
     /// Observes ([`LocalDriver::observe`]) and returns the policy's action (the most likely one
@@ -476,59 +483,72 @@ mod tests {
             .expect("shipped local policy loads")
     }
 
-    /// Drives on FourRooms and checks, before every action, that the driver's observation
-    /// (cached submap, rebuilt on change) equals a fresh `LocalEpisode::write_obs` on a fresh
-    /// `Submap::from_map` of the same map, pose and goal.
+    /// Drives and checks, before every action, that the driver's observation (its live
+    /// submap, refreshed on change from the map's journal) equals a fresh
+    /// `LocalEpisode::write_obs` on a fresh `Submap::from_map` of the same map, pose and
+    /// goal (the leg's waypoint): the paper's policy on FourRooms, and the any-size policy
+    /// (window and distance plane) on a 64x64 floorplan, where goals lie beyond the window.
     #[test]
     fn observation_equals_the_local_task_on_the_live_map() {
-        let mut d = shipped();
-        let mut exec = Executor::new(make("MiniGrid-FourRooms-v0").unwrap(), 7).unwrap();
-        let mut fr = fnav_mapping::Frontiers::new();
-        let mut pl = PosePlanner::new();
-        let mut checked = 0;
-        let mut rebuilt = 0;
-        for seed in [100_000u64, 100_001, 100_002] {
-            exec.reset(seed);
-            for _ in 0..4 {
-                fr.update(exec.map(), &mut pl);
-                let Some(goal) = crate::explore::frontier_goal(exec.map(), &fr, &pl, &[]) else {
-                    break;
-                };
-                let nav = d
-                    .start(exec.map(), goal)
-                    .expect("a frontier goal is reachable");
-                let mut changed = false;
-                for _ in 0..nav.budget() {
-                    if exec.map().agent().pos == goal {
+        use fnav_tasks::{Submap, SubmapOrigin};
+        let any = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../assets/local_any.safetensors");
+        let any = LocalDriver::load(&any, &fnav_learning::default_device()).unwrap();
+        for (mut d, id, seeds, min_checked) in [
+            (shipped(), "MiniGrid-FourRooms-v0", 100_000u64..100_003, 20),
+            (any, "FrontierNav-Floorplan-64x64-v0", 100_000..100_003, 40),
+        ] {
+            let mut exec = Executor::new(make(id).unwrap(), 7).unwrap();
+            let mut fr = fnav_mapping::Frontiers::new();
+            let mut pl = PosePlanner::new();
+            let mut checked = 0;
+            let mut rebuilt = 0;
+            for seed in seeds {
+                exec.reset(seed);
+                for _ in 0..10 {
+                    fr.update(exec.map(), &mut pl);
+                    let Some(goal) = crate::explore::frontier_goal(exec.map(), &fr, &pl, &[])
+                    else {
                         break;
-                    }
-                    let a = d.act(exec.map(), changed);
-                    let sub = Submap::from_map(exec.map(), SubmapOrigin::default());
-                    let task = NavTask {
-                        start: exec.map().agent(),
-                        goal,
-                        optimal: nav.optimal,
                     };
-                    let mut ep = LocalEpisode::new(d.task_config(), &sub, task);
-                    let mut want = vec![0.0; d.observation().len()];
-                    ep.write_obs(&sub, &mut want);
-                    assert_eq!(
-                        d.observation(),
-                        &want[..],
-                        "seed {seed}, step {}",
-                        exec.steps()
-                    );
-                    checked += 1;
-                    rebuilt += changed as u32;
-                    let rep = exec.step(a);
-                    changed = rep.update.newly_seen > 0 || rep.update.changed > 0;
+                    let nav = d
+                        .start(exec.map(), goal)
+                        .expect("a frontier goal is reachable");
+                    if d.script.is_some() {
+                        continue; // a door first: the driver toggles, no observation
+                    }
+                    let mut changed = false;
+                    for _ in 0..nav.budget() {
+                        if exec.map().agent().pos == d.waypoint {
+                            break;
+                        }
+                        let a = d.act(exec.map(), changed);
+                        let sub = Submap::from_map(exec.map(), SubmapOrigin::default());
+                        let task = NavTask {
+                            start: exec.map().agent(),
+                            goal: d.waypoint,
+                            optimal: nav.optimal,
+                        };
+                        let mut ep = LocalEpisode::new(d.task_config(), &sub, task);
+                        let mut want = vec![0.0; d.observation().len()];
+                        ep.write_obs(&sub, &mut want);
+                        assert_eq!(
+                            d.observation(),
+                            &want[..],
+                            "{id} seed {seed}, step {}",
+                            exec.steps()
+                        );
+                        checked += 1;
+                        rebuilt += changed as u32;
+                        let rep = exec.step(a);
+                        changed = rep.update.newly_seen > 0 || rep.update.changed > 0;
+                    }
                 }
             }
+            assert!(
+                checked > min_checked && rebuilt > 3,
+                "{id}: {checked} observations, {rebuilt} after changes"
+            );
         }
-        assert!(
-            checked > 20 && rebuilt > 3,
-            "{checked} observations, {rebuilt} after changes"
-        );
     }
 
     #[test]
