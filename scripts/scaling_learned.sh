@@ -10,7 +10,8 @@ B=target/release/frontier-nav
 mkdir -p "$OUT"
 for spec in "learned-frontier 32 40" "learned-frontier 64 20" "learned-frontier 128 10" \
   "learned-frontier 256 2" "hierarchical 32 40" "hierarchical 64 10" "hierarchical 128 4" \
-  "nearest-frontier 32 40" "nearest-frontier 64 20" "nearest-frontier 128 10" "nearest-frontier 256 2"; do
+  "nearest-frontier 32 40" "nearest-frontier 64 20" "nearest-frontier 128 10" "nearest-frontier 256 2" \
+  "hierarchical 256 2" "nearest-frontier 512 2" "learned-frontier 512 2" "hierarchical 512 2"; do
   set -- $spec
   f="$OUT/$2.$1"
   [ -s "$f.json" ] && continue
@@ -24,7 +25,7 @@ out = pathlib.Path(sys.argv[1])
 print("| size | explorer | episodes | covered | steps mean | decisions mean | wall s / episode | ms / decision | us / step | peak RSS MiB |")
 print("|---|---|---|---|---|---|---|---|---|---|")
 for ex in ["nearest-frontier", "learned-frontier", "hierarchical"]:
-    for n in [32, 64, 128, 256]:
+    for n in [32, 64, 128, 256, 512]:
         f = out / f"{n}.{ex}.json"
         if not f.exists(): continue
         v = json.loads(f.read_text()); wall, rss = (out / f"{n}.{ex}.time").read_text().split()[-2:]

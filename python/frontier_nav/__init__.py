@@ -18,6 +18,7 @@ from frontier_nav._frontier_nav import (
     canonical_id,
     explore,
     frontiernav_ids,
+    generate_expert,
     minigrid_ids,
 )
 from frontier_nav.envs import FrontierNavEnv, make, make_text_map
@@ -44,6 +45,7 @@ __all__ = [
     "canonical_id",
     "explore",
     "frontiernav_ids",
+    "generate_expert",
     "make",
     "make_text_map",
     "minigrid_ids",

@@ -5,16 +5,22 @@
 //! each depends only on its seed, so the numbers do not depend on the thread count.
 //! `learned-frontier` runs the frontier-selection policy through `fnav-infer`'s hand-written
 //! kernel (no burn in the package): the shipped `assets/frontier_policy.safetensors` is
-//! embedded, `policy=PATH` loads another. The hierarchical explorer needs the local policy's
-//! driver, which lives in `fnav-agents` (burn), and is not offered here yet.
+//! embedded, `policy=PATH` loads another. `hierarchical` runs `fnav-infer`'s hierarchical
+//! explorer: the frontier-selection proposer (or `policy="nearest-frontier"`) and the local
+//! policy's driver (the embedded `assets/local_any.safetensors`, or `local=PATH`), as the
+//! CLI's `explore --explorer hierarchical`. The paper's polar proposers need burn and stay in
+//! the CLI.
 
 use std::path::Path;
 use std::sync::Arc;
 
-use fnav_infer::{FrontierScorer, LearnedFrontier};
+use fnav_infer::{
+    FrontierProposer, FrontierScorer, HierarchicalConfig, HierarchicalExplorer, LearnedFrontier,
+    LocalDriver, NearestFrontierProposer, Proposer,
+};
 use fnav_mapping::{
     COVERAGE_AT, EpisodeRunner, EpisodeStats, ExploreConfig, ExploreSummary, ExplorerKind,
-    NoObserver, Replan, mean_coverage_after, mean_steps_to,
+    NoObserver, Replan, RunEpisode, mean_coverage_after, mean_steps_to,
 };
 use fnav_world::Layout;
 use fnav_world::layout::FixedLayout;
@@ -31,10 +37,16 @@ fn mapping_err(e: fnav_mapping::Error) -> PyErr {
 /// The shipped frontier-selection policy, embedded (the CLI's default `--global`).
 const SHIPPED_FRONTIER_POLICY: &[u8] = include_bytes!("../../assets/frontier_policy.safetensors");
 
-/// The explorer an episode runner drives: a classical kind, or the learned frontier scorer.
+/// The shipped any-size local policy, embedded (the CLI's default `--local`).
+const SHIPPED_LOCAL_POLICY: &[u8] = include_bytes!("../../assets/local_any.safetensors");
+
+/// The explorer an episode runner drives: a classical kind, the learned frontier scorer, or
+/// the hierarchical explorer (its proposer's scorer, `None` for nearest-frontier, and its
+/// local driver).
 enum Chosen {
     Classical(ExplorerKind),
     Learned(FrontierScorer),
+    Hierarchical(Option<FrontierScorer>, LocalDriver),
 }
 
 impl Chosen {
@@ -42,6 +54,7 @@ impl Chosen {
         match self {
             Chosen::Classical(k) => k.name(),
             Chosen::Learned(_) => "learned-frontier",
+            Chosen::Hierarchical(..) => "hierarchical",
         }
     }
 
@@ -49,21 +62,56 @@ impl Chosen {
         &self,
         layout: &Arc<dyn Layout>,
         config: &ExploreConfig,
-    ) -> Result<EpisodeRunner, fnav_mapping::Error> {
-        match self {
-            Chosen::Classical(_) => EpisodeRunner::with_layout(layout.clone(), config.clone()),
-            Chosen::Learned(s) => EpisodeRunner::with_explorer(
-                layout.clone(),
-                config.clone(),
-                Box::new(LearnedFrontier::new(s.clone())),
+    ) -> Result<Box<dyn RunEpisode>, String> {
+        let e = |e: fnav_mapping::Error| e.to_string();
+        Ok(match self {
+            Chosen::Classical(_) => {
+                Box::new(EpisodeRunner::with_layout(layout.clone(), config.clone()).map_err(e)?)
+            }
+            Chosen::Learned(s) => Box::new(
+                EpisodeRunner::with_explorer(
+                    layout.clone(),
+                    config.clone(),
+                    Box::new(LearnedFrontier::new(s.clone())),
+                )
+                .map_err(e)?,
             ),
-        }
+            Chosen::Hierarchical(g, d) => {
+                let proposer: Box<dyn Proposer> = match g {
+                    None => Box::new(NearestFrontierProposer),
+                    Some(s) => Box::new(FrontierProposer::new(s.clone())),
+                };
+                Box::new(
+                    HierarchicalExplorer::new(
+                        layout.clone(),
+                        HierarchicalConfig::with(config),
+                        d.clone(),
+                        proposer,
+                    )
+                    .map_err(|e| e.to_string())?,
+                )
+            }
+        })
     }
 }
 
-/// Runs `episodes` exploration episodes of an explorer (a classical one, or
-/// `learned-frontier` with the shipped policy or `policy=PATH`) on a layout id (or a text map:
-/// every episode on that one map) and returns the CLI's `explore --json` object:
+/// The frontier-selection policy of `policy` (`None`: the embedded shipped one).
+fn frontier_scorer(policy: Option<&str>) -> PyResult<FrontierScorer> {
+    match policy {
+        None => FrontierScorer::from_bytes(
+            SHIPPED_FRONTIER_POLICY,
+            "the shipped assets/frontier_policy.safetensors",
+        ),
+        Some(p) => FrontierScorer::load(Path::new(p)),
+    }
+    .map_err(|e| errors::value(e.to_string()))
+}
+
+/// Runs `episodes` exploration episodes of an explorer (a classical one; `learned-frontier`
+/// with the shipped policy or `policy=PATH`; `hierarchical` with the shipped or `policy=PATH`
+/// frontier proposer, or `policy="nearest-frontier"`, and the shipped or `local=PATH` local
+/// policy) on a layout id (or a text map: every episode on that one map) and returns the
+/// CLI's `explore --json` object:
 /// `explorer, env, replan, seed, episodes, covered, steps_mean, steps_median, steps_p90,
 /// subgoals_mean, coverage_at {"25", "50", "75", "100"}, steps_to {"0.9", "0.95"}` (step statistics over covered
 /// episodes; NaN when none is covered).
@@ -71,7 +119,7 @@ impl Chosen {
 /// Seeds below 100000 (training and validation layouts) need `any_seed=True`, as the CLI's
 /// `--any-seed`.
 #[pyfunction]
-#[pyo3(signature = (env="MiniGrid-FourRooms-v0", *, explorer="nearest-frontier", seed=100_000, episodes=1000, replan="on-change", lambda_=0.3, threshold=1.0, budget=2000, text=None, any_seed=false, policy=None))]
+#[pyo3(signature = (env="MiniGrid-FourRooms-v0", *, explorer="nearest-frontier", seed=100_000, episodes=1000, replan="on-change", lambda_=0.3, threshold=1.0, budget=2000, text=None, any_seed=false, policy=None, local=None))]
 pub fn explore<'py>(
     py: Python<'py>,
     env: &str,
@@ -85,33 +133,45 @@ pub fn explore<'py>(
     text: Option<&str>,
     any_seed: bool,
     policy: Option<&str>,
+    local: Option<&str>,
 ) -> PyResult<Bound<'py, PyDict>> {
-    let chosen = if explorer == "learned-frontier" {
-        let scorer = match policy {
-            None => FrontierScorer::from_bytes(
-                SHIPPED_FRONTIER_POLICY,
-                "the shipped assets/frontier_policy.safetensors",
-            ),
-            Some(p) => FrontierScorer::load(Path::new(p)),
-        }
-        .map_err(|e| errors::value(e.to_string()))?;
-        Chosen::Learned(scorer)
-    } else {
-        if policy.is_some() {
-            return Err(errors::value(format!(
-                "policy= is for learned-frontier, not {explorer}"
-            )));
-        }
-        Chosen::Classical(ExplorerKind::from_name(explorer).map_err(|e| {
-            errors::value(format!(
-                "{e} (or learned-frontier; the hierarchical explorer needs the CLI: its local \
-                 policy's driver is built on burn, which this package does not link)"
-            ))
-        })?)
-    };
+    if local.is_some() && explorer != "hierarchical" {
+        return Err(errors::value(format!(
+            "local= is for hierarchical, not {explorer}"
+        )));
+    }
+    let chosen =
+        match explorer {
+            "learned-frontier" => Chosen::Learned(frontier_scorer(policy)?),
+            "hierarchical" => {
+                let global = match policy {
+                    Some("nearest-frontier") => None,
+                    p => Some(frontier_scorer(p)?),
+                };
+                let driver = match local {
+                    None => LocalDriver::from_bytes(
+                        SHIPPED_LOCAL_POLICY,
+                        "the shipped assets/local_any.safetensors",
+                    ),
+                    Some(p) => LocalDriver::load(Path::new(p)),
+                }
+                .map_err(|e| errors::value(format!("local: {e}")))?;
+                Chosen::Hierarchical(global, driver)
+            }
+            _ => {
+                if policy.is_some() {
+                    return Err(errors::value(format!(
+                        "policy= is for learned-frontier and hierarchical, not {explorer}"
+                    )));
+                }
+                Chosen::Classical(ExplorerKind::from_name(explorer).map_err(|e| {
+                    errors::value(format!("{e} (or learned-frontier, hierarchical)"))
+                })?)
+            }
+        };
     let kind = match &chosen {
         Chosen::Classical(k) => *k,
-        Chosen::Learned(_) => ExplorerKind::NearestFrontier,
+        _ => ExplorerKind::NearestFrontier,
     };
     let replan = match replan {
         "on-change" => Replan::OnChange,
@@ -148,7 +208,9 @@ pub fn explore<'py>(
         }
     };
     // One runner here, so that a settings error surfaces before the threads start.
-    chosen.runner(&layout, &config).map_err(mapping_err)?;
+    chosen
+        .runner(&layout, &config)
+        .map_err(|e| errors::value(format!("{env_name}: {e}")))?;
     // As the CLI: a start from which only the agent's own cell is reachable has nothing to
     // explore.
     fnav_mapping::Executor::check_explorable(layout.clone(), config.view_size, seed)
@@ -160,7 +222,7 @@ pub fn explore<'py>(
                 .map_init(
                     || chosen.runner(&layout, &config),
                     |runner, i| {
-                        let r = runner.as_mut().map_err(|e| e.to_string())?;
+                        let r = runner.as_mut().map_err(|e| e.clone())?;
                         let mut s = EpisodeStats::default();
                         r.run_with(seed + i, &mut s, &mut NoObserver);
                         Ok(s)

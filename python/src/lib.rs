@@ -9,6 +9,7 @@
 #![warn(missing_docs)]
 
 mod errors;
+mod expert;
 mod explore;
 mod layout;
 mod single;
@@ -68,6 +69,7 @@ fn _frontier_nav(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(frontiernav_ids, m)?)?;
     m.add_function(wrap_pyfunction!(canonical_id, m)?)?;
     m.add_function(wrap_pyfunction!(explore::explore, m)?)?;
+    m.add_function(wrap_pyfunction!(expert::generate_expert, m)?)?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     Ok(())
 }

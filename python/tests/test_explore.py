@@ -82,6 +82,43 @@ def test_learned_frontier_matches_the_cli(env, replan):
         assert ref[k] == v, k
 
 
+@pytest.mark.parametrize(
+    "env, episodes, extra",
+    [
+        ("MiniGrid-FourRooms-v0", 40, []),
+        ("FrontierNav-Floorplan-32x32-v0", 8, []),
+        ("MiniGrid-MultiRoom-N6-v0", 10, ["--replan", "commit"]),
+        ("FrontierNav-Maze-31x31-v0", 6, ["--global", "nearest-frontier"]),
+    ],
+)
+def test_hierarchical_matches_the_cli(env, episodes, extra):
+    # The package's burn-free local driver and embedded local_any policy drive as the CLI's.
+    args = ["explore", "--explorer", "hierarchical", "--env", env, "--episodes", str(episodes),
+            "--json", *extra]
+    ref = json.loads(subprocess.run([cli(), *args], capture_output=True, check=True, text=True).stdout)
+    kw = {}
+    if "--replan" in extra:
+        kw["replan"] = "commit"
+    if "--global" in extra:
+        kw["policy"] = "nearest-frontier"
+    ours = frontier_nav.explore(env, explorer="hierarchical", episodes=episodes, **kw)
+    assert ours["explorer"] == "hierarchical" and ours["covered"] > 0
+    for k, v in ours.items():
+        assert ref[k] == v, k
+
+
+def test_hierarchical_takes_another_local_policy():
+    # The paper's 40x40 local policy reads FourRooms' canvas through its own window.
+    paper = frontier_nav.explore(explorer="hierarchical", episodes=20,
+                                 local=str(REPO / "assets" / "local_policy.safetensors"))
+    shipped = frontier_nav.explore(explorer="hierarchical", episodes=20)
+    assert paper["covered"] > 15 and shipped["covered"] == 20
+    assert paper != shipped
+    with pytest.raises(ValueError, match="frontier_policy.safetensors.*not a `train local`"):
+        frontier_nav.explore(explorer="hierarchical", episodes=1,
+                             local=str(REPO / "assets" / "frontier_policy.safetensors"))
+
+
 def test_a_policy_of_another_kind_is_refused(tmp_path):
     with pytest.raises(ValueError, match="local_any.safetensors.*not a frontier-policy file"):
         frontier_nav.explore(explorer="learned-frontier", episodes=1,
@@ -105,8 +142,9 @@ def test_settings_and_text_maps():
 @pytest.mark.parametrize(
     "kwargs, needle",
     [
-        ({"explorer": "hierarchical"}, "hierarchical explorer needs the CLI"),
         ({"explorer": "utility", "policy": "x.safetensors"}, "policy= is for learned-frontier"),
+        ({"explorer": "utility", "local": "x.safetensors"}, "local= is for hierarchical"),
+        ({"explorer": "hierarchical", "local": "no/such.safetensors"}, "no/such.safetensors"),
         ({"explorer": "learned-frontier", "policy": "no/such.safetensors"}, "no/such.safetensors"),
         ({"explorer": "nope"}, "is not one of"),
         ({"replan": "sometimes"}, "on-change, commit"),

@@ -12,6 +12,9 @@ pub enum Error {
     /// From the learning stack (networks, PPO, checkpoints).
     #[error(transparent)]
     Learning(#[from] fnav_learning::Error),
+    /// The burn-free acting layer's errors.
+    #[error(transparent)]
+    Infer(#[from] fnav_infer::Error),
     /// From the tasks layer (datasets, submaps, task configs).
     #[error(transparent)]
     Tasks(#[from] fnav_tasks::Error),

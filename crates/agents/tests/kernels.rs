@@ -388,3 +388,81 @@ fn picks_are_reachable_clusters_and_episodes_end_in_budget() {
     assert!(s.steps <= 600 && s.decisions > 0, "{s:?}");
     assert!(s.covered || s.steps == 600 || s.stuck);
 }
+
+/// The burn-free action choice is `fnav-learning`'s: on random logits (ties, huge and tiny
+/// values included), `sampling::argmax` is `categorical_argmax` and `sampling::sample`
+/// draws what `sample_categorical` draws from the same stream.
+#[test]
+fn the_burn_free_action_choice_is_the_learning_crates() {
+    use fnav_learning::distributions::{categorical_argmax, sample_categorical};
+    let mut rng = ChaCha8Rng::seed_from_u64(21);
+    for case in 0..5000 {
+        let n = 1 + case % 5;
+        let logits: Vec<f32> = (0..n)
+            .map(|_| match rng.random_range(0..6) {
+                0 => 0.0,
+                1 => 1e6 * rng.random::<f32>(),
+                2 => -80.0 * rng.random::<f32>(),
+                _ => rng.random_range(-4.0..4.0),
+            })
+            .collect();
+        assert_eq!(
+            fnav_infer::sampling::argmax(&logits) as u32,
+            categorical_argmax(&logits, None).0,
+            "{logits:?}"
+        );
+        let seed = rng.random::<u64>();
+        let (mut a, mut b) = (
+            ChaCha8Rng::seed_from_u64(seed),
+            ChaCha8Rng::seed_from_u64(seed),
+        );
+        for _ in 0..4 {
+            assert_eq!(
+                fnav_infer::sampling::sample(&logits, &mut a) as u32,
+                sample_categorical(&logits, None, &mut b).0,
+                "{logits:?}"
+            );
+        }
+    }
+}
+
+/// The burn-free local-policy loader builds the driver burn's loader builds: on both shipped
+/// local policies the hierarchical explorer's episodes are identical, and files of the wrong
+/// kind are refused naming the file.
+#[test]
+fn the_burn_free_local_loader_drives_like_burns() {
+    use fnav_agents::explore::{HierarchicalConfig, HierarchicalExplorer, NearestFrontierProposer};
+    use fnav_agents::local::load_driver;
+    use fnav_infer::LocalDriver;
+    use fnav_mapping::RunEpisode;
+    let assets = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../assets");
+    for (file, env) in [
+        ("local_policy.safetensors", "MiniGrid-FourRooms-v0"),
+        ("local_any.safetensors", "FrontierNav-Floorplan-32x32-v0"),
+    ] {
+        let path = assets.join(file);
+        let burn = load_driver(&path, &fnav_learning::default_device()).unwrap();
+        let free = LocalDriver::load(&path).unwrap();
+        let run = |d: LocalDriver| {
+            let mut h = HierarchicalExplorer::new(
+                make(env).unwrap(),
+                HierarchicalConfig::default(),
+                d,
+                Box::new(NearestFrontierProposer),
+            )
+            .unwrap();
+            (100_000u64..100_003).map(|s| h.run(s)).collect::<Vec<_>>()
+        };
+        let (a, b) = (run(burn), run(free));
+        assert!(a.iter().all(|s| s.steps > 10), "{a:?}");
+        assert_eq!(a, b, "{file}");
+    }
+    let e = LocalDriver::load(&assets.join("frontier_policy.safetensors"))
+        .map(|_| ())
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("frontier_policy.safetensors") && e.contains("not a `train local`"),
+        "{e}"
+    );
+}

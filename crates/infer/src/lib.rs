@@ -16,13 +16,20 @@
 pub mod conv_lstm;
 mod dense;
 pub mod frontier;
+pub mod hierarchical;
 pub mod learned_frontier;
+pub mod local_driver;
 pub mod params;
+pub mod proposer;
+pub mod sampling;
 
 pub use conv_lstm::{ConvLstmInference, ConvLstmShape};
 pub use frontier::{Changes, FrontierInference};
+pub use hierarchical::{HierarchicalConfig, HierarchicalEpisode, HierarchicalExplorer};
 pub use learned_frontier::{FrontierScorer, LearnedFrontier};
+pub use local_driver::{DriveEnd, DriveLimits, DriveOutcome, LocalDriver};
 pub use params::{Error, Param, Params, Result};
+pub use proposer::{FrontierProposer, NearestFrontierProposer, ProposalContext, Proposer};
 
 /// The logit of a masked action (as `fnav_learning::distributions::MASKED_LOGIT`; a test in
 /// `fnav-agents` holds them equal).

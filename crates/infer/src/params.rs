@@ -22,6 +22,12 @@ pub enum Error {
         /// Why.
         source: std::io::Error,
     },
+    /// Settings that cannot work (a task config the policy's network cannot read).
+    #[error("invalid config: {0}")]
+    Config(String),
+    /// A policy that does not fit the task or layout it is given.
+    #[error("environment/policy mismatch: {0}")]
+    Mismatch(String),
     /// The weights or their description are not what the kernel needs.
     #[error("{where_}: {problem}")]
     Weights {

@@ -1,12 +1,12 @@
 //! The learned explorers and the registry of every explorer by name.
 //!
-//! - [`proposer`]: the [`Proposer`] trait (global policies that name a sub-goal cell) with the
-//!   nearest-frontier proposer; the paper's polar policy
-//!   ([`PolarProposer`](crate::global::PolarProposer)) and the frontier-selection policy
-//!   ([`FrontierProposer`](crate::frontier::FrontierProposer)) implement it.
-//! - [`hierarchical`]: [`HierarchicalExplorer`], proposer + local driver
+//! - [`proposer`] (`fnav-infer`'s): the [`Proposer`] trait (global policies that name a
+//!   sub-goal cell) with the nearest-frontier and frontier-selection proposers; the paper's
+//!   polar policy ([`PolarProposer`](crate::global::PolarProposer)) implements it here.
+//! - [`hierarchical`] (`fnav-infer`'s): [`HierarchicalExplorer`], proposer + local driver
 //!   ([`LocalDriver`](crate::local::LocalDriver)) under DESIGN.md's "Hierarchical explorer"
 //!   budgets, returning the classical explorers' [`EpisodeStats`](fnav_mapping::EpisodeStats).
+//!   Both are burn-free so that the Python package runs them.
 //! - [`registry`]: every explorer by name, classical and learned, with its options
 //!   ([`ExplorerSpec`]): what `explore`, `plot explore` and `demo` run.
 //!
@@ -16,12 +16,16 @@
 //! An episode depends only on its env seed and the settings, so episodes can run on any
 //! number of threads with identical results.
 
-pub mod hierarchical;
-pub mod proposer;
 pub mod registry;
+
+/// The hierarchical explorer (`fnav-infer`'s, burn-free; re-exported where it always was).
+pub use fnav_infer::hierarchical;
+/// The proposers (`fnav-infer`'s; the polar policy's is [`crate::global::PolarProposer`]).
+pub use fnav_infer::proposer;
 
 pub use hierarchical::{HierarchicalConfig, HierarchicalEpisode, HierarchicalExplorer};
 pub use proposer::{
-    NearestFrontierProposer, ProposalContext, Proposer, cluster_goal, first_goal, frontier_goal,
+    FrontierProposer, NearestFrontierProposer, ProposalContext, Proposer, cluster_goal, first_goal,
+    frontier_goal,
 };
 pub use registry::{ExplorerOptions, ExplorerSpec, GlobalKind, GlobalPolicy, LoadedExplorer};

@@ -34,14 +34,14 @@ use fnav_tasks::seeds::Seeds;
 use fnav_world::Layout;
 use rayon::prelude::*;
 
-use super::hierarchical::{HierarchicalConfig, HierarchicalExplorer};
-use super::proposer::{NearestFrontierProposer, Proposer};
 use crate::error::ResultExt;
-use crate::frontier::{FrontierProposer, FrontierScorer, LearnedFrontier};
+use crate::frontier::{FrontierScorer, LearnedFrontier};
 use crate::global::PolarProposer;
 use crate::global::eval::load_global_policy;
 use crate::local::{LocalDriver, load_policy};
 use crate::{Result, bail, msg};
+use fnav_infer::hierarchical::{HierarchicalConfig, HierarchicalExplorer};
+use fnav_infer::proposer::{FrontierProposer, NearestFrontierProposer, Proposer};
 
 /// The learned explorers' names, after the classical ones ([`ExplorerKind::ALL`]).
 pub const LEARNED: [&str; 2] = ["learned-frontier", "hierarchical"];
@@ -256,7 +256,7 @@ fn load_learned(explorer: &str, opts: &ExplorerOptions) -> Result<LoadedExplorer
                 bail!("--local {}: no such weights file", local.display());
             }
             let p = load_policy(&local).with_context(|| format!("--local {}", local.display()))?;
-            let driver = LocalDriver::new(&p.net, p.task)
+            let driver = crate::local::driver_of(&p.net, p.task)
                 .with_context(|| format!("--local {}", local.display()))?;
             Ok(LoadedExplorer::Hierarchical(g, driver))
         }

@@ -128,11 +128,11 @@ impl Proposer for PolarProposer {
         false
     }
 
-    fn check_side(&self, side: usize) -> Result<()> {
+    fn check_side(&self, side: usize) -> fnav_infer::Result<()> {
         let want = self.agent.policy().obs_dim();
         let got = global_obs_layout(&self.cfg, side).len();
         if want != got {
-            return Err(Error::Mismatch(format!(
+            return Err(fnav_infer::Error::Mismatch(format!(
                 "the polar policy reads {want} values but its {:?}-frame observation of a canvas \
                  of side {side} has {got}",
                 self.cfg.frame

@@ -7,8 +7,8 @@
 //! - [`dagger`]: the DAgger phase from the pose-space oracle;
 //! - [`train`]: the training run ([`train::train`]);
 //! - [`eval`]: argmax (or random) play on held-out submaps;
-//! - [`driver`]: the policy driving to a sub-goal on the live observed map, for the
-//!   hierarchical explorer.
+//! - [`driver`]: a burn network as the hierarchical explorer's local driver (the driver
+//!   itself, [`LocalDriver`], is `fnav-infer`'s, burn-free).
 
 pub mod config;
 pub mod dagger;
@@ -19,7 +19,9 @@ pub mod meta;
 pub mod train;
 
 pub use config::{DataConfig, LoopConfig, TrainLocalConfig};
-pub use driver::{DriveEnd, DriveLimits, DriveOutcome, LocalDriver, load_local_policy};
+pub use driver::{
+    DriveEnd, DriveLimits, DriveOutcome, LocalDriver, driver_of, load_driver, load_local_policy,
+};
 pub use env::{LocalVecEnv, local_env};
 pub use eval::{LoadedPolicy, load_policy};
 pub use meta::LocalMeta;

@@ -39,8 +39,8 @@ use fnav_tasks::global_task::HISTORY;
 use fnav_world::{Layout, Pos};
 use serde::{Deserialize, Serialize};
 
-use super::proposer::{ProposalContext, Proposer};
-use crate::local::driver::{DriveEnd, DriveLimits, LocalDriver};
+use crate::local_driver::{DriveEnd, DriveLimits, LocalDriver};
+use crate::proposer::{ProposalContext, Proposer};
 use crate::{Error, Result};
 
 /// Settings of the hierarchical explorer: the classical explorers' episode settings (budget,
@@ -370,7 +370,7 @@ impl HierarchicalExplorer {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::explore::NearestFrontierProposer;
+    use crate::proposer::NearestFrontierProposer;
     use fnav_mapping::ObservedMap;
     use fnav_world::make;
     use rand::{Rng, SeedableRng};
@@ -379,8 +379,7 @@ mod tests {
     fn driver() -> LocalDriver {
         let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
             .join("../../assets/local_policy.safetensors");
-        LocalDriver::load(&path, &fnav_learning::default_device())
-            .expect("shipped local policy loads")
+        LocalDriver::load(&path).expect("shipped local policy loads")
     }
 
     fn explorer(p: Box<dyn Proposer>, cfg: HierarchicalConfig) -> HierarchicalExplorer {
@@ -492,30 +491,6 @@ mod tests {
                     );
                 }
             }
-        }
-    }
-
-    /// An untrained frontier-selection proposer (arbitrary but valid picks) ends in budget and
-    /// never wastes a proposal: its goals are reachable frontier cells.
-    #[test]
-    fn an_untrained_frontier_proposer_ends_in_budget_without_waste() {
-        let net = fnav_learning::nets::FrontierPolicyConfig::default()
-            .init(&fnav_learning::default_device(), 11)
-            .unwrap();
-        let p =
-            crate::frontier::FrontierProposer::new(crate::frontier::learned::scorer(&net).unwrap());
-        let mut cfg = HierarchicalConfig::default();
-        cfg.explore.max_steps = 300;
-        let mut h = explorer(Box::new(p), cfg);
-        for seed in [100_000u64, 100_004] {
-            let s = h.run(seed);
-            let e = h.last_episode();
-            assert!(
-                s.steps <= 300 && (s.covered || s.steps == 300),
-                "{s:?} {e:?}"
-            );
-            assert_eq!(e.wasted, 0, "{e:?}");
-            assert!(s.decisions > 2);
         }
     }
 

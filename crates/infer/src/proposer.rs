@@ -14,6 +14,8 @@
 use fnav_mapping::{Frontiers, ObservedMap, PosePlanner};
 use fnav_world::Pos;
 
+use crate::FrontierScorer;
+
 /// What a proposer sees at a proposal.
 #[derive(Clone, Copy, Debug)]
 pub struct ProposalContext<'a> {
@@ -136,6 +138,39 @@ impl Proposer for NearestFrontierProposer {
 
     fn propose(&mut self, ctx: &ProposalContext<'_>) -> Option<Pos> {
         frontier_goal(ctx.map, ctx.frontiers, ctx.planner, ctx.avoid)
+    }
+}
+
+/// The frontier-selection policy as a [`Proposer`]: it ranks the frontier clusters exactly as
+/// [`LearnedFrontier`](crate::LearnedFrontier) does ([`FrontierScorer`]) and proposes the
+/// best one's cell goal ([`cluster_goal`]: its target, or its cheapest other cell when the
+/// target is the agent's own cell or avoided), for the local policy to drive to.
+/// Deterministic (argmax); a goal the local policy just failed to reach on the same map is
+/// skipped for the next-ranked one (see [`ProposalContext::avoid`]).
+#[derive(Clone, Debug)]
+pub struct FrontierProposer {
+    scorer: FrontierScorer,
+}
+
+impl FrontierProposer {
+    /// A proposer with `scorer`'s policy.
+    pub fn new(scorer: FrontierScorer) -> FrontierProposer {
+        FrontierProposer { scorer }
+    }
+}
+
+impl Proposer for FrontierProposer {
+    fn name(&self) -> &'static str {
+        "frontier"
+    }
+
+    fn propose(&mut self, ctx: &ProposalContext<'_>) -> Option<Pos> {
+        // The best-ranked cluster that has a cell goal (a lone start cell has none), skipping
+        // goals the local policy just failed to reach while another exists.
+        let ranked = self.scorer.rank(ctx.map, ctx.frontiers);
+        first_goal(ranked.iter().map(|r| r.1), ctx.avoid, |k, avoid| {
+            cluster_goal(ctx.map, ctx.frontiers, ctx.planner, k, avoid)
+        })
     }
 }
 

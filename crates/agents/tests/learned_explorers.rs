@@ -1,0 +1,143 @@
+//! The learned explorers' parts built from burn networks in memory (random or zero weights,
+//! which only burn initialises): the local driver's sampling and rescue, and an untrained
+//! frontier proposer in the hierarchical explorer. The driver and the explorer are
+//! `fnav-infer`'s; their tests on the shipped weights live there.
+
+use std::path::Path;
+
+use fnav_agents::explore::{
+    FrontierProposer, HierarchicalConfig, HierarchicalExplorer, Proposer, frontier_goal,
+};
+use fnav_agents::frontier::learned::scorer;
+use fnav_agents::local::{DriveEnd, DriveLimits, LocalDriver, driver_of, load_driver};
+use fnav_learning::checkpoint;
+use fnav_learning::nets::ConvLstmPolicyConfig;
+use fnav_mapping::{Executor, PosePlanner, RunEpisode};
+use fnav_tasks::local_task::LocalTaskConfig;
+use fnav_world::{Action, make};
+
+fn text_exec(text: &str) -> Executor {
+    let state = fnav_world::textmap::parse(text, Path::new("test.txt")).unwrap();
+    let layout: std::sync::Arc<dyn fnav_world::Layout> =
+        std::sync::Arc::new(fnav_world::layout::FixedLayout::new(state));
+    Executor::new(layout, 7).unwrap()
+}
+
+const OPEN: DriveLimits = DriveLimits {
+    max_steps: 2000,
+    coverage_threshold: 1.1,
+    on_change: false,
+};
+
+fn explorer(p: Box<dyn Proposer>, cfg: HierarchicalConfig) -> HierarchicalExplorer {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../assets/local_policy.safetensors");
+    let driver = load_driver(&path, &fnav_learning::default_device()).unwrap();
+    HierarchicalExplorer::new(make("MiniGrid-FourRooms-v0").unwrap(), cfg, driver, p).unwrap()
+}
+
+#[test]
+fn sampled_drives_are_seeded_and_argmax_comes_back_when_sampling_is_off() {
+    // A freshly initialised network of the shipped shape: its action distribution is wide,
+    // so different seeds must give different drives (the shipped policy is so sure of
+    // itself that its samples are nearly always its argmax).
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../assets/local_policy.safetensors");
+    let info = checkpoint::read_info(&path).unwrap();
+    let net_cfg: ConvLstmPolicyConfig = info
+        .extra_json(&path, "policy_config", "train local")
+        .unwrap();
+    let task: LocalTaskConfig = info
+        .extra_json(&path, "task_config", "train local")
+        .unwrap();
+    let net = net_cfg.init(&fnav_learning::default_device(), 3).unwrap();
+    let mut d = driver_of(&net, task).unwrap();
+    let limits = DriveLimits {
+        max_steps: 2000,
+        coverage_threshold: 1.0,
+        on_change: false,
+    };
+    // The actions of one drive from seed 100000's start to its nearest frontier goal.
+    let run = |d: &mut LocalDriver, sampling: Option<u64>| -> Vec<Action> {
+        let mut exec = Executor::new(make("MiniGrid-FourRooms-v0").unwrap(), 7).unwrap();
+        exec.reset(100_000);
+        let mut fr = fnav_mapping::Frontiers::new();
+        let mut pl = PosePlanner::new();
+        fr.update(exec.map(), &mut pl);
+        let goal = frontier_goal(exec.map(), &fr, &pl, &[]).unwrap();
+        d.set_sampling(sampling);
+        let mut acts = Vec::new();
+        d.drive(&mut exec, goal, &limits, &mut |_, rep| {
+            acts.push(rep.action.unwrap())
+        });
+        acts
+    };
+    let argmax = run(&mut d, None);
+    let a = run(&mut d, Some(1));
+    assert_eq!(a, run(&mut d, Some(1)), "same seed, same sampled drive");
+    let others: Vec<Vec<Action>> = (2..8).map(|s| run(&mut d, Some(s))).collect();
+    assert!(
+        others.iter().any(|o| *o != a),
+        "different seeds never changed a sampled drive"
+    );
+    assert_eq!(
+        argmax,
+        run(&mut d, None),
+        "argmax after sampling is argmax again"
+    );
+}
+
+/// A policy that spins is rescued: a zero-weight network's logits tie, so its argmax is
+/// always `left` and without the rescue it spins until the budget ends. With it, after the
+/// third left (right -> up -> left -> down) the planner turns once more (left: facing the
+/// goal again) and steps forward onto it: 5 actions, 3 of them the policy's.
+#[test]
+fn a_spinning_policy_is_rescued_by_the_planner() {
+    let (net_cfg, task) = {
+        let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../assets/local_any.safetensors");
+        let info = checkpoint::read_info(&path).unwrap();
+        let n: ConvLstmPolicyConfig = info
+            .extra_json(&path, "policy_config", "train local")
+            .unwrap();
+        let t: LocalTaskConfig = info
+            .extra_json(&path, "task_config", "train local")
+            .unwrap();
+        (n, t)
+    };
+    let zero = net_cfg
+        .init_for_load(&fnav_learning::default_device())
+        .unwrap();
+    let mut d = driver_of(&zero, task).unwrap();
+    let mut exec = text_exec("#######\n#>....#\n#######\n");
+    exec.reset(0);
+    let goal = exec.map().agent().pos + fnav_world::Dir::Right.vec();
+    let mut actions = Vec::new();
+    let out = d.drive(&mut exec, goal, &OPEN, &mut |_, rep| {
+        actions.push(rep.action.unwrap())
+    });
+    use Action::{Forward, Left};
+    assert_eq!(actions, [Left, Left, Left, Left, Forward], "{out:?}");
+    assert_eq!(out.end, DriveEnd::Reached);
+    assert_eq!((out.rescues, out.policy_actions), (2, 3));
+}
+
+/// An untrained frontier-selection proposer (arbitrary but valid picks) ends in budget and
+/// never wastes a proposal: its goals are reachable frontier cells.
+#[test]
+fn an_untrained_frontier_proposer_ends_in_budget_without_waste() {
+    let net = fnav_learning::nets::FrontierPolicyConfig::default()
+        .init(&fnav_learning::default_device(), 11)
+        .unwrap();
+    let p = FrontierProposer::new(scorer(&net).unwrap());
+    let mut cfg = HierarchicalConfig::default();
+    cfg.explore.max_steps = 300;
+    let mut h = explorer(Box::new(p), cfg);
+    for seed in [100_000u64, 100_004] {
+        let s = h.run(seed);
+        let e = h.last_episode();
+        assert!(
+            s.steps <= 300 && (s.covered || s.steps == 300),
+            "{s:?} {e:?}"
+        );
+        assert_eq!(e.wasted, 0, "{e:?}");
+        assert!(s.decisions > 2);
+    }
+}
