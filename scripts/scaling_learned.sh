@@ -1,8 +1,10 @@
 #!/usr/bin/env bash
 # The scaling study's learned explorers (docs/explore/scaling.md): learned-frontier and
 # hierarchical (shipped weights, on-change) on procedural floorplans, every episode to full
-# coverage, with wall time and peak memory (GNU time). Usage: scripts/scaling_learned.sh
-# [OUT_DIR] (default target/scaling); needs a release build. Prints the markdown rows.
+# coverage, with wall time and peak memory (GNU time), from 32x32 to 512x512 (nearest-frontier
+# too). Usage: scripts/scaling_learned.sh [OUT_DIR] (default target/scaling); needs a release
+# build. Prints the markdown rows; `frontier-nav plot scaling OUT_DIR` draws them
+# (docs/explore/scaling.png). The 512x512 rows take about 20 minutes on 2 cores.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 OUT=${1:-target/scaling}

@@ -489,3 +489,36 @@ fn nan_weights_are_refused() {
         assert!(err.contains("non-finite"), "{cmd:?}: {err}");
     }
 }
+
+/// `plot scaling` draws the runs `explore --json` writes (two sizes of two explorers here, as
+/// `scripts/scaling_learned.sh` lays them out), prints each explorer's exponent, and refuses
+/// an empty or malformed directory naming the file.
+#[test]
+fn plot_scaling_draws_explore_runs_and_names_bad_files() {
+    let t = Scratch::new();
+    std::fs::create_dir(t.join("runs")).unwrap();
+    for (side, explorer, time) in [
+        (16, "nearest-frontier", "0.05 20000"),
+        (24, "nearest-frontier", "0.20 30000"),
+        (16, "learned-frontier", "0.10 25000"),
+    ] {
+        let out = t.run(&format!(
+            "explore --explorer {explorer} --env FrontierNav-Floorplan-{side}x{side}-v0 \
+             --episodes 4 --json"
+        ));
+        t.write(&format!("runs/{side}.{explorer}.json"), out.stdout);
+        t.write(&format!("runs/{side}.{explorer}.time"), time);
+    }
+    let o = t.run("plot scaling runs --out scaling.png");
+    let img = image::open(t.join("scaling.png")).unwrap();
+    assert!(img.width() > 1000 && img.height() > 400);
+    let s = stdout(&o);
+    assert!(s.contains("nearest-frontier: 2 sizes, ms per decision ~ area^"), "{s}");
+    // One size only: no exponent line.
+    assert!(!s.contains("learned-frontier:"), "{s}");
+    std::fs::create_dir(t.join("empty")).unwrap();
+    assert!(stderr(&t.run_fail("plot scaling empty")).contains("no scaling runs"));
+    t.write("runs/24.learned-frontier.json", "{not json");
+    let e = stderr(&t.run_fail("plot scaling runs"));
+    assert!(e.contains("24.learned-frontier.json") && e.contains("not an explore --json"), "{e}");
+}

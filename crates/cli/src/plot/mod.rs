@@ -2,7 +2,8 @@
 //! low-level steps for several explorers on the same seeds, classical and learned (issue 6),
 //! through the same loaders and episode runners as `explore` (so a curve is what `explore` would
 //! measure); `plot run RUN_DIR` ([`run`]) draws a run's training curves, or figure 5 of a `train
-//! local` run ([`figure5`]).
+//! local` run ([`figure5`]); `plot scaling DIR` ([`scaling`]) draws the scaling study's cost
+//! against map area.
 
 use std::process::ExitCode;
 
@@ -14,6 +15,7 @@ mod explorer_entry;
 mod figure5;
 mod run;
 mod run_dir;
+mod scaling;
 
 /// What `plot` draws.
 #[derive(clap::Subcommand)]
@@ -23,6 +25,9 @@ pub enum What {
     Explore(explore::Args),
     /// Training curves of a run directory (`plot run RUN_DIR`).
     Run(run::Args),
+    /// Cost per decision, per step and peak memory against map area, from the runs of
+    /// `scripts/scaling_learned.sh DIR` (`plot scaling DIR`).
+    Scaling(scaling::Args),
 }
 
 /// Runs `plot`.
@@ -30,5 +35,6 @@ pub fn run(what: What) -> Result<ExitCode> {
     match what {
         What::Explore(a) => explore::run(a),
         What::Run(a) => run::run(a),
+        What::Scaling(a) => scaling::run(a),
     }
 }
