@@ -34,16 +34,24 @@ def main() -> None:
     p.add_argument("--eval-proposals", type=int, default=20_000)
     p.add_argument("--threads", type=int, default=1, help="torch threads")
     p.add_argument("--save", default=None, help="save the model here")
+    p.add_argument("--log-std-init", type=float, default=0.0,
+                   help="initial log std of the Gaussian policy (SB3's default 0)")
+    p.add_argument("--task", action="append", default=[], metavar="KEY=VALUE",
+                   help="another GlobalConfig field, e.g. cells=signed or waste_streak=true")
     args = p.parse_args()
     torch.set_num_threads(args.threads)
     config = {"reward": args.reward, "frame": args.frame}
+    for kv in args.task:
+        k, _, v = kv.partition("=")
+        config[k] = {"true": True, "false": False}.get(v, v)
 
     # make_vec_env seeds env i with seed + i: training layouts from `seed` (below 90000), each
     # env continuing its own episodes, held-out layouts skipped (the trainers' rule).
     venv = make_vec_env("frontier_nav/GlobalTask-v0", n_envs=args.n_envs, seed=args.seed,
                         env_kwargs=config)
     model = PPO("MlpPolicy", venv, n_steps=256, batch_size=256, n_epochs=10, gamma=0.99,
-                learning_rate=3e-4, ent_coef=0.0, seed=args.seed, verbose=0, device="cpu")
+                learning_rate=3e-4, ent_coef=0.0, seed=args.seed, verbose=0, device="cpu",
+                policy_kwargs={"log_std_init": args.log_std_init})
     t0 = time.perf_counter()
     model.learn(total_timesteps=args.timesteps)
     train_s = time.perf_counter() - t0
