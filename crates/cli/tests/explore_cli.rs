@@ -513,12 +513,18 @@ fn plot_scaling_draws_explore_runs_and_names_bad_files() {
     let img = image::open(t.join("scaling.png")).unwrap();
     assert!(img.width() > 1000 && img.height() > 400);
     let s = stdout(&o);
-    assert!(s.contains("nearest-frontier: 2 sizes, ms per decision ~ area^"), "{s}");
+    assert!(
+        s.contains("nearest-frontier: 2 sizes, ms per decision ~ area^"),
+        "{s}"
+    );
     // One size only: no exponent line.
     assert!(!s.contains("learned-frontier:"), "{s}");
     std::fs::create_dir(t.join("empty")).unwrap();
     assert!(stderr(&t.run_fail("plot scaling empty")).contains("no scaling runs"));
     t.write("runs/24.learned-frontier.json", "{not json");
     let e = stderr(&t.run_fail("plot scaling runs"));
-    assert!(e.contains("24.learned-frontier.json") && e.contains("not an explore --json"), "{e}");
+    assert!(
+        e.contains("24.learned-frontier.json") && e.contains("not an explore --json"),
+        "{e}"
+    );
 }

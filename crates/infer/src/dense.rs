@@ -31,16 +31,41 @@ impl Dense {
     }
 
     /// `out += x W` (no bias), zero terms skipped.
+    ///
+    /// The non-zero rows are applied four at a time: each output is loaded once, gets the four
+    /// products added in row order in a register, and is stored once, which quarters the
+    /// loads and stores of `out` (the bound of the one-row loop). Every output still sees the
+    /// same additions in the same order, so the bits are those of the one-row loop.
     #[inline(always)]
     pub(crate) fn add(&self, x: &[f32], out: &mut [f32]) {
         let d = self.d_out;
+        let out = &mut out[..d];
+        let row = |i: usize| &self.w[i * d..(i + 1) * d];
+        let mut group = [(0.0f32, 0usize); 4];
+        let mut n = 0;
         for (i, &xi) in x.iter().enumerate() {
             if xi == 0.0 {
                 continue;
             }
-            let row = &self.w[i * d..(i + 1) * d];
-            for (o, &w) in out.iter_mut().zip(row) {
-                *o += xi * w;
+            group[n] = (xi, i);
+            n += 1;
+            if n == 4 {
+                let [(a0, i0), (a1, i1), (a2, i2), (a3, i3)] = group;
+                let (r0, r1, r2, r3) = (row(i0), row(i1), row(i2), row(i3));
+                for j in 0..d {
+                    let mut o = out[j];
+                    o += a0 * r0[j];
+                    o += a1 * r1[j];
+                    o += a2 * r2[j];
+                    o += a3 * r3[j];
+                    out[j] = o;
+                }
+                n = 0;
+            }
+        }
+        for &(a, i) in &group[..n] {
+            for (o, &w) in out.iter_mut().zip(row(i)) {
+                *o += a * w;
             }
         }
     }
@@ -64,4 +89,47 @@ pub(crate) fn dispatch<Op: pulp::WithSimd>(op: Op) -> Op::Output {
         return pulp::Simd::vectorize(simd, op);
     }
     pulp::Simd::vectorize(pulp::Scalar::new(), op)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The grouped rows give the one-row loop's bits: random weights and inputs (a third of
+    /// them zero), input counts that are and are not multiples of four, odd output widths.
+    #[test]
+    fn grouped_rows_add_exactly_as_one_row_at_a_time() {
+        let mut state = 0x1234_5678_9ABC_DEF0u64;
+        let mut next = move || {
+            state = state
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            ((state >> 40) as f32 / (1u64 << 24) as f32) * 4.0 - 2.0
+        };
+        for (d_in, d_out) in [(1, 1), (3, 5), (4, 8), (13, 7), (64, 33), (295, 512)] {
+            let w: Vec<f32> = (0..d_in * d_out).map(|_| next()).collect();
+            let b: Vec<f32> = (0..d_out).map(|_| next()).collect();
+            let layer = Dense::new(w.clone(), b.clone(), d_out);
+            for _ in 0..5 {
+                let x: Vec<f32> = (0..d_in)
+                    .map(|_| {
+                        let v = next();
+                        if v < -0.7 { 0.0 } else { v * 1e3 }
+                    })
+                    .collect();
+                let mut want = b.clone();
+                for (i, &xi) in x.iter().enumerate() {
+                    if xi != 0.0 {
+                        for (o, &wv) in want.iter_mut().zip(&w[i * d_out..(i + 1) * d_out]) {
+                            *o += xi * wv;
+                        }
+                    }
+                }
+                let mut got = vec![0.0; d_out];
+                layer.forward(&x, &mut got);
+                let bits = |v: &[f32]| v.iter().map(|f| f.to_bits()).collect::<Vec<_>>();
+                assert_eq!(bits(&got), bits(&want), "{d_in} x {d_out}");
+            }
+        }
+    }
 }

@@ -42,7 +42,9 @@ fn read_runs(dir: &Path, explorer: &str) -> Result<Vec<Point>> {
     let mut out = Vec::new();
     let entries = std::fs::read_dir(dir).with_context(|| format!("reading {}", dir.display()))?;
     for e in entries {
-        let path = e.with_context(|| format!("reading {}", dir.display()))?.path();
+        let path = e
+            .with_context(|| format!("reading {}", dir.display()))?
+            .path();
         let name = path.file_name().and_then(|n| n.to_str()).unwrap_or("");
         let Some(side) = name
             .strip_suffix(&format!(".{explorer}.json"))
@@ -50,8 +52,8 @@ fn read_runs(dir: &Path, explorer: &str) -> Result<Vec<Point>> {
         else {
             continue;
         };
-        let text =
-            std::fs::read_to_string(&path).with_context(|| format!("reading {}", path.display()))?;
+        let text = std::fs::read_to_string(&path)
+            .with_context(|| format!("reading {}", path.display()))?;
         let v: serde_json::Value = serde_json::from_str(&text)
             .with_context(|| format!("{}: not an explore --json object", path.display()))?;
         let num = |k: &str| {
@@ -74,7 +76,10 @@ fn read_runs(dir: &Path, explorer: &str) -> Result<Vec<Point>> {
             .with_context(|| format!("{}: not GNU time's `%e %M`", time.display()))?;
         let (kib, wall) = (f[0], f[1]);
         if episodes < 1.0 || steps <= 0.0 || decisions <= 0.0 || wall <= 0.0 {
-            bail!("{}: no episodes, steps or time to divide by", path.display());
+            bail!(
+                "{}: no episodes, steps or time to divide by",
+                path.display()
+            );
         }
         out.push(Point {
             side: f64::from(side),
@@ -164,7 +169,11 @@ pub fn run(args: Args) -> Result<ExitCode> {
                 .label_style(("sans-serif", 13))
                 .draw()
                 .map_err(perr)?;
-            for (j, (e, pts)) in series.iter().enumerate().filter(|(_, (_, p))| !p.is_empty()) {
+            for (j, (e, pts)) in series
+                .iter()
+                .enumerate()
+                .filter(|(_, (_, p))| !p.is_empty())
+            {
                 let colour = Palette99::pick(j).to_rgba();
                 let by_area: Vec<(f64, f64)> =
                     pts.iter().map(|&(x, y)| (4f64.powf(x), y)).collect();
