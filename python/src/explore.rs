@@ -8,15 +8,15 @@
 //! embedded, `policy=PATH` loads another. `hierarchical` runs `fnav-infer`'s hierarchical
 //! explorer: the frontier-selection proposer (or `policy="nearest-frontier"`) and the local
 //! policy's driver (the embedded `assets/local_any.safetensors`, or `local=PATH`), as the
-//! CLI's `explore --explorer hierarchical`. The paper's polar proposers need burn and stay in
-//! the CLI.
+//! CLI's `explore --explorer hierarchical`; `policy=PATH` may also name a `train global`
+//! file, whose polar proposer runs on `fnav-infer`'s MLP kernel, sampled as the CLI samples.
 
 use std::path::Path;
 use std::sync::Arc;
 
 use fnav_infer::{
     FrontierProposer, FrontierScorer, HierarchicalConfig, HierarchicalExplorer, LearnedFrontier,
-    LocalDriver, NearestFrontierProposer, Proposer,
+    LocalDriver, NearestFrontierProposer, PolarProposer, Proposer,
 };
 use fnav_mapping::{
     COVERAGE_AT, EpisodeRunner, EpisodeStats, ExploreConfig, ExploreSummary, ExplorerKind,
@@ -40,13 +40,19 @@ const SHIPPED_FRONTIER_POLICY: &[u8] = include_bytes!("../../assets/frontier_pol
 /// The shipped any-size local policy, embedded (the CLI's default `--local`).
 const SHIPPED_LOCAL_POLICY: &[u8] = include_bytes!("../../assets/local_any.safetensors");
 
+/// The hierarchical explorer's global policy.
+enum Global {
+    NearestFrontier,
+    Frontier(FrontierScorer),
+    Polar(PolarProposer),
+}
+
 /// The explorer an episode runner drives: a classical kind, the learned frontier scorer, or
-/// the hierarchical explorer (its proposer's scorer, `None` for nearest-frontier, and its
-/// local driver).
+/// the hierarchical explorer (its global policy and its local driver).
 enum Chosen {
     Classical(ExplorerKind),
     Learned(FrontierScorer),
-    Hierarchical(Option<FrontierScorer>, LocalDriver),
+    Hierarchical(Global, LocalDriver),
 }
 
 impl Chosen {
@@ -78,8 +84,9 @@ impl Chosen {
             ),
             Chosen::Hierarchical(g, d) => {
                 let proposer: Box<dyn Proposer> = match g {
-                    None => Box::new(NearestFrontierProposer),
-                    Some(s) => Box::new(FrontierProposer::new(s.clone())),
+                    Global::NearestFrontier => Box::new(NearestFrontierProposer),
+                    Global::Frontier(s) => Box::new(FrontierProposer::new(s.clone())),
+                    Global::Polar(p) => Box::new(p.clone()),
                 };
                 Box::new(
                     HierarchicalExplorer::new(
@@ -140,35 +147,46 @@ pub fn explore<'py>(
             "local= is for hierarchical, not {explorer}"
         )));
     }
-    let chosen =
-        match explorer {
-            "learned-frontier" => Chosen::Learned(frontier_scorer(policy)?),
-            "hierarchical" => {
-                let global = match policy {
-                    Some("nearest-frontier") => None,
-                    p => Some(frontier_scorer(p)?),
-                };
-                let driver = match local {
-                    None => LocalDriver::from_bytes(
-                        SHIPPED_LOCAL_POLICY,
-                        "the shipped assets/local_any.safetensors",
-                    ),
-                    Some(p) => LocalDriver::load(Path::new(p)),
-                }
-                .map_err(|e| errors::value(format!("local: {e}")))?;
-                Chosen::Hierarchical(global, driver)
+    let chosen = match explorer {
+        "learned-frontier" => Chosen::Learned(frontier_scorer(policy)?),
+        "hierarchical" => {
+            let global = match policy {
+                Some("nearest-frontier") => Global::NearestFrontier,
+                None => Global::Frontier(frontier_scorer(None)?),
+                // As the CLI's `--global PATH`: a frontier-selection policy, else a polar one.
+                Some(p) => match FrontierScorer::load(Path::new(p)) {
+                    Ok(s) => Global::Frontier(s),
+                    Err(fe) => Global::Polar(PolarProposer::load(Path::new(p)).map_err(|pe| {
+                        errors::value(format!(
+                            "policy {p}: neither a frontier-selection policy ({fe}) nor \
+                                     a polar policy ({pe})"
+                        ))
+                    })?),
+                },
+            };
+            let driver = match local {
+                None => LocalDriver::from_bytes(
+                    SHIPPED_LOCAL_POLICY,
+                    "the shipped assets/local_any.safetensors",
+                ),
+                Some(p) => LocalDriver::load(Path::new(p)),
             }
-            _ => {
-                if policy.is_some() {
-                    return Err(errors::value(format!(
-                        "policy= is for learned-frontier and hierarchical, not {explorer}"
-                    )));
-                }
-                Chosen::Classical(ExplorerKind::from_name(explorer).map_err(|e| {
+            .map_err(|e| errors::value(format!("local: {e}")))?;
+            Chosen::Hierarchical(global, driver)
+        }
+        _ => {
+            if policy.is_some() {
+                return Err(errors::value(format!(
+                    "policy= is for learned-frontier and hierarchical, not {explorer}"
+                )));
+            }
+            Chosen::Classical(
+                ExplorerKind::from_name(explorer).map_err(|e| {
                     errors::value(format!("{e} (or learned-frontier, hierarchical)"))
-                })?)
-            }
-        };
+                })?,
+            )
+        }
+    };
     let kind = match &chosen {
         Chosen::Classical(k) => *k,
         _ => ExplorerKind::NearestFrontier,

@@ -89,18 +89,24 @@ def test_learned_frontier_matches_the_cli(env, replan):
         ("FrontierNav-Floorplan-32x32-v0", 8, []),
         ("MiniGrid-MultiRoom-N6-v0", 10, ["--replan", "commit"]),
         ("FrontierNav-Maze-31x31-v0", 6, ["--global", "nearest-frontier"]),
+        ("MiniGrid-FourRooms-v0", 30, ["--global", "assets/global_dense_agent.safetensors"]),
+        ("MiniGrid-FourRooms-v0", 30, ["--global", "assets/global_sparse.safetensors",
+                                       "--replan", "commit"]),
     ],
 )
 def test_hierarchical_matches_the_cli(env, episodes, extra):
-    # The package's burn-free local driver and embedded local_any policy drive as the CLI's.
-    args = ["explore", "--explorer", "hierarchical", "--env", env, "--episodes", str(episodes),
-            "--json", *extra]
-    ref = json.loads(subprocess.run([cli(), *args], capture_output=True, check=True, text=True).stdout)
+    # The package's burn-free local driver (embedded local_any policy) and proposers (the
+    # frontier kernel, nearest-frontier, the polar MLP kernel) explore as the CLI's.
     kw = {}
     if "--replan" in extra:
         kw["replan"] = "commit"
     if "--global" in extra:
-        kw["policy"] = "nearest-frontier"
+        g = extra[extra.index("--global") + 1]
+        kw["policy"] = g if g == "nearest-frontier" else str(REPO / g)
+        extra = [str(REPO / a) if a.startswith("assets/") else a for a in extra]
+    args = ["explore", "--explorer", "hierarchical", "--env", env, "--episodes", str(episodes),
+            "--json", *extra]
+    ref = json.loads(subprocess.run([cli(), *args], capture_output=True, check=True, text=True).stdout)
     ours = frontier_nav.explore(env, explorer="hierarchical", episodes=episodes, **kw)
     assert ours["explorer"] == "hierarchical" and ours["covered"] > 0
     for k, v in ours.items():
@@ -117,6 +123,9 @@ def test_hierarchical_takes_another_local_policy():
     with pytest.raises(ValueError, match="frontier_policy.safetensors.*not a `train local`"):
         frontier_nav.explore(explorer="hierarchical", episodes=1,
                              local=str(REPO / "assets" / "frontier_policy.safetensors"))
+    with pytest.raises(ValueError, match="neither a frontier-selection policy.*nor a polar"):
+        frontier_nav.explore(explorer="hierarchical", episodes=1,
+                             policy=str(REPO / "assets" / "local_any.safetensors"))
 
 
 def test_a_policy_of_another_kind_is_refused(tmp_path):

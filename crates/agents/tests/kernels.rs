@@ -466,3 +466,76 @@ fn the_burn_free_local_loader_drives_like_burns() {
         "{e}"
     );
 }
+
+/// The polar proposer's MLP kernel computes the burn network's Gaussian: on the observations
+/// of real hierarchical episodes (both shipped polar policies, the dense one with its streak
+/// input) the means agree to float rounding and the log-stds exactly; the burn-free loader
+/// reads the same settings, and refuses a file of another kind naming it. (Before the burn
+/// proposer was replaced, whole episodes of both were compared and were identical.)
+#[test]
+fn the_polar_kernel_computes_the_networks_gaussian() {
+    use fnav_agents::global::load_polar_policy;
+    use fnav_infer::{MlpInference, PolarProposer as FreePolar};
+    use fnav_learning::policy::DistParams;
+    use fnav_tasks::global_task::GlobalTask;
+    let assets = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../assets");
+    let dev = fnav_learning::default_device();
+    let mut rng = ChaCha8Rng::seed_from_u64(12);
+    let mut checked = 0;
+    for file in [
+        "global_sparse.safetensors",
+        "global_dense_agent.safetensors",
+    ] {
+        let path = assets.join(file);
+        let (net, cfg) = load_polar_policy(&path, &dev).unwrap();
+        let mut kernel =
+            MlpInference::from_params(&params_of(&net), net.obs_dim, net.log_std_input).unwrap();
+        let mut task = GlobalTask::new(cfg.clone()).unwrap();
+        let mut obs = vec![0.0; task.obs_layout().len()];
+        let (mut mean, mut log_std) = (Vec::new(), Vec::new());
+        for seed in 100_000u64..100_004 {
+            task.reset(seed);
+            for _ in 0..40 {
+                task.write_obs(&mut obs);
+                let t =
+                    Tensor::<3>::from_data(TensorData::new(obs.clone(), [1, 1, obs.len()]), &dev);
+                let out = net.forward(t, Tensor::zeros([1, 1], &dev), None);
+                let DistParams::Gaussian {
+                    mean: m,
+                    log_std: l,
+                } = out.dist
+                else {
+                    panic!("gaussian head")
+                };
+                let (m, l) = (
+                    m.into_data().try_to_vec::<f32>().unwrap(),
+                    l.into_data().try_to_vec::<f32>().unwrap(),
+                );
+                kernel.forward(&obs, &mut mean, &mut log_std);
+                for (a, b) in mean.iter().zip(&m) {
+                    assert!(
+                        (a - b).abs() <= 1e-5 * (1.0 + b.abs()),
+                        "{file}: {a} vs {b}"
+                    );
+                }
+                assert_eq!(log_std, l, "{file}");
+                checked += 1;
+                let out = task.step_polar(rng.random_range(-1.0..1.0), rng.random_range(-1.0..1.0));
+                if out.covered {
+                    break;
+                }
+            }
+        }
+        let loaded = FreePolar::load(&path).unwrap();
+        assert_eq!(loaded.config(), &cfg, "{file}");
+    }
+    assert!(checked > 200, "{checked}");
+    let e = FreePolar::load(&assets.join("local_any.safetensors"))
+        .map(|_| ())
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("local_any.safetensors") && e.contains("train local"),
+        "{e}"
+    );
+}

@@ -20,6 +20,7 @@ pub mod hierarchical;
 pub mod learned_frontier;
 pub mod local_driver;
 pub mod params;
+pub mod polar;
 pub mod proposer;
 pub mod sampling;
 
@@ -29,6 +30,7 @@ pub use hierarchical::{HierarchicalConfig, HierarchicalEpisode, HierarchicalExpl
 pub use learned_frontier::{FrontierScorer, LearnedFrontier};
 pub use local_driver::{DriveEnd, DriveLimits, DriveOutcome, LocalDriver};
 pub use params::{Error, Param, Params, Result};
+pub use polar::{MlpInference, PolarProposer};
 pub use proposer::{FrontierProposer, NearestFrontierProposer, ProposalContext, Proposer};
 
 /// The logit of a masked action (as `fnav_learning::distributions::MASKED_LOGIT`; a test in

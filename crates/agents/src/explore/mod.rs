@@ -2,7 +2,8 @@
 //!
 //! - [`proposer`] (`fnav-infer`'s): the [`Proposer`] trait (global policies that name a
 //!   sub-goal cell) with the nearest-frontier and frontier-selection proposers; the paper's
-//!   polar policy ([`PolarProposer`](crate::global::PolarProposer)) implements it here.
+//!   polar policy ([`PolarProposer`](crate::global::PolarProposer), also `fnav-infer`'s,
+//!   built from a burn network in [`crate::global`]) implements it too.
 //! - [`hierarchical`] (`fnav-infer`'s): [`HierarchicalExplorer`], proposer + local driver
 //!   ([`LocalDriver`](crate::local::LocalDriver)) under DESIGN.md's "Hierarchical explorer"
 //!   budgets, returning the classical explorers' [`EpisodeStats`](fnav_mapping::EpisodeStats).
@@ -20,7 +21,7 @@ pub mod registry;
 
 /// The hierarchical explorer (`fnav-infer`'s, burn-free; re-exported where it always was).
 pub use fnav_infer::hierarchical;
-/// The proposers (`fnav-infer`'s; the polar policy's is [`crate::global::PolarProposer`]).
+/// The proposers (`fnav-infer`'s; the polar one is re-exported in [`crate::global`]).
 pub use fnav_infer::proposer;
 
 pub use hierarchical::{HierarchicalConfig, HierarchicalEpisode, HierarchicalExplorer};

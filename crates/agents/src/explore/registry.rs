@@ -160,7 +160,7 @@ impl GlobalPolicy {
         let polar = || -> Result<GlobalPolicy> {
             let (net, task) = load_global_policy(path, &device)?;
             // Sampled, seeded per episode: see the module docs.
-            Ok(GlobalPolicy::Polar(PolarProposer::new(
+            Ok(GlobalPolicy::Polar(crate::global::polar_proposer_of(
                 &net,
                 task,
                 ActMode::Sample,

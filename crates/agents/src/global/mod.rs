@@ -18,5 +18,5 @@ pub mod train;
 
 pub use config::{GlobalTrainConfig, Mode, NetConfig, ValidationConfig, ValidationMode};
 pub use meta::GlobalMeta;
-pub use proposer::{PolarProposer, load_polar_policy};
+pub use proposer::{PolarProposer, load_polar_policy, polar_proposer_of};
 pub use protocol::{Budget, Choice, EpisodeResult, ProtocolSummary, evaluate, evaluate_tasks};

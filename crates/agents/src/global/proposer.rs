@@ -1,40 +1,21 @@
-//! The paper's polar global policy as a [`Proposer`]: an MLP reads the global task's
-//! observation and outputs `(u, v)`, mapped to a cell in polar coordinates around the agent.
-//!
-//! The observation is the global task's ([`fnav_tasks::global_task::GlobalObs`]: the cell planes
-//! in the policy's frame and encoding, the last [`HISTORY`] proposals with used flags and, for
-//! checkpoints trained with `waste_streak`, the wasted-proposal streak), written by the task's
-//! own [`write_global_obs`] from the hierarchical explorer's map and proposal history, so a
-//! checkpoint with any [`GlobalConfig`] option reads what it read in training. The explorer's
-//! history holds only the last [`HISTORY`] proposals, so the proposer counts the streak itself
-//! (see [`PolarProposer::observe`]); a test proves the observation equals
-//! [`GlobalTask::write_obs`] in the same state. The action's cell is [`polar_cell`] (equal to
-//! [`GlobalTask::polar_target`]).
-//!
-//! Actions are *sampled* from the policy's Gaussian with a ChaCha stream seeded per episode
-//! from `mix_seed(seed, env seed)`: DESIGN.md notes that a deterministic polar policy whose
-//! proposal is wasted sees nearly the same observation again and repeats itself to the cap.
-//! Deterministic mode (the mean) is available for comparison.
-//!
-//! [`HISTORY`]: fnav_tasks::global_task::HISTORY
-//! [`GlobalTask::write_obs`]: fnav_tasks::global_task::GlobalTask::write_obs
-//! [`GlobalTask::polar_target`]: fnav_tasks::global_task::GlobalTask::polar_target
+//! The paper's polar global policy as a proposer of the hierarchical explorer: the proposer
+//! itself ([`PolarProposer`]: the global task's observation, the streak, the sampled Gaussian
+//! action and its polar cell) is `fnav-infer`'s, burn-free; here a burn network (a loaded
+//! `train global` file through burn's loader, or one in memory) becomes one.
 
 use std::path::Path;
 
+use fnav_infer::MlpInference;
+use fnav_learning::agent::ActMode;
 use fnav_learning::burn::tensor::Device;
-use fnav_tasks::global_task::{GlobalConfig, global_obs_layout, write_global_obs};
-use fnav_world::Pos;
-use rand::SeedableRng;
-use rand_chacha::ChaCha8Rng;
-
-use crate::explore::proposer::{ProposalContext, Proposer};
-use crate::{Error, Result};
-use fnav_learning::agent::{ActMode, Acted, Agent};
 use fnav_learning::checkpoint;
 use fnav_learning::env::ActionSpace;
 use fnav_learning::nets::MlpPolicy;
 use fnav_learning::policy::Policy;
+use fnav_tasks::global_task::GlobalConfig;
+
+use crate::kernels::params_of;
+use crate::{Error, Result};
 
 /// Loads a `train global` checkpoint (e.g. `assets/global_sparse.safetensors`) the way
 /// `eval global` does: the network from metadata `policy_config`, its task settings (frame,
@@ -49,126 +30,47 @@ pub fn load_polar_policy(path: &Path, device: &Device) -> Result<(MlpPolicy, Glo
 /// proposer uses it.
 pub use fnav_tasks::global_task::polar_cell;
 
-/// The polar policy as a proposer (see the module docs).
-#[derive(Clone, Debug)]
-pub struct PolarProposer {
-    agent: Agent<MlpPolicy>,
+/// The polar proposer (`fnav-infer`'s, burn-free: the MLP's acting kernel and its own draws).
+pub use fnav_infer::PolarProposer;
+
+/// The proposer of `net` (its current weights, through the MLP kernel) trained on task
+/// settings `cfg`: sampled (`ActMode::Sample`) or the mean (`ActMode::Deterministic`); `seed`
+/// is mixed with each env seed into the episode's sampling stream.
+pub fn polar_proposer_of(
+    net: &MlpPolicy,
     cfg: GlobalConfig,
     mode: ActMode,
     seed: u64,
-    rng: ChaCha8Rng,
-    obs: Vec<f32>,
-    acted: Acted,
-    /// Consecutive wasted proposals ending with the latest one (the global task's streak;
-    /// with `streak_no_gain`, proposals after which no canvas cell was newly seen).
-    streak: u32,
-    /// The map's seen-cell count at the previous proposal (for `streak_no_gain`).
-    last_seen: u32,
-}
-
-impl PolarProposer {
-    /// A proposer for `net` trained on task settings `cfg`; `seed` is mixed with each env seed
-    /// into the episode's sampling stream.
-    pub fn new(net: &MlpPolicy, cfg: GlobalConfig, mode: ActMode, seed: u64) -> Result<Self> {
-        if net.action_space() != (ActionSpace::Continuous { dim: 2 }) {
-            return Err(Error::Mismatch(format!(
-                "a polar policy outputs (u, v); this network has {:?}",
-                net.action_space()
-            )));
+) -> Result<PolarProposer> {
+    if net.action_space() != (ActionSpace::Continuous { dim: 2 }) {
+        return Err(Error::Mismatch(format!(
+            "a polar policy outputs (u, v); this network has {:?}",
+            net.action_space()
+        )));
+    }
+    let sampling = match mode {
+        ActMode::Sample => true,
+        ActMode::Deterministic => false,
+        ActMode::Mixed { .. } => {
+            return Err(Error::Config(
+                "a polar proposer samples or takes the mean, not a mix".into(),
+            ));
         }
-        Ok(PolarProposer {
-            agent: Agent::new(net, 1),
-            obs: vec![0.0; net.obs_dim()],
-            cfg,
-            mode,
-            seed,
-            rng: ChaCha8Rng::seed_from_u64(seed),
-            acted: Acted::default(),
-            streak: 0,
-            last_seen: 0,
-        })
-    }
-
-    /// The task settings the policy was trained with.
-    pub fn config(&self) -> &GlobalConfig {
-        &self.cfg
-    }
-
-    /// Updates the wasted-proposal streak from `ctx` and writes the policy's observation of it
-    /// (what [`Proposer::propose`] feeds the network). Call once per proposal, in order: the
-    /// streak is the global task's (reset by the first proposal of an episode and by a used one,
-    /// one more for each wasted one), read from the previous proposal's flag `ctx.history[0]`,
-    /// because the history itself stops at [`HISTORY`](fnav_tasks::global_task::HISTORY)
-    /// proposals while a streak does not.
-    pub fn observe(&mut self, ctx: &ProposalContext<'_>) -> &[f32] {
-        let seen = ctx.map.seen_count();
-        let stalled = match ctx.history.first() {
-            Some(&(_, used)) if ctx.proposals > 0 => {
-                if self.cfg.streak_no_gain {
-                    seen == self.last_seen
-                } else {
-                    !used
-                }
-            }
-            _ => false,
-        };
-        self.streak = if stalled { self.streak + 1 } else { 0 };
-        self.last_seen = seen;
-        write_global_obs(&self.cfg, ctx.map, ctx.history, self.streak, &mut self.obs);
-        &self.obs
-    }
-}
-
-impl Proposer for PolarProposer {
-    fn name(&self) -> &'static str {
-        "polar"
-    }
-
-    fn uses_frontiers(&self) -> bool {
-        false
-    }
-
-    fn check_side(&self, side: usize) -> fnav_infer::Result<()> {
-        let want = self.agent.policy().obs_dim();
-        let got = global_obs_layout(&self.cfg, side).len();
-        if want != got {
-            return Err(fnav_infer::Error::Mismatch(format!(
-                "the polar policy reads {want} values but its {:?}-frame observation of a canvas \
-                 of side {side} has {got}",
-                self.cfg.frame
-            )));
-        }
-        Ok(())
-    }
-
-    fn reset(&mut self, env_seed: u64) {
-        self.rng = ChaCha8Rng::seed_from_u64(fnav_mapping::explorer::mix_seed(self.seed, env_seed));
-        self.streak = 0;
-        self.last_seen = 0;
-    }
-
-    fn propose(&mut self, ctx: &ProposalContext<'_>) -> Option<Pos> {
-        self.observe(ctx);
-        self.agent.act(
-            &self.obs,
-            &[false],
-            None,
-            self.mode,
-            &mut self.rng,
-            &mut self.acted,
-        );
-        let (u, v) = (self.acted.continuous[0], self.acted.continuous[1]);
-        let (u, v) = self.cfg.polar.fold(u as f64, v as f64);
-        Some(polar_cell(ctx.map.agent(), self.cfg.r_max, u, v))
-    }
+    };
+    let kernel = MlpInference::from_params(&params_of(net), net.obs_dim, net.log_std_input)?;
+    Ok(PolarProposer::new(kernel, cfg, sampling, seed))
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::explore::proposer::{ProposalContext, Proposer};
     use fnav_learning::nets::MlpPolicyConfig;
     use fnav_tasks::global_task::{GlobalTask, HISTORY};
+    use fnav_world::Pos;
     use rand::Rng;
+    use rand::SeedableRng;
+    use rand_chacha::ChaCha8Rng;
 
     /// In the same state (the task's own map, the same proposals), the proposer's observation
     /// (streak counted by the proposer itself) and its polar cells equal the global task's, in
@@ -204,7 +106,7 @@ mod tests {
             }
             .init(&device, 0)
             .unwrap();
-            let mut p = PolarProposer::new(&net, cfg.clone(), ActMode::Sample, 0).unwrap();
+            let mut p = polar_proposer_of(&net, cfg.clone(), ActMode::Sample, 0).unwrap();
             p.check_side(task.executor().map().side()).unwrap();
             p.reset(100_003);
             let (fr, pl) = (
@@ -265,13 +167,13 @@ mod tests {
         )
         .unwrap();
         assert!(dcfg.waste_streak);
-        PolarProposer::new(&dense, dcfg, ActMode::Sample, 0)
+        polar_proposer_of(&dense, dcfg, ActMode::Sample, 0)
             .unwrap()
             .check_side(40)
             .unwrap();
         let path = asset("global_sparse.safetensors");
         let (net, cfg) = load_polar_policy(&path, &fnav_learning::default_device()).unwrap();
-        let mut p = PolarProposer::new(&net, cfg, ActMode::Sample, 0).unwrap();
+        let mut p = polar_proposer_of(&net, cfg, ActMode::Sample, 0).unwrap();
         p.check_side(40).unwrap();
         let mut exec =
             fnav_mapping::Executor::new(fnav_world::make("MiniGrid-FourRooms-v0").unwrap(), 7)
