@@ -1,5 +1,7 @@
-//! `frontier-nav bench`: `env` (environment throughput, single-threaded and vectorised) and
-//! `explore` (covered episodes per second of an explorer over all cores).
+//! `frontier-nav bench`: `env` (environment throughput, single-threaded and vectorised),
+//! `explore` (covered episodes per second of an explorer over all cores) and `train` (a
+//! trainer's training steps per second over a short run, so a regression in a trainer's
+//! throughput shows).
 
 use std::process::ExitCode;
 use std::time::Instant;
@@ -14,8 +16,19 @@ use serde_json::json;
 /// Arguments of `bench`.
 #[derive(clap::Args)]
 pub struct Args {
-    /// What to measure: `env` or `explore`.
+    /// What to measure: `env`, `explore` or `train`.
     what: String,
+    /// Trainer of `bench train`: `global` (proposals/s) or `local` (env steps/s over its
+    /// imitation and PPO phases).
+    #[arg(long, default_value = "global")]
+    trainer: String,
+    /// Run config of `bench train` (TOML, e.g. configs/global_sparse.toml; default: the
+    /// trainer's built-in defaults). Its step total is replaced by `--train-steps`.
+    #[arg(long)]
+    config: Option<std::path::PathBuf>,
+    /// Training steps of `bench train`.
+    #[arg(long, default_value_t = 65_536)]
+    train_steps: u64,
     /// MiniGrid id.
     #[arg(long, default_value = "MiniGrid-FourRooms-v0")]
     env: String,
@@ -48,7 +61,8 @@ pub fn run(args: Args) -> Result<ExitCode> {
     match args.what.as_str() {
         "env" => bench_env(&args),
         "explore" => bench_explore(&args),
-        other => bail!("unknown benchmark {other:?} (known: env, explore)"),
+        "train" => bench_train(&args),
+        other => bail!("unknown benchmark {other:?} (known: env, explore, train)"),
     }
 }
 
@@ -173,6 +187,53 @@ fn bench_explore(args: &Args) -> Result<ExitCode> {
             "{}: {eps:.0} covered {} episodes/s ({threads} threads)",
             args.env,
             explorer.name()
+        );
+    }
+    Ok(ExitCode::SUCCESS)
+}
+
+/// `bench train`: one short run of a trainer in a scratch folder (removed after), timed as a
+/// whole (start-up, rollouts, updates, validation and checkpoints: what a run pays).
+fn bench_train(args: &Args) -> Result<ExitCode> {
+    if args.train_steps == 0 {
+        bail!("--train-steps must be positive");
+    }
+    let dir = std::env::temp_dir().join(format!(
+        "fnav-bench-train-{}-{}",
+        std::process::id(),
+        args.trainer
+    ));
+    if dir.exists() {
+        std::fs::remove_dir_all(&dir).with_context(|| format!("clearing {}", dir.display()))?;
+    }
+    let opts = fnav_agents::RunOptions {
+        config: args.config.clone(),
+        out: dir.clone(),
+        resume: false,
+        seed: None,
+        total_steps: Some(args.train_steps),
+    };
+    let t = Instant::now();
+    let done = match args.trainer.as_str() {
+        "global" => fnav_agents::global::train::train(&opts),
+        "local" => fnav_agents::local::train::train(&opts),
+        other => bail!("--trainer {other:?}: bench train times `global` or `local`"),
+    };
+    let dt = t.elapsed().as_secs_f64();
+    let _ = std::fs::remove_dir_all(&dir);
+    done.with_context(|| format!("bench train --trainer {}", args.trainer))?;
+    let rate = args.train_steps as f64 / dt;
+    let threads = rayon::current_num_threads();
+    if args.json {
+        println!(
+            "{}",
+            json!({"trainer": args.trainer, "steps": args.train_steps, "seconds": (dt * 100.0).round() / 100.0,
+                   "steps_per_s": rate.round(), "threads": threads})
+        );
+    } else {
+        println!(
+            "train {}: {} steps in {dt:.1} s ({rate:.0} steps/s, {threads} threads)",
+            args.trainer, args.train_steps
         );
     }
     Ok(ExitCode::SUCCESS)

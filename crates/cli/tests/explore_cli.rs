@@ -528,3 +528,23 @@ fn plot_scaling_draws_explore_runs_and_names_bad_files() {
         "{e}"
     );
 }
+
+/// `bench train` times a short run of a trainer and leaves nothing behind; an unknown trainer
+/// or zero steps is refused.
+#[test]
+fn bench_train_times_a_short_run() {
+    let t = Scratch::new();
+    let cfg = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../configs/global_sparse.toml");
+    let v = t.run_json(&format!(
+        "bench train --trainer global --config {} --train-steps 4096 --json",
+        cfg.display()
+    ));
+    assert_keys(
+        &v,
+        &["trainer", "steps", "seconds", "steps_per_s", "threads"],
+    );
+    assert_eq!(v["steps"], 4096);
+    assert!(v["steps_per_s"].as_f64().unwrap() > 0.0, "{v}");
+    assert!(stderr(&t.run_fail("bench train --trainer frontier")).contains("`global` or `local`"));
+    assert!(stderr(&t.run_fail("bench train --train-steps 0")).contains("positive"));
+}
