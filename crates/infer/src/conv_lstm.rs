@@ -8,7 +8,7 @@
 //! every dense layer (the canvas planes are mostly zeros, ReLU outputs about half). All scratch
 //! is owned: no allocation per step.
 
-use crate::dense::{Dense, dispatch, relu};
+use crate::dense::{Dense, dispatch, relu, sigmoid};
 use crate::params::{Params, Result};
 
 /// The input and conv shape of a ConvLSTM policy (the fields of `fnav-learning`'s
@@ -27,17 +27,6 @@ pub struct ConvLstmShape {
     pub kernel: usize,
     /// Stride of each conv layer.
     pub strides: Vec<usize>,
-}
-
-/// burn-flex's sigmoid, branch for branch.
-#[inline(always)]
-fn sigmoid(x: f32) -> f32 {
-    if x >= 0.0 {
-        1.0 / (1.0 + (-x).exp())
-    } else {
-        let e = x.exp();
-        e / (1.0 + e)
-    }
 }
 
 /// The acting step of a ConvLSTM policy with its LSTM state (see the module docs).

@@ -71,6 +71,17 @@ impl Dense {
     }
 }
 
+/// burn-flex's sigmoid, branch for branch (the ConvLSTM's gates and the MLP's `fast_tanh`).
+#[inline(always)]
+pub(crate) fn sigmoid(x: f32) -> f32 {
+    if x >= 0.0 {
+        1.0 / (1.0 + (-x).exp())
+    } else {
+        let e = x.exp();
+        e / (1.0 + e)
+    }
+}
+
 /// `max(x, 0)` in place.
 #[inline(always)]
 pub(crate) fn relu(v: &mut [f32]) {

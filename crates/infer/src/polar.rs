@@ -27,21 +27,10 @@ use fnav_world::Pos;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
-use crate::dense::{Dense, dispatch};
+use crate::dense::{Dense, dispatch, sigmoid};
 use crate::params::Params;
 use crate::proposer::{ProposalContext, Proposer};
 use crate::{CHECKPOINT_FORMAT, Error, Result};
-
-/// burn-flex's sigmoid, branch for branch (as the ConvLSTM kernel's).
-#[inline(always)]
-fn sigmoid(x: f32) -> f32 {
-    if x >= 0.0 {
-        1.0 / (1.0 + (-x).exp())
-    } else {
-        let e = x.exp();
-        e / (1.0 + e)
-    }
-}
 
 /// The acting half of `fnav-learning`'s `MlpPolicy` with a Gaussian head: the actor tower
 /// (`fast_tanh`, i.e. `2 sigmoid(2x) - 1`, after every hidden layer) and the log-std, state

@@ -482,7 +482,7 @@ mod tests {
             let mut m = ObservedMap::new(w, h).unwrap();
             let mut mirror: Vec<[u8; 3]> = Vec::new();
             let (mut history, mut read) = (0u64, 0usize);
-            let mut rng = 0x9E37_79B9_7F4A_7C15u64;
+            let mut rng = fnav_base::fuzz::Mix(0x9E37_79B9_7F4A_7C15);
             let mut histories = std::collections::HashSet::new();
             let mut changes = 0u32;
             for seed in seeds {
@@ -508,15 +508,7 @@ mod tests {
                     }
                     read = m.journal().len();
                     assert_eq!(mirror, m.cells(), "{id} seed {seed}");
-                    rng = rng
-                        .wrapping_mul(6364136223846793005)
-                        .wrapping_add(1442695040888963407);
-                    let a = match (rng >> 33) % 8 {
-                        0 => Action::Left,
-                        1 => Action::Right,
-                        2 | 3 => Action::Toggle,
-                        _ => Action::Forward,
-                    };
+                    let a = Action::wander(rng.next_u64());
                     if env.step(a).terminated {
                         break;
                     }

@@ -167,7 +167,7 @@ mod tests {
     fn a_live_submap_equals_a_rebuilt_one() {
         let mut live = LiveSubmap::new();
         let (mut f_live, mut f_sub) = (DistanceField::new(), DistanceField::new());
-        let mut rng = 0x5DEE_CE66_D1CE_4E5Bu64;
+        let mut rng = fnav_base::fuzz::Mix(0x5DEE_CE66_D1CE_4E5B);
         let (mut checks, mut doors) = (0u32, 0u32);
         for (id, seeds) in [
             ("MiniGrid-MultiRoom-N6-v0", 0..3u64),
@@ -197,15 +197,7 @@ mod tests {
                         .iter()
                         .filter(|c| c[0] == 4 && c[2] != 0)
                         .count() as u32;
-                    rng = rng
-                        .wrapping_mul(6364136223846793005)
-                        .wrapping_add(1442695040888963407);
-                    let a = match (rng >> 33) % 8 {
-                        0 => Action::Left,
-                        1 => Action::Right,
-                        2 => Action::Toggle,
-                        _ => Action::Forward,
-                    };
+                    let a = Action::wander(rng.next_u64());
                     exec.step(a);
                 }
             }

@@ -22,3 +22,16 @@ minigrid_enum! {
         Done = 6,
     }
 }
+
+impl Action {
+    /// A wandering action from 64 random bits (tests and demos of map updates): forward half
+    /// the time, toggle a quarter (doors open and close), a turn the rest.
+    pub fn wander(bits: u64) -> Action {
+        match bits % 8 {
+            0 => Action::Left,
+            1 => Action::Right,
+            2 | 3 => Action::Toggle,
+            _ => Action::Forward,
+        }
+    }
+}

@@ -100,7 +100,7 @@ mod tests {
     #[test]
     fn updated_planes_equal_a_rewrite_and_list_every_change() {
         let mut planes = MapPlanes::new();
-        let mut rng = 0x2545_F491_4F6C_DD1Du64;
+        let mut rng = fnav_base::fuzz::Mix(0x2545_F491_4F6C_DD1D);
         let (mut incremental, mut toggles_seen) = (0u32, 0u32);
         for (id, seeds) in [
             ("MiniGrid-MultiRoom-N6-v0", 0..4u64),
@@ -132,15 +132,7 @@ mod tests {
                         }
                     }
                     last = want;
-                    rng = rng
-                        .wrapping_mul(6364136223846793005)
-                        .wrapping_add(1442695040888963407);
-                    let a = match (rng >> 33) % 8 {
-                        0 => Action::Left,
-                        1 => Action::Right,
-                        2 | 3 => Action::Toggle,
-                        _ => Action::Forward,
-                    };
+                    let a = Action::wander(rng.next_u64());
                     toggles_seen += exec.step(a).update.changed;
                 }
             }
