@@ -9,7 +9,7 @@ use super::MAP_CHANNELS;
 use super::features::{BLOCKED, CodeMap, TRAVERSABLE, write_planes};
 
 /// The map planes of one observed map ([`super::write_map_planes`]'s layout and values), and
-/// the cells they changed at at the last update (see the module docs).
+/// the cells rewritten at the last update (see the module docs).
 #[derive(Clone, Debug, Default)]
 pub struct MapPlanes {
     planes: Vec<f32>,
