@@ -39,8 +39,8 @@ use serde_json::json;
 
 use fnav_viz::gif::record_episode;
 
-use crate::explore_args::{ExploreOpts, GlobalKindArg};
 use crate::util::progress;
+use fnav_agents::explore::{ExploreJob, GlobalKind};
 
 /// Arguments of `explore`.
 #[derive(clap::Args)]
@@ -61,7 +61,7 @@ pub struct Args {
     #[arg(long, default_value = "nearest-frontier")]
     explorer: String,
     #[command(flatten)]
-    opts: ExploreOpts,
+    opts: ExploreJob,
     /// Global policy of learned-frontier and hierarchical: a frontier-selection weights file, a
     /// polar `train global` checkpoint (hierarchical only), or `nearest-frontier` (hierarchical
     /// only) [default: assets/frontier_policy.safetensors].
@@ -69,7 +69,7 @@ pub struct Args {
     global: Option<String>,
     /// What `--global` is: `auto` reads it from the file's metadata.
     #[arg(long, value_enum, default_value = "auto")]
-    global_kind: GlobalKindArg,
+    global_kind: GlobalKind,
     /// Local policy of hierarchical, a `train local` checkpoint
     /// [default: assets/local_any.safetensors].
     #[arg(long, value_name = "PATH")]
@@ -94,7 +94,7 @@ pub fn run(args: Args) -> Result<ExitCode> {
     let spec = ExplorerSpec::parse(&args.explorer)?;
     let explorer = spec.load(&ExplorerOptions {
         global: args.global.clone(),
-        global_kind: args.global_kind.into(),
+        global_kind: args.global_kind,
         local: args.local.clone(),
     })?;
     let kind = match &explorer {

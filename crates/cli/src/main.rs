@@ -11,7 +11,6 @@ mod eval;
 mod eval_global;
 mod eval_local;
 mod explore;
-mod explore_args;
 mod figure;
 mod generate;
 mod global_figures;

@@ -3,18 +3,13 @@
 use std::path::Path;
 use std::sync::Arc;
 
-use anyhow::{Context, Result, anyhow};
-use fnav_world::{Env, Layout, textmap};
+use anyhow::{Context, Result};
+use fnav_world::{Env, Layout};
 
-/// The layout for `--env ID` or, when `map` is given, the fixed layout of a text map file.
+/// The layout for `--env ID` or, when `map` is given, the fixed layout of a text map file
+/// (the exploration jobs' own rule, [`fnav_agents::explore::job_layout`]).
 pub fn layout(env_id: &str, map: Option<&Path>) -> Result<Arc<dyn Layout>> {
-    match map {
-        Some(p) => {
-            let state = textmap::load(p)?;
-            Ok(Arc::new(fnav_world::layout::FixedLayout::new(state)))
-        }
-        None => fnav_world::make(env_id).with_context(|| format!("--env {env_id}")),
-    }
+    Ok(fnav_agents::explore::job_layout(env_id, map)?)
 }
 
 /// A fresh env of `layout`, reset to `seed`.
@@ -37,10 +32,10 @@ pub fn check_tile(tile: u32) -> Result<()> {
         .context("--tile")
 }
 
-/// `--seed`/`--episodes` checked by [`fnav_tasks::seeds::check_eval_range`] (evaluation seeds
-/// start at 100000 unless `--any-seed`; the last seed must exist), the error naming the flag.
+/// `--seed`/`--episodes` checked as the exploration jobs check them
+/// ([`fnav_agents::explore::check_job_seeds`]), the error naming the flag.
 pub fn check_seeds(seed: u64, n: u64, any_seed: bool) -> Result<()> {
-    fnav_tasks::seeds::check_eval_range(seed, n, any_seed).map_err(|m| anyhow!("--seed: {m}"))
+    Ok(fnav_agents::explore::check_job_seeds(seed, n, any_seed)?)
 }
 
 /// A progress bar on stderr for `n` items, hidden when stderr is not a terminal or `n` is small.

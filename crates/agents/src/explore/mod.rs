@@ -17,6 +17,7 @@
 //! An episode depends only on its env seed and the settings, so episodes can run on any
 //! number of threads with identical results.
 
+pub mod job;
 pub mod registry;
 
 /// The hierarchical explorer (`fnav-infer`'s, burn-free; re-exported where it always was).
@@ -25,6 +26,7 @@ pub use fnav_infer::hierarchical;
 pub use fnav_infer::proposer;
 
 pub use hierarchical::{HierarchicalConfig, HierarchicalEpisode, HierarchicalExplorer};
+pub use job::{ExploreJob, ReplanArg, check_job_seeds, job_layout};
 pub use proposer::{
     FrontierProposer, NearestFrontierProposer, ProposalContext, Proposer, cluster_goal, first_goal,
     frontier_goal,

@@ -68,6 +68,7 @@ pub fn default_asset(name: &str) -> PathBuf {
 
 /// What a `global` weights file holds.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+#[cfg_attr(feature = "cli", derive(clap::ValueEnum))]
 pub enum GlobalKind {
     /// Read it from the file's metadata.
     #[default]

@@ -12,9 +12,9 @@ use plotters::prelude::*;
 use fnav_agents::explore::registry::{ExplorerOptions, ExplorerSpec, LoadedExplorer};
 
 use super::explorer_entry::parse_entry;
-use crate::explore_args::{ExploreOpts, GlobalKindArg};
 use crate::figure::perr;
 use crate::util::progress;
+use fnav_agents::explore::{ExploreJob, GlobalKind};
 
 /// Arguments of `plot explore`.
 #[derive(clap::Args)]
@@ -25,7 +25,7 @@ pub struct Args {
     #[arg(long, default_value = "nearest-frontier,utility,random-frontier")]
     explorers: String,
     #[command(flatten)]
-    opts: ExploreOpts,
+    opts: ExploreJob,
     /// Last low-level step on the x axis.
     #[arg(long, default_value_t = 300)]
     steps: u32,
@@ -85,12 +85,12 @@ pub fn run(a: Args) -> Result<ExitCode> {
         let e = parse_entry(spec)?;
         let (global, kind) = match &e.global {
             Some((g, k)) => (Some(g.as_str()), *k),
-            None => (None, GlobalKindArg::Auto),
+            None => (None, GlobalKind::Auto),
         };
         let learned = ExplorerSpec::parse(&e.name)?
             .load(&ExplorerOptions {
                 global: global.map(str::to_string),
-                global_kind: kind.into(),
+                global_kind: kind,
                 local: None,
             })
             .with_context(|| format!("--explorers {spec:?}"))?;

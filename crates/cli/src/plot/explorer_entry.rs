@@ -5,7 +5,7 @@ use anyhow::{Result, anyhow};
 use fnav_agents::default_asset;
 use fnav_mapping::{ExplorerKind, Replan};
 
-use crate::explore_args::GlobalKindArg;
+use fnav_agents::explore::GlobalKind;
 
 /// One parsed `--explorers` entry.
 #[derive(Clone, Debug, PartialEq)]
@@ -14,7 +14,7 @@ pub(super) struct Entry {
     pub(super) name: String,
     /// hierarchical's `--global` (a path or `nearest-frontier`) and its kind; `None` for the
     /// default.
-    pub(super) global: Option<(String, GlobalKindArg)>,
+    pub(super) global: Option<(String, GlobalKind)>,
     /// The GLOBAL part as written (for the label).
     pub(super) global_name: Option<String>,
     /// REPLAN override.
@@ -23,23 +23,23 @@ pub(super) struct Entry {
 
 /// The global policies `hierarchical/GLOBAL` names: (name, asset file or `None` for the
 /// classical proposer, kind).
-const GLOBALS: [(&str, Option<&str>, GlobalKindArg); 4] = [
+const GLOBALS: [(&str, Option<&str>, GlobalKind); 4] = [
     (
         "frontier",
         Some("frontier_policy.safetensors"),
-        GlobalKindArg::Frontier,
+        GlobalKind::Frontier,
     ),
     (
         "polar-sparse",
         Some("global_sparse.safetensors"),
-        GlobalKindArg::Polar,
+        GlobalKind::Polar,
     ),
     (
         "polar-dense",
         Some("global_dense_agent.safetensors"),
-        GlobalKindArg::Polar,
+        GlobalKind::Polar,
     ),
-    ("nearest-frontier", None, GlobalKindArg::Auto),
+    ("nearest-frontier", None, GlobalKind::Auto),
 ];
 
 /// Parses one `--explorers` entry; errors quote it and say what is allowed.
@@ -104,7 +104,7 @@ mod tests {
             ("hierarchical", Some("polar-dense"), Some(Replan::Commit))
         );
         let (path, kind) = e.global.unwrap();
-        assert!(path.ends_with("global_dense_agent.safetensors") && kind == GlobalKindArg::Polar);
+        assert!(path.ends_with("global_dense_agent.safetensors") && kind == GlobalKind::Polar);
         let e = parse_entry("nearest-frontier:on-change").unwrap();
         assert_eq!((e.global, e.replan), (None, Some(Replan::OnChange)));
         let e = parse_entry("hierarchical/nearest-frontier").unwrap();
