@@ -126,8 +126,7 @@ pub struct LocalDriver {
     obs: Vec<f32>,
     /// The map as the local task reads it, as of the last refresh.
     submap: LiveSubmap,
-    /// Whether a leg was planned (`submap` and `episode` are set).
-    has_leg: bool,
+    /// The local task of the current leg (`None` until the first leg is planned).
     episode: Option<LocalEpisode>,
     nav: Option<NavTask>,
     planner: PosePlanner,
@@ -180,7 +179,6 @@ impl LocalDriver {
             net_canvas,
             task,
             submap: LiveSubmap::new(),
-            has_leg: false,
             episode: None,
             nav: None,
             planner: PosePlanner::new(),
@@ -306,7 +304,6 @@ impl LocalDriver {
                 Some(e) => e.restart(&self.submap, nav),
                 None => self.episode = Some(LocalEpisode::new(&self.task, &self.submap, nav)),
             }
-            self.has_leg = true;
             self.nav = Some(nav);
             self.first = true;
         }
@@ -376,7 +373,6 @@ impl LocalDriver {
     /// refresh: the same as a submap rebuilt from the map).
     pub fn observe(&mut self, map: &ObservedMap, map_changed: bool) {
         let nav = self.nav.expect("LocalDriver::observe before start");
-        assert!(self.has_leg, "start built the episode and the submap");
         if map_changed {
             self.submap.update(map);
             if let Some(e) = &mut self.episode {
