@@ -18,7 +18,8 @@ use fnav_mapping::{Passage, Pose};
 use fnav_world::{Dir, Pos};
 
 use super::features::{CandInfo, Codes, order_key, write_rows};
-use super::{CAND_FEATURES, FrontierObsLayout, MAP_CHANNELS};
+use super::snapshots::Snapshots;
+use super::{CAND_FEATURES, FrontierObsLayout};
 use crate::error::{Error, Result};
 use crate::expert::Manifest;
 use crate::npz::{Array, Element, NpzReader};
@@ -33,12 +34,7 @@ pub struct ImitationSet {
     seeds: Vec<u64>,
     episode: Vec<u32>,
     label: Vec<u32>,
-    agent: Vec<u32>,
-    crop: Vec<[u16; 4]>,
-    code_offset: Vec<u64>,
-    codes: Vec<u8>,
-    cand_offset: Vec<u64>,
-    feats: Vec<f32>,
+    snaps: Snapshots,
     dropped: usize,
 }
 
@@ -167,25 +163,19 @@ impl ImitationSet {
         let limit = max_decisions.unwrap_or(usize::MAX);
         // A capacity hint only: the file's count is not trusted with an allocation.
         let hint = (manifest.counts.decisions as usize).min(limit).min(1 << 16);
+        let layout = FrontierObsLayout {
+            side,
+            max_candidates,
+        };
         let mut set = ImitationSet {
-            layout: FrontierObsLayout {
-                side,
-                max_candidates,
-            },
+            layout,
             len: 0,
             seeds: Vec::new(),
             episode: Vec::with_capacity(hint),
             label: Vec::with_capacity(hint),
-            agent: Vec::with_capacity(hint),
-            crop: Vec::with_capacity(hint),
-            code_offset: Vec::with_capacity(hint + 1),
-            codes: Vec::new(),
-            cand_offset: Vec::with_capacity(hint + 1),
-            feats: Vec::new(),
+            snaps: Snapshots::new(layout),
             dropped: 0,
         };
-        set.code_offset.push(0);
-        set.cand_offset.push(0);
         let mut codes = vec![0u8; n];
         let mut rows = vec![0f32; max_candidates * CAND_FEATURES];
         let mut cands: Vec<(CandInfo, usize)> = Vec::new();
@@ -222,17 +212,8 @@ impl ImitationSet {
                         .ok_or_else(|| bad(d, "agent pose off the canvas".into()))?;
                     // The map as codes.
                     let row = s.cells.row(d);
-                    let (mut x0, mut y0, mut x1, mut y1) = (side, side, 0, 0);
-                    for i in 0..n {
-                        let c = code_of(&row[i * 3..i * 3 + 3]);
-                        codes[i] = c;
-                        if c != 0 {
-                            let (x, y) = (i / side, i % side);
-                            x0 = x0.min(x);
-                            y0 = y0.min(y);
-                            x1 = x1.max(x);
-                            y1 = y1.max(y);
-                        }
+                    for (i, c) in codes.iter_mut().enumerate() {
+                        *c = code_of(&row[i * 3..i * 3 + 3]);
                     }
                     // The candidates, in the live order.
                     let (c0, c1) = (
@@ -280,11 +261,12 @@ impl ImitationSet {
                         continue;
                     };
                     let count = cands.len();
+                    let map = Codes {
+                        side,
+                        codes: &codes,
+                    };
                     write_rows(
-                        &Codes {
-                            side,
-                            codes: &codes,
-                        },
+                        &map,
                         agent,
                         total,
                         reachable,
@@ -292,32 +274,15 @@ impl ImitationSet {
                         |k| cands[k].0,
                         &mut rows,
                     );
-                    set.feats.extend_from_slice(&rows[..count * CAND_FEATURES]);
-                    set.cand_offset
-                        .push(set.feats.len() as u64 / CAND_FEATURES as u64);
-                    // Everything seen lies in the bounding box; an empty box cannot happen
-                    // (the start cell is seen) but is kept well-defined.
-                    let (w, h) = if x1 >= x0 {
-                        (x1 - x0 + 1, y1 - y0 + 1)
-                    } else {
-                        (0, 0)
-                    };
-                    for x in x0..x0 + w {
-                        set.codes
-                            .extend_from_slice(&codes[x * side + y0..x * side + y0 + h]);
-                    }
-                    set.code_offset.push(set.codes.len() as u64);
-                    set.crop.push([x0 as u16, y0 as u16, w as u16, h as u16]);
-                    set.agent
-                        .push((agent.pos.x as usize * side + agent.pos.y as usize) as u32);
+                    set.snaps
+                        .push(&map, agent.pos, &rows[..count * CAND_FEATURES]);
                     set.label.push(label as u32);
                     set.episode.push(seed_base + e as u32);
                     set.len += 1;
                 }
             }
         }
-        set.codes.shrink_to_fit();
-        set.feats.shrink_to_fit();
+        set.snaps.shrink_to_fit();
         Ok(set)
     }
 
@@ -333,7 +298,7 @@ impl ImitationSet {
 
     /// Candidates of decision `i`.
     pub fn count(&self, i: usize) -> usize {
-        (self.cand_offset[i + 1] - self.cand_offset[i]) as usize
+        self.snaps.count(i)
     }
 
     /// Decisions skipped because the chosen cluster was not among the kept candidates.
@@ -347,12 +312,7 @@ impl ImitationSet {
         self.seeds.capacity() * size_of::<u64>()
             + self.episode.capacity() * size_of::<u32>()
             + self.label.capacity() * size_of::<u32>()
-            + self.agent.capacity() * size_of::<u32>()
-            + self.crop.capacity() * size_of::<[u16; 4]>()
-            + self.code_offset.capacity() * size_of::<u64>()
-            + self.codes.capacity()
-            + self.cand_offset.capacity() * size_of::<u64>()
-            + self.feats.capacity() * size_of::<f32>()
+            + self.snaps.heap_bytes()
     }
 
     /// Writes decision `i`'s observation and mask exactly as the live
@@ -361,36 +321,6 @@ impl ImitationSet {
     /// # Panics
     /// If `i >= len` or the buffers are shorter than the layout says.
     pub fn write_obs(&self, i: usize, obs: &mut [f32], mask: &mut [bool]) {
-        let l = self.layout;
-        let side = l.side;
-        let n = side * side;
-        let (planes, cands) = obs[..l.obs_dim()].split_at_mut(l.map_len());
-        planes.fill(0.0);
-        planes[2 * n..3 * n].fill(1.0);
-        let [x0, y0, w, h] = self.crop[i].map(|v| v as usize);
-        let codes = &self.codes[self.code_offset[i] as usize..self.code_offset[i + 1] as usize];
-        for dx in 0..w {
-            for dy in 0..h {
-                let c = codes[dx * h + dy];
-                if c != 0 {
-                    let cell = (x0 + dx) * side + y0 + dy;
-                    planes[2 * n + cell] = 0.0;
-                    planes[(c as usize - 1) * n + cell] = 1.0;
-                }
-            }
-        }
-        debug_assert_eq!(MAP_CHANNELS, 4);
-        planes[3 * n + self.agent[i] as usize] = 1.0;
-        let (r0, r1) = (
-            self.cand_offset[i] as usize,
-            self.cand_offset[i + 1] as usize,
-        );
-        let count = r1 - r0;
-        cands.fill(0.0);
-        cands[..count * CAND_FEATURES]
-            .copy_from_slice(&self.feats[r0 * CAND_FEATURES..r1 * CAND_FEATURES]);
-        for (k, m) in mask[..l.max_candidates].iter_mut().enumerate() {
-            *m = k < count;
-        }
+        self.snaps.write_obs(i, obs, mask)
     }
 }

@@ -66,9 +66,12 @@
 mod dataset;
 mod features;
 mod planes;
+mod returns;
+mod snapshots;
 
 pub use dataset::ImitationSet;
 pub use planes::MapPlanes;
+pub use returns::{ReturnSet, returns_to_go};
 
 use std::sync::Arc;
 

@@ -1,0 +1,328 @@
+//! Cost-to-go labels for the frontier-selection policy: at a decision, what each candidate
+//! would cost in low-level steps to the end of the episode if it were picked now and a base
+//! policy (nearest-frontier) made every later decision. This is the expert's cost-to-go of
+//! AggreVaTe (Ross & Bagnell 2014, "Reinforcement and imitation learning via interactive
+//! no-regret learning"): a policy that picks the candidate with the lowest expected cost-to-go
+//! under its observation is one step of policy improvement over the expert, and trained at the
+//! learner's own states (DAgger-style aggregation) it is guaranteed to do at least as well as the
+//! expert up to its regression error.
+//!
+//! The labels come from the simulator's true world (a copy of the task is stepped to the end),
+//! which is what any RL return is; the learner sees only the observation, so regressing on
+//! them estimates the expected cost-to-go given what is observed.
+//!
+//! [`ReturnSet`] keeps labelled decisions compactly (the snapshots of the imitation set) and
+//! saves them as `.npz` (numpy reads it).
+
+use std::path::Path;
+
+use super::snapshots::Snapshots;
+use super::{CAND_FEATURES, FrontierObsLayout, FrontierTask};
+use crate::error::{Error, Result};
+use crate::npz::{Compression, NpzReader, NpzWriter};
+
+/// Writes into `out` the cost-to-go of each of the first `min(task.count(), k_max)`
+/// candidates of `task`'s current decision: a copy of the task picks candidate `k`, then `base`
+/// picks until the episode ends (its return must be a candidate of the copy's decision). The
+/// entry is the low-level steps from now to the end when the episode ends covered, and the
+/// rest of the step budget (`max_steps - steps now`) otherwise, so an uncovered ending costs
+/// what validation charges for it. `scratch` is the copy's storage (reused between calls).
+///
+/// # Panics
+/// If `base` returns a candidate that does not exist.
+pub fn returns_to_go(
+    task: &FrontierTask,
+    k_max: usize,
+    base: &mut dyn FnMut(&FrontierTask) -> usize,
+    scratch: &mut Option<FrontierTask>,
+    out: &mut Vec<u32>,
+) {
+    out.clear();
+    let now = task.steps();
+    let budget = task.config().max_steps;
+    for k in 0..task.count().min(k_max) {
+        let copy = match scratch {
+            Some(s) => {
+                s.clone_from(task);
+                s
+            }
+            None => scratch.insert(task.clone()),
+        };
+        let mut pick = k;
+        while !copy.done() {
+            copy.step(pick)
+                .expect("a candidate of the current decision");
+            pick = if copy.done() { 0 } else { base(copy) };
+        }
+        out.push(if copy.covered() {
+            copy.steps() - now
+        } else {
+            budget.saturating_sub(now)
+        });
+    }
+}
+
+/// Decisions with the cost-to-go of each candidate (see the module docs), in one observation
+/// layout (one env or size per set).
+#[derive(Clone, Debug)]
+pub struct ReturnSet {
+    snaps: Snapshots,
+    seeds: Vec<u64>,
+    returns: Vec<u32>,
+}
+
+impl ReturnSet {
+    /// An empty set for observations of `layout`.
+    pub fn new(layout: FrontierObsLayout) -> ReturnSet {
+        ReturnSet {
+            snaps: Snapshots::new(layout),
+            seeds: Vec::new(),
+            returns: Vec::new(),
+        }
+    }
+
+    /// The observation layout.
+    pub fn layout(&self) -> FrontierObsLayout {
+        self.snaps.layout
+    }
+
+    /// Number of decisions.
+    pub fn len(&self) -> usize {
+        self.seeds.len()
+    }
+
+    /// Whether there are none.
+    pub fn is_empty(&self) -> bool {
+        self.seeds.is_empty()
+    }
+
+    /// Adds `task`'s current decision with the cost-to-go of its first `returns.len()`
+    /// candidates (at least one); the decision keeps those candidates only. Errors when the
+    /// task's layout is not the set's or `returns` is empty or longer than the candidates.
+    pub fn push(&mut self, task: &FrontierTask, returns: &[u32]) -> Result<()> {
+        if task.layout() != self.layout() {
+            return Err(Error::Config(format!(
+                "return set: the task's layout {:?} is not the set's {:?}",
+                task.layout(),
+                self.layout()
+            )));
+        }
+        if returns.is_empty() || returns.len() > task.count() {
+            return Err(Error::Config(format!(
+                "return set: {} returns for a decision with {} candidates",
+                returns.len(),
+                task.count()
+            )));
+        }
+        let map = task.executor().map();
+        let rows = &task.feats[..returns.len() * CAND_FEATURES];
+        self.snaps.push(map, map.agent().pos, rows);
+        self.seeds.push(task.executor().seed());
+        self.returns.extend_from_slice(returns);
+        Ok(())
+    }
+
+    /// Appends every decision of `other` (same layout).
+    pub fn extend(&mut self, other: &ReturnSet) -> Result<()> {
+        if other.layout() != self.layout() {
+            return Err(Error::Config(format!(
+                "return set: cannot join layouts {:?} and {:?}",
+                other.layout(),
+                self.layout()
+            )));
+        }
+        self.snaps.extend(&other.snaps);
+        self.seeds.extend_from_slice(&other.seeds);
+        self.returns.extend_from_slice(&other.returns);
+        Ok(())
+    }
+
+    /// The env seed of decision `i`'s episode.
+    pub fn episode(&self, i: usize) -> u64 {
+        self.seeds[i]
+    }
+
+    /// The cost-to-go of decision `i`'s candidates, in candidate order.
+    pub fn returns(&self, i: usize) -> &[u32] {
+        let r0 = self.snaps.first_row(i);
+        &self.returns[r0..r0 + self.snaps.count(i)]
+    }
+
+    /// Writes decision `i`'s observation and mask as the live task wrote them, with only the
+    /// labelled candidates (later rows zero and masked).
+    ///
+    /// # Panics
+    /// If `i >= len` or the buffers are shorter than the layout says.
+    pub fn write_obs(&self, i: usize, obs: &mut [f32], mask: &mut [bool]) {
+        self.snaps.write_obs(i, obs, mask)
+    }
+
+    /// Bytes of heap held, for memory reports.
+    pub fn heap_bytes(&self) -> usize {
+        self.snaps.heap_bytes() + self.seeds.capacity() * 8 + self.returns.capacity() * 4
+    }
+
+    /// Writes the set to `path` as `.npz` (snapshots plus `episode_seed [D]` and
+    /// `returns [rows]`, each candidate row's cost-to-go), atomically.
+    pub fn save(&self, path: &Path) -> Result<()> {
+        let mut w = NpzWriter::new(Vec::new(), Compression::Deflate(1));
+        self.snaps.save(&mut w)?;
+        w.add("episode_seed", &[self.seeds.len()], &self.seeds)?;
+        w.add("returns", &[self.returns.len()], &self.returns)?;
+        let bytes = w.finish()?;
+        let tmp = path.with_extension("npz.tmp");
+        std::fs::write(&tmp, &bytes).map_err(|e| Error::io(&tmp, e))?;
+        std::fs::rename(&tmp, path).map_err(|e| Error::io(path, e))
+    }
+
+    /// Reads a set written by [`ReturnSet::save`]; errors name the file and the problem.
+    pub fn load(path: &Path) -> Result<ReturnSet> {
+        let what = path.display().to_string();
+        let mut r = NpzReader::open(path)?;
+        let snaps = Snapshots::load(&mut r, &what)?;
+        let seeds = r.read::<u64>("episode_seed")?.data;
+        let returns = r.read::<u32>("returns")?.data;
+        if seeds.len() != snaps.len() || returns.len() != snaps.rows() {
+            return Err(Error::Format(format!(
+                "{what}: {} seeds and {} returns for {} decisions of {} candidate rows",
+                seeds.len(),
+                returns.len(),
+                snaps.len(),
+                snaps.rows()
+            )));
+        }
+        if (0..snaps.len()).any(|i| snaps.count(i) == 0) {
+            return Err(Error::Format(format!(
+                "{what}: a decision has no candidate"
+            )));
+        }
+        Ok(ReturnSet {
+            snaps,
+            seeds,
+            returns,
+        })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::frontier_task::FrontierTaskConfig;
+    use fnav_mapping::Replan;
+
+    fn task(replan: Replan) -> FrontierTask {
+        FrontierTask::new(FrontierTaskConfig {
+            replan,
+            max_candidates: 6,
+            ..Default::default()
+        })
+        .unwrap()
+    }
+
+    /// Each cost-to-go equals an independent replay: the episode's picks so far, then `k`,
+    /// then always 0, from a fresh task; the candidate-0 entry is nearest-frontier's own
+    /// remaining steps.
+    #[test]
+    fn returns_are_the_steps_a_replay_takes() {
+        for replan in [Replan::Commit, Replan::OnChange] {
+            let mut t = task(replan);
+            let mut scratch = None;
+            let mut out = Vec::new();
+            let mut checked = 0;
+            for seed in [100000, 100001] {
+                t.reset(seed);
+                let mut d = 0usize;
+                while !t.done() {
+                    if d % 3 == 0 {
+                        returns_to_go(&t, 4, &mut |_| 0, &mut scratch, &mut out);
+                        assert_eq!(out.len(), t.count().min(4));
+                        let (_, picks) = t.episode_log();
+                        let picks = picks.to_vec();
+                        for (k, &r) in out.iter().enumerate() {
+                            let mut fresh = task(replan);
+                            fresh.replay(seed, &picks).unwrap();
+                            let now = fresh.steps();
+                            fresh.step(k).unwrap();
+                            while !fresh.done() {
+                                fresh.step(0).unwrap();
+                            }
+                            assert!(fresh.covered());
+                            assert_eq!(r, fresh.steps() - now, "seed {seed} decision {d} k {k}");
+                            checked += 1;
+                        }
+                    }
+                    // Vary the picks so the states are not only nearest-frontier's.
+                    let k = (d * 7 + 3) % t.count();
+                    t.step(k).unwrap();
+                    d += 1;
+                }
+            }
+            assert!(checked > 20, "{checked}");
+        }
+    }
+
+    /// Pushed decisions write back the live observation (restricted to the labelled rows),
+    /// keep their returns, and survive save/load and joining; bad files are named.
+    #[test]
+    fn the_set_keeps_observations_and_returns_and_round_trips() {
+        let mut t = task(Replan::OnChange);
+        let l = t.layout();
+        let (mut set, mut other) = (ReturnSet::new(l), ReturnSet::new(l));
+        let mut live = Vec::new();
+        let mut obs = vec![0.0; l.obs_dim()];
+        let mut mask = vec![false; l.max_candidates];
+        let mut scratch = None;
+        let mut out = Vec::new();
+        for seed in [100002, 100003] {
+            t.reset(seed);
+            let mut d = 0;
+            while !t.done() {
+                returns_to_go(&t, 3, &mut |_| 0, &mut scratch, &mut out);
+                let n = t.write_obs(&mut obs, &mut mask);
+                let keep = out.len();
+                assert_eq!(keep, n.min(3));
+                obs[l.map_len() + keep * CAND_FEATURES..].fill(0.0);
+                for (k, m) in mask.iter_mut().enumerate() {
+                    *m = k < keep;
+                }
+                let target = if d % 2 == 0 { &mut set } else { &mut other };
+                target.push(&t, &out).unwrap();
+                live.push((d % 2, obs.clone(), mask.clone(), out.clone(), seed));
+                t.step(d % n).unwrap();
+                d += 1;
+            }
+        }
+        assert!(set.push(&t, &[]).is_err());
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("r.npz");
+        set.save(&path).unwrap();
+        let back = ReturnSet::load(&path).unwrap();
+        let mut joined = back.clone();
+        joined.extend(&other).unwrap();
+        let order: Vec<_> = live
+            .iter()
+            .filter(|x| x.0 == 0)
+            .chain(live.iter().filter(|x| x.0 == 1))
+            .collect();
+        assert_eq!(joined.len(), order.len());
+        let (mut o2, mut m2) = (vec![0.0; l.obs_dim()], vec![false; l.max_candidates]);
+        for (i, (_, o, m, r, seed)) in order.into_iter().enumerate() {
+            joined.write_obs(i, &mut o2, &mut m2);
+            assert_eq!((&o2, &m2), (o, m), "decision {i}");
+            assert_eq!(joined.returns(i), &r[..]);
+            assert_eq!(joined.episode(i), *seed);
+        }
+        // A truncated file and one with inconsistent arrays are refused by name.
+        let bytes = std::fs::read(&path).unwrap();
+        std::fs::write(&path, &bytes[..bytes.len() / 2]).unwrap();
+        let e = ReturnSet::load(&path).unwrap_err().to_string();
+        assert!(e.contains("r.npz"), "{e}");
+        let mut w = NpzWriter::new(Vec::new(), Compression::Stored);
+        set.snaps.save(&mut w).unwrap();
+        w.add("episode_seed", &[1], &[5u64]).unwrap();
+        w.add("returns", &[1], &[5u32]).unwrap();
+        std::fs::write(&path, w.finish().unwrap()).unwrap();
+        let e = ReturnSet::load(&path).unwrap_err().to_string();
+        assert!(e.contains("r.npz") && e.contains("seeds"), "{e}");
+    }
+}
