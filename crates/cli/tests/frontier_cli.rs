@@ -88,3 +88,79 @@ fn bad_config_names_the_file_and_the_key() {
     let o = t.run_fail("eval global --policy weights.safetensors --json");
     assert!(stderr(&o).contains("weights.safetensors"));
 }
+
+/// The improvement stage (`[improve]`) on a two-env mixture: it writes its data, log and
+/// weights, the best weights explore as `learned-frontier`, and `--resume` with more
+/// iterations continues from the saved iteration without relabelling the earlier data.
+#[test]
+fn smoke_improve_stage_runs_resumes_and_explores() {
+    let t = Scratch::new();
+    let cfg = r#"skip_ppo = true
+[task]
+max_candidates = 4
+replan = "on-change"
+[imitation]
+epochs = 0
+[improve]
+iterations = 1
+epochs = 1
+[[improve.envs]]
+env = "MiniGrid-FourRooms-v0"
+episodes = 4
+eval_episodes = 3
+[[improve.envs]]
+env = "FrontierNav-Maze-15x15-v0"
+episodes = 2
+label_prob = 0.5
+eval_episodes = 2
+[eval]
+episodes = 4
+"#;
+    t.write("imp.toml", cfg);
+    let err = stderr(&t.run("train frontier --config imp.toml --out run"));
+    assert!(err.contains("improve iteration 1"), "{err}");
+    assert_files(
+        &t.join("run"),
+        &[
+            "improve.jsonl",
+            "improve.safetensors",
+            "improve_last.safetensors",
+            "improve/00_MiniGrid_FourRooms_v0_iter0.npz",
+            "improve/01_FrontierNav_Maze_15x15_v0_iter0.npz",
+            "best.safetensors",
+        ],
+    );
+    let log = jsonl(&t.join("run/improve.jsonl"));
+    assert_eq!(log.len(), 1, "{log:?}");
+    assert_eq!(log[0]["validation"].as_array().unwrap().len(), 2);
+    let data0 = std::fs::read(t.join("run/improve/00_MiniGrid_FourRooms_v0_iter0.npz")).unwrap();
+
+    let text = std::fs::read_to_string(t.join("run/config.toml")).unwrap();
+    t.write(
+        "run/config.toml",
+        text.replace("iterations = 1", "iterations = 2"),
+    );
+    let err = stderr(&t.run("train frontier --resume --out run"));
+    assert!(err.contains("improve: resumed after iteration 1"), "{err}");
+    assert!(err.contains("improve iteration 2"), "{err}");
+    assert_eq!(jsonl(&t.join("run/improve.jsonl")).len(), 2);
+    let again = std::fs::read(t.join("run/improve/00_MiniGrid_FourRooms_v0_iter0.npz")).unwrap();
+    assert_eq!(data0, again);
+    assert!(
+        t.join("run/improve/00_MiniGrid_FourRooms_v0_iter1.npz")
+            .is_file()
+    );
+
+    let v = t.run_json(
+        "explore --explorer learned-frontier --global run/improve.safetensors --env FrontierNav-Maze-15x15-v0 --episodes 3 --seed 100000 --json",
+    );
+    assert_eq!(v["episodes"], 3);
+
+    // A bad mixture entry names the section and the env.
+    t.write(
+        "bad.toml",
+        cfg.replace("FrontierNav-Maze-15x15-v0", "FrontierNav-Nope-v0"),
+    );
+    let err = stderr(&t.run_fail("train frontier --config bad.toml --out bad"));
+    assert!(err.contains("envs[1]") && err.contains("Nope"), "{err}");
+}

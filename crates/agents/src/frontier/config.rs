@@ -12,6 +12,7 @@ use fnav_tasks::seeds::{check_training_range, check_validation_range};
 use serde::{Deserialize, Serialize};
 
 use super::imitation::ImitationConfig;
+use super::improve::ImproveConfig;
 use crate::error::ResultExt;
 use crate::run::{CheckpointConfig, RunConfig};
 use crate::{Result, bail, msg};
@@ -108,6 +109,9 @@ pub struct FrontierTrainConfig {
     pub data: DataConfig,
     /// Stage 1: behaviour cloning (epochs = 0 skips it).
     pub imitation: ImitationConfig,
+    /// Stage 1b: policy improvement over nearest-frontier by cost-to-go regression on a
+    /// mixture of layouts (`iterations = 0`, the default, skips it).
+    pub improve: ImproveConfig,
     /// Stage 2: PPO (timesteps are decisions).
     pub ppo: PpoConfig,
     /// Skip PPO fine-tuning entirely (default: false).
@@ -132,6 +136,7 @@ impl Default for FrontierTrainConfig {
             net: NetConfig::default(),
             data: DataConfig::default(),
             imitation: ImitationConfig::default(),
+            improve: ImproveConfig::default(),
             ppo: PpoConfig {
                 total_timesteps: 100_000,
                 learning_rate: 1e-4,
@@ -176,6 +181,9 @@ impl RunConfig for FrontierTrainConfig {
         self.net_config(40).validate().context("[net]")?;
         if self.imitation.epochs > 0 {
             self.imitation.validate().context("[imitation]")?;
+        }
+        if self.improve.iterations > 0 {
+            self.improve.validate(&self.task)?;
         }
         self.ppo
             .validate_for(self.num_envs, false)

@@ -322,32 +322,17 @@ impl Imitation {
             path: path.to_path_buf(),
             problem: p,
         };
-        let mut owned = Vec::new();
-        for p in named_params(&self.policy) {
-            owned.push(f32s(format!("policy.{}", p.name), p.shape, &p.values));
-        }
-        let state = self.adam.state();
-        for (name, m, v) in &state.moments {
-            owned.push(f32s(format!("adam.m.{name}"), vec![m.len()], m));
-            owned.push(f32s(format!("adam.v.{name}"), vec![v.len()], v));
-        }
         let mut meta = std::collections::HashMap::new();
-        meta.insert("format".to_string(), FORMAT.to_string());
-        meta.insert(
-            "policy_config".to_string(),
-            serde_json::to_string(self.policy.config()).map_err(|e| problem(e.to_string()))?,
-        );
         meta.insert("imitation".to_string(), CHECKPOINT_KIND.to_string());
         meta.insert(
             "imitation_config".to_string(),
             serde_json::to_string(&self.cfg).map_err(|e| problem(e.to_string()))?,
         );
         meta.insert("epoch".to_string(), self.epoch.to_string());
-        meta.insert("adam_step".to_string(), state.step.to_string());
         for (k, v) in extra {
             meta.insert(format!("extra.{k}"), v.clone());
         }
-        write_tensors(path, &owned, meta)
+        save_with_adam(&self.policy, &self.adam, path, meta)
     }
 
     /// Continues a run saved by [`save_checkpoint`](Imitation::save_checkpoint) on the same
@@ -374,28 +359,76 @@ impl Imitation {
                 .ok_or_else(|| problem(format!("metadata `{k}` is missing or invalid")))
         };
         let epoch = num("epoch")? as usize;
-        let step = num("adam_step")?;
-        let read = |name: &str| -> Result<Vec<f32>> {
-            let v = tensors
-                .tensor(name)
-                .map_err(|_| problem(format!("tensor `{name}` is missing")))?;
-            Ok(v.data()
-                .chunks_exact(4)
-                .map(|c| f32::from_le_bytes([c[0], c[1], c[2], c[3]]))
-                .collect())
-        };
-        let mut moments = Vec::new();
-        for (name, _) in tensors.tensors() {
-            if let Some(p) = name.strip_prefix("adam.m.") {
-                moments.push((p.to_string(), read(&name)?, read(&format!("adam.v.{p}"))?));
-            }
-        }
-        moments.sort_by(|a, b| a.0.cmp(&b.0));
+        let state = read_adam(path, &tensors, &meta)?;
         let mut run = Imitation::new(cfg, policy, data, device.clone())?;
-        run.adam.load_state(AdamState { step, moments }, &device);
+        run.adam.load_state(state, &device);
         run.epoch = epoch;
         Ok(run)
     }
+}
+
+/// Writes `policy`'s weights (`policy.<name>`), Adam's moments (`adam.m.<name>`,
+/// `adam.v.<name>`) and `meta` plus the format, the policy config and Adam's step count to
+/// `path` atomically: a frontier-policy file ([`FrontierPolicy::load`] reads it) that a
+/// training stage can resume from with [`read_adam`].
+pub(crate) fn save_with_adam(
+    policy: &FrontierPolicy,
+    adam: &Adam,
+    path: &Path,
+    mut meta: std::collections::HashMap<String, String>,
+) -> Result<()> {
+    let mut owned = Vec::new();
+    for p in named_params(policy) {
+        owned.push(f32s(format!("policy.{}", p.name), p.shape, &p.values));
+    }
+    let state = adam.state();
+    for (name, m, v) in &state.moments {
+        owned.push(f32s(format!("adam.m.{name}"), vec![m.len()], m));
+        owned.push(f32s(format!("adam.v.{name}"), vec![v.len()], v));
+    }
+    meta.insert("format".to_string(), FORMAT.to_string());
+    meta.insert(
+        "policy_config".to_string(),
+        serde_json::to_string(policy.config()).map_err(|e| Error::Checkpoint {
+            path: path.to_path_buf(),
+            problem: e.to_string(),
+        })?,
+    );
+    meta.insert("adam_step".to_string(), state.step.to_string());
+    write_tensors(path, &owned, meta)
+}
+
+/// Adam's state from a file written by [`save_with_adam`]; errors name the file.
+pub(crate) fn read_adam(
+    path: &Path,
+    tensors: &safetensors::SafeTensors<'_>,
+    meta: &std::collections::HashMap<String, String>,
+) -> Result<AdamState> {
+    let problem = |p: String| Error::Checkpoint {
+        path: path.to_path_buf(),
+        problem: p,
+    };
+    let step = meta
+        .get("adam_step")
+        .and_then(|v| v.parse().ok())
+        .ok_or_else(|| problem("metadata `adam_step` is missing or invalid".into()))?;
+    let read = |name: &str| -> Result<Vec<f32>> {
+        let v = tensors
+            .tensor(name)
+            .map_err(|_| problem(format!("tensor `{name}` is missing")))?;
+        Ok(v.data()
+            .chunks_exact(4)
+            .map(|c| f32::from_le_bytes([c[0], c[1], c[2], c[3]]))
+            .collect())
+    };
+    let mut moments = Vec::new();
+    for (name, _) in tensors.tensors() {
+        if let Some(p) = name.strip_prefix("adam.m.") {
+            moments.push((p.to_string(), read(&name)?, read(&format!("adam.v.{p}"))?));
+        }
+    }
+    moments.sort_by(|a, b| a.0.cmp(&b.0));
+    Ok(AdamState { step, moments })
 }
 
 fn check_layout(cfg: &FrontierPolicyConfig, data: &dyn Decisions) -> Result<()> {

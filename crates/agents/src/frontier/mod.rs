@@ -4,6 +4,8 @@
 //! - [`config`]: the `train frontier` settings ([`FrontierTrainConfig`]);
 //! - [`meta`]: the policy file's metadata ([`FrontierMeta`]), written and read in one place;
 //! - [`imitation`]: behaviour cloning of the expert's choices;
+//! - [`improve`]: policy improvement over nearest-frontier by cost-to-go regression
+//!   (AggreVaTe) on a mixture of layouts and sizes;
 //! - [`eval`]: the PPO env, steps-to-coverage evaluation and the paper's protocol;
 //! - [`train`]: the two-stage training run ([`train::train`]);
 //! - [`learned`]: the policy as a classical explorer (`learned-frontier`);
@@ -12,6 +14,7 @@
 pub mod config;
 pub mod eval;
 pub mod imitation;
+pub mod improve;
 pub mod learned;
 pub mod meta;
 pub mod proposer;

@@ -320,11 +320,52 @@ pub fn train(opts: &RunOptions, expert: Option<&Path>) -> Result<()> {
         run.policy().save(&imit_final, &m.extras())?;
         run.policy().clone()
     };
+    // Stage 1b: policy improvement on the mixture.
+    let (policy, stage) = if cfg.improve.iterations > 0 {
+        let p = super::improve::run(
+            &cfg.improve,
+            &cfg.task,
+            policy,
+            out,
+            training.resuming(),
+            &device,
+            |st| {
+                let line = serde_json::to_value(st)?;
+                append_jsonl(&out.join("improve.jsonl"), &line)?;
+                let v: Vec<String> = st
+                    .validation
+                    .iter()
+                    .map(|(e, m, nf)| format!("{e} {:.3}", m / nf))
+                    .collect();
+                eprintln!(
+                    "improve iteration {}: {:?} labelled, loss {:.4}, best-pick {:.3} \
+                     (excess {:.2} steps; nearest-frontier {:.3}, {:.2}), validation x nearest-frontier: {} (mean {:.4}), \
+                     {:.0}/{:.0}/{:.0} s",
+                    st.iteration,
+                    st.collected,
+                    st.train_loss,
+                    st.fresh_best_pick,
+                    st.fresh_excess,
+                    st.expert_best_pick,
+                    st.expert_excess,
+                    v.join(", "),
+                    st.score,
+                    st.seconds[0],
+                    st.seconds[1],
+                    st.seconds[2]
+                );
+                Ok(())
+            },
+        )?;
+        (p, "improve")
+    } else {
+        (policy, "imitation")
+    };
     if best.is_none() {
         let v = validate_policy(&policy, &cfg)?;
-        let _ = offer(&policy, "imitation", v, &mut best)?;
+        let _ = offer(&policy, stage, v, &mut best)?;
         eprintln!(
-            "validation of the imitation policy: mean {:.1} steps, {}/{} covered",
+            "validation of the {stage} policy: mean {:.1} steps, {}/{} covered",
             v.steps_mean, v.covered, v.episodes
         );
     }

@@ -1,0 +1,811 @@
+//! Stage 1b of `train frontier`: policy improvement over nearest-frontier by regression on its
+//! cost-to-go, over a mixture of layouts and sizes (issue 14).
+//!
+//! This is AggreVaTe (Ross & Bagnell 2014) with nearest-frontier as the expert:
+//!
+//! 1. **States.** Iteration 0 runs nearest-frontier, later iterations the current policy;
+//!    either picks a uniformly random candidate with probability `epsilon` (so states off both
+//!    policies' paths are seen). Each env of the mixture has its own episodes, seeds below
+//!    90000.
+//! 2. **Labels.** A decision is labelled with probability `label_prob`: for every candidate,
+//!    the low-level steps to the end of the episode if it is picked now and nearest-frontier
+//!    decides afterwards ([`returns_to_go`], rollouts of a copy of the task on the true
+//!    world). A policy that picks the lowest *expected* cost-to-go given its observation is one
+//!    step of policy improvement over nearest-frontier; labelling the learner's own states
+//!    keeps that guarantee for the states it visits (DAgger-style aggregation: every
+//!    iteration's data is kept, saved as `improve/ENV_iterN.npz`).
+//! 3. **Regression.** The policy's logit of candidate `k` is fitted to
+//!    `-min(Q_k - min_j Q_j, cap) / step_unit` with a shift-invariant squared error (the
+//!    error's mean over the decision's candidates is removed first), so argmax of the logits
+//!    is the lowest predicted cost-to-go and the softmax is a Boltzmann policy over it (PPO
+//!    can start from it). Minibatches come from one env each (one canvas side), in a seeded
+//!    shuffled order over all envs.
+//! 4. **Validation.** After every iteration the policy runs `eval_episodes` validation
+//!    episodes (seeds from `eval_seed`, in 90000..100000) of each env; the score is the mean
+//!    over envs of its steps divided by nearest-frontier's on the same seeds (an uncovered
+//!    episode counts its whole budget). The best iteration is `improve.safetensors`.
+//!
+//! `improve_last.safetensors` (weights, Adam, the iteration) and the data files make the stage
+//! resumable at iteration boundaries; `improve.jsonl` logs every iteration.
+
+use std::collections::HashMap;
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+use fnav_learning::burn::module::Module;
+use fnav_learning::burn::optim::GradientsParams;
+use fnav_learning::burn::tensor::{Bool, Device, Tensor, TensorData};
+use fnav_learning::checkpoint::{read_file, read_safetensors};
+use fnav_learning::grad_clip::clip_global_norm;
+use fnav_learning::nets::FrontierPolicy;
+use fnav_learning::optimizer::Adam;
+use fnav_learning::ppo::derive_seed;
+use fnav_mapping::Replan;
+use fnav_tasks::frontier_task::{
+    CAND_FEATURES, FrontierTask, FrontierTaskConfig, MAP_CHANNELS, ReturnSet, returns_to_go,
+};
+use fnav_tasks::seeds::{check_training_range, check_validation_range};
+use rand::seq::SliceRandom;
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
+
+use super::imitation::{read_adam, save_with_adam};
+use super::learned::scorer;
+use crate::error::ResultExt;
+use crate::{Result, bail, msg};
+
+/// One env of the training mixture.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct ImproveEnv {
+    /// Env id, any registered family and size (default: "MiniGrid-FourRooms-v0").
+    pub env: String,
+    /// Training episodes per iteration (default: 100).
+    pub episodes: u64,
+    /// Probability that a decision is labelled, in (0, 1]: large layouts have hundreds of
+    /// decisions per episode and each label costs one rollout per candidate (default: 1.0).
+    pub label_prob: f64,
+    /// Low-level step budget of its episodes and rollouts (default: 50000).
+    pub max_steps: u32,
+    /// Validation episodes per iteration (default: 50).
+    pub eval_episodes: u64,
+}
+
+impl Default for ImproveEnv {
+    fn default() -> Self {
+        ImproveEnv {
+            env: "MiniGrid-FourRooms-v0".into(),
+            episodes: 100,
+            label_prob: 1.0,
+            max_steps: 50_000,
+            eval_episodes: 50,
+        }
+    }
+}
+
+/// The regression loss of the improvement stage.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum ImproveLoss {
+    /// Cross-entropy against `softmax(target)`.
+    Soft,
+    /// [`centred_mse`].
+    Mse,
+}
+
+/// Settings of the improvement stage (see the module docs).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct ImproveConfig {
+    /// Iterations of collect, label and fit; 0 skips the stage (default: 0).
+    pub iterations: usize,
+    /// The mixture; empty means the task's env with [`ImproveEnv`]'s defaults (default: empty).
+    pub envs: Vec<ImproveEnv>,
+    /// Seed of the run's random streams (default: 1).
+    pub seed: u64,
+    /// First training env seed; iteration `i` of an env with `episodes = E` uses seeds
+    /// `first_seed + i * E ..`, all below 90000 (default: 0).
+    pub first_seed: u64,
+    /// Probability of a uniformly random candidate at a behaviour decision (default: 0.1).
+    pub epsilon: f64,
+    /// Passes over the aggregated data per iteration (default: 3).
+    pub epochs: usize,
+    /// Decisions per minibatch (default: 64).
+    pub batch_size: usize,
+    /// Adam's learning rate (default: 1e-3).
+    pub learning_rate: f32,
+    /// Adam's epsilon (default: 1e-5).
+    pub adam_epsilon: f32,
+    /// Global gradient-norm limit (default: 1.0).
+    pub max_grad_norm: f32,
+    /// Low-level steps per logit unit (default: 8).
+    pub step_unit: f32,
+    /// Cost-to-go excess over the decision's best beyond which candidates are equally bad, in
+    /// steps (default: 64).
+    pub cap: f32,
+    /// The fit: `soft` (cross-entropy against the Boltzmann distribution `exp(-excess /
+    /// step_unit)` over the candidates, which weighs the choice among the best ones) or `mse`
+    /// (the shift-invariant squared error on the logits) (default: soft).
+    pub loss: ImproveLoss,
+    /// First validation seed, in 90000..100000 (default: 90000).
+    pub eval_seed: u64,
+}
+
+impl Default for ImproveConfig {
+    fn default() -> Self {
+        ImproveConfig {
+            iterations: 0,
+            envs: Vec::new(),
+            seed: 1,
+            first_seed: 0,
+            epsilon: 0.1,
+            epochs: 3,
+            batch_size: 64,
+            learning_rate: 1e-3,
+            adam_epsilon: 1e-5,
+            max_grad_norm: 1.0,
+            step_unit: 8.0,
+            cap: 64.0,
+            loss: ImproveLoss::Soft,
+            eval_seed: 90_000,
+        }
+    }
+}
+
+impl ImproveConfig {
+    /// The mixture, the task's env alone when `envs` is empty.
+    pub fn mixture(&self, task: &FrontierTaskConfig) -> Vec<ImproveEnv> {
+        if self.envs.is_empty() {
+            vec![ImproveEnv {
+                env: task.env.clone(),
+                ..ImproveEnv::default()
+            }]
+        } else {
+            self.envs.clone()
+        }
+    }
+
+    /// Checks the ranges against `task` (whose candidates and replan rule every env uses);
+    /// messages name the field.
+    pub fn validate(&self, task: &FrontierTaskConfig) -> Result<()> {
+        let positive = |x: f32| x > 0.0 && x.is_finite();
+        if self.epochs == 0 || self.batch_size == 0 {
+            bail!("epochs and batch_size must be at least 1");
+        }
+        if !positive(self.learning_rate)
+            || !positive(self.adam_epsilon)
+            || !positive(self.max_grad_norm)
+            || !positive(self.step_unit)
+            || !positive(self.cap)
+        {
+            bail!("learning_rate, adam_epsilon, max_grad_norm, step_unit and cap must be positive");
+        }
+        if !(0.0..=1.0).contains(&self.epsilon) {
+            bail!("epsilon = {} must be in [0, 1]", self.epsilon);
+        }
+        for (j, e) in self.mixture(task).iter().enumerate() {
+            let at = |m: String| msg!("envs[{j}] ({}): {m}", e.env);
+            if e.episodes == 0 || e.eval_episodes == 0 || e.max_steps == 0 {
+                return Err(at(
+                    "episodes, eval_episodes and max_steps must be at least 1".into(),
+                ));
+            }
+            if !(e.label_prob > 0.0 && e.label_prob <= 1.0) {
+                return Err(at(format!(
+                    "label_prob = {} must be in (0, 1]",
+                    e.label_prob
+                )));
+            }
+            let n = e.episodes.saturating_mul(self.iterations as u64);
+            check_training_range(self.first_seed, n).map_err(|m| at(format!("training {m}")))?;
+            check_validation_range(self.eval_seed, e.eval_episodes)
+                .map_err(|m| at(format!("validation {m}")))?;
+            fnav_world::make(&e.env).map_err(|x| at(x.to_string()))?;
+        }
+        Ok(())
+    }
+}
+
+/// The task config of env `e` of the mixture: `task`'s candidates and replan rule.
+pub fn env_task(task: &FrontierTaskConfig, e: &ImproveEnv) -> FrontierTaskConfig {
+    FrontierTaskConfig {
+        env: e.env.clone(),
+        max_steps: e.max_steps,
+        ..task.clone()
+    }
+}
+
+/// Who decides in an episode run by [`run_episode`].
+#[derive(Clone, Copy)]
+pub enum Behaviour<'a> {
+    /// Nearest-frontier (candidate 0).
+    Expert,
+    /// The policy's argmax.
+    Policy(&'a fnav_infer::FrontierScorer),
+}
+
+/// What [`run_episode`] returns: the episode's steps and ending, and its labelled decisions.
+pub struct EpisodeRun {
+    /// Low-level steps.
+    pub steps: u32,
+    /// Whether it ended covered.
+    pub covered: bool,
+    /// Labelled decisions (empty when `label_prob` was 0).
+    pub data: ReturnSet,
+}
+
+/// Runs episode `seed` of `cfg` with `behaviour`, a random candidate with probability
+/// `epsilon`, labelling each decision with probability `label_prob` (random draws from
+/// `stream`, so the episode is a function of its arguments alone).
+pub fn run_episode(
+    cfg: &FrontierTaskConfig,
+    seed: u64,
+    behaviour: Behaviour<'_>,
+    epsilon: f64,
+    label_prob: f64,
+    stream: u64,
+) -> Result<EpisodeRun> {
+    let mut t = FrontierTask::new(cfg.clone()).map_err(|e| msg!("{}: {e}", cfg.env))?;
+    let mut data = ReturnSet::new(t.layout());
+    let mut rng = ChaCha8Rng::seed_from_u64(stream);
+    let mut scorer = match behaviour {
+        Behaviour::Policy(s) => Some(s.clone()),
+        Behaviour::Expert => None,
+    };
+    let (mut scratch, mut out) = (None, Vec::new());
+    t.reset(seed);
+    while !t.done() {
+        if label_prob > 0.0 && rng.random::<f64>() < label_prob {
+            returns_to_go(&t, t.count(), &mut |_| 0, &mut scratch, &mut out);
+            data.push(&t, &out).map_err(|e| msg!("{e}"))?;
+        }
+        let k = if epsilon > 0.0 && rng.random::<f64>() < epsilon {
+            rng.random_range(0..t.count())
+        } else if let Some(s) = scorer.as_mut() {
+            let c = s
+                .pick(t.executor().map(), t.frontiers())
+                .expect("a decision has candidates");
+            t.cluster_index()
+                .iter()
+                .position(|&i| i == c)
+                .expect("the scorer ranks the task's candidates")
+        } else {
+            0
+        };
+        t.step(k).map_err(|e| msg!("{e}"))?;
+    }
+    Ok(EpisodeRun {
+        steps: if t.covered() {
+            t.steps()
+        } else {
+            cfg.max_steps
+        },
+        covered: t.covered(),
+        data,
+    })
+}
+
+/// Mean steps (an uncovered episode counting its budget) and covered count over `episodes`
+/// episodes from `seed`, in parallel.
+pub fn mean_steps(
+    cfg: &FrontierTaskConfig,
+    seed: u64,
+    episodes: u64,
+    behaviour: Behaviour<'_>,
+) -> Result<(f64, usize)> {
+    let runs: Vec<(u32, bool)> = (0..episodes)
+        .into_par_iter()
+        .map(|i| run_episode(cfg, seed + i, behaviour, 0.0, 0.0, 0).map(|r| (r.steps, r.covered)))
+        .collect::<Result<_>>()?;
+    let mean = runs.iter().map(|r| r.0 as f64).sum::<f64>() / runs.len().max(1) as f64;
+    Ok((mean, runs.iter().filter(|r| r.1).count()))
+}
+
+/// The labelled episodes of iteration `iter` of env `j`, in seed order.
+fn collect(
+    cfg: &ImproveConfig,
+    task: &FrontierTaskConfig,
+    j: usize,
+    e: &ImproveEnv,
+    iter: usize,
+    behaviour: Behaviour<'_>,
+) -> Result<ReturnSet> {
+    let tc = env_task(task, e);
+    let first = cfg.first_seed + iter as u64 * e.episodes;
+    let runs: Vec<ReturnSet> = (0..e.episodes)
+        .into_par_iter()
+        .map(|i| {
+            let s = first + i;
+            let stream = derive_seed(cfg.seed, ((j as u64) << 40) ^ s);
+            run_episode(&tc, s, behaviour, cfg.epsilon, e.label_prob, stream).map(|r| r.data)
+        })
+        .collect::<Result<_>>()?;
+    let mut all = ReturnSet::new(runs[0].layout());
+    for r in &runs {
+        all.extend(r).map_err(|x| msg!("{x}"))?;
+    }
+    Ok(all)
+}
+
+/// The regression targets and validity of decision `i` of `set`, `max_candidates` wide.
+fn targets(cfg: &ImproveConfig, set: &ReturnSet, i: usize, t: &mut [f32], v: &mut [bool]) {
+    let q = set.returns(i);
+    let best = *q.iter().min().expect("a labelled decision has candidates");
+    t.fill(0.0);
+    v.fill(false);
+    for (k, &r) in q.iter().enumerate() {
+        t[k] = -((r - best) as f32).min(cfg.cap) / cfg.step_unit;
+        v[k] = true;
+    }
+}
+
+/// A minibatch as tensors: map planes, candidate rows, targets and validity.
+fn batch_tensors(
+    cfg: &ImproveConfig,
+    set: &ReturnSet,
+    idx: &[usize],
+    device: &Device,
+) -> (Tensor<4>, Tensor<3>, Tensor<2>, Tensor<2, Bool>) {
+    let l = set.layout();
+    let (d, k, n) = (l.obs_dim(), l.max_candidates, idx.len());
+    let mut obs = vec![0.0f32; n * d];
+    let mut mask = vec![false; n * k];
+    let mut tg = vec![0.0f32; n * k];
+    let mut valid = vec![false; n * k];
+    obs.par_chunks_mut(d)
+        .zip(mask.par_chunks_mut(k))
+        .zip(tg.par_chunks_mut(k).zip(valid.par_chunks_mut(k)))
+        .zip(idx.par_iter())
+        .for_each(|(((o, m), (t, v)), &i)| {
+            set.write_obs(i, o, m);
+            targets(cfg, set, i, t, v);
+        });
+    let (map_len, side) = (l.map_len(), l.side);
+    let mut maps = Vec::with_capacity(n * map_len);
+    let mut cands = Vec::with_capacity(n * k * CAND_FEATURES);
+    for o in obs.chunks(d) {
+        maps.extend_from_slice(&o[..map_len]);
+        cands.extend_from_slice(&o[map_len..]);
+    }
+    (
+        Tensor::from_data(TensorData::new(maps, [n, MAP_CHANNELS, side, side]), device),
+        Tensor::from_data(TensorData::new(cands, [n, k, CAND_FEATURES]), device),
+        Tensor::from_data(TensorData::new(tg, [n, k]), device),
+        Tensor::from_data(TensorData::new(valid, [n, k]), device),
+    )
+}
+
+/// The shift-invariant squared error of `logits` against `targets` over the valid
+/// candidates: per decision the errors' mean is removed, then the squares are averaged over
+/// every valid candidate of the batch.
+pub fn centred_mse(logits: Tensor<2>, targets: Tensor<2>, valid: Tensor<2, Bool>) -> Tensor<1> {
+    let invalid = valid.clone().bool_not();
+    let vf = valid.float();
+    let err = (logits - targets).mask_fill(invalid.clone(), 0.0);
+    let count = vf.clone().sum_dim(1).clamp_min(1.0);
+    let mean = err.clone().sum_dim(1) / count;
+    let c = (err - mean).mask_fill(invalid, 0.0);
+    (c.clone() * c).sum() / vf.sum().clamp_min(1.0)
+}
+
+/// Cross-entropy of `softmax(logits)` against `softmax(targets)` over the valid candidates,
+/// averaged over the decisions.
+pub fn soft_cross_entropy(
+    logits: Tensor<2>,
+    targets: Tensor<2>,
+    valid: Tensor<2, Bool>,
+) -> Tensor<1> {
+    use fnav_learning::burn::tensor::activation::{log_softmax, softmax};
+    let invalid = valid.bool_not();
+    let [b, _] = logits.dims();
+    let p = softmax(targets.mask_fill(invalid.clone(), -1.0e8), 1);
+    let log_q = log_softmax(logits.mask_fill(invalid.clone(), -1.0e8), 1).mask_fill(invalid, 0.0);
+    (p * log_q).sum().neg() / b as f32
+}
+
+/// The fraction of `idx`'s decisions where the policy's argmax is a candidate with the lowest
+/// cost-to-go, and the mean excess cost-to-go of its argmax over the best (steps).
+pub fn pick_quality(policy: &FrontierPolicy, set: &ReturnSet, idx: &[usize]) -> (f64, f64) {
+    if idx.is_empty() {
+        return (0.0, 0.0);
+    }
+    let net = policy.valid();
+    let device = fnav_learning::default_device();
+    let k = set.layout().max_candidates;
+    let (mut hits, mut excess) = (0usize, 0.0f64);
+    let cfg = ImproveConfig::default();
+    for chunk in idx.chunks(128) {
+        let (map, cands, _, _) = batch_tensors(&cfg, set, chunk, &device);
+        let (logits, _) = net.logits_and_value(map, cands);
+        let l = logits.into_data().try_to_vec::<f32>().unwrap_or_default();
+        for (j, &i) in chunk.iter().enumerate() {
+            let q = set.returns(i);
+            let row = &l[j * k..j * k + q.len()];
+            let a = (0..q.len())
+                .max_by(|&x, &y| row[x].total_cmp(&row[y]).then(y.cmp(&x)))
+                .expect("candidates");
+            let best = *q.iter().min().expect("candidates");
+            hits += (q[a] == best) as usize;
+            excess += (q[a] - best) as f64;
+        }
+    }
+    (hits as f64 / idx.len() as f64, excess / idx.len() as f64)
+}
+
+/// `cfg.epochs` passes of the fit over every decision of `sets` (one set per env; minibatches
+/// of one env each, in an order seeded by `(cfg.seed, iteration, epoch)`); returns the fitted
+/// policy and the last epoch's mean loss.
+pub fn fit(
+    cfg: &ImproveConfig,
+    mut policy: FrontierPolicy,
+    adam: &mut Adam,
+    sets: &[Option<ReturnSet>],
+    iteration: usize,
+    device: &Device,
+) -> (FrontierPolicy, f64) {
+    let mut train_loss = 0.0;
+    for epoch in 0..cfg.epochs {
+        let mut rng = ChaCha8Rng::seed_from_u64(derive_seed(
+            cfg.seed,
+            ((iteration as u64) << 20) | epoch as u64 | (1 << 50),
+        ));
+        let mut batches: Vec<(usize, Vec<usize>)> = Vec::new();
+        for (j, s) in sets.iter().enumerate() {
+            let Some(s) = s else { continue };
+            let mut idx: Vec<usize> = (0..s.len()).collect();
+            idx.shuffle(&mut rng);
+            for c in idx.chunks(cfg.batch_size) {
+                batches.push((j, c.to_vec()));
+            }
+        }
+        batches.shuffle(&mut rng);
+        let mut sum = 0.0f64;
+        for (j, idx) in &batches {
+            let s = sets[*j].as_ref().expect("listed sets exist");
+            let (map, cands, tg, valid) = batch_tensors(cfg, s, idx, device);
+            let (logits, _) = policy.logits_and_value(map, cands);
+            let loss = match cfg.loss {
+                ImproveLoss::Soft => soft_cross_entropy(logits, tg, valid),
+                ImproveLoss::Mse => centred_mse(logits, tg, valid),
+            };
+            sum += loss.clone().inner().into_scalar::<f32>() as f64;
+            let mut grads = GradientsParams::from_grads(loss.backward(), &policy);
+            clip_global_norm(&policy, &mut grads, cfg.max_grad_norm);
+            policy = adam.step(cfg.learning_rate, policy.clone(), grads);
+        }
+        train_loss = sum / batches.len().max(1) as f64;
+    }
+    (policy, train_loss)
+}
+
+/// One iteration's figures (`improve.jsonl`).
+#[derive(Clone, Debug, Serialize, Deserialize)]
+pub struct IterationStats {
+    /// Iterations done, this one included.
+    pub iteration: usize,
+    /// Labelled decisions collected this iteration, per env.
+    pub collected: Vec<usize>,
+    /// Mean training loss of the last epoch.
+    pub train_loss: f64,
+    /// Fraction of this iteration's decisions where the fitted policy picks a best candidate
+    /// (measured on data collected before the fit, i.e. not yet trained on for this
+    /// iteration's states).
+    pub fresh_best_pick: f64,
+    /// Mean excess cost-to-go of its pick there (steps).
+    pub fresh_excess: f64,
+    /// The same two figures for nearest-frontier's pick (candidate 0) on the same decisions:
+    /// what the fit has to beat.
+    pub expert_best_pick: f64,
+    /// Mean excess cost-to-go of nearest-frontier's pick (steps).
+    pub expert_excess: f64,
+    /// Validation steps per env and nearest-frontier's on the same seeds.
+    pub validation: Vec<(String, f64, f64)>,
+    /// Mean over envs of the validation steps / nearest-frontier's.
+    pub score: f64,
+    /// Seconds for collecting, fitting and validating.
+    pub seconds: [f64; 3],
+}
+
+/// Runs the stage in `dir` from `policy` (fresh or pre-trained; resumed from
+/// `improve_last.safetensors` when `resume` and it exists), calling `log` with each
+/// iteration's figures; returns the best policy by validation score.
+pub fn run(
+    cfg: &ImproveConfig,
+    task: &FrontierTaskConfig,
+    mut policy: FrontierPolicy,
+    dir: &Path,
+    resume: bool,
+    device: &Device,
+    mut log: impl FnMut(&IterationStats) -> Result<()>,
+) -> Result<FrontierPolicy> {
+    cfg.validate(task).context("[improve]")?;
+    if task.replan != Replan::OnChange && task.replan != Replan::Commit {
+        bail!("[improve]: unknown replan rule");
+    }
+    let mix = cfg.mixture(task);
+    let data_dir = dir.join("improve");
+    std::fs::create_dir_all(&data_dir)
+        .with_context(|| format!("creating {}", data_dir.display()))?;
+    let last = dir.join("improve_last.safetensors");
+    let best_path = dir.join("improve.safetensors");
+    let best_json = dir.join("improve_best.json");
+    let file_of = |j: usize, it: usize| -> PathBuf {
+        let name: String = mix[j]
+            .env
+            .chars()
+            .map(|c| if c.is_ascii_alphanumeric() { c } else { '_' })
+            .collect();
+        data_dir.join(format!("{j:02}_{name}_iter{it}.npz"))
+    };
+    let mut adam = Adam::new(0.9, 0.999, cfg.adam_epsilon);
+    let mut done = 0usize;
+    if resume && last.exists() {
+        policy = FrontierPolicy::load(&last, device)?;
+        let bytes = read_file(&last)?;
+        let (tensors, meta) = read_safetensors(&last, &bytes)?;
+        done = meta
+            .get("improve_iteration")
+            .and_then(|v| v.parse().ok())
+            .ok_or_else(|| msg!("{}: metadata improve_iteration is missing", last.display()))?;
+        adam.load_state(read_adam(&last, &tensors, &meta)?, device);
+        eprintln!("improve: resumed after iteration {done}");
+    }
+    // Nearest-frontier's validation steps, once.
+    let reference: Vec<f64> = mix
+        .iter()
+        .map(|e| {
+            mean_steps(
+                &env_task(task, e),
+                cfg.eval_seed,
+                e.eval_episodes,
+                Behaviour::Expert,
+            )
+            .map(|r| r.0)
+        })
+        .collect::<Result<_>>()?;
+    let mut best_score: Option<f64> = std::fs::read_to_string(&best_json)
+        .ok()
+        .and_then(|t| t.trim().parse().ok());
+    // The data of finished iterations.
+    let mut sets: Vec<Option<ReturnSet>> = vec![None; mix.len()];
+    let join = |sets: &mut Vec<Option<ReturnSet>>, j: usize, s: &ReturnSet| -> Result<()> {
+        match &mut sets[j] {
+            Some(all) => all.extend(s).map_err(|e| msg!("{e}")),
+            None => {
+                sets[j] = Some(s.clone());
+                Ok(())
+            }
+        }
+    };
+    for it in 0..done {
+        for j in 0..mix.len() {
+            let s = ReturnSet::load(&file_of(j, it)).map_err(|e| msg!("{e}"))?;
+            join(&mut sets, j, &s)?;
+        }
+    }
+    for it in done..cfg.iterations {
+        let t0 = Instant::now();
+        let sc = scorer(&policy)?;
+        let behaviour = if it == 0 {
+            Behaviour::Expert
+        } else {
+            Behaviour::Policy(&sc)
+        };
+        let mut fresh = Vec::new();
+        for (j, e) in mix.iter().enumerate() {
+            let path = file_of(j, it);
+            let s = if path.exists() {
+                ReturnSet::load(&path).map_err(|x| msg!("{x}"))?
+            } else {
+                let s = collect(cfg, task, j, e, it, behaviour)?;
+                s.save(&path).map_err(|x| msg!("{x}"))?;
+                s
+            };
+            fresh.push(s);
+        }
+        let t_collect = t0.elapsed().as_secs_f64();
+        // How the policy before this fit picks on the new states.
+        let (mut hit, mut exc, mut n) = (0.0, 0.0, 0usize);
+        let (mut e_hit, mut e_exc, mut e_n) = (0usize, 0.0f64, 0usize);
+        for s in &fresh {
+            for i in 0..s.len() {
+                let q = s.returns(i);
+                let best = *q.iter().min().expect("candidates");
+                e_hit += (q[0] == best) as usize;
+                e_exc += (q[0] - best) as f64;
+                e_n += 1;
+            }
+        }
+        if it > 0 {
+            for s in &fresh {
+                let idx: Vec<usize> = (0..s.len()).collect();
+                let (h, x) = pick_quality(&policy, s, &idx);
+                hit += h * s.len() as f64;
+                exc += x * s.len() as f64;
+                n += s.len();
+            }
+        }
+        for (j, s) in fresh.iter().enumerate() {
+            join(&mut sets, j, s)?;
+        }
+        // Fit on everything collected so far.
+        let t1 = Instant::now();
+        let train_loss;
+        (policy, train_loss) = fit(cfg, policy, &mut adam, &sets, it, device);
+        let t_fit = t1.elapsed().as_secs_f64();
+        // Validate.
+        let t2 = Instant::now();
+        let sc = scorer(&policy)?;
+        let mut validation = Vec::new();
+        let mut score = 0.0;
+        for (e, &nf) in mix.iter().zip(&reference) {
+            let (m, _) = mean_steps(
+                &env_task(task, e),
+                cfg.eval_seed,
+                e.eval_episodes,
+                Behaviour::Policy(&sc),
+            )?;
+            score += m / nf / mix.len() as f64;
+            validation.push((e.env.clone(), m, nf));
+        }
+        let st = IterationStats {
+            iteration: it + 1,
+            collected: fresh.iter().map(|s| s.len()).collect(),
+            train_loss,
+            fresh_best_pick: if n > 0 { hit / n as f64 } else { f64::NAN },
+            fresh_excess: if n > 0 { exc / n as f64 } else { f64::NAN },
+            expert_best_pick: e_hit as f64 / e_n.max(1) as f64,
+            expert_excess: e_exc / e_n.max(1) as f64,
+            validation,
+            score,
+            seconds: [t_collect, t_fit, t2.elapsed().as_secs_f64()],
+        };
+        let mut meta = HashMap::new();
+        meta.insert("improve_iteration".to_string(), (it + 1).to_string());
+        if best_score.is_none_or(|b| score < b) {
+            policy.save(&best_path, &Default::default())?;
+            crate::run::write_atomic(&best_json, score.to_string().as_bytes())?;
+            best_score = Some(score);
+        }
+        save_with_adam(&policy, &adam, &last, meta)?;
+        log(&st)?;
+    }
+    if best_path.exists() {
+        let mut p = FrontierPolicy::load(&best_path, device)?;
+        p.config.side = policy.config().side;
+        Ok(p)
+    } else {
+        Ok(policy)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use fnav_learning::nets::FrontierPolicyConfig;
+
+    /// The loss is zero for logits equal to the targets up to a per-decision shift, ignores
+    /// masked candidates, and is positive otherwise.
+    #[test]
+    fn centred_mse_is_shift_invariant_and_masked() {
+        let d = fnav_learning::default_device();
+        let t = |v: Vec<f32>| Tensor::<2>::from_data(TensorData::new(v, [2, 3]), &d);
+        let valid = Tensor::<2, Bool>::from_data(
+            TensorData::new(vec![true, true, false, true, true, true], [2, 3]),
+            &d,
+        );
+        let targets = t(vec![0.0, -1.0, 0.0, -2.0, 0.0, -0.5]);
+        let shifted = t(vec![5.0, 4.0, -1e8, 1.0, 3.0, 2.5]);
+        let l = centred_mse(shifted, targets.clone(), valid.clone()).into_scalar::<f32>();
+        assert!(l.abs() < 1e-6, "{l}");
+        let wrong = t(vec![0.0, 0.0, 0.0, -2.0, 0.0, -0.5]);
+        let l = centred_mse(wrong, targets, valid).into_scalar::<f32>();
+        // Decision 0's errors (0, 1) centred are (-0.5, 0.5): 0.5 over 5 valid entries.
+        assert!((l - 0.1).abs() < 1e-6, "{l}");
+    }
+
+    /// The fit learns: on decisions labelled by rollouts, a fresh network fitted to the
+    /// cost-to-go picks a best candidate more often than nearest-frontier does and with less
+    /// excess. Untrained, its picks are near random among 8 candidates (far worse than
+    /// nearest-frontier), so the test fails if the targets, the loss or the gradient are wrong.
+    #[test]
+    fn the_fit_beats_the_experts_picks_on_its_training_decisions() {
+        let task = FrontierTaskConfig {
+            max_candidates: 8,
+            replan: Replan::OnChange,
+            ..Default::default()
+        };
+        let cfg = ImproveConfig {
+            iterations: 1,
+            epochs: 25,
+            step_unit: 2.0,
+            learning_rate: 2e-3,
+            ..Default::default()
+        };
+        let env = ImproveEnv {
+            episodes: 24,
+            ..Default::default()
+        };
+        let set = collect(&cfg, &task, 0, &env, 0, Behaviour::Expert).unwrap();
+        assert!(set.len() > 300, "{}", set.len());
+        let idx: Vec<usize> = (0..set.len()).collect();
+        let (mut e_hit, mut e_exc) = (0usize, 0.0);
+        for &i in &idx {
+            let q = set.returns(i);
+            let best = *q.iter().min().unwrap();
+            e_hit += (q[0] == best) as usize;
+            e_exc += (q[0] - best) as f64;
+        }
+        let (e_hit, e_exc) = (e_hit as f64 / idx.len() as f64, e_exc / idx.len() as f64);
+        let device = fnav_learning::default_device();
+        let net = FrontierPolicyConfig {
+            side: set.layout().side,
+            max_candidates: 8,
+            ..Default::default()
+        }
+        .init(&device, 3)
+        .unwrap();
+        let (hit0, _) = pick_quality(&net, &set, &idx);
+        let mut adam = Adam::new(0.9, 0.999, cfg.adam_epsilon);
+        let sets = vec![Some(set)];
+        let (net, _) = fit(&cfg, net, &mut adam, &sets, 0, &device);
+        let set = sets[0].as_ref().unwrap();
+        let (hit, exc) = pick_quality(&net, set, &idx);
+        assert!(hit0 < e_hit - 0.2, "untrained {hit0} vs expert {e_hit}");
+        assert!(
+            hit > e_hit + 0.03 && exc < e_exc,
+            "fit {hit}/{exc} vs expert {e_hit}/{e_exc}"
+        );
+    }
+
+    #[test]
+    fn bad_settings_are_named() {
+        let task = FrontierTaskConfig::default();
+        let ok = ImproveConfig {
+            iterations: 2,
+            ..Default::default()
+        };
+        ok.validate(&task).unwrap();
+        for (bad, needle) in [
+            (
+                ImproveConfig {
+                    epsilon: 1.5,
+                    ..ok.clone()
+                },
+                "epsilon",
+            ),
+            (
+                ImproveConfig {
+                    envs: vec![ImproveEnv {
+                        env: "FrontierNav-Nope-v0".into(),
+                        ..Default::default()
+                    }],
+                    ..ok.clone()
+                },
+                "envs[0]",
+            ),
+            (
+                ImproveConfig {
+                    first_seed: 89_990,
+                    ..ok.clone()
+                },
+                "training",
+            ),
+            (
+                ImproveConfig {
+                    envs: vec![ImproveEnv {
+                        label_prob: 0.0,
+                        ..Default::default()
+                    }],
+                    ..ok
+                },
+                "label_prob",
+            ),
+        ] {
+            let e = bad.validate(&task).unwrap_err().to_string();
+            assert!(e.contains(needle), "{e}");
+        }
+    }
+}
