@@ -125,6 +125,11 @@ pub struct ImproveConfig {
     /// Cost-to-go excess over the decision's best beyond which candidates are equally bad, in
     /// steps (default: 64).
     pub cap: f32,
+    /// Steps added to the cost-to-go of every candidate but nearest-frontier's pick before the
+    /// fit: the policy then leaves the expert's choice only where it expects to gain more than
+    /// this, which keeps estimation noise in the fitted cost-to-go from turning into
+    /// deviations that lose (default: 0).
+    pub deviation_cost: f32,
     /// The fit: `soft` (cross-entropy against the Boltzmann distribution `exp(-excess /
     /// step_unit)` over the candidates, which weighs the choice among the best ones) or `mse`
     /// (the shift-invariant squared error on the logits) (default: soft).
@@ -149,6 +154,7 @@ impl Default for ImproveConfig {
             step_unit: 8.0,
             cap: 64.0,
             loss: ImproveLoss::Soft,
+            deviation_cost: 0.0,
             eval_seed: 90_000,
         }
     }
@@ -173,6 +179,12 @@ impl ImproveConfig {
         let positive = |x: f32| x > 0.0 && x.is_finite();
         if self.epochs == 0 || self.batch_size == 0 {
             bail!("epochs and batch_size must be at least 1");
+        }
+        if !(self.deviation_cost >= 0.0 && self.deviation_cost.is_finite()) {
+            bail!(
+                "deviation_cost = {} must be finite and >= 0",
+                self.deviation_cost
+            );
         }
         if !positive(self.learning_rate)
             || !positive(self.adam_epsilon)
@@ -332,11 +344,12 @@ fn collect(
 /// The regression targets and validity of decision `i` of `set`, `max_candidates` wide.
 fn targets(cfg: &ImproveConfig, set: &ReturnSet, i: usize, t: &mut [f32], v: &mut [bool]) {
     let q = set.returns(i);
-    let best = *q.iter().min().expect("a labelled decision has candidates");
+    let cost = |k: usize| q[k] as f32 + if k == 0 { 0.0 } else { cfg.deviation_cost };
+    let best = (0..q.len()).map(cost).fold(f32::INFINITY, f32::min);
     t.fill(0.0);
     v.fill(false);
-    for (k, &r) in q.iter().enumerate() {
-        t[k] = -((r - best) as f32).min(cfg.cap) / cfg.step_unit;
+    for k in 0..q.len() {
+        t[k] = -(cost(k) - best).min(cfg.cap) / cfg.step_unit;
         v[k] = true;
     }
 }
