@@ -134,6 +134,12 @@ pub struct ImproveConfig {
     /// step_unit)` over the candidates, which weighs the choice among the best ones) or `mse`
     /// (the shift-invariant squared error on the logits) (default: soft).
     pub loss: ImproveLoss,
+    /// Fraction of each env's training episodes held out of the fit, in [0, 1): after every
+    /// epoch the held-out decisions score the fit (the mean excess cost-to-go of its picks
+    /// over nearest-frontier's), and the best epoch, or the policy before the fit if no epoch
+    /// beats it, is kept. The labels are noisy (they depend on the unseen map), so the fit
+    /// overfits them quickly on small sets (default: 0.15).
+    pub held_out_fraction: f64,
     /// First validation seed, in 90000..100000 (default: 90000).
     pub eval_seed: u64,
 }
@@ -155,6 +161,7 @@ impl Default for ImproveConfig {
             cap: 64.0,
             loss: ImproveLoss::Soft,
             deviation_cost: 0.0,
+            held_out_fraction: 0.15,
             eval_seed: 90_000,
         }
     }
@@ -193,6 +200,12 @@ impl ImproveConfig {
             || !positive(self.cap)
         {
             bail!("learning_rate, adam_epsilon, max_grad_norm, step_unit and cap must be positive");
+        }
+        if !(0.0..1.0).contains(&self.held_out_fraction) {
+            bail!(
+                "held_out_fraction = {} must be in [0, 1)",
+                self.held_out_fraction
+            );
         }
         if !(0.0..=1.0).contains(&self.epsilon) {
             bail!("epsilon = {} must be in [0, 1]", self.epsilon);
@@ -447,27 +460,73 @@ pub fn pick_quality(policy: &FrontierPolicy, set: &ReturnSet, idx: &[usize]) -> 
     (hits as f64 / idx.len() as f64, excess / idx.len() as f64)
 }
 
-/// `cfg.epochs` passes of the fit over every decision of `sets` (one set per env; minibatches
-/// of one env each, in an order seeded by `(cfg.seed, iteration, epoch)`); returns the fitted
-/// policy and the last epoch's mean loss.
+/// Whether episode `seed` is held out of the fit (a seeded, order-free rule, as imitation's).
+pub fn held_out(cfg: &ImproveConfig, seed: u64) -> bool {
+    (derive_seed(cfg.seed ^ 0x5eed, seed) as f64) < cfg.held_out_fraction * u64::MAX as f64
+}
+
+/// The mean over envs of the excess cost-to-go of `policy`'s picks over nearest-frontier's on
+/// the decisions `idx[j]` of `sets[j]` (steps per decision; negative is better than
+/// nearest-frontier); `None` without such decisions.
+pub fn held_out_score(
+    policy: &FrontierPolicy,
+    sets: &[Option<ReturnSet>],
+    idx: &[Vec<usize>],
+) -> Option<f64> {
+    let mut scores = Vec::new();
+    for (s, idx) in sets.iter().zip(idx) {
+        let Some(s) = s else { continue };
+        if idx.is_empty() {
+            continue;
+        }
+        let (_, excess) = pick_quality(policy, s, idx);
+        let expert = idx
+            .iter()
+            .map(|&i| {
+                let q = s.returns(i);
+                (q[0] - *q.iter().min().expect("candidates")) as f64
+            })
+            .sum::<f64>()
+            / idx.len() as f64;
+        scores.push(excess - expert);
+    }
+    (!scores.is_empty()).then(|| scores.iter().sum::<f64>() / scores.len() as f64)
+}
+
+/// What [`fit`] did.
+#[derive(Clone, Copy, Debug)]
+pub struct FitStats {
+    /// Mean training loss of the last epoch.
+    pub train_loss: f64,
+    /// The kept epoch (0: the policy before the fit).
+    pub kept_epoch: usize,
+    /// Held-out score of the kept policy ([`held_out_score`]), if any decisions are held out.
+    pub held_out: Option<f64>,
+}
+
+/// `cfg.epochs` passes of the fit over the decisions `train[j]` of `sets[j]` (one set per
+/// env; minibatches of one env each, in an order seeded by `(cfg.seed, iteration, epoch)`).
+/// With held-out decisions (`held`), returns the policy of the epoch with the best
+/// [`held_out_score`] (the one before the fit included); without, the last epoch's.
 pub fn fit(
     cfg: &ImproveConfig,
     mut policy: FrontierPolicy,
     adam: &mut Adam,
     sets: &[Option<ReturnSet>],
+    (train, held): (&[Vec<usize>], &[Vec<usize>]),
     iteration: usize,
     device: &Device,
-) -> (FrontierPolicy, f64) {
+) -> (FrontierPolicy, FitStats) {
     let mut train_loss = 0.0;
+    let mut best = held_out_score(&policy, sets, held).map(|s| (s, 0usize, policy.clone()));
     for epoch in 0..cfg.epochs {
         let mut rng = ChaCha8Rng::seed_from_u64(derive_seed(
             cfg.seed,
             ((iteration as u64) << 20) | epoch as u64 | (1 << 50),
         ));
         let mut batches: Vec<(usize, Vec<usize>)> = Vec::new();
-        for (j, s) in sets.iter().enumerate() {
-            let Some(s) = s else { continue };
-            let mut idx: Vec<usize> = (0..s.len()).collect();
+        for (j, idx) in train.iter().enumerate() {
+            let mut idx = idx.clone();
             idx.shuffle(&mut rng);
             for c in idx.chunks(cfg.batch_size) {
                 batches.push((j, c.to_vec()));
@@ -489,8 +548,31 @@ pub fn fit(
             policy = adam.step(cfg.learning_rate, policy.clone(), grads);
         }
         train_loss = sum / batches.len().max(1) as f64;
+        if let Some(b) = &mut best
+            && let Some(score) = held_out_score(&policy, sets, held)
+            && score < b.0
+        {
+            *b = (score, epoch + 1, policy.clone());
+        }
     }
-    (policy, train_loss)
+    match best {
+        Some((score, kept_epoch, p)) => (
+            p,
+            FitStats {
+                train_loss,
+                kept_epoch,
+                held_out: Some(score),
+            },
+        ),
+        None => (
+            policy,
+            FitStats {
+                train_loss,
+                kept_epoch: cfg.epochs,
+                held_out: None,
+            },
+        ),
+    }
 }
 
 /// One iteration's figures (`improve.jsonl`).
@@ -502,6 +584,11 @@ pub struct IterationStats {
     pub collected: Vec<usize>,
     /// Mean training loss of the last epoch.
     pub train_loss: f64,
+    /// The epoch kept by the held-out score (0: the policy before this fit).
+    pub kept_epoch: usize,
+    /// Held-out excess cost-to-go of the kept policy's picks over nearest-frontier's (steps
+    /// per decision, mean over envs; negative is better).
+    pub held_out_excess: Option<f64>,
     /// Fraction of this iteration's decisions where the fitted policy picks a best candidate
     /// (measured on data collected before the fit, i.e. not yet trained on for this
     /// iteration's states).
@@ -645,8 +732,23 @@ pub fn run(
         }
         // Fit on everything collected so far.
         let t1 = Instant::now();
-        let train_loss;
-        (policy, train_loss) = fit(cfg, policy, &mut adam, &sets, it, device);
+        let (mut train, mut held) = (Vec::new(), Vec::new());
+        for s in &sets {
+            let (mut t, mut h) = (Vec::new(), Vec::new());
+            if let Some(s) = s {
+                for i in 0..s.len() {
+                    if held_out(cfg, s.episode(i)) {
+                        h.push(i);
+                    } else {
+                        t.push(i);
+                    }
+                }
+            }
+            train.push(t);
+            held.push(h);
+        }
+        let fs;
+        (policy, fs) = fit(cfg, policy, &mut adam, &sets, (&train, &held), it, device);
         let t_fit = t1.elapsed().as_secs_f64();
         // Validate.
         let t2 = Instant::now();
@@ -666,7 +768,9 @@ pub fn run(
         let st = IterationStats {
             iteration: it + 1,
             collected: fresh.iter().map(|s| s.len()).collect(),
-            train_loss,
+            train_loss: fs.train_loss,
+            kept_epoch: fs.kept_epoch,
+            held_out_excess: fs.held_out,
             fresh_best_pick: if n > 0 { hit / n as f64 } else { f64::NAN },
             fresh_excess: if n > 0 { exc / n as f64 } else { f64::NAN },
             expert_best_pick: e_hit as f64 / e_n.max(1) as f64,
@@ -763,7 +867,8 @@ mod tests {
         let (hit0, _) = pick_quality(&net, &set, &idx);
         let mut adam = Adam::new(0.9, 0.999, cfg.adam_epsilon);
         let sets = vec![Some(set)];
-        let (net, _) = fit(&cfg, net, &mut adam, &sets, 0, &device);
+        let train = vec![idx.clone()];
+        let (net, _) = fit(&cfg, net, &mut adam, &sets, (&train, &[vec![]]), 0, &device);
         let set = sets[0].as_ref().unwrap();
         let (hit, exc) = pick_quality(&net, set, &idx);
         assert!(hit0 < e_hit - 0.2, "untrained {hit0} vs expert {e_hit}");

@@ -338,12 +338,16 @@ pub fn train(opts: &RunOptions, expert: Option<&Path>) -> Result<()> {
                     .map(|(e, m, nf)| format!("{e} {:.3}", m / nf))
                     .collect();
                 eprintln!(
-                    "improve iteration {}: {:?} labelled, loss {:.4}, best-pick {:.3} \
+                    "improve iteration {}: {:?} labelled, loss {:.4}, kept epoch {} (held-out \
+                     excess over nearest-frontier {}), best-pick {:.3} \
                      (excess {:.2} steps; nearest-frontier {:.3}, {:.2}), validation x nearest-frontier: {} (mean {:.4}), \
                      {:.0}/{:.0}/{:.0} s",
                     st.iteration,
                     st.collected,
                     st.train_loss,
+                    st.kept_epoch,
+                    st.held_out_excess
+                        .map_or("-".into(), |x| format!("{x:+.2} steps")),
                     st.fresh_best_pick,
                     st.fresh_excess,
                     st.expert_best_pick,
