@@ -5,8 +5,8 @@
 //!
 //! 1. **States.** Iteration 0 runs nearest-frontier, later iterations the current policy;
 //!    either picks a uniformly random candidate with probability `epsilon` (so states off both
-//!    policies' paths are seen). Each env of the mixture has its own episodes, seeds below
-//!    90000.
+//!    policies' paths are seen). Each env of the mixture has its own episodes: seeds below
+//!    90000 whose layout is not held out (`fnav_tasks::seeds`), a new block each iteration.
 //! 2. **Labels.** A decision is labelled with probability `label_prob`: for every candidate,
 //!    the low-level steps to the end of the episode if it is picked now and nearest-frontier
 //!    decides afterwards ([`returns_to_go`], rollouts of a copy of the task on the true
@@ -44,7 +44,7 @@ use fnav_mapping::Replan;
 use fnav_tasks::frontier_task::{
     CAND_FEATURES, FrontierTask, FrontierTaskConfig, MAP_CHANNELS, ReturnSet, returns_to_go,
 };
-use fnav_tasks::seeds::{check_training_range, check_validation_range};
+use fnav_tasks::seeds::{Seeds, check_training_range, check_validation_range};
 use rand::seq::SliceRandom;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -105,8 +105,8 @@ pub struct ImproveConfig {
     pub envs: Vec<ImproveEnv>,
     /// Seed of the run's random streams (default: 1).
     pub seed: u64,
-    /// First training env seed; iteration `i` of an env with `episodes = E` uses seeds
-    /// `first_seed + i * E ..`, all below 90000 (default: 0).
+    /// First training env seed; iteration `i` of an env with `episodes = E` uses the `i`-th
+    /// block of `E` seeds from here whose layout is not held out, all below 90000 (default: 0).
     pub first_seed: u64,
     /// Probability of a uniformly random candidate at a behaviour decision (default: 0.1).
     pub epsilon: f64,
@@ -140,7 +140,8 @@ pub struct ImproveConfig {
     /// beats it, is kept. The labels are noisy (they depend on the unseen map), so the fit
     /// overfits them quickly on small sets (default: 0.15).
     pub held_out_fraction: f64,
-    /// First validation seed, in 90000..100000 (default: 90000).
+    /// First validation seed, in 90000..100000; validation skips held-out layouts too
+    /// (default: 90000).
     pub eval_seed: u64,
 }
 
@@ -312,20 +313,46 @@ pub fn run_episode(
     })
 }
 
-/// Mean steps (an uncovered episode counting its budget) and covered count over `episodes`
-/// episodes from `seed`, in parallel.
+/// Mean steps (an uncovered episode counting its budget) and covered count over the first
+/// `episodes` seeds from `seed` (below 100000: only layouts that are not held out), in
+/// parallel.
 pub fn mean_steps(
     cfg: &FrontierTaskConfig,
     seed: u64,
     episodes: u64,
     behaviour: Behaviour<'_>,
 ) -> Result<(f64, usize)> {
-    let runs: Vec<(u32, bool)> = (0..episodes)
-        .into_par_iter()
-        .map(|i| run_episode(cfg, seed + i, behaviour, 0.0, 0.0, 0).map(|r| (r.steps, r.covered)))
+    let layout = fnav_world::make(&cfg.env).map_err(|x| msg!("{}: {x}", cfg.env))?;
+    let seeds = Seeds::from(seed)
+        .first(&layout, episodes)
+        .map_err(|x| msg!("{}: {x}", cfg.env))?;
+    let runs: Vec<(u32, bool)> = seeds
+        .par_iter()
+        .map(|&s| run_episode(cfg, s, behaviour, 0.0, 0.0, 0).map(|r| (r.steps, r.covered)))
         .collect::<Result<_>>()?;
     let mean = runs.iter().map(|r| r.0 as f64).sum::<f64>() / runs.len().max(1) as f64;
     Ok((mean, runs.iter().filter(|r| r.1).count()))
+}
+
+/// The training seeds of iteration `iter` of env `e`: the `iter`-th block of `e.episodes`
+/// seeds from `first_seed` whose layout is not held out (`fnav_tasks::seeds`), so iterations
+/// never share a seed and no held-out map is trained on.
+pub fn training_seeds(cfg: &ImproveConfig, e: &ImproveEnv, iter: usize) -> Result<Vec<u64>> {
+    let layout = fnav_world::make(&e.env).map_err(|x| msg!("{}: {x}", e.env))?;
+    let all = Seeds::from(cfg.first_seed)
+        .first(&layout, e.episodes * (iter as u64 + 1))
+        .map_err(|x| msg!("[improve] {}: {x}", e.env))?;
+    let seeds = all[(e.episodes * iter as u64) as usize..].to_vec();
+    if let Some(&last) = seeds.last()
+        && last >= fnav_tasks::seeds::VALIDATION_SEED
+    {
+        bail!(
+            "[improve] {}: training seed {last} reaches the validation range (fewer episodes or a \
+             lower first_seed)",
+            e.env
+        );
+    }
+    Ok(seeds)
 }
 
 /// The labelled episodes of iteration `iter` of env `j`, in seed order.
@@ -338,12 +365,11 @@ fn collect(
     behaviour: Behaviour<'_>,
 ) -> Result<ReturnSet> {
     let tc = env_task(task, e);
-    let first = cfg.first_seed + iter as u64 * e.episodes;
-    let runs: Vec<ReturnSet> = (0..e.episodes)
-        .into_par_iter()
-        .map(|i| {
-            let s = first + i;
-            let stream = derive_seed(cfg.seed, ((j as u64) << 40) ^ s);
+    let seeds = training_seeds(cfg, e, iter)?;
+    let runs: Vec<ReturnSet> = seeds
+        .par_iter()
+        .map(|&s| {
+            let stream = derive_seed(cfg.seed, ((j as u64) << 40) ^ ((iter as u64) << 32) ^ s);
             run_episode(&tc, s, behaviour, cfg.epsilon, e.label_prob, stream).map(|r| r.data)
         })
         .collect::<Result<_>>()?;
@@ -465,36 +491,40 @@ pub fn held_out(cfg: &ImproveConfig, seed: u64) -> bool {
     (derive_seed(cfg.seed ^ 0x5eed, seed) as f64) < cfg.held_out_fraction * u64::MAX as f64
 }
 
-/// The mean over envs of the excess cost-to-go of `policy`'s picks over nearest-frontier's on
-/// the decisions `idx[j]` of `sets[j]` (steps per decision; negative is better than
-/// nearest-frontier); `None` without such decisions.
-pub fn held_out_score(
+/// The excess cost-to-go of `policy`'s picks over nearest-frontier's on the decisions
+/// `idx[j]` of `sets[j]`, per env (steps per decision; negative is better than
+/// nearest-frontier; `None` for an env without such decisions).
+pub fn held_out_excess(
     policy: &FrontierPolicy,
     sets: &[Option<ReturnSet>],
     idx: &[Vec<usize>],
-) -> Option<f64> {
-    let mut scores = Vec::new();
-    for (s, idx) in sets.iter().zip(idx) {
-        let Some(s) = s else { continue };
-        if idx.is_empty() {
-            continue;
-        }
-        let (_, excess) = pick_quality(policy, s, idx);
-        let expert = idx
-            .iter()
-            .map(|&i| {
-                let q = s.returns(i);
-                (q[0] - *q.iter().min().expect("candidates")) as f64
-            })
-            .sum::<f64>()
-            / idx.len() as f64;
-        scores.push(excess - expert);
-    }
-    (!scores.is_empty()).then(|| scores.iter().sum::<f64>() / scores.len() as f64)
+) -> Vec<Option<f64>> {
+    sets.iter()
+        .zip(idx)
+        .map(|(s, idx)| {
+            let s = s.as_ref().filter(|_| !idx.is_empty())?;
+            let (_, excess) = pick_quality(policy, s, idx);
+            let expert = idx
+                .iter()
+                .map(|&i| {
+                    let q = s.returns(i);
+                    (q[0] - *q.iter().min().expect("candidates")) as f64
+                })
+                .sum::<f64>()
+                / idx.len() as f64;
+            Some(excess - expert)
+        })
+        .collect()
+}
+
+/// The mean over envs of [`held_out_excess`]; `None` without held-out decisions.
+pub fn held_out_score(per_env: &[Option<f64>]) -> Option<f64> {
+    let v: Vec<f64> = per_env.iter().flatten().copied().collect();
+    (!v.is_empty()).then(|| v.iter().sum::<f64>() / v.len() as f64)
 }
 
 /// What [`fit`] did.
-#[derive(Clone, Copy, Debug)]
+#[derive(Clone, Debug)]
 pub struct FitStats {
     /// Mean training loss of the last epoch.
     pub train_loss: f64,
@@ -502,6 +532,8 @@ pub struct FitStats {
     pub kept_epoch: usize,
     /// Held-out score of the kept policy ([`held_out_score`]), if any decisions are held out.
     pub held_out: Option<f64>,
+    /// [`held_out_excess`] per epoch (0: before the fit), per env.
+    pub per_epoch: Vec<Vec<Option<f64>>>,
 }
 
 /// `cfg.epochs` passes of the fit over the decisions `train[j]` of `sets[j]` (one set per
@@ -518,7 +550,8 @@ pub fn fit(
     device: &Device,
 ) -> (FrontierPolicy, FitStats) {
     let mut train_loss = 0.0;
-    let mut best = held_out_score(&policy, sets, held).map(|s| (s, 0usize, policy.clone()));
+    let mut per_epoch = vec![held_out_excess(&policy, sets, held)];
+    let mut best = held_out_score(&per_epoch[0]).map(|s| (s, 0usize, policy.clone()));
     for epoch in 0..cfg.epochs {
         let mut rng = ChaCha8Rng::seed_from_u64(derive_seed(
             cfg.seed,
@@ -548,8 +581,11 @@ pub fn fit(
             policy = adam.step(cfg.learning_rate, policy.clone(), grads);
         }
         train_loss = sum / batches.len().max(1) as f64;
+        if best.is_some() {
+            per_epoch.push(held_out_excess(&policy, sets, held));
+        }
         if let Some(b) = &mut best
-            && let Some(score) = held_out_score(&policy, sets, held)
+            && let Some(score) = held_out_score(per_epoch.last().expect("pushed"))
             && score < b.0
         {
             *b = (score, epoch + 1, policy.clone());
@@ -562,6 +598,7 @@ pub fn fit(
                 train_loss,
                 kept_epoch,
                 held_out: Some(score),
+                per_epoch,
             },
         ),
         None => (
@@ -570,6 +607,7 @@ pub fn fit(
                 train_loss,
                 kept_epoch: cfg.epochs,
                 held_out: None,
+                per_epoch: Vec::new(),
             },
         ),
     }
@@ -589,6 +627,8 @@ pub struct IterationStats {
     /// Held-out excess cost-to-go of the kept policy's picks over nearest-frontier's (steps
     /// per decision, mean over envs; negative is better).
     pub held_out_excess: Option<f64>,
+    /// The same per epoch of the fit (0: before it), per env.
+    pub held_out_per_epoch: Vec<Vec<Option<f64>>>,
     /// Fraction of this iteration's decisions where the fitted policy picks a best candidate
     /// (measured on data collected before the fit, i.e. not yet trained on for this
     /// iteration's states).
@@ -771,6 +811,7 @@ pub fn run(
             train_loss: fs.train_loss,
             kept_epoch: fs.kept_epoch,
             held_out_excess: fs.held_out,
+            held_out_per_epoch: fs.per_epoch.clone(),
             fresh_best_pick: if n > 0 { hit / n as f64 } else { f64::NAN },
             fresh_excess: if n > 0 { exc / n as f64 } else { f64::NAN },
             expert_best_pick: e_hit as f64 / e_n.max(1) as f64,
@@ -876,6 +917,31 @@ mod tests {
             hit > e_hit + 0.03 && exc < e_exc,
             "fit {hit}/{exc} vs expert {e_hit}/{e_exc}"
         );
+    }
+
+    /// Training seeds skip held-out layouts (checked with the layout probe, not the filter the
+    /// code uses) and no seed is used by two iterations.
+    #[test]
+    fn training_seeds_skip_held_out_layouts_and_never_repeat() {
+        let cfg = ImproveConfig {
+            iterations: 3,
+            ..Default::default()
+        };
+        let e = ImproveEnv {
+            episodes: 50,
+            ..Default::default()
+        };
+        let mut probe = fnav_tasks::seeds::LayoutProbe::new(fnav_world::make(&e.env).unwrap());
+        let mut seen = std::collections::HashSet::new();
+        for it in 0..3 {
+            let s = training_seeds(&cfg, &e, it).unwrap();
+            assert_eq!(s.len(), 50);
+            for x in s {
+                assert!(!probe.held_out(x), "seed {x} is a held-out layout");
+                assert!(seen.insert(x), "seed {x} used twice");
+            }
+        }
+        assert!(*seen.iter().max().unwrap() > 149, "some seeds were skipped");
     }
 
     #[test]
