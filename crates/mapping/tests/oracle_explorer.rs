@@ -318,3 +318,29 @@ fn oracle_against_the_exhaustive_optimum_on_small_maps() {
         }
     }
 }
+
+/// A pocket seen only from a doorway: the cell above the closed door has walls and a ball
+/// around it, so only an agent standing in the (then open) doorway sees it. The oracle used to
+/// compute that pose's view with the door closed (MiniGrid's occlusion starts at the agent's
+/// own cell), found no complete tour and stopped at step 0 (MiniGrid's ObstructedMaze-Full,
+/// seed 100007, exported as a text map). Nearest-frontier covers the same map.
+#[test]
+fn oracle_covers_a_pocket_seen_only_from_a_doorway() {
+    let walled = "#####\n##.##\n##D##\n#>..#\n#####\n";
+    let ball = "#####\n#A.##\n##D##\n#>..#\n#####\n";
+    for t in [walled, ball] {
+        let state = fnav_world::textmap::parse(t, std::path::Path::new("pocket.txt"))
+            .unwrap_or_else(|e| panic!("{e}"));
+        for kind in [ExplorerKind::Oracle, ExplorerKind::NearestFrontier] {
+            for replan in [Replan::Commit, Replan::OnChange] {
+                let mut r = EpisodeRunner::with_layout(
+                    Arc::new(FixedLayout::new(state.clone())),
+                    cfg(kind, replan),
+                )
+                .unwrap();
+                let s = r.run(0);
+                assert!(s.covered, "{kind:?} {replan:?} on\n{t}{s:?}");
+            }
+        }
+    }
+}

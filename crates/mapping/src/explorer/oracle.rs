@@ -209,11 +209,20 @@ impl TourPlanner {
         }
     }
 
-    /// Recomputes the visible set of pose `(cell r, d)` on the simulated grid.
+    /// Recomputes the visible set of pose `(cell r, d)` on the simulated grid. A pose on a
+    /// closed door's cell sees as if the door were open: the agent can stand there only after
+    /// opening it, and MiniGrid's occlusion starts from the agent's own cell, so a closed door
+    /// there would hide everything (a pocket seen only from a doorway was then never visible,
+    /// no tour was complete, and the oracle stopped at step 0).
     fn fill_vis(&mut self, r: usize, d: Dir) {
         let v = self.view;
         let own = (v / 2) * v + v - 1;
         let p = self.cell_pos(r);
+        let here = self.grid.get(p);
+        let closed = here.object == Object::Door && here.state == DoorState::Closed;
+        if closed {
+            self.grid.set(p, Cell::door(here.color, DoorState::Open));
+        }
         view_cells(
             &self.grid,
             p,
@@ -223,6 +232,9 @@ impl TourPlanner {
             &mut self.view_buf,
             &mut self.mask_buf,
         );
+        if closed {
+            self.grid.set(p, here);
+        }
         let base = (r * 4 + d as usize) * self.words;
         self.vis[base..base + self.words].fill(0);
         for k in 0..v * v {
