@@ -40,7 +40,6 @@ use fnav_learning::grad_clip::clip_global_norm;
 use fnav_learning::nets::FrontierPolicy;
 use fnav_learning::optimizer::Adam;
 use fnav_learning::ppo::derive_seed;
-use fnav_mapping::Replan;
 use fnav_tasks::frontier_task::{
     CAND_FEATURES, FrontierTask, FrontierTaskConfig, MAP_CHANNELS, ReturnSet, returns_to_go,
 };
@@ -661,9 +660,6 @@ pub fn run(
     mut log: impl FnMut(&IterationStats) -> Result<()>,
 ) -> Result<FrontierPolicy> {
     cfg.validate(task).context("[improve]")?;
-    if task.replan != Replan::OnChange && task.replan != Replan::Commit {
-        bail!("[improve]: unknown replan rule");
-    }
     let mix = cfg.mixture(task);
     let data_dir = dir.join("improve");
     std::fs::create_dir_all(&data_dir)
@@ -843,6 +839,7 @@ pub fn run(
 mod tests {
     use super::*;
     use fnav_learning::nets::FrontierPolicyConfig;
+    use fnav_mapping::Replan;
 
     /// The loss is zero for logits equal to the targets up to a per-decision shift, ignores
     /// masked candidates, and is positive otherwise.
