@@ -485,6 +485,21 @@ pub fn pick_quality(policy: &FrontierPolicy, set: &ReturnSet, idx: &[usize]) -> 
     (hits as f64 / idx.len() as f64, excess / idx.len() as f64)
 }
 
+/// [`pick_quality`]'s two figures for nearest-frontier's own pick (candidate 0).
+pub fn expert_quality(set: &ReturnSet, idx: &[usize]) -> (f64, f64) {
+    if idx.is_empty() {
+        return (0.0, 0.0);
+    }
+    let (mut hits, mut excess) = (0usize, 0.0f64);
+    for &i in idx {
+        let q = set.returns(i);
+        let best = *q.iter().min().expect("candidates");
+        hits += (q[0] == best) as usize;
+        excess += (q[0] - best) as f64;
+    }
+    (hits as f64 / idx.len() as f64, excess / idx.len() as f64)
+}
+
 /// Whether episode `seed` is held out of the fit (a seeded, order-free rule, as imitation's).
 pub fn held_out(cfg: &ImproveConfig, seed: u64) -> bool {
     (derive_seed(cfg.seed ^ 0x5eed, seed) as f64) < cfg.held_out_fraction * u64::MAX as f64
@@ -503,15 +518,7 @@ pub fn held_out_excess(
         .map(|(s, idx)| {
             let s = s.as_ref().filter(|_| !idx.is_empty())?;
             let (_, excess) = pick_quality(policy, s, idx);
-            let expert = idx
-                .iter()
-                .map(|&i| {
-                    let q = s.returns(i);
-                    (q[0] - *q.iter().min().expect("candidates")) as f64
-                })
-                .sum::<f64>()
-                / idx.len() as f64;
-            Some(excess - expert)
+            Some(excess - expert_quality(s, idx).1)
         })
         .collect()
 }
@@ -744,15 +751,13 @@ pub fn run(
         let t_collect = t0.elapsed().as_secs_f64();
         // How the policy before this fit picks on the new states.
         let (mut hit, mut exc, mut n) = (0.0, 0.0, 0usize);
-        let (mut e_hit, mut e_exc, mut e_n) = (0usize, 0.0f64, 0usize);
+        let (mut e_hit, mut e_exc, mut e_n) = (0.0, 0.0, 0usize);
         for s in &fresh {
-            for i in 0..s.len() {
-                let q = s.returns(i);
-                let best = *q.iter().min().expect("candidates");
-                e_hit += (q[0] == best) as usize;
-                e_exc += (q[0] - best) as f64;
-                e_n += 1;
-            }
+            let idx: Vec<usize> = (0..s.len()).collect();
+            let (h, x) = expert_quality(s, &idx);
+            e_hit += h * s.len() as f64;
+            e_exc += x * s.len() as f64;
+            e_n += s.len();
         }
         if it > 0 {
             for s in &fresh {
@@ -810,7 +815,7 @@ pub fn run(
             held_out_per_epoch: fs.per_epoch.clone(),
             fresh_best_pick: if n > 0 { hit / n as f64 } else { f64::NAN },
             fresh_excess: if n > 0 { exc / n as f64 } else { f64::NAN },
-            expert_best_pick: e_hit as f64 / e_n.max(1) as f64,
+            expert_best_pick: e_hit / e_n.max(1) as f64,
             expert_excess: e_exc / e_n.max(1) as f64,
             validation,
             score,

@@ -170,9 +170,7 @@ impl ReturnSet {
         w.add("episode_seed", &[self.seeds.len()], &self.seeds)?;
         w.add("returns", &[self.returns.len()], &self.returns)?;
         let bytes = w.finish()?;
-        let tmp = path.with_extension("npz.tmp");
-        std::fs::write(&tmp, &bytes).map_err(|e| Error::io(&tmp, e))?;
-        std::fs::rename(&tmp, path).map_err(|e| Error::io(path, e))
+        fnav_base::write_atomic(path, &bytes).map_err(|e| Error::io(path, e))
     }
 
     /// Reads a set written by [`ReturnSet::save`]; errors name the file and the problem.
