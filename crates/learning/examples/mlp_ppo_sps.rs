@@ -2,7 +2,11 @@
 //! head) on a stand-in env that costs nothing, so the figure is the learning stack's own:
 //! rollout inference plus updates, in env steps (proposals) per second.
 //!
-//! `cargo run --release -p fnav-learning --example mlp_ppo_sps [OBS_DIM] [EPOCHS]`
+//! `cargo run --release -p fnav-learning --example mlp_ppo_sps [OBS_DIM] [EPOCHS] [SHARDS] [ACTIVE]`
+//!
+//! The observation's first `ACTIVE` values (default: all) change every step, the rest stay 0,
+//! as on the world-frame canvas (about 650 of 1,622 ever non-zero on FourRooms); `SHARDS` is
+//! `ppo.grad_shards` (default: its default).
 
 use std::time::Instant;
 
@@ -18,6 +22,7 @@ static ALLOCATOR: mimalloc::MiMalloc = mimalloc::MiMalloc;
 struct Stand {
     n: usize,
     dim: usize,
+    active: usize,
     t: Vec<u32>,
 }
 
@@ -50,7 +55,14 @@ impl VecEnv for Stand {
                 self.t[i] = 0;
             }
             let o = &mut buf.obs[i * self.dim..(i + 1) * self.dim];
-            o[(self.t[i] as usize) % self.dim] = 1.0;
+            let t = self.t[i] as usize;
+            for (j, x) in o[..self.active].iter_mut().enumerate() {
+                *x = if (j * 7 + t * 13 + i) % 3 == 0 {
+                    -1.0
+                } else {
+                    1.0
+                };
+            }
         }
         Ok(())
     }
@@ -60,11 +72,21 @@ fn main() {
     let args: Vec<String> = std::env::args().collect();
     let dim = args.get(1).and_then(|s| s.parse().ok()).unwrap_or(1600);
     let epochs = args.get(2).and_then(|s| s.parse().ok()).unwrap_or(4);
+    let shards = args
+        .get(3)
+        .and_then(|s| s.parse().ok())
+        .unwrap_or(PpoConfig::default().grad_shards);
+    let active = args
+        .get(4)
+        .and_then(|s| s.parse().ok())
+        .unwrap_or(dim)
+        .min(dim);
     let (n, steps) = (8, 256);
     let config = PpoConfig {
         total_timesteps: 20 * (n * steps) as u64,
         num_steps: steps,
         update_epochs: epochs,
+        grad_shards: shards,
         ..Default::default()
     };
     let device = fnav_learning::default_device();
@@ -76,6 +98,7 @@ fn main() {
     let env = Stand {
         n,
         dim,
+        active,
         t: vec![0; n],
     };
     let mut trainer = Trainer::new(config, policy, env, device).expect("valid trainer");
@@ -83,7 +106,8 @@ fn main() {
     trainer.train(|_, _| Ok(())).expect("training");
     let secs = t0.elapsed().as_secs_f64();
     println!(
-        "mlp ppo: obs {dim}, {n} envs x {steps} steps, {epochs} epochs x 4 minibatches: {:.0} steps/s \
+        "mlp ppo: obs {dim} ({active} active), {n} envs x {steps} steps, {epochs} epochs x 4 \
+         minibatches, {shards} shards: {:.0} steps/s \
          ({} steps in {secs:.2} s; 1M steps would take {:.0} s)",
         trainer.global_step() as f64 / secs,
         trainer.global_step(),

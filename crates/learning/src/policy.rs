@@ -6,7 +6,7 @@
 //! recurrent one unrolls over `time`, zeroing its state before every step flagged in `starts`.
 
 use burn::module::Module;
-use burn::tensor::Tensor;
+use burn::tensor::{Device, IndexingUpdateOp, Int, Tensor, TensorData};
 
 use crate::env::ActionSpace;
 
@@ -71,4 +71,69 @@ pub trait Policy: Module + Sized {
         starts: Tensor<2>,
         state: Option<RecurrentState>,
     ) -> PolicyOutput;
+
+    /// Whether [`Policy::forward_columns`] gains from observations stripped of the columns
+    /// that are zero throughout a rollout (default: false, and the trainer passes full ones).
+    fn reads_compact_obs(&self) -> bool {
+        false
+    }
+
+    /// [`Policy::forward`] on observations `[batch, time, columns.len()]` that hold only the
+    /// observation columns `columns`, every other column being zero. The default rebuilds the
+    /// full observations; a policy whose first layer is a dense product can skip the zeros.
+    fn forward_columns(
+        &self,
+        obs: Tensor<3>,
+        columns: &ObsColumns,
+        starts: Tensor<2>,
+        state: Option<RecurrentState>,
+    ) -> PolicyOutput {
+        let [batch, time, k] = obs.dims();
+        let full = Tensor::<2>::zeros([batch * time, self.obs_dim()], &obs.device()).select_assign(
+            1,
+            columns.tensor.clone(),
+            obs.reshape([batch * time, k]),
+            IndexingUpdateOp::Add,
+        );
+        self.forward(full.reshape([batch, time, self.obs_dim()]), starts, state)
+    }
+}
+
+/// The observation columns a batch was reduced to ([`Policy::forward_columns`]).
+#[derive(Clone, Debug)]
+pub struct ObsColumns {
+    /// Column indices in the observation, increasing.
+    pub index: Vec<usize>,
+    /// The same as an int tensor, for `select`.
+    pub tensor: Tensor<1, Int>,
+}
+
+impl ObsColumns {
+    /// The columns of `dim`-long observations that are non-zero in some of `rows`, when they
+    /// are at most three quarters of all and not none (below that, reducing does not pay);
+    /// `None` otherwise.
+    pub fn active<'a>(
+        rows: impl Iterator<Item = &'a [f32]>,
+        dim: usize,
+        device: &Device,
+    ) -> Option<Self> {
+        let mut bits = vec![0u32; dim];
+        for row in rows {
+            for (b, &x) in bits.iter_mut().zip(row) {
+                *b |= x.to_bits() & 0x7fff_ffff;
+            }
+        }
+        let index: Vec<usize> = (0..dim).filter(|&j| bits[j] != 0).collect();
+        if index.is_empty() || 4 * index.len() > 3 * dim {
+            return None;
+        }
+        let idx: Vec<i64> = index.iter().map(|&j| j as i64).collect();
+        let tensor = Tensor::from_data(TensorData::new(idx, [index.len()]), device);
+        Some(Self { index, tensor })
+    }
+
+    /// Appends `row`'s values at these columns to `out`.
+    pub fn extend_from(&self, row: &[f32], out: &mut Vec<f32>) {
+        out.extend(self.index.iter().map(|&j| row[j]));
+    }
 }

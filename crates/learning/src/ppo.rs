@@ -13,10 +13,12 @@
 
 use std::time::Instant;
 
+use burn::module::{Module, ModuleMapper, ModuleVisitor, Param};
 use burn::optim::GradientsParams;
 use burn::tensor::{Device, Tensor};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
+use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
 use crate::agent::{ActMode, Acted, Agent};
@@ -81,6 +83,14 @@ pub struct PpoConfig {
     /// observation (default: true), for envs that report it (`StepBuffers::has_final_obs`);
     /// false treats a time-out like a terminal state, as CleanRL's `ppo.py` does.
     pub bootstrap_truncated: bool,
+    /// Shards of each minibatch whose gradients are computed side by side on the rayon pool
+    /// and summed, weighted by their share of the minibatch (default: 2). The sum is the
+    /// minibatch's gradient up to float rounding, so this is the same algorithm; what it buys
+    /// is speed: one burn backward pass keeps about one core busy, and two shards made a
+    /// forward-backward of the paper's global MLP 1.6-1.8x faster on 2 cores. The result
+    /// depends on this number (the summation order), never on the thread count; 1 is a single
+    /// pass over the whole minibatch. Clamped to the minibatch's units (frames or sequences).
+    pub grad_shards: usize,
 }
 
 impl Default for PpoConfig {
@@ -106,6 +116,7 @@ impl Default for PpoConfig {
             adam_epsilon: 1e-5,
             mode_action_prob: 0.0,
             bootstrap_truncated: true,
+            grad_shards: 2,
         }
     }
 }
@@ -131,8 +142,14 @@ impl PpoConfig {
                 self.learning_rate
             ));
         }
-        if self.num_steps == 0 || self.num_minibatches == 0 || self.update_epochs == 0 {
-            return bad("num_steps, num_minibatches and update_epochs must be positive".into());
+        if self.num_steps == 0
+            || self.num_minibatches == 0
+            || self.update_epochs == 0
+            || self.grad_shards == 0
+        {
+            return bad(
+                "num_steps, num_minibatches, update_epochs and grad_shards must be positive".into(),
+            );
         }
         if !(0.0..=1.0).contains(&self.gamma) || !(0.0..=1.0).contains(&self.gae_lambda) {
             return bad(format!(
@@ -481,8 +498,7 @@ impl<P: Policy, E: VecEnv> Trainer<P, E> {
         'epochs: for _ in 0..cfg.update_epochs {
             shuffle(&mut order, &mut self.rng);
             for chunk in order.chunks(per_minibatch) {
-                let mb = self.storage.minibatch(chunk, cfg.norm_adv, &self.device);
-                let stats = self.train_minibatch(mb, lr);
+                let stats = self.train_minibatch(chunk, lr);
                 for (s, v) in sums.iter_mut().zip(stats) {
                     *s += v as f64;
                 }
@@ -540,44 +556,141 @@ impl<P: Policy, E: VecEnv> Trainer<P, E> {
         Ok(())
     }
 
-    /// One gradient step on a minibatch; returns `[policy_loss, value_loss, entropy,
-    /// approx_kl, clipfrac]`.
-    fn train_minibatch(&mut self, mb: Minibatch, lr: f32) -> [f32; 5] {
-        let cfg = &self.config;
-        let out = self.policy.forward(mb.obs, mb.starts, mb.state);
-        let (new_log_probs, entropy) = match (out.dist, mb.actions) {
-            (DistParams::Categorical { logits }, MinibatchActions::Discrete(actions)) => (
-                categorical_log_prob(logits.clone(), mb.masks.clone(), actions),
-                categorical_entropy(logits, mb.masks).mean(),
-            ),
-            (DistParams::Gaussian { mean, log_std }, MinibatchActions::Continuous(actions)) => (
-                gaussian_log_prob(mean, log_std.clone(), actions),
-                gaussian_entropy(log_std),
-            ),
-            _ => unreachable!("checked at construction: head and action space agree"),
-        };
-        let (loss, stats) = ppo_loss(
-            cfg,
-            LossInputs {
-                new_log_probs,
-                old_log_probs: mb.old_log_probs,
-                advantages: mb.advantages,
-                value: out.value,
-                old_values: mb.old_values,
-                returns: mb.returns,
-                entropy,
-            },
+    /// One gradient step on the minibatch of `units`; returns `[policy_loss, value_loss,
+    /// entropy, approx_kl, clipfrac]`.
+    fn train_minibatch(&mut self, units: &[usize], lr: f32) -> [f32; 5] {
+        let (mut grads, stats) = minibatch_gradients(
+            &self.config,
+            &self.policy,
+            &self.storage,
+            units,
+            &self.device,
         );
-
-        // Backward, global-norm clip, Adam.
-        let mut grads = GradientsParams::from_grads(loss.backward(), &self.policy);
-        clip_global_norm(&self.policy, &mut grads, cfg.max_grad_norm);
+        // Global-norm clip, Adam.
+        clip_global_norm(&self.policy, &mut grads, self.config.max_grad_norm);
         let policy = self.policy.clone();
         self.policy = self.optimizer.step(lr, policy, grads);
-
-        let v = stats.into_data().try_to_vec::<f32>().unwrap_or_default();
-        [v[0], v[1], v[2], v[3], v[4]]
+        stats
     }
+}
+
+/// The gradient of the PPO loss ([`ppo_loss`]) of `policy` on the minibatch of `units` of
+/// `storage`, and the loss's `[policy_loss, value_loss, entropy, approx_kl, clipfrac]`.
+///
+/// The minibatch is cut into `cfg.grad_shards` shards. Each shard is gathered, and its loss,
+/// scaled by its share of the minibatch, differentiated on its own copy of the parameters
+/// (fresh autodiff leaves under the same parameter ids), so the shards' graphs are independent
+/// and run in parallel on rayon's threads; the gradients are summed in shard order, which
+/// keeps the result independent of the thread count. Advantages are normalised over the whole
+/// minibatch, so the sum is the whole minibatch's gradient up to float rounding.
+pub fn minibatch_gradients<P: Policy>(
+    cfg: &PpoConfig,
+    policy: &P,
+    storage: &RolloutBuffer,
+    units: &[usize],
+    device: &Device,
+) -> (GradientsParams, [f32; 5]) {
+    let norm = cfg
+        .norm_adv
+        .then(|| storage.advantage_stats(units))
+        .flatten();
+    let compact = policy.reads_compact_obs();
+    let shards = RolloutBuffer::shard_units(units, cfg.grad_shards);
+    let (grads, stats) = if shards.len() == 1 {
+        let mb = storage.gather(units, norm, compact, device);
+        let (loss, stats) = minibatch_loss(cfg, policy, mb);
+        (GradientsParams::from_grads(loss.backward(), policy), stats)
+    } else {
+        let jobs: Vec<(P, &[usize], f32)> = shards
+            .into_iter()
+            .map(|(part, share)| (policy.clone().map(&mut FreshLeaves), part, share))
+            .collect();
+        let parts: Vec<(GradientsParams, Tensor<1>)> = jobs
+            .into_par_iter()
+            .map(|(copy, part, share)| {
+                let mb = storage.gather(part, norm, compact, device);
+                let (loss, stats) = minibatch_loss(cfg, &copy, mb);
+                let grads = GradientsParams::from_grads(loss.mul_scalar(share).backward(), &copy);
+                (grads, stats.mul_scalar(share))
+            })
+            .collect();
+        let mut parts = parts.into_iter();
+        let (mut grads, mut stats) = parts.next().expect("two or more shards");
+        for (g, s) in parts {
+            add_grads(policy, &mut grads, g);
+            stats = stats + s;
+        }
+        (grads, stats)
+    };
+    let v = stats.into_data().try_to_vec::<f32>().unwrap_or_default();
+    (grads, [v[0], v[1], v[2], v[3], v[4]])
+}
+
+/// The PPO loss of one minibatch under `policy`, and its `[policy_loss, value_loss, entropy,
+/// approx_kl, clipfrac]` (see [`ppo_loss`]).
+fn minibatch_loss<P: Policy>(cfg: &PpoConfig, policy: &P, mb: Minibatch) -> (Tensor<1>, Tensor<1>) {
+    let out = match &mb.columns {
+        Some(columns) => policy.forward_columns(mb.obs, columns, mb.starts, mb.state),
+        None => policy.forward(mb.obs, mb.starts, mb.state),
+    };
+    let (new_log_probs, entropy) = match (out.dist, mb.actions) {
+        (DistParams::Categorical { logits }, MinibatchActions::Discrete(actions)) => (
+            categorical_log_prob(logits.clone(), mb.masks.clone(), actions),
+            categorical_entropy(logits, mb.masks).mean(),
+        ),
+        (DistParams::Gaussian { mean, log_std }, MinibatchActions::Continuous(actions)) => (
+            gaussian_log_prob(mean, log_std.clone(), actions),
+            gaussian_entropy(log_std),
+        ),
+        _ => unreachable!("checked at construction: head and action space agree"),
+    };
+    ppo_loss(
+        cfg,
+        LossInputs {
+            new_log_probs,
+            old_log_probs: mb.old_log_probs,
+            advantages: mb.advantages,
+            value: out.value,
+            old_values: mb.old_values,
+            returns: mb.returns,
+            entropy,
+        },
+    )
+}
+
+/// Replaces every parameter tensor by a detached copy that requires gradients: a new autodiff
+/// leaf holding the same values under the same parameter id, so a copy's graph shares no node
+/// with the original's or another copy's.
+struct FreshLeaves;
+
+impl ModuleMapper for FreshLeaves {
+    fn map_float<const D: usize>(&mut self, param: Param<Tensor<D>>) -> Param<Tensor<D>> {
+        param.map(|t| t.detach().require_grad())
+    }
+}
+
+/// Adds `other`'s gradient of each of `module`'s parameters to `into`'s.
+fn add_grads<M: Module>(module: &M, into: &mut GradientsParams, mut other: GradientsParams) {
+    struct Add<'a> {
+        into: &'a mut GradientsParams,
+        other: &'a mut GradientsParams,
+    }
+    impl ModuleVisitor for Add<'_> {
+        fn visit_float<const D: usize>(&mut self, param: &Param<Tensor<D>>) {
+            let Some(b) = self.other.remove::<D>(param.id) else {
+                return;
+            };
+            let sum = match self.into.remove::<D>(param.id) {
+                Some(a) => a + b,
+                None => b,
+            };
+            self.into.register(param.id, sum);
+        }
+    }
+    module.visit(&mut Add {
+        into,
+        other: &mut other,
+    });
 }
 
 /// What the PPO loss of one minibatch reads (frames flattened, autodiff tensors).

@@ -5,7 +5,7 @@
 use burn::tensor::{Bool, Device, Int, Tensor, TensorData};
 
 use crate::env::{Actions, EnvSpec};
-use crate::policy::RecurrentState;
+use crate::policy::{ObsColumns, RecurrentState};
 
 /// Everything a rollout of `num_steps` steps over `N` envs records.
 #[derive(Clone, Debug)]
@@ -64,8 +64,10 @@ pub enum MinibatchActions {
 /// One minibatch as tensors, frames ordered `sequence * seq_len + t`.
 #[derive(Clone, Debug)]
 pub struct Minibatch {
-    /// `[S, L, obs_dim]` observations.
+    /// `[S, L, obs_dim]` observations, or `[S, L, columns.len()]` with `columns`.
     pub obs: Tensor<3>,
+    /// The observation columns `obs` holds when it was compacted (`None`: all).
+    pub columns: Option<ObsColumns>,
     /// `[S, L]` episode-start flags.
     pub starts: Tensor<2>,
     /// Recurrent state at each sequence's start.
@@ -169,21 +171,78 @@ impl RolloutBuffer {
         self.num_steps / self.seq_len * self.num_envs
     }
 
-    /// Gathers the units `units` (each `chunk * N + env`) into tensors on `device`;
-    /// advantages are normalised over the minibatch when `normalise` is set.
-    pub fn minibatch(&self, units: &[usize], normalise: bool, device: &Device) -> Minibatch {
+    /// Splits a minibatch of `units` into up to `shards` consecutive parts of near-equal size,
+    /// each with its share of the minibatch's units.
+    pub fn shard_units(units: &[usize], shards: usize) -> Vec<(&[usize], f32)> {
+        let k = shards.clamp(1, units.len().max(1));
+        let total = units.len().max(1) as f32;
+        (0..k)
+            .map(|i| {
+                let part = &units[i * units.len() / k..(i + 1) * units.len() / k];
+                (part, part.len() as f32 / total)
+            })
+            .collect()
+    }
+
+    /// Mean and standard deviation (unbiased) of the advantages of `units`' frames, `None`
+    /// for fewer than two frames: the normalisation of a minibatch, shared by its shards.
+    pub fn advantage_stats(&self, units: &[usize]) -> Option<(f32, f32)> {
+        let (n, l) = (self.num_envs, self.seq_len);
+        let adv: Vec<f32> = units
+            .iter()
+            .flat_map(|&u| {
+                let (chunk, env) = (u / n, u % n);
+                (0..l).map(move |t| self.advantages[(chunk * l + t) * n + env])
+            })
+            .collect();
+        if adv.len() < 2 {
+            return None;
+        }
+        let mean = adv.iter().sum::<f32>() / adv.len() as f32;
+        let var = adv.iter().map(|x| (x - mean).powi(2)).sum::<f32>() / (adv.len() - 1) as f32;
+        Some((mean, var.sqrt()))
+    }
+
+    /// Gathers the units `units` (each `chunk * N + env`) into tensors on `device`.
+    /// Advantages become `(x - mean) / (std + 1e-8)` with `norm = Some((mean, std))`
+    /// ([`RolloutBuffer::advantage_stats`]). With `compact`, the observations keep only the
+    /// columns that are non-zero in some frame of `units` when at most three quarters are
+    /// ([`Minibatch::columns`] names them).
+    pub fn gather(
+        &self,
+        units: &[usize],
+        norm: Option<(f32, f32)>,
+        compact: bool,
+        device: &Device,
+    ) -> Minibatch {
         let (n, d, a, l) = (self.num_envs, self.obs_dim, self.head, self.seq_len);
         let s = units.len();
         let frames = s * l;
-        let mut obs = Vec::with_capacity(frames * d);
+        let frame_index = |u: usize, t: usize| (u / n * l + t) * n + u % n;
+        let frame_rows = || {
+            units.iter().flat_map(move |&u| {
+                (0..l).map(move |t| {
+                    let k = frame_index(u, t);
+                    &self.obs[k * d..(k + 1) * d]
+                })
+            })
+        };
+        let columns = compact
+            .then(|| ObsColumns::active(frame_rows(), d, device))
+            .flatten();
+        let width = columns.as_ref().map_or(d, |c| c.index.len());
+        let mut obs = Vec::with_capacity(frames * width);
         let mut starts = Vec::with_capacity(frames);
         let mut idx = Vec::with_capacity(frames);
         for &u in units {
-            let (chunk, env) = (u / n, u % n);
             for t in 0..l {
-                let k = (chunk * l + t) * n + env;
+                let k = frame_index(u, t);
                 idx.push(k);
-                obs.extend_from_slice(&self.obs[k * d..(k + 1) * d]);
+                let row = &self.obs[k * d..(k + 1) * d];
+                match &columns {
+                    Some(c) => c.extend_from(row, &mut obs),
+                    None => obs.extend_from_slice(row),
+                }
                 // The stored state is the one before the sequence's first step, as the agent
                 // held it, so every frame (the first included) resets where an episode begins.
                 starts.push(if self.starts[k] { 1.0f32 } else { 0.0 });
@@ -191,10 +250,7 @@ impl RolloutBuffer {
         }
         let pick = |xs: &[f32]| idx.iter().map(|&k| xs[k]).collect::<Vec<f32>>();
         let mut adv = pick(&self.advantages);
-        if normalise && adv.len() > 1 {
-            let mean = adv.iter().sum::<f32>() / adv.len() as f32;
-            let var = adv.iter().map(|x| (x - mean).powi(2)).sum::<f32>() / (adv.len() - 1) as f32;
-            let std = var.sqrt();
+        if let Some((mean, std)) = norm {
             for x in &mut adv {
                 *x = (*x - mean) / (std + 1e-8);
             }
@@ -235,7 +291,8 @@ impl RolloutBuffer {
             }
         });
         Minibatch {
-            obs: Tensor::from_data(TensorData::new(obs, [s, l, d]), device),
+            obs: Tensor::from_data(TensorData::new(obs, [s, l, width]), device),
+            columns,
             starts: Tensor::from_data(TensorData::new(starts, [s, l]), device),
             state,
             actions,

@@ -9,7 +9,7 @@ use common::{Corridor, Memory};
 use fnav_learning::env::{ActionSpace, VecEnv};
 use fnav_learning::metrics::update_record;
 use fnav_learning::nets::{ConvLstmPolicyConfig, MlpPolicy, MlpPolicyConfig};
-use fnav_learning::params::named_params;
+use fnav_learning::params::{NamedParam, named_params};
 use fnav_learning::policy::Policy;
 use fnav_learning::ppo::{PpoConfig, Trainer, UpdateStats, derive_seed, streams};
 use fnav_learning::{Error, checkpoint, default_device};
@@ -66,6 +66,55 @@ fn same_seed_gives_the_same_metrics_bit_for_bit() {
     assert_ne!(pa, pc);
 }
 
+/// The minibatch shards' gradients are computed side by side on rayon's threads and summed in
+/// shard order: the number of threads must change no bit, feed-forward or recurrent.
+#[test]
+fn the_thread_count_changes_no_bit() {
+    let in_pool = |threads: usize, f: &(dyn Fn() -> (Vec<Value>, Vec<NamedParam>) + Sync)| {
+        rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap()
+            .install(f)
+    };
+    let feed_forward = || {
+        let mut t = corridor_trainer(5);
+        (run(&mut t, 3), named_params(t.policy()))
+    };
+    let recurrent = || {
+        let device = default_device();
+        let policy = recurrent_net().init(&device, 1).unwrap();
+        let cfg = PpoConfig {
+            num_minibatches: 2,
+            grad_shards: 3,
+            ..config(6)
+        };
+        let mut t = Trainer::new(cfg, policy, Memory::new(4), device).unwrap();
+        (run(&mut t, 2), named_params(t.policy()))
+    };
+    for job in [
+        &feed_forward as &(dyn Fn() -> (Vec<Value>, Vec<NamedParam>) + Sync),
+        &recurrent,
+    ] {
+        let one = in_pool(1, job);
+        assert_eq!(one, in_pool(2, job));
+        assert_eq!(one, in_pool(3, job));
+    }
+}
+
+fn recurrent_net() -> ConvLstmPolicyConfig {
+    ConvLstmPolicyConfig {
+        channels: 1,
+        height: 2,
+        width: 2,
+        num_actions: 2,
+        filters: 8,
+        strides: vec![1],
+        lstm_hidden: 16,
+        ..Default::default()
+    }
+}
+
 #[test]
 fn resumed_feed_forward_run_matches_the_straight_run() {
     let dir = tempfile::tempdir().unwrap();
@@ -98,16 +147,7 @@ fn resumed_feed_forward_run_matches_the_straight_run() {
 
 #[test]
 fn resumed_recurrent_run_matches_the_straight_run() {
-    let net = ConvLstmPolicyConfig {
-        channels: 1,
-        height: 2,
-        width: 2,
-        num_actions: 2,
-        filters: 8,
-        strides: vec![1],
-        lstm_hidden: 16,
-        ..Default::default()
-    };
+    let net = recurrent_net();
     let cfg = PpoConfig {
         num_minibatches: 2,
         ..config(6)

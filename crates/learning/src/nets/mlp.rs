@@ -10,7 +10,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::env::ActionSpace;
 use crate::nets::init;
-use crate::policy::{DistParams, Policy, PolicyOutput, RecurrentState};
+use crate::policy::{DistParams, ObsColumns, Policy, PolicyOutput, RecurrentState};
 use crate::{Error, Result};
 
 /// Shape of an [`MlpPolicy`].
@@ -152,13 +152,92 @@ pub struct MlpPolicy {
     pub log_std_input: Option<(usize, f32, f32)>,
 }
 
+/// The first layer's input: full observations, or only some of their columns (the others
+/// being zero).
+enum Input<'a> {
+    Full(Tensor<2>),
+    Columns(Tensor<2>, &'a ObsColumns),
+}
+
+impl Input<'_> {
+    /// `layer.forward` of the full observations. From columns, only the weight rows that meet
+    /// them enter the product: the others meet zeros and get zero gradients, so the result is
+    /// the full product up to summation order, at a fraction of its cost. That fraction is
+    /// what matters for the global policy: its world-frame canvas is mostly zeros (the unseen
+    /// cells, and the canvas around the map, are 0 in the signed encoding; about 650 of 1,622
+    /// inputs are ever non-zero in a FourRooms rollout), and the first layer's products,
+    /// forward and weight gradient, were most of a PPO update.
+    fn first_layer(&self, layer: &Linear) -> Tensor<2> {
+        match self {
+            Input::Full(x) => layer.forward(x.clone()),
+            Input::Columns(x, columns) => {
+                let w = layer.weight.val().select(0, columns.tensor.clone());
+                let y = x.clone().matmul(w);
+                match &layer.bias {
+                    Some(b) => y + b.val().unsqueeze_dim(0),
+                    None => y,
+                }
+            }
+        }
+    }
+
+    /// Observation column `i` as `[frames, 1]` (zeros when it was left out).
+    fn column(&self, i: usize) -> Tensor<2> {
+        match self {
+            Input::Full(x) => {
+                let [frames, _] = x.dims();
+                x.clone().slice([0..frames, i..i + 1])
+            }
+            Input::Columns(x, columns) => {
+                let [frames, _] = x.dims();
+                match columns.index.binary_search(&i) {
+                    Ok(p) => x.clone().slice([0..frames, p..p + 1]),
+                    Err(_) => Tensor::zeros([frames, 1], &x.device()),
+                }
+            }
+        }
+    }
+}
+
 impl MlpPolicy {
-    fn tower(layers: &[Linear], out: &Linear, x: Tensor<2>) -> Tensor<2> {
-        let mut x = x;
-        for layer in layers {
+    fn tower(layers: &[Linear], out: &Linear, input: &Input) -> Tensor<2> {
+        let Some((first, rest)) = layers.split_first() else {
+            return input.first_layer(out);
+        };
+        let mut x = fast_tanh(input.first_layer(first));
+        for layer in rest {
             x = fast_tanh(layer.forward(x));
         }
         out.forward(x)
+    }
+
+    fn forward_input(&self, input: Input, frames: usize) -> PolicyOutput {
+        let head = Self::tower(&self.actor, &self.actor_out, &input);
+        let log_std = self.log_std.as_ref().map(|p| {
+            let base = p.val();
+            let [d] = base.dims();
+            let base = base.reshape([1, d]);
+            match self.log_std_input {
+                Some((i, gain, cap)) => {
+                    let value = input.column(i).detach();
+                    (base + value.mul_scalar(gain)).clamp_max(cap)
+                }
+                None => base,
+            }
+        });
+        let value = Self::tower(&self.critic, &self.critic_out, &input).reshape([frames]);
+        let dist = match log_std {
+            Some(log_std) => DistParams::Gaussian {
+                mean: head,
+                log_std,
+            },
+            None => DistParams::Categorical { logits: head },
+        };
+        PolicyOutput {
+            dist,
+            value,
+            state: None,
+        }
     }
 }
 
@@ -190,34 +269,23 @@ impl Policy for MlpPolicy {
         _state: Option<RecurrentState>,
     ) -> PolicyOutput {
         let [batch, time, dim] = obs.dims();
-        let x = obs.reshape([batch * time, dim]);
-        let frames = batch * time;
-        let head = Self::tower(&self.actor, &self.actor_out, x.clone());
-        let log_std = self.log_std.as_ref().map(|p| {
-            let base = p.val();
-            let [d] = base.dims();
-            let base = base.reshape([1, d]);
-            match self.log_std_input {
-                Some((i, gain, cap)) => {
-                    let input = x.clone().slice([0..frames, i..i + 1]).detach();
-                    (base + input.mul_scalar(gain)).clamp_max(cap)
-                }
-                None => base,
-            }
-        });
-        let value = Self::tower(&self.critic, &self.critic_out, x).reshape([frames]);
-        let dist = match log_std {
-            Some(log_std) => DistParams::Gaussian {
-                mean: head,
-                log_std,
-            },
-            None => DistParams::Categorical { logits: head },
-        };
-        PolicyOutput {
-            dist,
-            value,
-            state: None,
-        }
+        self.forward_input(Input::Full(obs.reshape([batch * time, dim])), batch * time)
+    }
+
+    fn reads_compact_obs(&self) -> bool {
+        true
+    }
+
+    fn forward_columns(
+        &self,
+        obs: Tensor<3>,
+        columns: &ObsColumns,
+        _starts: Tensor<2>,
+        _state: Option<RecurrentState>,
+    ) -> PolicyOutput {
+        let [batch, time, k] = obs.dims();
+        let x = obs.reshape([batch * time, k]);
+        self.forward_input(Input::Columns(x, columns), batch * time)
     }
 }
 
@@ -253,6 +321,83 @@ mod tests {
         assert_eq!(v(&a), v(&b));
         assert_ne!(v(&a), v(&c));
         assert!(MlpPolicyConfig::default().validate().is_err());
+    }
+
+    /// The compacted path ([`Policy::forward_columns`]) is the full forward: outputs and
+    /// weight gradients, with live columns scattered over the observation and the log-std
+    /// reading a live column or a left-out one.
+    #[test]
+    fn compacted_observations_give_the_full_forward_and_gradients() {
+        use burn::optim::GradientsParams;
+        use burn::tensor::TensorData;
+        let dev = crate::default_device();
+        let live = [2usize, 5, 11, 23, 24, 37];
+        let (frames, dim) = (6, 40);
+        let mut full = vec![0.0f32; frames * dim];
+        let mut compact = Vec::new();
+        for f in 0..frames {
+            for (k, &j) in live.iter().enumerate() {
+                let x = ((f * 7 + k * 3) % 5) as f32 - 2.0 + 0.25 * k as f32;
+                full[f * dim + j] = x;
+                compact.push(x);
+            }
+        }
+        for log_std_input in [Some(11), Some(12), None] {
+            let net = MlpPolicyConfig {
+                obs_dim: dim,
+                hidden: vec![8, 8],
+                log_std_input,
+                log_std_gain: 0.5,
+                log_std_max: 1.0,
+                ..Default::default()
+            }
+            .init(&dev, 4)
+            .unwrap();
+            let idx: Vec<i64> = live.iter().map(|&j| j as i64).collect();
+            let columns = ObsColumns {
+                index: live.to_vec(),
+                tensor: Tensor::from_data(TensorData::new(idx, [live.len()]), &dev),
+            };
+            let starts = Tensor::zeros([frames, 1], &dev);
+            let run = |out: PolicyOutput| {
+                let DistParams::Gaussian { mean, log_std } = out.dist else {
+                    panic!("gaussian")
+                };
+                let loss = mean.clone().powi_scalar(2).sum()
+                    + log_std.clone().sum()
+                    + out.value.clone().sum();
+                let grads = GradientsParams::from_grads(loss.backward(), &net);
+                let host = |t: Tensor<2>| t.into_data().try_to_vec::<f32>().unwrap();
+                let g = |l: &Linear| host(grads.get::<2>(l.weight.id).expect("a gradient"));
+                (
+                    [
+                        host(mean),
+                        host(log_std),
+                        out.value.into_data().try_to_vec::<f32>().unwrap(),
+                    ],
+                    [g(&net.actor[0]), g(&net.critic[0]), g(&net.actor[1])],
+                )
+            };
+            let x = Tensor::<3>::from_data(TensorData::new(full.clone(), [frames, 1, dim]), &dev);
+            let a = run(net.forward(x, starts.clone(), None));
+            let x = Tensor::<3>::from_data(
+                TensorData::new(compact.clone(), [frames, 1, live.len()]),
+                &dev,
+            );
+            let b = run(net.forward_columns(x, &columns, starts, None));
+            for (u, v) in a.0.iter().chain(&a.1).zip(b.0.iter().chain(&b.1)) {
+                assert_eq!(u.len(), v.len());
+                for (x, y) in u.iter().zip(v) {
+                    assert!((x - y).abs() <= 1e-5 * x.abs().max(1.0), "{x} against {y}");
+                }
+            }
+            // The first layer's weight gradient is zero exactly on the left-out rows.
+            let g = &b.1[0];
+            for j in 0..dim {
+                let row = &g[j * 8..(j + 1) * 8];
+                assert_eq!(row.iter().any(|&x| x != 0.0), live.contains(&j), "row {j}");
+            }
+        }
     }
 
     #[test]
