@@ -658,14 +658,19 @@ fn minibatch_loss<P: Policy>(cfg: &PpoConfig, policy: &P, mb: Minibatch) -> (Ten
     )
 }
 
-/// Replaces every parameter tensor by a detached copy that requires gradients: a new autodiff
-/// leaf holding the same values under the same parameter id, so a copy's graph shares no node
-/// with the original's or another copy's.
+/// Replaces every parameter tensor by a detached copy: a new autodiff leaf holding the same
+/// values under the same parameter id, so a copy's graph shares no node with the original's
+/// or another copy's. A parameter held fixed (no gradient, such as a scheduled log-std) stays
+/// fixed.
 struct FreshLeaves;
 
 impl ModuleMapper for FreshLeaves {
     fn map_float<const D: usize>(&mut self, param: Param<Tensor<D>>) -> Param<Tensor<D>> {
-        param.map(|t| t.detach().require_grad())
+        param.map(|t| {
+            let trained = t.is_require_grad();
+            let t = t.detach();
+            if trained { t.require_grad() } else { t }
+        })
     }
 }
 

@@ -134,7 +134,7 @@ fn sharded_gradients_of_a_feed_forward_policy_with_compacted_observations() {
             action_space,
             action_masks: false,
         };
-        let policy = MlpPolicyConfig {
+        let mut policy = MlpPolicyConfig {
             obs_dim: 40,
             action_space,
             hidden: vec![16, 16],
@@ -142,6 +142,9 @@ fn sharded_gradients_of_a_feed_forward_policy_with_compacted_observations() {
         }
         .init(&device, 3)
         .unwrap();
+        // A parameter held fixed (as `train global` holds a scheduled log-std) must get no
+        // gradient from the shards either.
+        policy.log_std = policy.log_std.map(|p| p.set_require_grad(false));
         // 9 of 40 columns live: the minibatch is compacted (at most three quarters live).
         let buf = rollout(&spec, 8, 1, None, 9);
         let units: Vec<usize> = (0..buf.units()).rev().step_by(3).collect();
