@@ -28,6 +28,7 @@ pub mod params;
 pub mod policy;
 pub mod ppo;
 pub mod rollout_buffer;
+pub mod sharded;
 
 pub use burn;
 pub use error::{Error, Result};

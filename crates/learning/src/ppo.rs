@@ -13,12 +13,10 @@
 
 use std::time::Instant;
 
-use burn::module::{Module, ModuleMapper, ModuleVisitor, Param};
 use burn::optim::GradientsParams;
 use burn::tensor::{Device, Tensor};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
-use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
 use crate::agent::{ActMode, Acted, Agent};
@@ -31,6 +29,7 @@ use crate::grad_clip::clip_global_norm;
 use crate::optimizer::Adam;
 use crate::policy::{DistParams, Policy};
 use crate::rollout_buffer::{Minibatch, MinibatchActions, RolloutBuffer};
+use crate::sharded::{sharded_gradients, split};
 use crate::{Error, Result};
 
 /// PPO settings; the defaults are CleanRL's `ppo.py`.
@@ -577,12 +576,9 @@ impl<P: Policy, E: VecEnv> Trainer<P, E> {
 /// The gradient of the PPO loss ([`ppo_loss`]) of `policy` on the minibatch of `units` of
 /// `storage`, and the loss's `[policy_loss, value_loss, entropy, approx_kl, clipfrac]`.
 ///
-/// The minibatch is cut into `cfg.grad_shards` shards. Each shard is gathered, and its loss,
-/// scaled by its share of the minibatch, differentiated on its own copy of the parameters
-/// (fresh autodiff leaves under the same parameter ids), so the shards' graphs are independent
-/// and run in parallel on rayon's threads; the gradients are summed in shard order, which
-/// keeps the result independent of the thread count. Advantages are normalised over the whole
-/// minibatch, so the sum is the whole minibatch's gradient up to float rounding.
+/// The minibatch is cut into `cfg.grad_shards` shards, gathered and differentiated side by side
+/// ([`sharded_gradients`]); advantages are normalised over the whole minibatch, so the sum is
+/// the whole minibatch's gradient up to float rounding, whatever the thread count.
 pub fn minibatch_gradients<P: Policy>(
     cfg: &PpoConfig,
     policy: &P,
@@ -595,33 +591,11 @@ pub fn minibatch_gradients<P: Policy>(
         .then(|| storage.advantage_stats(units))
         .flatten();
     let compact = policy.reads_compact_obs();
-    let shards = RolloutBuffer::shard_units(units, cfg.grad_shards);
-    let (grads, stats) = if shards.len() == 1 {
-        let mb = storage.gather(units, norm, compact, device);
-        let (loss, stats) = minibatch_loss(cfg, policy, mb);
-        (GradientsParams::from_grads(loss.backward(), policy), stats)
-    } else {
-        let jobs: Vec<(P, &[usize], f32)> = shards
-            .into_iter()
-            .map(|(part, share)| (policy.clone().map(&mut FreshLeaves), part, share))
-            .collect();
-        let parts: Vec<(GradientsParams, Tensor<1>)> = jobs
-            .into_par_iter()
-            .map(|(copy, part, share)| {
-                let mb = storage.gather(part, norm, compact, device);
-                let (loss, stats) = minibatch_loss(cfg, &copy, mb);
-                let grads = GradientsParams::from_grads(loss.mul_scalar(share).backward(), &copy);
-                (grads, stats.mul_scalar(share))
-            })
-            .collect();
-        let mut parts = parts.into_iter();
-        let (mut grads, mut stats) = parts.next().expect("two or more shards");
-        for (g, s) in parts {
-            add_grads(policy, &mut grads, g);
-            stats = stats + s;
-        }
-        (grads, stats)
-    };
+    let (grads, stats) = sharded_gradients(
+        policy,
+        split(units, cfg.grad_shards),
+        |p: &P, part: &[usize]| minibatch_loss(cfg, p, storage.gather(part, norm, compact, device)),
+    );
     let v = stats.into_data().try_to_vec::<f32>().unwrap_or_default();
     (grads, [v[0], v[1], v[2], v[3], v[4]])
 }
@@ -656,46 +630,6 @@ fn minibatch_loss<P: Policy>(cfg: &PpoConfig, policy: &P, mb: Minibatch) -> (Ten
             entropy,
         },
     )
-}
-
-/// Replaces every parameter tensor by a detached copy: a new autodiff leaf holding the same
-/// values under the same parameter id, so a copy's graph shares no node with the original's
-/// or another copy's. A parameter held fixed (no gradient, such as a scheduled log-std) stays
-/// fixed.
-struct FreshLeaves;
-
-impl ModuleMapper for FreshLeaves {
-    fn map_float<const D: usize>(&mut self, param: Param<Tensor<D>>) -> Param<Tensor<D>> {
-        param.map(|t| {
-            let trained = t.is_require_grad();
-            let t = t.detach();
-            if trained { t.require_grad() } else { t }
-        })
-    }
-}
-
-/// Adds `other`'s gradient of each of `module`'s parameters to `into`'s.
-fn add_grads<M: Module>(module: &M, into: &mut GradientsParams, mut other: GradientsParams) {
-    struct Add<'a> {
-        into: &'a mut GradientsParams,
-        other: &'a mut GradientsParams,
-    }
-    impl ModuleVisitor for Add<'_> {
-        fn visit_float<const D: usize>(&mut self, param: &Param<Tensor<D>>) {
-            let Some(b) = self.other.remove::<D>(param.id) else {
-                return;
-            };
-            let sum = match self.into.remove::<D>(param.id) {
-                Some(a) => a + b,
-                None => b,
-            };
-            self.into.register(param.id, sum);
-        }
-    }
-    module.visit(&mut Add {
-        into,
-        other: &mut other,
-    });
 }
 
 /// What the PPO loss of one minibatch reads (frames flattened, autodiff tensors).

@@ -171,19 +171,6 @@ impl RolloutBuffer {
         self.num_steps / self.seq_len * self.num_envs
     }
 
-    /// Splits a minibatch of `units` into up to `shards` consecutive parts of near-equal size,
-    /// each with its share of the minibatch's units.
-    pub fn shard_units(units: &[usize], shards: usize) -> Vec<(&[usize], f32)> {
-        let k = shards.clamp(1, units.len().max(1));
-        let total = units.len().max(1) as f32;
-        (0..k)
-            .map(|i| {
-                let part = &units[i * units.len() / k..(i + 1) * units.len() / k];
-                (part, part.len() as f32 / total)
-            })
-            .collect()
-    }
-
     /// Mean and standard deviation (unbiased) of the advantages of `units`' frames, `None`
     /// for fewer than two frames: the normalisation of a minibatch, shared by its shards.
     pub fn advantage_stats(&self, units: &[usize]) -> Option<(f32, f32)> {

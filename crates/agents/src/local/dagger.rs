@@ -41,7 +41,6 @@ use std::collections::{BTreeMap, HashMap, VecDeque};
 use std::path::Path;
 
 use fnav_learning::burn::module::Module;
-use fnav_learning::burn::optim::GradientsParams;
 use fnav_learning::burn::tensor::{Device, Tensor, TensorData};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -54,13 +53,14 @@ use fnav_learning::checkpoint::{
     FORMAT, Owned, bools, f32s, parse, prefixed_params, problem, read_f32s, read_file,
     write_tensors,
 };
-use fnav_learning::env::{Actions, StepBuffers, VecEnv};
+use fnav_learning::env::{ActionSpace, Actions, StepBuffers, VecEnv};
 use fnav_learning::gae::gae;
 use fnav_learning::grad_clip::clip_global_norm;
 use fnav_learning::optimizer::{Adam, AdamState};
 use fnav_learning::params::{load_named_params, named_params};
 use fnav_learning::policy::{DistParams, Policy, RecurrentState};
 use fnav_learning::ppo::PpoConfig;
+use fnav_learning::sharded::{sharded_gradients, split};
 use fnav_learning::{Error, Result};
 
 /// Settings of the imitation phase (`[imitation]` of `train local`).
@@ -97,6 +97,10 @@ pub struct DaggerConfig {
     pub gae_lambda: f32,
     /// Seed of the mixing draws and minibatch choice (default: 1).
     pub seed: u64,
+    /// Shards of each gradient step's sequences, differentiated side by side on rayon's
+    /// threads and summed (default: 2; see [`fnav_learning::sharded`]). The result depends on
+    /// this number (float rounding), never on the thread count; 1 is one pass.
+    pub grad_shards: usize,
 }
 
 impl Default for DaggerConfig {
@@ -117,6 +121,7 @@ impl Default for DaggerConfig {
             gamma: 0.99,
             gae_lambda: 0.95,
             seed: 1,
+            grad_shards: 2,
         }
     }
 }
@@ -129,8 +134,14 @@ impl DaggerConfig {
         {
             return bad("seq_len must be positive and divide num_steps");
         }
-        if self.updates_per_iter == 0 || self.minibatch_seqs == 0 || self.replay_iters == 0 {
-            return bad("updates_per_iter, minibatch_seqs and replay_iters must be positive");
+        if self.updates_per_iter == 0
+            || self.minibatch_seqs == 0
+            || self.replay_iters == 0
+            || self.grad_shards == 0
+        {
+            return bad(
+                "updates_per_iter, minibatch_seqs, replay_iters and grad_shards must be positive",
+            );
         }
         if !(self.learning_rate > 0.0 && self.learning_rate.is_finite()) {
             return bad("learning_rate must be positive");
@@ -162,6 +173,106 @@ struct Rollout {
     /// LSTM state `[seqs_per_env][n * hidden]` at each sequence start.
     h: Vec<Vec<f32>>,
     c: Vec<Vec<f32>>,
+}
+
+/// Sequences of the window as tensors: one gradient step's shard.
+struct Shard {
+    /// `[S, L, obs_dim]`.
+    obs: Tensor<3>,
+    /// `[S, L]` episode starts.
+    starts: Tensor<2>,
+    /// `[S * L, 3]` 0 on optimal actions, -1e9 elsewhere.
+    mask: Tensor<2>,
+    /// `[S * L]` value targets.
+    returns: Tensor<1>,
+    /// LSTM state at each sequence's start.
+    state: RecurrentState,
+}
+
+impl Shard {
+    /// Gathers sequences `chosen` (index `r * per_rollout + j * n + k`: rollout `r` of
+    /// `window`, chunk `j`, env `k`) of length `l`.
+    #[allow(clippy::too_many_arguments)]
+    fn gather(
+        window: &VecDeque<Rollout>,
+        chosen: &[usize],
+        per_rollout: usize,
+        n: usize,
+        d: usize,
+        hidden: usize,
+        l: usize,
+        dev: &Device,
+    ) -> Shard {
+        let s = chosen.len();
+        let mut obs = Vec::with_capacity(s * l * d);
+        let mut starts = Vec::with_capacity(s * l);
+        let mut mask = Vec::with_capacity(s * l * 3);
+        let mut returns = Vec::with_capacity(s * l);
+        let mut hs = Vec::with_capacity(s * hidden);
+        let mut cs = Vec::with_capacity(s * hidden);
+        for &u in chosen {
+            let (r, rest) = (u / per_rollout, u % per_rollout);
+            let (j, k) = (rest / n, rest % n);
+            let ro = &window[r];
+            hs.extend_from_slice(&ro.h[j][k * hidden..(k + 1) * hidden]);
+            cs.extend_from_slice(&ro.c[j][k * hidden..(k + 1) * hidden]);
+            for t in j * l..(j + 1) * l {
+                let f = t * n + k;
+                obs.extend_from_slice(&ro.obs[f * d..(f + 1) * d]);
+                starts.push(if ro.starts[f] { 1.0f32 } else { 0.0 });
+                let lab = &ro.labels[f * 3..f * 3 + 3];
+                let any = lab.iter().any(|&b| b);
+                // Unlabelled frames (none expected: the env restarts on reaching the goal)
+                // get every action "right", which makes their loss exactly 0.
+                for &b in lab {
+                    mask.push(if b || !any { 0.0f32 } else { -1e9 });
+                }
+                returns.push(ro.returns[f]);
+            }
+        }
+        let frames = s * l;
+        Shard {
+            obs: Tensor::from_data(TensorData::new(obs, [s, l, d]), dev),
+            starts: Tensor::from_data(TensorData::new(starts, [s, l]), dev),
+            mask: Tensor::from_data(TensorData::new(mask, [frames, 3]), dev),
+            returns: Tensor::from_data(TensorData::new(returns, [frames]), dev),
+            state: RecurrentState {
+                h: Tensor::from_data(TensorData::new(hs, [s, hidden]), dev),
+                c: Tensor::from_data(TensorData::new(cs, [s, hidden]), dev),
+            },
+        }
+    }
+}
+
+/// The imitation loss of `policy` on `shard` (see the module docs) and its `[policy loss,
+/// value loss]`, means over the shard's frames.
+fn imitation_loss<P: Policy>(policy: &P, shard: Shard, vf_coef: f32) -> (Tensor<1>, Tensor<1>) {
+    let [s, l, _] = shard.obs.dims();
+    let frames = s * l;
+    let out = policy.forward(shard.obs, shard.starts, Some(shard.state));
+    let DistParams::Categorical { logits } = out.dist else {
+        // Checked in `Imitator::new`: the local task is discrete. Were it not, a NaN loss
+        // stops the run with a divergence error rather than a panic.
+        let nan = out.value.mean().mul_scalar(f32::NAN);
+        return (
+            nan.clone(),
+            Tensor::cat(vec![nan.clone().detach(), nan.detach()], 0),
+        );
+    };
+    let lse = |x: Tensor<2>| {
+        let m = x.clone().max_dim(1);
+        (x - m.clone()).exp().sum_dim(1).log() + m
+    };
+    // -log P(optimal set) = lse(all logits) - lse(optimal logits).
+    let ce = (lse(logits.clone()) - lse(logits + shard.mask)).reshape([frames]);
+    let policy_loss = ce.mean();
+    let value_loss = (out.value - shard.returns)
+        .powi_scalar(2)
+        .mean()
+        .mul_scalar(0.5);
+    let loss = policy_loss.clone() + value_loss.clone().mul_scalar(vf_coef);
+    let stats = Tensor::cat(vec![policy_loss.detach(), value_loss.detach()], 0);
+    (loss, stats)
 }
 
 /// What one iteration did.
@@ -230,6 +341,12 @@ impl<P: Policy> Imitator<P> {
             return Err(Error::Config(
                 "imitation: the policy must be recurrent".into(),
             ));
+        }
+        if policy.action_space() != (ActionSpace::Discrete { n: 3 }) {
+            return Err(Error::Config(format!(
+                "imitation: the policy must choose among the 3 moves, it has {:?}",
+                policy.action_space()
+            )));
         }
         let mut buffers = StepBuffers::new(&spec);
         env.reset(derive(config.seed, u64::MAX), &mut buffers)?;
@@ -449,7 +566,8 @@ impl<P: Policy> Imitator<P> {
     }
 
     /// One gradient step on sequences `chosen` (index `r * per_rollout + j * n + k`: rollout
-    /// `r` of the window, chunk `j`, env `k`); returns `[policy loss, value loss]`.
+    /// `r` of the window, chunk `j`, env `k`), in `grad_shards` shards side by side; returns
+    /// `[policy loss, value loss]`.
     fn train_step(
         &mut self,
         chosen: &[usize],
@@ -459,60 +577,14 @@ impl<P: Policy> Imitator<P> {
         hidden: usize,
         lr: f32,
     ) -> [f32; 2] {
-        let l = self.config.seq_len;
-        let s = chosen.len();
-        let mut obs = Vec::with_capacity(s * l * d);
-        let mut starts = Vec::with_capacity(s * l);
-        let mut mask = Vec::with_capacity(s * l * 3);
-        let mut returns = Vec::with_capacity(s * l);
-        let mut hs = Vec::with_capacity(s * hidden);
-        let mut cs = Vec::with_capacity(s * hidden);
-        for &u in chosen {
-            let (r, rest) = (u / per_rollout, u % per_rollout);
-            let (j, k) = (rest / n, rest % n);
-            let ro = &self.window[r];
-            hs.extend_from_slice(&ro.h[j][k * hidden..(k + 1) * hidden]);
-            cs.extend_from_slice(&ro.c[j][k * hidden..(k + 1) * hidden]);
-            for t in j * l..(j + 1) * l {
-                let f = t * n + k;
-                obs.extend_from_slice(&ro.obs[f * d..(f + 1) * d]);
-                starts.push(if ro.starts[f] { 1.0f32 } else { 0.0 });
-                let lab = &ro.labels[f * 3..f * 3 + 3];
-                let any = lab.iter().any(|&b| b);
-                // Unlabelled frames (none expected: the env restarts on reaching the goal)
-                // get every action "right", which makes their loss exactly 0.
-                for &b in lab {
-                    mask.push(if b || !any { 0.0f32 } else { -1e9 });
-                }
-                returns.push(ro.returns[f]);
-            }
-        }
-        let dev = &self.device;
-        let frames = s * l;
-        let obs = Tensor::<3>::from_data(TensorData::new(obs, [s, l, d]), dev);
-        let starts = Tensor::<2>::from_data(TensorData::new(starts, [s, l]), dev);
-        let mask = Tensor::<2>::from_data(TensorData::new(mask, [frames, 3]), dev);
-        let returns = Tensor::<1>::from_data(TensorData::new(returns, [frames]), dev);
-        let state = RecurrentState {
-            h: Tensor::from_data(TensorData::new(hs, [s, hidden]), dev),
-            c: Tensor::from_data(TensorData::new(cs, [s, hidden]), dev),
+        let (l, vf_coef) = (self.config.seq_len, self.config.vf_coef);
+        let (window, dev) = (&self.window, &self.device);
+        let loss = |policy: &P, part: &[usize]| {
+            let shard = Shard::gather(window, part, per_rollout, n, d, hidden, l, dev);
+            imitation_loss(policy, shard, vf_coef)
         };
-        let out = self.policy.forward(obs, starts, Some(state));
-        let DistParams::Categorical { logits } = out.dist else {
-            // Checked in `new`: the local task is discrete.
-            return [f32::NAN, f32::NAN];
-        };
-        let lse = |x: Tensor<2>| {
-            let m = x.clone().max_dim(1);
-            (x - m.clone()).exp().sum_dim(1).log() + m
-        };
-        // -log P(optimal set) = lse(all logits) - lse(optimal logits).
-        let ce = (lse(logits.clone()) - lse(logits + mask)).reshape([frames]);
-        let policy_loss = ce.mean();
-        let value_loss = (out.value - returns).powi_scalar(2).mean().mul_scalar(0.5);
-        let loss = policy_loss.clone() + value_loss.clone().mul_scalar(self.config.vf_coef);
-        let stats = Tensor::cat(vec![policy_loss.inner(), value_loss.inner()], 0);
-        let mut grads = GradientsParams::from_grads(loss.backward(), &self.policy);
+        let (mut grads, stats) =
+            sharded_gradients(&self.policy, split(chosen, self.config.grad_shards), loss);
         clip_global_norm(&self.policy, &mut grads, self.config.max_grad_norm);
         let policy = self.policy.clone();
         self.policy = self.optimizer.step(lr, policy, grads);
@@ -711,6 +783,38 @@ mod tests {
             minibatch_seqs: 16,
             ..DaggerConfig::default()
         }
+    }
+
+    /// The gradient steps' shards run side by side on rayon's threads and are summed in shard
+    /// order: a few iterations give the same weights on 1 and 2 threads, bit for bit.
+    #[test]
+    fn the_thread_count_changes_no_bit() {
+        let (source, task, cur) = two_rooms_setup();
+        let run = |threads: usize| {
+            rayon::ThreadPoolBuilder::new()
+                .num_threads(threads)
+                .build()
+                .unwrap()
+                .install(|| {
+                    let env =
+                        crate::local::env::local_env(source.clone(), task.clone(), &cur, 0.01)
+                            .unwrap();
+                    let device = fnav_learning::default_device();
+                    let cfg = DaggerConfig {
+                        grad_shards: 3,
+                        ..short_run()
+                    };
+                    let mut im =
+                        Imitator::new(cfg, small_net().init(&device, 3).unwrap(), env, device)
+                            .unwrap();
+                    for _ in 0..3 {
+                        im.iterate().unwrap();
+                    }
+                    named_params(im.policy())
+                })
+        };
+        let one = run(1);
+        assert_eq!(one, run(2));
     }
 
     /// A learning rate that blows the weights up stops imitation with "diverged" instead of
