@@ -416,7 +416,12 @@ pub fn train(opts: &RunOptions, expert: Option<&Path>) -> Result<()> {
             env.episodes_terminated - covered0,
         );
         (ended0, covered0) = (env.episodes_ended, env.episodes_terminated);
+        let tm = trainer.timings();
         let mut extra: Vec<(&str, Value)> = vec![
+            // Cumulative seconds of this session: where the training time goes.
+            ("perf/inference_seconds", json!(tm.inference)),
+            ("perf/env_seconds", json!(tm.env)),
+            ("perf/update_seconds", json!(tm.update)),
             ("charts/episodes_ended", json!(ended)),
             ("charts/episodes_covered", json!(covered)),
             (

@@ -38,7 +38,7 @@ use std::path::Path;
 use burn::module::Module;
 use burn::nn::Linear;
 use burn::tensor::activation::relu;
-use burn::tensor::{Device, Tensor};
+use burn::tensor::{Device, Tensor, TensorData};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use safetensors::SafeTensors;
@@ -183,6 +183,70 @@ pub struct FrontierPolicy {
     pub config: FrontierPolicyConfig,
 }
 
+/// The order of a canvas's cells in which `layers` 2x2 stride-2 convolutions are each a
+/// reshape: the final `H_L x W_L` grid row-major (so pooling sums in the usual order), each of
+/// its cells' `2^L x 2^L` block in Morton order with the row bit first at every level (so a
+/// patch's four cells come as `(0,0), (0,1), (1,0), (1,1)`, the patch layout of the weights).
+///
+/// Odd sides: a plain layer pads its odd input with one zero row or column, so the grid at
+/// level `l` is `ceil(H_{l-1} / 2)`. Here the canvas is padded once to `H_L 2^L`; padding cells
+/// read zeros at the input, and `keep` zeroes a layer's outputs that fall outside its grid,
+/// which is exactly the zero padding the next layer would have added. The final grid has no
+/// padding, so pooling sees the same cells.
+struct PatchOrder {
+    /// Input cell (`x * w + y`, or `h * w` for a padding cell) of each position.
+    cells: Vec<usize>,
+    /// Per layer: 1 for the outputs inside the layer's grid, 0 outside (`None`: all inside).
+    keep: Vec<Option<Vec<f32>>>,
+}
+
+impl PatchOrder {
+    fn new(h: usize, w: usize, layers: usize) -> Self {
+        // Grid sizes per level, 0 = the input.
+        let mut sizes = vec![(h, w)];
+        for _ in 0..layers {
+            let (a, b) = *sizes.last().expect("level 0");
+            sizes.push((a.div_ceil(2), b.div_ceil(2)));
+        }
+        let (hl, wl) = sizes[layers];
+        let block = 1usize << layers;
+        // Position `p` at `level` -> its (row, col) in that level's padded grid: the final
+        // grid's block `p / 4^d` (row-major), then `d = layers - level` Morton digits.
+        let at = |p: usize, level: usize| -> (usize, usize) {
+            let d = layers - level;
+            let (blk, m) = (p >> (2 * d), p & ((1usize << (2 * d)) - 1));
+            let (mut r, mut c) = (blk / wl, blk % wl);
+            for i in (0..d).rev() {
+                let digit = (m >> (2 * i)) & 3;
+                r = 2 * r + (digit >> 1);
+                c = 2 * c + (digit & 1);
+            }
+            (r, c)
+        };
+        let total = hl * wl * block * block;
+        let cells = (0..total)
+            .map(|p| {
+                let (r, c) = at(p, 0);
+                if r < h && c < w { r * w + c } else { h * w }
+            })
+            .collect();
+        let keep = (1..=layers)
+            .map(|level| {
+                let (gh, gw) = sizes[level];
+                let n = total >> (2 * level);
+                let k: Vec<f32> = (0..n)
+                    .map(|p| {
+                        let (r, c) = at(p, level);
+                        (r < gh && c < gw) as u8 as f32
+                    })
+                    .collect();
+                k.contains(&0.0).then_some(k)
+            })
+            .collect();
+        PatchOrder { cells, keep }
+    }
+}
+
 impl FrontierPolicy {
     /// The shape it was built with.
     pub fn config(&self) -> &FrontierPolicyConfig {
@@ -190,40 +254,54 @@ impl FrontierPolicy {
     }
 
     /// Map embedding `[B, hidden]` of map planes `[B, C, S, S]`, any `S`.
+    ///
+    /// The cells are put once, at the input, in [`PatchOrder`]: an order in which every 2x2
+    /// stride-2 patch of every layer is four consecutive rows, so each layer is a reshape and
+    /// one matrix product. Patchifying each layer's activations with a six-dimensional
+    /// permute instead (the same products) cost a copy forward and another backward per layer:
+    /// 28% of a `train frontier` PPO profile went to those copies.
     fn embed_map(&self, map: Tensor<4>) -> Tensor<2> {
-        // Channels last: [B, S, S, C].
-        let mut x = map.permute([0, 2, 3, 1]);
-        for conv in &self.convs {
-            let [b, h, w, c] = x.dims();
-            if h % 2 == 1 {
-                let pad = Tensor::zeros([b, 1, w, c], &x.device());
-                x = Tensor::cat(vec![x, pad], 1);
-            }
-            if w % 2 == 1 {
-                let pad = Tensor::zeros([b, h + h % 2, 1, c], &x.device());
-                x = Tensor::cat(vec![x, pad], 2);
-            }
-            let (ho, wo) = (h.div_ceil(2), w.div_ceil(2));
-            let patches = x
-                .reshape([b, ho, 2, wo, 2, c])
-                .permute([0, 1, 3, 2, 4, 5])
-                .reshape([b * ho * wo, 4 * c]);
+        let [b, c, h, w] = map.dims();
+        let device = map.device();
+        let order = PatchOrder::new(h, w, self.convs.len());
+        // Channels last, one zero cell appended for the padding to read.
+        let cells = map.permute([0, 2, 3, 1]).reshape([b, h * w, c]);
+        let cells = Tensor::cat(vec![cells, Tensor::zeros([b, 1, c], &device)], 1);
+        let idx: Vec<i64> = order.cells.iter().map(|&k| k as i64).collect();
+        let n = idx.len();
+        let x = cells.select(1, Tensor::from_data(TensorData::new(idx, [n]), &device));
+        self.embed_cells(x, &order)
+    }
+
+    /// The map embedding of cells already in `order` (`[B, positions, C]`, padding zero).
+    fn embed_cells(&self, x: Tensor<3>, order: &PatchOrder) -> Tensor<2> {
+        let device = x.device();
+        let mut x = x;
+        for (layer, conv) in self.convs.iter().enumerate() {
+            let [b, n, c] = x.dims();
             let out = conv.weight.dims()[1];
-            x = relu(conv.forward(patches)).reshape([b, ho, wo, out]);
+            x = relu(conv.forward(x.reshape([b * n / 4, 4 * c]))).reshape([b, n / 4, out]);
+            if let Some(keep) = &order.keep[layer] {
+                let keep = Tensor::<1>::from_floats(keep.as_slice(), &device);
+                x = x * keep.reshape([1, n / 4, 1]);
+            }
         }
-        let [b, h, w, c] = x.dims();
-        let flat = x.reshape([b, h * w, c]);
-        let avg = flat.clone().mean_dim(1).reshape([b, c]);
-        let max = flat.max_dim(1).reshape([b, c]);
+        let [b, _, c] = x.dims();
+        let avg = x.clone().mean_dim(1).reshape([b, c]);
+        let max = x.max_dim(1).reshape([b, c]);
         relu(self.map_fc.forward(Tensor::cat(vec![avg, max], 1)))
     }
 
     /// Logits `[B, K]` and values `[B]` for map planes `[B, C, S, S]` and candidate rows
     /// `[B, K, F]`, any `S` and `K`; rows whose feature 0 is below 0.5 are masked.
     pub fn logits_and_value(&self, map: Tensor<4>, cands: Tensor<3>) -> (Tensor<2>, Tensor<1>) {
+        self.head(self.embed_map(map), cands)
+    }
+
+    /// Logits and values from the map embedding `emb` `[B, hidden]` and candidate rows.
+    fn head(&self, emb: Tensor<2>, cands: Tensor<3>) -> (Tensor<2>, Tensor<1>) {
         let [b, k, f] = cands.dims();
         let h = self.config.hidden;
-        let emb = self.embed_map(map);
         let valid = cands.clone().narrow(2, 0, 1).greater_elem(0.5); // [B, K, 1]
         let valid_f = valid.clone().float();
         let count = valid_f.clone().sum_dim(1).clamp_min(1.0); // [B, 1, 1]
@@ -277,6 +355,48 @@ impl FrontierPolicy {
     /// layouts call this). Missing candidates (feature 0 below 0.5) get [`MASKED_LOGIT`].
     pub fn logits_any(&self, map: Tensor<4>, cands: Tensor<3>) -> Tensor<2> {
         self.logits_and_value(map, cands).0
+    }
+
+    /// The map cells in [`PatchOrder`] (`[N, positions, C]`) and the candidate rows of flat
+    /// observations `[N, obs_dim]`, laid out on the host in one pass. Observations carry no
+    /// gradient, and the tensor route (slice, permute, pad, gather) copied the map four
+    /// times, the largest tensor of a training step. `None` if the data cannot be read as
+    /// f32 (the tensor route then runs).
+    fn host_inputs(
+        &self,
+        data: &TensorData,
+        n: usize,
+        dim: usize,
+        device: &Device,
+    ) -> Option<(Tensor<3>, PatchOrder, Tensor<3>)> {
+        let c = &self.config;
+        let v = data.as_slice::<f32>().ok()?;
+        let (side, ch) = (c.side, c.map_channels);
+        let plane = side * side;
+        let order = PatchOrder::new(side, side, self.convs.len());
+        let np = order.cells.len();
+        let mut cells = vec![0.0f32; n * np * ch];
+        let cand_len = c.max_candidates * c.cand_features;
+        let mut cands = Vec::with_capacity(n * cand_len);
+        for (frame, out) in v.chunks_exact(dim).zip(cells.chunks_exact_mut(np * ch)) {
+            for k in 0..ch {
+                let src = &frame[k * plane..(k + 1) * plane];
+                for (p, &cell) in order.cells.iter().enumerate() {
+                    if cell < plane {
+                        out[p * ch + k] = src[cell];
+                    }
+                }
+            }
+            cands.extend_from_slice(&frame[ch * plane..ch * plane + cand_len]);
+        }
+        Some((
+            Tensor::from_data(TensorData::new(cells, [n, np, ch]), device),
+            order,
+            Tensor::from_data(
+                TensorData::new(cands, [n, c.max_candidates, c.cand_features]),
+                device,
+            ),
+        ))
     }
 
     /// Splits flat observations `[N, obs_dim]` into map planes and candidate rows.
@@ -402,8 +522,18 @@ impl Policy for FrontierPolicy {
         _state: Option<RecurrentState>,
     ) -> PolicyOutput {
         let [batch, time, dim] = obs.dims();
-        let (map, cands) = self.split(obs.reshape([batch * time, dim]));
-        let (logits, value) = self.logits_and_value(map, cands);
+        let flat = obs.reshape([batch * time, dim]);
+        let device = flat.device();
+        // Consumed, not cloned: the only handle on its buffer, so reading it copies nothing.
+        let data = flat.into_data();
+        let (logits, value) = match self.host_inputs(&data, batch * time, dim, &device) {
+            Some((cells, order, cands)) => self.head(self.embed_cells(cells, &order), cands),
+            None => {
+                let flat = Tensor::<2>::from_data(data, &device);
+                let (map, cands) = self.split(flat);
+                self.logits_and_value(map, cands)
+            }
+        };
         PolicyOutput {
             dist: DistParams::Categorical { logits },
             value,
@@ -458,6 +588,146 @@ mod tests {
             panic!("categorical")
         };
         logits.into_data().try_to_vec::<f32>().unwrap()
+    }
+
+    /// The map embedding as each layer's six-dimensional permute computes it (the layout
+    /// `embed_map` replaced), with one zero row or column padded where a layer's input is odd.
+    fn embed_by_permutes(net: &FrontierPolicy, map: Tensor<4>) -> Tensor<2> {
+        // Channels last: [B, S, S, C].
+        let mut x = map.permute([0, 2, 3, 1]);
+        for conv in &net.convs {
+            let [b, h, w, c] = x.dims();
+            if h % 2 == 1 {
+                let pad = Tensor::zeros([b, 1, w, c], &x.device());
+                x = Tensor::cat(vec![x, pad], 1);
+            }
+            if w % 2 == 1 {
+                let pad = Tensor::zeros([b, h + h % 2, 1, c], &x.device());
+                x = Tensor::cat(vec![x, pad], 2);
+            }
+            let (ho, wo) = (h.div_ceil(2), w.div_ceil(2));
+            let patches = x
+                .reshape([b, ho, 2, wo, 2, c])
+                .permute([0, 1, 3, 2, 4, 5])
+                .reshape([b * ho * wo, 4 * c]);
+            let out = conv.weight.dims()[1];
+            x = relu(conv.forward(patches)).reshape([b, ho, wo, out]);
+        }
+        let [b, h, w, c] = x.dims();
+        let flat = x.reshape([b, h * w, c]);
+        let avg = flat.clone().mean_dim(1).reshape([b, c]);
+        let max = flat.max_dim(1).reshape([b, c]);
+        relu(net.map_fc.forward(Tensor::cat(vec![avg, max], 1)))
+    }
+
+    /// `forward` lays the observation out on the host; the tensor route of `logits_and_value`
+    /// must give the same logits and values (odd side, two layers, padding at both).
+    #[test]
+    fn host_layout_and_tensor_route_agree() {
+        let dev = crate::default_device();
+        let cfg = small();
+        let net = cfg
+            .init(&dev, 5)
+            .unwrap()
+            .map(&mut Jitter(ChaCha8Rng::seed_from_u64(8)));
+        let n = 3;
+        let o = obs(&cfg, n, 4, 2);
+        let t = Tensor::<3>::from_data(TensorData::new(o.clone(), [n, 1, cfg.obs_dim()]), &dev);
+        let out = net.forward(t, Tensor::zeros([n, 1], &dev), None);
+        let DistParams::Categorical { logits } = out.dist else {
+            panic!("categorical")
+        };
+        let flat = Tensor::<2>::from_data(TensorData::new(o, [n, cfg.obs_dim()]), &dev);
+        let (map, cands) = net.split(flat);
+        let (l2, v2) = net.logits_and_value(map, cands);
+        let host = |t: Tensor<2>| t.into_data().try_to_vec::<f32>().unwrap();
+        let close = |a: Vec<f32>, b: Vec<f32>| {
+            assert_eq!(a.len(), b.len());
+            for (x, y) in a.iter().zip(&b) {
+                assert!((x - y).abs() <= 1e-6 * y.abs().max(1.0), "{x} against {y}");
+            }
+        };
+        close(host(logits), host(l2));
+        close(
+            out.value.into_data().try_to_vec::<f32>().unwrap(),
+            v2.into_data().try_to_vec::<f32>().unwrap(),
+        );
+    }
+
+    /// Adds uniform noise in [-0.5, 0.5) to every parameter.
+    struct Jitter(ChaCha8Rng);
+
+    impl burn::module::ModuleMapper for Jitter {
+        fn map_float<const D: usize>(
+            &mut self,
+            param: burn::module::Param<Tensor<D>>,
+        ) -> burn::module::Param<Tensor<D>> {
+            use rand::Rng;
+            param.map(|t| {
+                let dims = t.dims();
+                let noise: Vec<f32> = (0..dims.iter().product::<usize>())
+                    .map(|_| self.0.random::<f32>() - 0.5)
+                    .collect();
+                let device = t.device();
+                t + Tensor::from_data(TensorData::new(noise, dims), &device)
+            })
+        }
+    }
+
+    /// The patch order gives the embedding the per-layer permutes give, on even, odd and
+    /// mixed sides with one to four layers (padding at every level), and on non-square maps.
+    #[test]
+    fn the_patch_order_embeds_as_per_layer_permutes() {
+        use rand::Rng;
+        let dev = crate::default_device();
+        let mut rng = ChaCha8Rng::seed_from_u64(3);
+        for layers in 1..=4 {
+            let net = FrontierPolicyConfig {
+                side: 8,
+                hidden: 8,
+                conv_channels: (0..layers).map(|l| 3 + l).collect(),
+                ..Default::default()
+            }
+            .init(&dev, layers as u64)
+            .unwrap()
+            // Non-zero biases: a padding patch's output relu(b) must be zeroed, as the
+            // permutes' zero padding is (zero biases would hide a missing mask).
+            .map(&mut Jitter(ChaCha8Rng::seed_from_u64(layers as u64)));
+            for (h, w) in [
+                (40, 40),
+                (25, 25),
+                (13, 13),
+                (7, 9),
+                (1, 1),
+                (2, 5),
+                (19, 6),
+            ] {
+                let c = net.config.map_channels;
+                let v: Vec<f32> = (0..2 * c * h * w)
+                    .map(|_| (rng.random::<f32>() < 0.4) as u8 as f32 * rng.random::<f32>())
+                    .collect();
+                let map = Tensor::<4>::from_data(TensorData::new(v, [2, c, h, w]), &dev);
+                let got = net
+                    .embed_map(map.clone())
+                    .into_data()
+                    .try_to_vec::<f32>()
+                    .unwrap();
+                let want = embed_by_permutes(&net, map)
+                    .into_data()
+                    .try_to_vec::<f32>()
+                    .unwrap();
+                for (a, b) in got.iter().zip(&want) {
+                    assert!(
+                        (a - b).abs() <= 1e-6 * b.abs().max(1.0),
+                        "{layers} layers, {h}x{w}: {a} against {b}"
+                    );
+                }
+                assert!(
+                    want.iter().any(|&x| x != 0.0),
+                    "{layers} layers, {h}x{w}: all zero"
+                );
+            }
+        }
     }
 
     /// `ignore_features = [1]`: changing feature 1 of every row leaves the logits as they
