@@ -18,8 +18,9 @@ use serde_json::json;
 pub struct Args {
     /// What to measure: `env`, `explore` or `train`.
     what: String,
-    /// Trainer of `bench train`: `global` (proposals/s) or `local` (env steps/s over its
-    /// imitation and PPO phases).
+    /// Trainer of `bench train`: `global` (proposals/s), `local` (env steps/s over its
+    /// imitation and PPO phases) or `frontier` (decisions/s over its expert data, imitation
+    /// and PPO stages; give it a config with a small `[data]` set).
     #[arg(long, default_value = "global")]
     trainer: String,
     /// Run config of `bench train` (TOML, e.g. configs/global_sparse.toml; default: the
@@ -217,9 +218,23 @@ fn bench_train(args: &Args) -> Result<ExitCode> {
     let done = match args.trainer.as_str() {
         "global" => fnav_agents::global::train::train(&opts),
         "local" => fnav_agents::local::train::train(&opts),
-        other => bail!("--trainer {other:?}: bench train times `global` or `local`"),
+        "frontier" => fnav_agents::frontier::train::train(&opts, None),
+        other => bail!("--trainer {other:?}: bench train times `global`, `local` or `frontier`"),
     };
     let dt = t.elapsed().as_secs_f64();
+    // The trainer's own rate in its last phase (`charts/SPS` of the last metrics line: PPO's
+    // or imitation's steps per second, without start-up, expert data and validation).
+    let phase_rate = std::fs::read_to_string(dir.join("metrics.jsonl"))
+        .ok()
+        .and_then(|text| {
+            let last = text
+                .lines()
+                .rev()
+                .find(|l| !l.trim().is_empty())?
+                .to_owned();
+            serde_json::from_str::<serde_json::Value>(&last).ok()
+        })
+        .and_then(|v| v["charts/SPS"].as_f64());
     let _ = std::fs::remove_dir_all(&dir);
     done.with_context(|| format!("bench train --trainer {}", args.trainer))?;
     let rate = args.train_steps as f64 / dt;
@@ -228,12 +243,16 @@ fn bench_train(args: &Args) -> Result<ExitCode> {
         println!(
             "{}",
             json!({"trainer": args.trainer, "steps": args.train_steps, "seconds": (dt * 100.0).round() / 100.0,
-                   "steps_per_s": rate.round(), "threads": threads})
+                   "steps_per_s": rate.round(), "phase_steps_per_s": phase_rate.map(f64::round),
+                   "threads": threads})
         );
     } else {
         println!(
-            "train {}: {} steps in {dt:.1} s ({rate:.0} steps/s, {threads} threads)",
-            args.trainer, args.train_steps
+            "train {}: {} steps in {dt:.1} s ({rate:.0} steps/s overall, {} in the last phase, \
+             {threads} threads)",
+            args.trainer,
+            args.train_steps,
+            phase_rate.map_or("no rate".into(), |r| format!("{r:.0} steps/s"))
         );
     }
     Ok(ExitCode::SUCCESS)

@@ -36,7 +36,7 @@ use super::eval::{evaluate_explore, explore_summary, frontier_env};
 use super::imitation::Imitation;
 use super::meta::FrontierMeta;
 use crate::error::ResultExt;
-use crate::run::{RunOptions, TrainingRun, write_atomic};
+use crate::run::{RunConfig, RunOptions, TrainingRun, write_atomic};
 use crate::{Result, bail};
 
 /// A validation result: mean low-level steps over all episodes (uncovered ones count their
@@ -161,9 +161,14 @@ fn expert_dir(cfg: &FrontierTrainConfig, out: &Path, flag: Option<&Path>) -> Res
 }
 
 /// Runs `train frontier` (see the module docs); `expert` is an existing expert directory to
-/// imitate instead of `[data]`'s.
+/// imitate instead of `[data]`'s; `opts.total_steps` replaces the PPO stage's decisions.
 pub fn train(opts: &RunOptions, expert: Option<&Path>) -> Result<()> {
-    let (training, cfg) = TrainingRun::open::<FrontierTrainConfig>(opts, &["config.toml"])?;
+    let (training, mut cfg) = TrainingRun::open::<FrontierTrainConfig>(opts, &["config.toml"])?;
+    // The PPO stage's decisions (what `bench train --trainer frontier` shortens).
+    if let Some(t) = opts.total_steps {
+        cfg.ppo.total_timesteps = t;
+        cfg.validate().context("after the total-steps override")?;
+    }
     let out = training.dir().to_path_buf();
     let out = &out;
     let imit_last = out.join("imitation_last.safetensors");
