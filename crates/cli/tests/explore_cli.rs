@@ -541,10 +541,35 @@ fn bench_train_times_a_short_run() {
     ));
     assert_keys(
         &v,
-        &["trainer", "steps", "seconds", "steps_per_s", "threads"],
+        &[
+            "trainer",
+            "steps",
+            "seconds",
+            "steps_per_s",
+            "phase_steps_per_s",
+            "threads",
+        ],
     );
     assert_eq!(v["steps"], 4096);
     assert!(v["steps_per_s"].as_f64().unwrap() > 0.0, "{v}");
-    assert!(stderr(&t.run_fail("bench train --trainer frontier")).contains("`global` or `local`"));
+    // The trainer's own rate leaves out start-up and validation: at least the overall one.
+    let phase = v["phase_steps_per_s"].as_f64().unwrap();
+    assert!(phase >= v["steps_per_s"].as_f64().unwrap() * 0.9, "{v}");
+    // The frontier trainer, its PPO stage shortened to the steps asked for.
+    let cfg = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../configs/frontier_bench.toml");
+    let f = t.run_json(&format!(
+        "bench train --trainer frontier --config {} --train-steps 1024 --json",
+        cfg.display()
+    ));
+    assert_eq!(
+        (f["trainer"].as_str(), f["steps"].as_u64()),
+        (Some("frontier"), Some(1024)),
+        "{f}"
+    );
+    assert!(f["phase_steps_per_s"].as_f64().unwrap() > 0.0, "{f}");
+    assert!(
+        stderr(&t.run_fail("bench train --trainer nope"))
+            .contains("`global`, `local` or `frontier`")
+    );
     assert!(stderr(&t.run_fail("bench train --train-steps 0")).contains("positive"));
 }
