@@ -6,6 +6,7 @@
 //! observation written for an env whose episode just ended is the first one of its next episode.
 
 use std::sync::Arc;
+use std::sync::atomic::{AtomicUsize, Ordering};
 
 use rayon::prelude::*;
 
@@ -121,27 +122,72 @@ impl VecEnv {
         )?;
         let n = self.envs.len() as u64;
         let s = self.master_seed;
-        self.envs
-            .par_iter_mut()
-            .zip(self.episode.par_iter_mut())
-            .zip(obs.par_chunks_mut(self.obs_len))
-            .zip(actions.par_iter())
-            .zip(rewards.par_iter_mut())
-            .zip(terminated.par_iter_mut())
-            .zip(truncated.par_iter_mut())
+        let step_one = |i: usize, env: &mut Env, ep: &mut u64, o: &mut [u8], a: Action| {
+            let out = env.step(a);
+            if out.done() {
+                *ep += 1;
+                env.reset(s.wrapping_add(i as u64).wrapping_add(ep.wrapping_mul(n)));
+            }
+            env.observe(o);
+            (out.reward as f32, out.terminated, out.truncated)
+        };
+        // One contiguous block of envs per thread; the calling thread steps the first block
+        // itself while the pool takes the others. A plain parallel iterator made the caller
+        // hand every block to the pool and sleep until they were done: two thread hand-offs
+        // per step, which cost as much as stepping 256 FourRooms envs.
+        let obs_len = self.obs_len;
+        let len = self.envs.len();
+        let blocks = rayon::current_num_threads()
+            .min(len.div_ceil(MIN_ENVS_PER_TASK))
+            .max(1);
+        let per = len.div_ceil(blocks);
+        let mut jobs = self
+            .envs
+            .chunks_mut(per)
+            .zip(self.episode.chunks_mut(per))
+            .zip(obs.chunks_mut(per * obs_len))
+            .zip(actions.chunks(per))
+            .zip(rewards.chunks_mut(per))
+            .zip(terminated.chunks_mut(per))
+            .zip(truncated.chunks_mut(per))
             .enumerate()
-            .with_min_len(MIN_ENVS_PER_TASK)
-            .for_each(|(i, ((((((env, ep), o), &a), r), te), tr))| {
-                let out = env.step(a);
-                *r = out.reward as f32;
-                *te = out.terminated;
-                *tr = out.truncated;
-                if out.done() {
-                    *ep += 1;
-                    env.reset(s.wrapping_add(i as u64).wrapping_add(ep.wrapping_mul(n)));
+            .map(|(b, ((((((envs, eps), o), acts), r), te), tr))| {
+                move || {
+                    for (j, env) in envs.iter_mut().enumerate() {
+                        let o = &mut o[j * obs_len..(j + 1) * obs_len];
+                        (r[j], te[j], tr[j]) = step_one(b * per + j, env, &mut eps[j], o, acts[j]);
+                    }
                 }
-                env.observe(o);
             });
+        let mut first = jobs.next().expect("at least one env");
+        let (spawned, done) = (blocks - 1, AtomicUsize::new(0));
+        rayon::in_place_scope(|scope| {
+            for mut job in jobs {
+                let done = &done;
+                scope.spawn(move |_| {
+                    job();
+                    done.fetch_add(1, Ordering::Release);
+                });
+            }
+            first();
+            // Wait for the pool's blocks spinning, briefly, before the scope's own wait puts
+            // this thread to sleep: a sleep and a wake-up cost about as much as a block. Past
+            // a few microseconds the spin yields, so that on a busy machine the thread it waits
+            // for can run here, and past 50 it gives up. (A pool thread does not spin: its
+            // wait runs the blocks itself.)
+            let started = std::time::Instant::now();
+            while rayon::current_thread_index().is_none() && done.load(Ordering::Acquire) < spawned
+            {
+                let waited = started.elapsed();
+                if waited > std::time::Duration::from_micros(50) {
+                    break;
+                } else if waited > std::time::Duration::from_micros(5) {
+                    std::thread::yield_now();
+                } else {
+                    std::hint::spin_loop();
+                }
+            }
+        });
         Ok(())
     }
 }
