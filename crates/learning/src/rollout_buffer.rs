@@ -171,16 +171,18 @@ impl RolloutBuffer {
         self.num_steps / self.seq_len * self.num_envs
     }
 
+    /// The frame (`t * N + env`) of step `t` of unit `u` (`chunk * N + env`).
+    fn frame(&self, u: usize, t: usize) -> usize {
+        let n = self.num_envs;
+        (u / n * self.seq_len + t) * n + u % n
+    }
+
     /// Mean and standard deviation (unbiased) of the advantages of `units`' frames, `None`
     /// for fewer than two frames: the normalisation of a minibatch, shared by its shards.
     pub fn advantage_stats(&self, units: &[usize]) -> Option<(f32, f32)> {
-        let (n, l) = (self.num_envs, self.seq_len);
         let adv: Vec<f32> = units
             .iter()
-            .flat_map(|&u| {
-                let (chunk, env) = (u / n, u % n);
-                (0..l).map(move |t| self.advantages[(chunk * l + t) * n + env])
-            })
+            .flat_map(|&u| (0..self.seq_len).map(move |t| self.advantages[self.frame(u, t)]))
             .collect();
         if adv.len() < 2 {
             return None;
@@ -205,11 +207,10 @@ impl RolloutBuffer {
         let (n, d, a, l) = (self.num_envs, self.obs_dim, self.head, self.seq_len);
         let s = units.len();
         let frames = s * l;
-        let frame_index = |u: usize, t: usize| (u / n * l + t) * n + u % n;
         let frame_rows = || {
             units.iter().flat_map(move |&u| {
                 (0..l).map(move |t| {
-                    let k = frame_index(u, t);
+                    let k = self.frame(u, t);
                     &self.obs[k * d..(k + 1) * d]
                 })
             })
@@ -223,7 +224,7 @@ impl RolloutBuffer {
         let mut idx = Vec::with_capacity(frames);
         for &u in units {
             for t in 0..l {
-                let k = frame_index(u, t);
+                let k = self.frame(u, t);
                 idx.push(k);
                 let row = &self.obs[k * d..(k + 1) * d];
                 match &columns {

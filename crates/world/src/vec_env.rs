@@ -158,9 +158,12 @@ impl VecEnv {
                         (r[j], te[j], tr[j]) = step_one(b * per + j, env, &mut eps[j], o, acts[j]);
                     }
                 }
-            });
+            })
+            .collect::<Vec<_>>()
+            .into_iter();
+        let spawned = jobs.len() - 1;
         let mut first = jobs.next().expect("at least one env");
-        let (spawned, done) = (blocks - 1, AtomicUsize::new(0));
+        let done = AtomicUsize::new(0);
         rayon::in_place_scope(|scope| {
             for mut job in jobs {
                 let done = &done;
