@@ -73,7 +73,8 @@ pub trait Policy: Module + Sized {
     ) -> PolicyOutput;
 
     /// Whether [`Policy::forward_columns`] gains from observations stripped of the columns
-    /// that are zero throughout a rollout (default: false, and the trainer passes full ones).
+    /// that are zero in every frame of a batch (default: false, and the trainer passes full
+    /// ones).
     fn reads_compact_obs(&self) -> bool {
         false
     }

@@ -5,10 +5,10 @@ mod common;
 
 use std::collections::BTreeMap;
 
-use common::{Corridor, Memory};
+use common::{Corridor, Memory, tiny_recurrent_net};
 use fnav_learning::env::{ActionSpace, VecEnv};
 use fnav_learning::metrics::update_record;
-use fnav_learning::nets::{ConvLstmPolicyConfig, MlpPolicy, MlpPolicyConfig};
+use fnav_learning::nets::{MlpPolicy, MlpPolicyConfig};
 use fnav_learning::params::{NamedParam, named_params};
 use fnav_learning::policy::Policy;
 use fnav_learning::ppo::{PpoConfig, Trainer, UpdateStats, derive_seed, streams};
@@ -83,7 +83,7 @@ fn the_thread_count_changes_no_bit() {
     };
     let recurrent = || {
         let device = default_device();
-        let policy = recurrent_net().init(&device, 1).unwrap();
+        let policy = tiny_recurrent_net().init(&device, 1).unwrap();
         let cfg = PpoConfig {
             num_minibatches: 2,
             grad_shards: 3,
@@ -99,19 +99,6 @@ fn the_thread_count_changes_no_bit() {
         let one = in_pool(1, job);
         assert_eq!(one, in_pool(2, job));
         assert_eq!(one, in_pool(3, job));
-    }
-}
-
-fn recurrent_net() -> ConvLstmPolicyConfig {
-    ConvLstmPolicyConfig {
-        channels: 1,
-        height: 2,
-        width: 2,
-        num_actions: 2,
-        filters: 8,
-        strides: vec![1],
-        lstm_hidden: 16,
-        ..Default::default()
     }
 }
 
@@ -147,7 +134,7 @@ fn resumed_feed_forward_run_matches_the_straight_run() {
 
 #[test]
 fn resumed_recurrent_run_matches_the_straight_run() {
-    let net = recurrent_net();
+    let net = tiny_recurrent_net();
     let cfg = PpoConfig {
         num_minibatches: 2,
         ..config(6)

@@ -2,12 +2,15 @@
 //! gradient of the whole minibatch, for feed-forward policies (whose observations are also
 //! compacted to their non-zero columns) and recurrent ones.
 
+mod common;
+
 use burn::module::{Module, ModuleVisitor, Param};
 use burn::optim::GradientsParams;
 use burn::tensor::Tensor;
+use common::tiny_recurrent_net;
 use fnav_learning::default_device;
 use fnav_learning::env::{ActionSpace, Actions, EnvSpec};
-use fnav_learning::nets::{ConvLstmPolicyConfig, MlpPolicyConfig};
+use fnav_learning::nets::MlpPolicyConfig;
 use fnav_learning::policy::Policy;
 use fnav_learning::ppo::{PpoConfig, minibatch_gradients};
 use fnav_learning::rollout_buffer::RolloutBuffer;
@@ -161,18 +164,7 @@ fn sharded_gradients_of_a_recurrent_policy() {
         action_space: ActionSpace::Discrete { n: 2 },
         action_masks: false,
     };
-    let policy = ConvLstmPolicyConfig {
-        channels: 1,
-        height: 2,
-        width: 2,
-        num_actions: 2,
-        filters: 8,
-        strides: vec![1],
-        lstm_hidden: 16,
-        ..Default::default()
-    }
-    .init(&device, 1)
-    .unwrap();
+    let policy = tiny_recurrent_net().init(&device, 1).unwrap();
     let mut buf = rollout(&spec, 8, 4, Some(16), 4);
     let mut rng = ChaCha8Rng::seed_from_u64(9);
     for chunk in 0..2 {

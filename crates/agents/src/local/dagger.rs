@@ -192,7 +192,6 @@ struct Shard {
 impl Shard {
     /// Gathers sequences `chosen` (index `r * per_rollout + j * n + k`: rollout `r` of
     /// `window`, chunk `j`, env `k`) of length `l`.
-    #[allow(clippy::too_many_arguments)]
     fn gather(
         window: &VecDeque<Rollout>,
         chosen: &[usize],

@@ -259,7 +259,8 @@ impl FrontierPolicy {
     /// stride-2 patch of every layer is four consecutive rows, so each layer is a reshape and
     /// one matrix product. Patchifying each layer's activations with a six-dimensional
     /// permute instead (the same products) cost a copy forward and another backward per layer:
-    /// 28% of a `train frontier` PPO profile went to those copies.
+    /// burn's tiled copy, which those permutes ran through, was 20% of a `train frontier` PPO
+    /// profile.
     fn embed_map(&self, map: Tensor<4>) -> Tensor<2> {
         let [b, c, h, w] = map.dims();
         let device = map.device();

@@ -353,11 +353,9 @@ mod tests {
             }
             .init(&dev, 4)
             .unwrap();
-            let idx: Vec<i64> = live.iter().map(|&j| j as i64).collect();
-            let columns = ObsColumns {
-                index: live.to_vec(),
-                tensor: Tensor::from_data(TensorData::new(idx, [live.len()]), &dev),
-            };
+            let columns = ObsColumns::active(full.chunks_exact(dim), dim, &dev)
+                .expect("6 of 40 columns live");
+            assert_eq!(columns.index, live);
             let starts = Tensor::zeros([frames, 1], &dev);
             let run = |out: PolicyOutput| {
                 let DistParams::Gaussian { mean, log_std } = out.dist else {

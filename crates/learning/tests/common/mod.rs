@@ -4,6 +4,7 @@
 use fnav_learning::Result;
 use fnav_learning::agent::{ActMode, Acted, Agent};
 use fnav_learning::env::{ActionSpace, Actions, EnvSpec, EpisodeEnd, StepBuffers, VecEnv};
+use fnav_learning::nets::ConvLstmPolicyConfig;
 use fnav_learning::policy::Policy;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -457,5 +458,19 @@ impl VecEnv for Treadmill {
             buf.obs[i] = 1.0;
         }
         Ok(())
+    }
+}
+
+/// A tiny ConvLSTM for 2x2 one-channel observations and 2 actions ([`Memory`]'s shape).
+pub fn tiny_recurrent_net() -> ConvLstmPolicyConfig {
+    ConvLstmPolicyConfig {
+        channels: 1,
+        height: 2,
+        width: 2,
+        num_actions: 2,
+        filters: 8,
+        strides: vec![1],
+        lstm_hidden: 16,
+        ..Default::default()
     }
 }
