@@ -32,44 +32,59 @@ impl Dense {
 
     /// `out += x W` (no bias), zero terms skipped.
     ///
-    /// The non-zero rows are applied four at a time: each output is loaded once, gets the four
-    /// products added in row order in a register, and is stored once, which quarters the
-    /// loads and stores of `out` (the bound of the one-row loop). Every output still sees the
-    /// same additions in the same order, so the bits are those of the one-row loop.
+    /// The input is read in blocks of [`BLOCK`]: a branch-free pass lists the block's non-zero
+    /// entries (ReLU outputs are zero about half the time, at random, so a branch per input
+    /// mispredicts often), then the listed rows are added into the outputs a [`LANES`]-wide
+    /// chunk at a time, the chunk held in registers across all the rows, so each output is
+    /// loaded and stored once per block instead of once per row. Every output still sees the
+    /// same additions in the same order (the rows in input order, no fused multiply-add), so
+    /// the bits are those of the one-row-at-a-time loop.
     #[inline(always)]
     pub(crate) fn add(&self, x: &[f32], out: &mut [f32]) {
         let d = self.d_out;
         let out = &mut out[..d];
-        let row = |i: usize| &self.w[i * d..(i + 1) * d];
-        let mut group = [(0.0f32, 0usize); 4];
-        let mut n = 0;
-        for (i, &xi) in x.iter().enumerate() {
-            if xi == 0.0 {
-                continue;
+        let mut vals = [0.0f32; BLOCK];
+        let mut rows = [0usize; BLOCK];
+        for (b, block) in x.chunks(BLOCK).enumerate() {
+            let mut n = 0;
+            for (k, &xi) in block.iter().enumerate() {
+                vals[n] = xi;
+                rows[n] = (b * BLOCK + k) * d;
+                n += usize::from(xi != 0.0);
             }
-            group[n] = (xi, i);
-            n += 1;
-            if n == 4 {
-                let [(a0, i0), (a1, i1), (a2, i2), (a3, i3)] = group;
-                let (r0, r1, r2, r3) = (row(i0), row(i1), row(i2), row(i3));
-                for j in 0..d {
-                    let mut o = out[j];
-                    o += a0 * r0[j];
-                    o += a1 * r1[j];
-                    o += a2 * r2[j];
-                    o += a3 * r3[j];
-                    out[j] = o;
+            let (vals, rows) = (&vals[..n], &rows[..n]);
+            let mut chunks = out.chunks_exact_mut(LANES);
+            let mut j0 = 0;
+            for chunk in &mut chunks {
+                let mut acc = [0.0f32; LANES];
+                acc.copy_from_slice(chunk);
+                for (&a, &r) in vals.iter().zip(rows) {
+                    let w: &[f32; LANES] = self.w[r + j0..r + j0 + LANES].try_into().unwrap();
+                    for l in 0..LANES {
+                        acc[l] += a * w[l];
+                    }
                 }
-                n = 0;
+                chunk.copy_from_slice(&acc);
+                j0 += LANES;
             }
-        }
-        for &(a, i) in &group[..n] {
-            for (o, &w) in out.iter_mut().zip(row(i)) {
-                *o += a * w;
+            let tail = chunks.into_remainder();
+            if !tail.is_empty() {
+                for (&a, &r) in vals.iter().zip(rows) {
+                    let w = &self.w[r + j0..r + j0 + tail.len()];
+                    for (o, &wv) in tail.iter_mut().zip(w) {
+                        *o += a * wv;
+                    }
+                }
             }
         }
     }
 }
+
+/// Inputs listed per block by [`Dense::add`] (its stack scratch).
+const BLOCK: usize = 256;
+
+/// Outputs held in registers at a time by [`Dense::add`]: four AVX2 vectors.
+const LANES: usize = 32;
 
 /// burn-flex's sigmoid, branch for branch (the ConvLSTM's gates and the MLP's `fast_tanh`).
 #[inline(always)]
