@@ -103,27 +103,29 @@ fn inputs(
     (planes, cands)
 }
 
-fn burn_logits(
+fn burn_logits_and_value(
     net: &FrontierPolicy,
     planes: &[f32],
     side: usize,
     cands: &[f32],
     k: usize,
-) -> Vec<f32> {
+) -> (Vec<f32>, f32) {
     let c = net.config().map_channels;
     let f = net.config().cand_features;
     let dev = fnav_learning::default_device();
     let map = Tensor::<4>::from_data(TensorData::new(planes.to_vec(), [1, c, side, side]), &dev);
     let rows = Tensor::<3>::from_data(TensorData::new(cands.to_vec(), [1, k, f]), &dev);
-    net.logits_any(map, rows)
-        .into_data()
-        .try_to_vec::<f32>()
-        .unwrap()
+    let (logits, value) = net.logits_and_value(map, rows);
+    (
+        logits.into_data().try_to_vec::<f32>().unwrap(),
+        value.into_data().try_to_vec::<f32>().unwrap()[0],
+    )
 }
 
 /// Differential test against the burn network: random weights (several shapes, ignored
 /// features included), odd and even sides (padding), few and many real candidates. The
-/// logits agree to float rounding, and so does their order wherever it is not a near-tie.
+/// logits and the critic's value agree to float rounding. The real-row counts change from
+/// call to call, so a value that read a stale row of the last call would fail.
 #[test]
 fn the_kernel_computes_the_networks_logits() {
     let dev = fnav_learning::default_device();
@@ -161,8 +163,14 @@ fn the_kernel_computes_the_networks_logits() {
         ] {
             let (planes, cands) =
                 inputs(&mut rng, cfg.map_channels, side, k, cfg.cand_features, real);
-            let want = burn_logits(&net, &planes, side, &cands, k);
-            kernel.logits(&planes, side, &cands, &mut out);
+            let (want, want_value) = burn_logits_and_value(&net, &planes, side, &cands, k);
+            let value = kernel
+                .logits_and_value_with(&planes, side, Changes::Compare, &cands, &mut out)
+                .expect("the network has a critic");
+            assert!(
+                (value - want_value).abs() <= 1e-5 * (1.0 + want_value.abs()),
+                "shape {s}, side {side}: value {value} vs {want_value}"
+            );
             assert_eq!(out.len(), k);
             for (j, (&a, &b)) in out.iter().zip(&want).enumerate() {
                 let tol = 1e-5 * (1.0 + b.abs());
@@ -538,4 +546,76 @@ fn the_polar_kernel_computes_the_networks_gaussian() {
         e.contains("local_any.safetensors") && e.contains("train local"),
         "{e}"
     );
+}
+
+/// `train frontier`'s kernel rollouts (`FrontierHostForward`) give the batch what the
+/// network's own forward gives it, the trainer's burn route: logits and values of several
+/// envs to float rounding, over consecutive calls (each env's kernel keeps its embedding, so
+/// the second call recomputes only changed cells), and the same bits on 1 and 2 threads.
+#[test]
+fn kernel_rollouts_compute_the_networks_batch() {
+    use fnav_agents::kernels::FrontierHostForward;
+    use fnav_learning::agent::HostForward;
+    let dev = fnav_learning::default_device();
+    let cfg = FrontierPolicyConfig {
+        side: 13,
+        max_candidates: 6,
+        conv_channels: vec![8, 8],
+        hidden: 16,
+        ..FrontierPolicyConfig::default()
+    };
+    let net: FrontierPolicy = cfg.init(&dev, 5).unwrap();
+    let (n, dim) = (3, net.obs_dim());
+    let mut rng = ChaCha8Rng::seed_from_u64(17);
+    let mut obs = Vec::new();
+    for real in [2, 6, 0] {
+        let (p, c) = inputs(&mut rng, 4, 13, 6, cfg.cand_features, real);
+        obs.extend(p.into_iter().chain(c));
+    }
+    let mut host = FrontierHostForward::new();
+    host.load(&net).unwrap();
+    for round in 0..2 {
+        if round == 1 {
+            // One env's map changes in one cell (unseen -> free), another gets new rows.
+            let n2 = 13 * 13;
+            let at = (0..n2).find(|&i| obs[dim + 2 * n2 + i] == 1.0).unwrap();
+            obs[dim + 2 * n2 + at] = 0.0;
+            obs[dim + at] = 1.0;
+            let (_, c) = inputs(&mut rng, 4, 13, 6, cfg.cand_features, 4);
+            obs[4 * n2..dim].copy_from_slice(&c);
+        }
+        let run = |threads: usize, host: &mut FrontierHostForward| {
+            let pool = rayon::ThreadPoolBuilder::new()
+                .num_threads(threads)
+                .build()
+                .unwrap();
+            let (mut l, mut v) = (Vec::new(), Vec::new());
+            pool.install(|| host.forward(&obs, n, &mut l, &mut v));
+            (l, v)
+        };
+        let (logits, values) = run(2, &mut host);
+        let mut fresh = FrontierHostForward::new();
+        fresh.load(&net).unwrap();
+        let (l1, v1) = run(1, &mut fresh);
+        let bits = |x: &[f32]| x.iter().map(|f| f.to_bits()).collect::<Vec<_>>();
+        assert_eq!(bits(&logits), bits(&l1), "round {round}: thread count");
+        assert_eq!(bits(&values), bits(&v1), "round {round}: thread count");
+        let out = net.forward(
+            Tensor::from_data(TensorData::new(obs.clone(), [n, 1, dim]), &dev),
+            Tensor::zeros([n, 1], &dev),
+            None,
+        );
+        let DistParams::Categorical { logits: want } = out.dist else {
+            panic!("categorical head")
+        };
+        let want = want.into_data().try_to_vec::<f32>().unwrap();
+        let want_v = out.value.into_data().try_to_vec::<f32>().unwrap();
+        assert_eq!((logits.len(), values.len()), (want.len(), want_v.len()));
+        for (a, b) in logits.iter().zip(&want).chain(values.iter().zip(&want_v)) {
+            assert!(
+                (a - b).abs() <= 1e-5 * (1.0 + b.abs()),
+                "round {round}: {a} vs {b}"
+            );
+        }
+    }
 }

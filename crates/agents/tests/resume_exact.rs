@@ -99,6 +99,25 @@ fn global_runs_resume_exactly() {
 
 #[test]
 fn frontier_runs_resume_exactly() {
+    frontier_check(false);
+}
+
+/// The same with `train frontier`'s default kernel rollouts (set again on the resumed
+/// trainer, as `train frontier` does).
+#[test]
+fn frontier_runs_with_kernel_rollouts_resume_exactly() {
+    frontier_check(true);
+}
+
+fn frontier_check(kernel: bool) {
+    use fnav_agents::kernels::FrontierHostForward;
+    let with_kernel = |mut t: Trainer<_, _>| {
+        if kernel {
+            t.set_host_forward(Box::new(FrontierHostForward::new()))
+                .unwrap();
+        }
+        t
+    };
     let task = FrontierTaskConfig {
         max_candidates: 8,
         max_steps: 60,
@@ -113,11 +132,15 @@ fn frontier_runs_resume_exactly() {
     check(
         || {
             let env = frontier_env(&task, 4).unwrap();
-            Trainer::new(ppo(6), net.init(&device, 2).unwrap(), env, device.clone()).unwrap()
+            with_kernel(
+                Trainer::new(ppo(6), net.init(&device, 2).unwrap(), env, device.clone()).unwrap(),
+            )
         },
         |p| {
             let env = frontier_env(&task, 4).unwrap();
-            Trainer::resume(p, net.init(&device, 2).unwrap(), env, device.clone()).unwrap()
+            with_kernel(
+                Trainer::resume(p, net.init(&device, 2).unwrap(), env, device.clone()).unwrap(),
+            )
         },
     );
 }

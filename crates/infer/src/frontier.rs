@@ -61,6 +61,9 @@ pub struct FrontierInference {
     cand_hidden: Dense,
     cand_ctx: Dense,
     cand_out: Dense,
+    /// The critic (`critic_hidden`, `critic_out`) where the weights hold it: PPO rollouts
+    /// need values, explorers do not.
+    critic: Option<(Dense, Dense)>,
     /// Per candidate feature: read (true) or ignored (the config's `ignore_features`).
     keep: Vec<bool>,
     map_channels: usize,
@@ -84,6 +87,8 @@ pub struct FrontierInference {
     // Scratch.
     patch: Vec<f32>,
     h1: Vec<f32>,
+    /// The critic's hidden layer.
+    critic_act: Vec<f32>,
     tmp: Vec<f32>,
 }
 
@@ -136,6 +141,16 @@ impl FrontierInference {
         if cand_out.d_out != 1 {
             return Err(params.error("`cand_out` must have one output"));
         }
+        let critic = if params.map.contains_key("critic_hidden.weight") {
+            let hidden = params.dense("critic_hidden", Some(3 * h))?;
+            let out = params.dense("critic_out", Some(hidden.d_out))?;
+            if out.d_out != 1 {
+                return Err(params.error("`critic_out` must have one output"));
+            }
+            Some((hidden, out))
+        } else {
+            None
+        };
         if let Some(f) = ignore_features
             .iter()
             .find(|&&f| f == 0 || f >= cand_features)
@@ -162,6 +177,7 @@ impl FrontierInference {
             cand_hidden,
             cand_ctx,
             cand_out,
+            critic,
             keep: (0..cand_features)
                 .map(|f| !ignore_features.contains(&f))
                 .collect(),
@@ -178,6 +194,7 @@ impl FrontierInference {
             layers: Vec::new(),
             patch: Vec::new(),
             h1: Vec::new(),
+            critic_act: Vec::new(),
             tmp: vec![0.0; 3 * h],
         })
     }
@@ -456,6 +473,74 @@ impl FrontierInference {
             cands,
             out,
         });
+    }
+
+    /// [`FrontierInference::logits_with`], and the critic's value of the same input (the
+    /// network's `logits_and_value` at batch 1, up to summation order). `None` (and the
+    /// logits all the same) when the weights hold no critic.
+    pub fn logits_and_value_with(
+        &mut self,
+        planes: &[f32],
+        side: usize,
+        changes: Changes<'_>,
+        cands: &[f32],
+        out: &mut Vec<f32>,
+    ) -> Option<f32> {
+        self.logits_with(planes, side, changes, cands, out);
+        struct Run<'a> {
+            kernel: &'a mut FrontierInference,
+            cands: &'a [f32],
+        }
+        impl pulp::WithSimd for Run<'_> {
+            type Output = Option<f32>;
+            #[inline(always)]
+            fn with_simd<S: pulp::Simd>(self, _: S) -> Option<f32> {
+                self.kernel.value_inline(self.cands)
+            }
+        }
+        dispatch(Run {
+            kernel: self,
+            cands,
+        })
+    }
+
+    /// Whether the weights hold a critic ([`FrontierInference::logits_and_value_with`]).
+    pub fn has_critic(&self) -> bool {
+        self.critic.is_some()
+    }
+
+    /// The value from what [`Self::logits_inline`] left: the embedding in `tmp[..h]`, the
+    /// candidates' mean first-layer output in `tmp[2h..3h]` and the real rows' outputs in
+    /// `h1` (rows of padding candidates hold stale values and are skipped, as the network
+    /// zeroes them; every real output is at least 0, so the max starts at 0 as the network's
+    /// max over zeroed rows does).
+    #[inline(always)]
+    fn value_inline(&mut self, cands: &[f32]) -> Option<f32> {
+        let (hidden, out) = self.critic.as_ref()?;
+        let (f, hd) = (self.cand_features, self.hidden);
+        let input = &mut self.patch;
+        input.clear();
+        input.extend_from_slice(&self.tmp[..hd]);
+        input.extend_from_slice(&self.tmp[2 * hd..3 * hd]);
+        input.resize(3 * hd, 0.0);
+        for (r, row) in cands.chunks_exact(f).enumerate() {
+            if row[0] < 0.5 || row[0].is_nan() {
+                continue;
+            }
+            for (m, &v) in input[2 * hd..]
+                .iter_mut()
+                .zip(&self.h1[r * hd..(r + 1) * hd])
+            {
+                *m = m.max(v);
+            }
+        }
+        let z = &mut self.critic_act;
+        z.resize(hidden.d_out, 0.0);
+        hidden.forward(input, z);
+        relu(z);
+        let mut v = [0.0f32];
+        out.forward(z, &mut v);
+        Some(v[0])
     }
 
     #[inline(always)]

@@ -60,6 +60,8 @@ pub struct Agent<P: Policy> {
     device: Device,
     num_envs: usize,
     state: Option<RecurrentState>,
+    /// [`Agent::act_host`]'s logits.
+    host_logits: Vec<f32>,
 }
 
 impl<P: Policy> Agent<P> {
@@ -77,6 +79,7 @@ impl<P: Policy> Agent<P> {
             device,
             num_envs,
             state: None,
+            host_logits: Vec::new(),
         };
         agent.reset_state();
         agent
@@ -165,19 +168,7 @@ impl<P: Policy> Agent<P> {
         match (result.dist, self.policy.action_space()) {
             (DistParams::Categorical { logits }, ActionSpace::Discrete { n: a }) => {
                 let logits = logits.into_data().try_to_vec::<f32>().unwrap_or_default();
-                out.discrete.clear();
-                out.continuous.clear();
-                for i in 0..n {
-                    let row = &logits[i * a..(i + 1) * a];
-                    let mask = masks.map(|m| &m[i * a..(i + 1) * a]);
-                    let (action, lp) = if mode.take_mode(rng) {
-                        categorical_argmax(row, mask)
-                    } else {
-                        sample_categorical(row, mask, rng)
-                    };
-                    out.discrete.push(action);
-                    out.log_probs.push(lp);
-                }
+                sample_discrete(&logits, a, n, masks, mode, rng, out);
             }
             (DistParams::Gaussian { mean, log_std }, ActionSpace::Continuous { dim }) => {
                 let mean = mean.into_data().try_to_vec::<f32>().unwrap_or_default();
@@ -202,6 +193,71 @@ impl<P: Policy> Agent<P> {
             }
             _ => panic!("policy head does not match its action space"),
         }
+    }
+}
+
+impl<P: Policy> Agent<P> {
+    /// [`Agent::act`] with the logits and values computed by `host` instead of the network
+    /// (a feed-forward, discrete policy: see [`HostForward`]). The sampling, and so its use
+    /// of `rng`, is `act`'s.
+    pub fn act_host<R: Rng + ?Sized>(
+        &mut self,
+        host: &mut dyn HostForward<P>,
+        obs: &[f32],
+        masks: Option<&[bool]>,
+        mode: ActMode,
+        rng: &mut R,
+        out: &mut Acted,
+    ) {
+        let n = self.num_envs;
+        let ActionSpace::Discrete { n: a } = self.policy.action_space() else {
+            panic!("a host forward needs a discrete action space");
+        };
+        host.forward(obs, n, &mut self.host_logits, &mut out.values);
+        sample_discrete(&self.host_logits, a, n, masks, mode, rng, out);
+    }
+}
+
+/// An acting forward pass outside burn for a feed-forward policy with a discrete action
+/// space: a hand-written kernel of the same network (`fnav-agents` has the frontier
+/// policy's). At rollout batch sizes burn's per-call bookkeeping (tensor creation, layout
+/// copies, allocation) costs more than the arithmetic; a kernel skips it. It computes the
+/// network's function up to float rounding, so the log-probabilities a rollout records differ
+/// from the update's recomputation in the last bits (the PPO ratio starts at 1 +- 1e-6, not
+/// exactly 1). Deterministic for given weights and inputs, whatever the thread count.
+pub trait HostForward<P>: Send {
+    /// Takes the network's current weights; called before every rollout.
+    fn load(&mut self, policy: &P) -> crate::Result<()>;
+
+    /// Logits `[n * actions]` and values `[n]` (both cleared and refilled) of the flat
+    /// observations `obs` `[n * obs_dim]`.
+    fn forward(&mut self, obs: &[f32], n: usize, logits: &mut Vec<f32>, values: &mut Vec<f32>);
+}
+
+/// Draws (or takes the mode of) one action per env from `logits` `[n * a]` under `masks`,
+/// pushing actions and log-probabilities into `out` (cleared first).
+fn sample_discrete<R: Rng + ?Sized>(
+    logits: &[f32],
+    a: usize,
+    n: usize,
+    masks: Option<&[bool]>,
+    mode: ActMode,
+    rng: &mut R,
+    out: &mut Acted,
+) {
+    out.discrete.clear();
+    out.continuous.clear();
+    out.log_probs.clear();
+    for i in 0..n {
+        let row = &logits[i * a..(i + 1) * a];
+        let mask = masks.map(|m| &m[i * a..(i + 1) * a]);
+        let (action, lp) = if mode.take_mode(rng) {
+            categorical_argmax(row, mask)
+        } else {
+            sample_categorical(row, mask, rng)
+        };
+        out.discrete.push(action);
+        out.log_probs.push(lp);
     }
 }
 

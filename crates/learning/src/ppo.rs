@@ -19,7 +19,7 @@ use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
 
-use crate::agent::{ActMode, Acted, Agent};
+use crate::agent::{ActMode, Acted, Agent, HostForward};
 use crate::distributions::{
     categorical_entropy, categorical_log_prob, gaussian_entropy, gaussian_log_prob,
 };
@@ -287,6 +287,10 @@ pub struct Trainer<P: Policy, E: VecEnv> {
     started: Instant,
     steps_this_session: u64,
     timings: Timings,
+    /// Rollout inference outside burn ([`Trainer::set_host_forward`]).
+    host: Option<Box<dyn HostForward<P>>>,
+    /// The host forward's logits where only values are wanted.
+    host_scratch: Vec<f32>,
 }
 
 /// Where a trainer's wall time went since it was built (seconds, cumulative): for profiling
@@ -339,7 +343,47 @@ impl<P: Policy, E: VecEnv> Trainer<P, E> {
             started: Instant::now(),
             steps_this_session: 0,
             timings: Timings::default(),
+            host: None,
+            host_scratch: Vec::new(),
         })
+    }
+
+    /// Collects rollouts with `host` instead of the network's burn forward (see
+    /// [`HostForward`]: a kernel of the same network, loaded with the current weights before
+    /// every rollout). Only for feed-forward policies with a discrete action space; the
+    /// updates still differentiate the network. Not saved in checkpoints: a resumed trainer
+    /// gets it set again.
+    pub fn set_host_forward(&mut self, mut host: Box<dyn HostForward<P>>) -> Result<()> {
+        if self.policy.hidden_size().is_some() {
+            return Err(Error::Config(
+                "a host forward needs a feed-forward policy (this one is recurrent)".into(),
+            ));
+        }
+        if !matches!(self.spec.action_space, ActionSpace::Discrete { .. }) {
+            return Err(Error::Config(
+                "a host forward needs a discrete action space".into(),
+            ));
+        }
+        host.load(&self.policy)?;
+        self.host = Some(host);
+        Ok(())
+    }
+
+    /// The critic's values `[N]` of `obs`, by the host forward where there is one.
+    fn values_of(&mut self, final_obs: bool, starts: &[bool]) -> Vec<f32> {
+        let obs = if final_obs {
+            &self.buffers.final_obs
+        } else {
+            &self.buffers.obs
+        };
+        match &mut self.host {
+            Some(host) => {
+                let mut values = Vec::new();
+                host.forward(obs, self.spec.num_envs, &mut self.host_scratch, &mut values);
+                values
+            }
+            None => self.agent.values(obs, starts),
+        }
     }
 
     /// The settings.
@@ -402,6 +446,9 @@ impl<P: Policy, E: VecEnv> Trainer<P, E> {
 
         // Rollout: batched inference for all envs, one step at a time.
         self.agent.set_policy(&self.policy);
+        if let Some(host) = &mut self.host {
+            host.load(&self.policy)?;
+        }
         let rollout_mode = if cfg.mode_action_prob > 0.0 {
             ActMode::Mixed {
                 mode_prob: cfg.mode_action_prob,
@@ -421,14 +468,24 @@ impl<P: Policy, E: VecEnv> Trainer<P, E> {
             }
             let masks =
                 (!self.buffers.action_masks.is_empty()).then_some(&self.buffers.action_masks[..]);
-            self.agent.act(
-                &self.buffers.obs,
-                &self.next_starts,
-                masks,
-                rollout_mode,
-                &mut self.rng,
-                &mut self.acted,
-            );
+            match &mut self.host {
+                Some(host) => self.agent.act_host(
+                    host.as_mut(),
+                    &self.buffers.obs,
+                    masks,
+                    rollout_mode,
+                    &mut self.rng,
+                    &mut self.acted,
+                ),
+                None => self.agent.act(
+                    &self.buffers.obs,
+                    &self.next_starts,
+                    masks,
+                    rollout_mode,
+                    &mut self.rng,
+                    &mut self.acted,
+                ),
+            }
             let actions = match self.spec.action_space {
                 ActionSpace::Discrete { .. } => Actions::Discrete(&self.acted.discrete),
                 ActionSpace::Continuous { .. } => Actions::Continuous(&self.acted.continuous),
@@ -451,7 +508,7 @@ impl<P: Policy, E: VecEnv> Trainer<P, E> {
                 // The value of each cut-off episode's last observation, from the recurrent
                 // state that saw that episode (not advanced).
                 let continuing = vec![false; n];
-                let final_values = self.agent.values(&self.buffers.final_obs, &continuing);
+                let final_values = self.values_of(true, &continuing);
                 bootstrap_truncated(
                     &mut self.buffers.rewards,
                     &self.buffers.has_final_obs,
@@ -476,7 +533,8 @@ impl<P: Policy, E: VecEnv> Trainer<P, E> {
 
         // GAE(lambda), bootstrapped from the value of the observation after the rollout.
         let t_update = Instant::now();
-        let last_values = self.agent.values(&self.buffers.obs, &self.next_starts);
+        let starts = self.next_starts.clone();
+        let last_values = self.values_of(false, &starts);
         let (advantages, returns) = gae(
             &self.storage.rewards,
             &self.storage.values,

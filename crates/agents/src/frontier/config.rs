@@ -116,6 +116,12 @@ pub struct FrontierTrainConfig {
     pub ppo: PpoConfig,
     /// Skip PPO fine-tuning entirely (default: false).
     pub skip_ppo: bool,
+    /// Collect PPO rollouts through the policy's hand-written kernel
+    /// (`fnav_agents::kernels::FrontierHostForward`: one per env, embeddings kept between
+    /// decisions) instead of burn's batched forward (default: true). The kernel computes the
+    /// same network up to float rounding, so the recorded log-probabilities match the
+    /// update's to about 1e-6, not bit for bit; false acts through burn, as before session 11.
+    pub kernel_rollouts: bool,
     /// Start PPO from this frontier-policy file instead of stage 1 (which is then skipped):
     /// any canvas side (the network pools over the map), the same `[net]` shape and
     /// candidate rows; e.g. the shipped FourRooms policy fine-tuned on another family
@@ -150,6 +156,7 @@ impl Default for FrontierTrainConfig {
                 ..PpoConfig::default()
             },
             skip_ppo: false,
+            kernel_rollouts: true,
             init: None,
             eval: ValidationConfig::default(),
             checkpoint: CheckpointConfig::default(),

@@ -398,6 +398,9 @@ pub fn train(opts: &RunOptions, expert: Option<&Path>) -> Result<()> {
     } else {
         Trainer::new(cfg.ppo.clone(), policy, env, device.clone())?
     };
+    if cfg.kernel_rollouts {
+        trainer.set_host_forward(Box::new(crate::kernels::FrontierHostForward::new()))?;
+    }
     let mut log = training.metrics_resumed(resumed.then(|| trainer.updates_done()))?;
     let total = trainer.num_updates() * cfg.ppo.batch_size(cfg.num_envs) as u64;
     let b = training.progress(
