@@ -8,7 +8,7 @@
 //! every dense layer (the canvas planes are mostly zeros, ReLU outputs about half). All scratch
 //! is owned: no allocation per step.
 
-use crate::dense::{Dense, dispatch, relu, sigmoid};
+use crate::dense::{Dense, Scratch, dispatch, relu, sigmoid};
 use crate::params::{Params, Result};
 
 /// The input and conv shape of a ConvLSTM policy (the fields of `fnav-learning`'s
@@ -50,6 +50,7 @@ pub struct ConvLstmInference {
     next: Vec<f32>,
     patch: Vec<f32>,
     gates: Vec<f32>,
+    nonzero: Scratch,
 }
 
 impl ConvLstmInference {
@@ -107,6 +108,7 @@ impl ConvLstmInference {
             next: Vec::new(),
             patch: Vec::new(),
             gates: vec![0.0; 4 * hidden],
+            nonzero: Scratch::default(),
         })
     }
 
@@ -177,7 +179,7 @@ impl ConvLstmInference {
                     }
                     let o = oy * wo + ox;
                     let out = &mut self.next[o * c_out..(o + 1) * c_out];
-                    conv.forward(&self.patch, out);
+                    conv.forward_with(&self.patch, out, &mut self.nonzero);
                     relu(out);
                 }
             }
@@ -194,8 +196,10 @@ impl ConvLstmInference {
             self.c.fill(0.0);
         }
         let hs = self.hidden;
-        self.lstm_input.forward(&self.act, &mut self.gates);
-        self.lstm_hidden.add(&self.h, &mut self.gates);
+        self.lstm_input
+            .forward_with(&self.act, &mut self.gates, &mut self.nonzero);
+        self.lstm_hidden
+            .add_with(&self.h, &mut self.gates, &mut self.nonzero);
         for j in 0..hs {
             let i = sigmoid(self.gates[j]);
             let f = sigmoid(self.gates[hs + j]);
@@ -205,6 +209,6 @@ impl ConvLstmInference {
             self.h[j] = o * self.c[j].tanh();
         }
         logits.resize(self.actor.d_out, 0.0);
-        self.actor.forward(&self.h, logits);
+        self.actor.forward_with(&self.h, logits, &mut self.nonzero);
     }
 }

@@ -41,10 +41,34 @@ impl Dense {
     /// the bits are those of the one-row-at-a-time loop.
     #[inline(always)]
     pub(crate) fn add(&self, x: &[f32], out: &mut [f32]) {
-        let d = self.d_out;
-        let out = &mut out[..d];
         let mut vals = [0.0f32; BLOCK];
         let mut rows = [0usize; BLOCK];
+        self.add_listed(x, out, &mut vals, &mut rows);
+    }
+
+    /// [`Dense::forward`] with the non-zero list in `scratch`, so that nothing is zeroed
+    /// per call: the hot loops' form ([`Dense::add`]'s stack lists cost a 3 KB memset a
+    /// call, several percent of a ConvLSTM step).
+    #[inline(always)]
+    pub(crate) fn forward_with(&self, x: &[f32], out: &mut [f32], scratch: &mut Scratch) {
+        out.copy_from_slice(&self.b);
+        self.add_with(x, out, scratch);
+    }
+
+    /// [`Dense::add`] with the non-zero list in `scratch`.
+    #[inline(always)]
+    pub(crate) fn add_with(&self, x: &[f32], out: &mut [f32], scratch: &mut Scratch) {
+        scratch.vals.resize(BLOCK, 0.0);
+        scratch.rows.resize(BLOCK, 0);
+        self.add_listed(x, out, &mut scratch.vals, &mut scratch.rows);
+    }
+
+    /// [`Dense::add`] with `BLOCK`-long lists `vals` and `rows` (any contents).
+    #[inline(always)]
+    fn add_listed(&self, x: &[f32], out: &mut [f32], vals: &mut [f32], rows: &mut [usize]) {
+        let d = self.d_out;
+        let out = &mut out[..d];
+        let (vals, rows) = (&mut vals[..BLOCK], &mut rows[..BLOCK]);
         for (b, block) in x.chunks(BLOCK).enumerate() {
             let mut n = 0;
             for (k, &xi) in block.iter().enumerate() {
@@ -78,6 +102,13 @@ impl Dense {
             }
         }
     }
+}
+
+/// The non-zero list of [`Dense::add_with`], kept by a kernel between calls.
+#[derive(Clone, Debug, Default)]
+pub(crate) struct Scratch {
+    vals: Vec<f32>,
+    rows: Vec<usize>,
 }
 
 /// Inputs listed per block by [`Dense::add`] (its stack scratch).

@@ -20,7 +20,7 @@
 //! Everything runs on flat `Vec<f32>` scratch owned by the kernel: no allocation per decision
 //! once the largest canvas has been seen.
 
-use crate::dense::{Dense, dispatch, relu};
+use crate::dense::{Dense, Scratch, dispatch, relu};
 use crate::params::{Params, Result};
 use crate::{CHECKPOINT_FORMAT, FRONTIER_FORMAT, MASKED_LOGIT};
 
@@ -89,6 +89,7 @@ pub struct FrontierInference {
     h1: Vec<f32>,
     /// The critic's hidden layer.
     critic_act: Vec<f32>,
+    nonzero: Scratch,
     tmp: Vec<f32>,
 }
 
@@ -195,6 +196,7 @@ impl FrontierInference {
             patch: Vec::new(),
             h1: Vec::new(),
             critic_act: Vec::new(),
+            nonzero: Scratch::default(),
             tmp: vec![0.0; 3 * h],
         })
     }
@@ -394,7 +396,7 @@ impl FrontierInference {
                         }
                     }
                 }
-                conv.forward(&self.patch, out);
+                conv.forward_with(&self.patch, out, &mut self.nonzero);
                 relu(out);
             }
             std::mem::swap(&mut self.dirty_in, &mut self.dirty_out);
@@ -423,7 +425,8 @@ impl FrontierInference {
             *s /= cells as f32;
         }
         let hd = self.hidden;
-        self.map_fc.forward(pooled, &mut self.tmp[..hd]);
+        self.map_fc
+            .forward_with(pooled, &mut self.tmp[..hd], &mut self.nonzero);
         relu(&mut self.tmp[..hd]);
     }
 
@@ -536,10 +539,10 @@ impl FrontierInference {
         }
         let z = &mut self.critic_act;
         z.resize(hidden.d_out, 0.0);
-        hidden.forward(input, z);
+        hidden.forward_with(input, z, &mut self.nonzero);
         relu(z);
         let mut v = [0.0f32];
-        out.forward(z, &mut v);
+        out.forward_with(z, &mut v, &mut self.nonzero);
         Some(v[0])
     }
 
@@ -559,7 +562,7 @@ impl FrontierInference {
         let (emb, rest) = self.tmp.split_at_mut(hd);
         let (hm, mean) = rest.split_at_mut(hd);
         hm.fill(0.0);
-        self.cand_map.add(emb, hm);
+        self.cand_map.add_with(emb, hm, &mut self.nonzero);
         // h1 of the real rows, and their mean.
         self.h1.resize(k * hd, 0.0);
         self.patch.resize(f.max(hd), 0.0);
@@ -576,7 +579,7 @@ impl FrontierInference {
                 *xi = if keep { v } else { 0.0 };
             }
             let h1 = &mut self.h1[r * hd..(r + 1) * hd];
-            self.cand_in.forward(x, h1);
+            self.cand_in.forward_with(x, h1, &mut self.nonzero);
             for (a, &b) in h1.iter_mut().zip(hm.iter()) {
                 *a = (*a + b).max(0.0);
             }
@@ -590,7 +593,7 @@ impl FrontierInference {
         }
         // ctx = mean W_ctx (no bias), in tmp[h..2h] (hm is no longer needed).
         hm.fill(0.0);
-        self.cand_ctx.add(mean, hm);
+        self.cand_ctx.add_with(mean, hm, &mut self.nonzero);
         out.clear();
         out.resize(k, MASKED_LOGIT);
         let mut logit = [0.0f32];
@@ -600,11 +603,13 @@ impl FrontierInference {
                 continue;
             }
             let h2 = &mut self.patch[..hd];
-            self.cand_hidden.forward(&self.h1[r * hd..(r + 1) * hd], h2);
+            self.cand_hidden
+                .forward_with(&self.h1[r * hd..(r + 1) * hd], h2, &mut self.nonzero);
             for (a, &b) in h2.iter_mut().zip(hm.iter()) {
                 *a = (*a + b).max(0.0);
             }
-            self.cand_out.forward(h2, &mut logit);
+            self.cand_out
+                .forward_with(h2, &mut logit, &mut self.nonzero);
             *o = logit[0];
         }
     }
