@@ -40,7 +40,7 @@ pub const HELD_OUT_EVERY: u64 = 8;
 
 /// Whether `grid`'s structure is one of the held-out layouts.
 pub fn is_held_out(grid: &Grid) -> bool {
-    grid.structure_hash() % HELD_OUT_EVERY == 0
+    grid.structure_hash().is_multiple_of(HELD_OUT_EVERY)
 }
 
 /// Consecutive seeds tried before a filter gives up: a family with varying layouts finds a

@@ -153,6 +153,10 @@ fn continuous(action: TaskAction<'_>, dim: usize) -> Result<&[f32], String> {
 /// The paper's polar proposal task: one continuous `(u, v)` per step; training episodes on
 /// [`EpisodeIndex::train_layout_seed`], held-out layouts skipped; saved for exact resumes as
 /// each slot's seed and actions, replayed on load.
+/// A global-task slot's saved episode: episodes finished, the episode's seed and its
+/// visited cells.
+type SlotLog = (u64, u64, Vec<(i32, i32)>);
+
 impl Task for GlobalTask {
     type Outcome = CoverageOutcome;
 
@@ -185,7 +189,7 @@ impl Task for GlobalTask {
     }
 
     fn save_slots(slots: &[&Self], finished: &[u64]) -> Option<Vec<u8>> {
-        let logs: Vec<(u64, u64, Vec<(i32, i32)>)> = slots
+        let logs: Vec<SlotLog> = slots
             .iter()
             .zip(finished)
             .map(|(t, &n)| {
@@ -197,7 +201,7 @@ impl Task for GlobalTask {
     }
 
     fn load_slots(slots: &mut [&mut Self], state: &[u8]) -> Result<Vec<u64>, String> {
-        let logs: Vec<(u64, u64, Vec<(i32, i32)>)> =
+        let logs: Vec<SlotLog> =
             serde_json::from_slice(state).map_err(|e| format!("global env state: {e}"))?;
         check_slots(logs.len(), slots.len(), "global")?;
         for (t, (_, seed, cells)) in slots.iter_mut().zip(&logs) {
