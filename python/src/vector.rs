@@ -265,7 +265,7 @@ impl CoreVecEnv {
         let acts = actions.as_slice().map_err(slice_err)?;
         for (i, (&a, slot)) in acts.iter().zip(self.actions.iter_mut()).enumerate() {
             *slot = layout::action(a)
-                .map_err(|e| errors::value(format!("env {i}: {}", e.value(py).to_string())))?;
+                .map_err(|e| errors::value(format!("env {i}: {}", e.value(py))))?;
         }
         let image = self.image.bind(py);
         let mut image = image.readwrite();

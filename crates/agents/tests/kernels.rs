@@ -309,7 +309,6 @@ fn the_kernel_steps_like_the_network() {
             strides: vec![1, 3],
             lstm_hidden: 10,
             num_actions: 4,
-            ..ConvLstmPolicyConfig::default()
         },
     ];
     let mut rng = ChaCha8Rng::seed_from_u64(2);

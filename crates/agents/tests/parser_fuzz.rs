@@ -70,7 +70,7 @@ fn mutate_toml(text: &str, m: &mut Mix) -> Vec<u8> {
                 .collect();
             if let Some(&j) = assigns.get(m.below(assigns.len())) {
                 let (key, _) = lines[j].split_once(" = ").unwrap();
-                lines[j] = if m.next_u64() % 4 == 0 {
+                lines[j] = if m.next_u64().is_multiple_of(4) {
                     format!("{key}x = 1")
                 } else {
                     format!("{key} = {}", EDGE[m.below(EDGE.len())])
@@ -161,7 +161,7 @@ fn mutated_weight_files_load_or_name_the_file() {
         let target = t.path().join(&name);
         let mut m = Mix(200 + f as u64);
         for case in 0..cases(200) {
-            let mut b = if m.next_u64() % 2 == 0 {
+            let mut b = if m.next_u64().is_multiple_of(2) {
                 let mut head = bytes[..header].to_vec();
                 mutate_bytes(&mut head, &mut m);
                 head.extend_from_slice(&bytes[header..]);
@@ -171,10 +171,10 @@ fn mutated_weight_files_load_or_name_the_file() {
                 mutate_bytes(&mut b, &mut m);
                 b
             };
-            if m.next_u64() % 8 == 0 {
+            if m.next_u64().is_multiple_of(8) {
                 // Weights overwritten with NaN or infinity, header intact.
                 let i = header + m.below(bytes.len() - header - 4);
-                let v = if m.next_u64() % 2 == 0 {
+                let v = if m.next_u64().is_multiple_of(2) {
                     f32::NAN
                 } else {
                     f32::INFINITY

@@ -14,7 +14,7 @@ pub(crate) struct Dense {
 impl Dense {
     /// A layer of weights `w` (`[d_in][d_out]`, row-major) and bias `b` (`[d_out]`).
     pub(crate) fn new(w: Vec<f32>, b: Vec<f32>, d_out: usize) -> Dense {
-        debug_assert!(d_out > 0 && b.len() == d_out && w.len() % d_out == 0);
+        debug_assert!(d_out > 0 && b.len() == d_out && w.len().is_multiple_of(d_out));
         Dense { w, b, d_out }
     }
 

@@ -252,7 +252,7 @@ impl FrontierInference {
                 .map_err(|e| params.error(format!("policy_config.ignore_features: {e}")))?,
         };
         Ok((
-            FrontierInference::from_params(&params, &ignore, background)?,
+            FrontierInference::from_params(params, &ignore, background)?,
             max_candidates,
         ))
     }

@@ -57,7 +57,7 @@ impl VecEnv for Stand {
             let o = &mut buf.obs[i * self.dim..(i + 1) * self.dim];
             let t = self.t[i] as usize;
             for (j, x) in o[..self.active].iter_mut().enumerate() {
-                *x = if (j * 7 + t * 13 + i) % 3 == 0 {
+                *x = if (j * 7 + t * 13 + i).is_multiple_of(3) {
                     -1.0
                 } else {
                     1.0

@@ -503,6 +503,24 @@ impl<P: Policy, E: VecEnv> Trainer<P, E> {
     }
 }
 
+/// Copies checkpoint `src` to `dst` with only the network (`policy.*` tensors) and the
+/// metadata: what evaluation and shipping need (about a third of the size: no Adam moments, no
+/// trainer state). The result loads with [`load_policy`] and [`read_info`], not with
+/// [`Trainer::resume`](crate::ppo::Trainer::resume).
+pub fn export_policy(src: &Path, dst: &Path) -> Result<()> {
+    read_info(src)?;
+    let bytes = read_file(src)?;
+    let (tensors, meta) = read_safetensors(src, &bytes)?;
+    let bad = |e: String| problem(src, e);
+    let views: Vec<(String, TensorView<'_>)> = tensors
+        .tensors()
+        .into_iter()
+        .filter(|(name, _)| name.starts_with("policy."))
+        .collect();
+    let out = serialize(views, Some(meta)).map_err(bad)?;
+    write_atomically(dst, &out)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -579,22 +597,4 @@ mod tests {
             &raw[..]
         );
     }
-}
-
-/// Copies checkpoint `src` to `dst` with only the network (`policy.*` tensors) and the
-/// metadata: what evaluation and shipping need (about a third of the size: no Adam moments, no
-/// trainer state). The result loads with [`load_policy`] and [`read_info`], not with
-/// [`Trainer::resume`](crate::ppo::Trainer::resume).
-pub fn export_policy(src: &Path, dst: &Path) -> Result<()> {
-    read_info(src)?;
-    let bytes = read_file(src)?;
-    let (tensors, meta) = read_safetensors(src, &bytes)?;
-    let bad = |e: String| problem(src, e);
-    let views: Vec<(String, TensorView<'_>)> = tensors
-        .tensors()
-        .into_iter()
-        .filter(|(name, _)| name.starts_with("policy."))
-        .collect();
-    let out = serialize(views, Some(meta)).map_err(bad)?;
-    write_atomically(dst, &out)
 }

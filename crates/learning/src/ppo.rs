@@ -816,6 +816,41 @@ pub fn explained_variance(predicted: &[f32], actual: &[f32]) -> Option<f32> {
     Some((1.0 - var_diff / var_y) as f32)
 }
 
+/// Resumes a run from `path` like [`Trainer::resume`], but with `total_timesteps` replacing
+/// the saved value (to extend a finished run). The learning rate schedule then anneals over the
+/// new total from the update reached, so it steps up once when the total grows.
+pub fn resume_with_total<P: Policy, E: VecEnv>(
+    path: &std::path::Path,
+    total_timesteps: u64,
+    policy: P,
+    env: E,
+    device: Device,
+) -> Result<Trainer<P, E>> {
+    use crate::checkpoint;
+    let info = checkpoint::read_info(path)?;
+    if info.config.total_timesteps == total_timesteps {
+        return Trainer::resume(path, policy, env, device);
+    }
+    let bytes = checkpoint::read_file(path)?;
+    let bad = |e: String| checkpoint::problem(path, e);
+    let (tensors, mut meta) = checkpoint::read_safetensors(path, &bytes)?;
+    let config = PpoConfig {
+        total_timesteps,
+        ..info.config
+    };
+    meta.insert(
+        "ppo_config".into(),
+        serde_json::to_string(&config).map_err(|e| bad(e.to_string()))?,
+    );
+    let views: Vec<(String, safetensors::tensor::TensorView<'_>)> = tensors.tensors();
+    let rewritten = checkpoint::serialize(views, Some(meta)).map_err(bad)?;
+    let tmp = path.with_extension(format!("resume-{}.tmp", std::process::id()));
+    checkpoint::write_atomically(&tmp, &rewritten)?;
+    let trainer = Trainer::resume(&tmp, policy, env, device);
+    let _ = std::fs::remove_file(&tmp);
+    trainer
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -951,39 +986,4 @@ mod tests {
         assert_ne!(derive_seed(1, 1), derive_seed(2, 1));
         assert_eq!(derive_seed(5, 3), derive_seed(5, 3));
     }
-}
-
-/// Resumes a run from `path` like [`Trainer::resume`], but with `total_timesteps` replacing
-/// the saved value (to extend a finished run). The learning rate schedule then anneals over the
-/// new total from the update reached, so it steps up once when the total grows.
-pub fn resume_with_total<P: Policy, E: VecEnv>(
-    path: &std::path::Path,
-    total_timesteps: u64,
-    policy: P,
-    env: E,
-    device: Device,
-) -> Result<Trainer<P, E>> {
-    use crate::checkpoint;
-    let info = checkpoint::read_info(path)?;
-    if info.config.total_timesteps == total_timesteps {
-        return Trainer::resume(path, policy, env, device);
-    }
-    let bytes = checkpoint::read_file(path)?;
-    let bad = |e: String| checkpoint::problem(path, e);
-    let (tensors, mut meta) = checkpoint::read_safetensors(path, &bytes)?;
-    let config = PpoConfig {
-        total_timesteps,
-        ..info.config
-    };
-    meta.insert(
-        "ppo_config".into(),
-        serde_json::to_string(&config).map_err(|e| bad(e.to_string()))?,
-    );
-    let views: Vec<(String, safetensors::tensor::TensorView<'_>)> = tensors.tensors();
-    let rewritten = checkpoint::serialize(views, Some(meta)).map_err(bad)?;
-    let tmp = path.with_extension(format!("resume-{}.tmp", std::process::id()));
-    checkpoint::write_atomically(&tmp, &rewritten)?;
-    let trainer = Trainer::resume(&tmp, policy, env, device);
-    let _ = std::fs::remove_file(&tmp);
-    trainer
 }

@@ -26,7 +26,7 @@ fn main() {
         env.reset(s);
         let h = env.grid().structure_hash();
         all.insert(h);
-        if h % HELD_OUT_EVERY == 0 {
+        if h.is_multiple_of(HELD_OUT_EVERY) {
             held.insert(h);
             held_seeds += 1;
         }

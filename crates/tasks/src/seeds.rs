@@ -332,7 +332,7 @@ mod tests {
         for s in EVAL_SEED..=last {
             assert_eq!(
                 kept.contains(&s),
-                structure(&l, s) % HELD_OUT_EVERY == 0,
+                structure(&l, s).is_multiple_of(HELD_OUT_EVERY),
                 "seed {s}"
             );
         }

@@ -116,7 +116,7 @@ fn fuzz(compression_level: u32, seed: u64) {
         let k = m.below(files.len());
         let name = files[k].file_name().unwrap().to_string_lossy().into_owned();
         let target = case_dir.join(&name);
-        let bytes = if name == MANIFEST_FILE && m.next_u64() % 2 == 0 {
+        let bytes = if name == MANIFEST_FILE && m.next_u64().is_multiple_of(2) {
             mutate_manifest(std::str::from_utf8(&originals[k]).unwrap(), &mut m).into_bytes()
         } else {
             let mut b = originals[k].clone();

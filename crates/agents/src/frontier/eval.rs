@@ -295,6 +295,20 @@ pub fn evaluate_protocol(
     })
 }
 
+/// `eval global` on a frontier-selection policy file: the paper's protocol from layout `seed`
+/// on the file's own env ([`FrontierMeta::protocol_task`]), deterministic picks.
+pub fn evaluate_file(
+    path: &std::path::Path,
+    seeds: impl Into<Seeds>,
+    budget: Budget,
+    parallel: usize,
+) -> Result<ProtocolSummary> {
+    let device = fnav_learning::default_device();
+    let (policy, extras) = FrontierPolicy::load_with_extras(path, &device)?;
+    let task = super::meta::FrontierMeta::protocol_task(path, &extras)?;
+    evaluate_protocol(&policy, &task, seeds, budget, parallel)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -366,18 +380,4 @@ mod tests {
         .unwrap();
         assert_eq!(s.episodes.len(), 2);
     }
-}
-
-/// `eval global` on a frontier-selection policy file: the paper's protocol from layout `seed`
-/// on the file's own env ([`FrontierMeta::protocol_task`]), deterministic picks.
-pub fn evaluate_file(
-    path: &std::path::Path,
-    seeds: impl Into<Seeds>,
-    budget: Budget,
-    parallel: usize,
-) -> Result<ProtocolSummary> {
-    let device = fnav_learning::default_device();
-    let (policy, extras) = FrontierPolicy::load_with_extras(path, &device)?;
-    let task = super::meta::FrontierMeta::protocol_task(path, &extras)?;
-    evaluate_protocol(&policy, &task, seeds, budget, parallel)
 }

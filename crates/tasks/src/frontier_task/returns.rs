@@ -231,7 +231,7 @@ mod tests {
                 t.reset(seed);
                 let mut d = 0usize;
                 while !t.done() {
-                    if d % 3 == 0 {
+                    if d.is_multiple_of(3) {
                         returns_to_go(&t, 4, &mut |_| 0, &mut scratch, &mut out);
                         assert_eq!(out.len(), t.count().min(4));
                         let (_, picks) = t.episode_log();
