@@ -56,8 +56,9 @@ use fnav_agents::explore::{ExploreJob, GlobalKind};
     reached it (null if none did)."
 )]
 pub struct Args {
-    /// Explorer: nearest-frontier, utility, frontier-tour, random-frontier, random-walk, oracle (knows the
-    /// true map: the lower-bound yardstick), learned-frontier or hierarchical.
+    /// Explorer: nearest-frontier, utility, frontier-tour, distance-advantage, random-frontier,
+    /// random-walk, oracle (knows the true map: the lower-bound yardstick), learned-frontier or
+    /// hierarchical.
     #[arg(long, default_value = "nearest-frontier")]
     explorer: String,
     #[command(flatten)]
@@ -189,6 +190,8 @@ pub fn run(args: Args) -> Result<ExitCode> {
     } else {
         let name = if !explorer.is_learned() && kind == ExplorerKind::Utility {
             format!("utility (lambda {})", cfg.lambda)
+        } else if !explorer.is_learned() && kind == ExplorerKind::DistanceAdvantage {
+            format!("distance-advantage (weight {})", cfg.advantage)
         } else {
             name.to_string()
         };

@@ -179,6 +179,7 @@ fn every_frontier_explorer_covers_and_every_layout_runs() {
         ExplorerKind::Utility,
         ExplorerKind::RandomFrontier,
         ExplorerKind::NearestFrontier,
+        ExplorerKind::DistanceAdvantage,
     ] {
         let cfg = ExploreConfig {
             explorer: kind,
@@ -198,6 +199,28 @@ fn every_frontier_explorer_covers_and_every_layout_runs() {
             let s = r.run(seed);
             assert!(s.covered, "{id} seed {seed}: {s:?}");
         }
+    }
+}
+
+/// `distance-advantage` at weight 0 is nearest-frontier step for step (its order and tie
+/// rule are nearest-frontier's), in both replan modes; a positive weight changes episodes.
+#[test]
+fn distance_advantage_at_weight_zero_is_nearest_frontier() {
+    for replan in [Replan::OnChange, Replan::Commit] {
+        let cfg = |explorer, advantage| ExploreConfig {
+            explorer,
+            advantage,
+            replan,
+            ..ExploreConfig::default()
+        };
+        let nf = run_all(cfg(ExplorerKind::NearestFrontier, 0.5), 100000..100060);
+        let zero = run_all(cfg(ExplorerKind::DistanceAdvantage, 0.0), 100000..100060);
+        assert_eq!(nf, zero, "{replan:?}");
+        let one = run_all(cfg(ExplorerKind::DistanceAdvantage, 1.0), 100000..100060);
+        assert!(
+            nf.iter().zip(&one).any(|(a, b)| a.steps != b.steps),
+            "{replan:?}: the weight changes nothing"
+        );
     }
 }
 

@@ -71,6 +71,14 @@ pub struct ExploreJob {
         arg(long, default_value_t = 0.3, allow_negative_numbers = true)
     )]
     pub lambda: f64,
+    /// `distance-advantage`'s weight of a cluster's isolation (its BFS distance to the
+    /// nearest other frontier) against its reach cost (score = cost - advantage * isolation;
+    /// 0 is nearest-frontier).
+    #[cfg_attr(
+        feature = "cli",
+        arg(long, default_value_t = 0.2, allow_negative_numbers = true)
+    )]
+    pub advantage: f64,
     /// Coverage (fraction of reachable cells seen) at which an episode counts as covered and
     /// ends, in (0, 1].
     #[cfg_attr(
@@ -134,10 +142,14 @@ impl ExploreJob {
         if !(self.lambda.is_finite() && self.lambda >= 0.0) {
             bail!("--lambda {} must be finite and >= 0", self.lambda);
         }
+        if !(self.advantage.is_finite() && self.advantage >= 0.0) {
+            bail!("--advantage {} must be finite and >= 0", self.advantage);
+        }
         let cfg = ExploreConfig {
             explorer,
             replan: self.replan.into(),
             lambda: self.lambda,
+            advantage: self.advantage,
             coverage_threshold: self.threshold,
             max_steps: self.budget,
             ..ExploreConfig::default()

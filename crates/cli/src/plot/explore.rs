@@ -39,7 +39,8 @@ pub struct Args {
 
 const EXPLORERS_HELP: &str = "\
 --explorers entries are NAME[/GLOBAL][:REPLAN]:
-  NAME    nearest-frontier, utility, frontier-tour, random-frontier, random-walk, oracle
+  NAME    nearest-frontier, utility, frontier-tour, distance-advantage, random-frontier,
+          random-walk, oracle
           (classical; oracle knows the true map, the lower-bound yardstick), learned-frontier
           (the frontier-selection policy, sub-goals executed by the pose planner) or hierarchical
           (a global policy proposes, the local policy assets/local_any.safetensors drives).

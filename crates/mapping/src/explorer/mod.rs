@@ -5,6 +5,7 @@
 //! (random walk), or stops. Planning, execution, the `replan` rule and the budget are the
 //! episode runner's ([`crate::episode`]), so every explorer is measured under the same rules.
 
+mod distance_advantage;
 mod frontier_tour;
 mod nearest_frontier;
 mod oracle;
@@ -12,6 +13,7 @@ mod random_frontier;
 mod random_walk;
 mod utility;
 
+pub use distance_advantage::DistanceAdvantage;
 pub use frontier_tour::FrontierTour;
 pub use nearest_frontier::NearestFrontier;
 pub use oracle::{Oracle, Tour, TourPlanner};
@@ -91,6 +93,9 @@ pub enum ExplorerKind {
     Utility,
     /// The first cluster of a short open tour through the clusters (Kulich et al. 2011, FUEL).
     FrontierTour,
+    /// `cost - weight * isolation` over clusters: nearest-frontier with a bonus for the
+    /// clusters it would have to come back for.
+    DistanceAdvantage,
     /// A uniformly random reachable cluster (seeded).
     RandomFrontier,
     /// Uniformly random primitive actions (seeded).
@@ -102,10 +107,11 @@ pub enum ExplorerKind {
 
 impl ExplorerKind {
     /// Every kind.
-    pub const ALL: [ExplorerKind; 6] = [
+    pub const ALL: [ExplorerKind; 7] = [
         ExplorerKind::NearestFrontier,
         ExplorerKind::Utility,
         ExplorerKind::FrontierTour,
+        ExplorerKind::DistanceAdvantage,
         ExplorerKind::RandomFrontier,
         ExplorerKind::RandomWalk,
         ExplorerKind::Oracle,
@@ -117,6 +123,7 @@ impl ExplorerKind {
             ExplorerKind::NearestFrontier => "nearest-frontier",
             ExplorerKind::Utility => "utility",
             ExplorerKind::FrontierTour => "frontier-tour",
+            ExplorerKind::DistanceAdvantage => "distance-advantage",
             ExplorerKind::RandomFrontier => "random-frontier",
             ExplorerKind::RandomWalk => "random-walk",
             ExplorerKind::Oracle => "oracle",
@@ -171,8 +178,12 @@ pub struct ExploreConfig {
     /// Coverage at which an episode counts as covered and ends, in (0, 1] (default: 1.0).
     pub coverage_threshold: f64,
     /// `frontier-tour`'s number of clusters in the tour, the cheapest first, at least 1
-    /// (default: 16).
+    /// (default: 16); also `distance-advantage`'s number of candidates.
     pub tour_clusters: usize,
+    /// `distance-advantage`'s weight of a cluster's isolation against its reach cost, >= 0
+    /// (0 = nearest-frontier; default: 0.2, the best non-zero weight on validation seeds,
+    /// docs/explore/families.md).
+    pub advantage: f64,
     /// Low-level step budget per episode (default: 2000).
     pub max_steps: u32,
     /// Seed of the random explorers' streams, mixed with each env seed (default: 0).
@@ -190,6 +201,7 @@ impl Default for ExploreConfig {
             replan: Replan::OnChange,
             lambda: 0.3,
             tour_clusters: 16,
+            advantage: 0.2,
             coverage_threshold: 1.0,
             max_steps: 2000,
             seed: 0,
@@ -223,6 +235,12 @@ impl ExploreConfig {
                 self.lambda
             )));
         }
+        if !(self.advantage.is_finite() && self.advantage >= 0.0) {
+            return Err(Error::Config(format!(
+                "advantage = {} must be finite and >= 0",
+                self.advantage
+            )));
+        }
         if self.view_size.is_multiple_of(2) || !(3..=31).contains(&self.view_size) {
             return Err(Error::Config(format!(
                 "view_size = {} must be odd and in 3..=31",
@@ -238,6 +256,10 @@ impl ExploreConfig {
             ExplorerKind::NearestFrontier => Box::new(NearestFrontier),
             ExplorerKind::Utility => Box::new(Utility::new(self.lambda, self.view_size)),
             ExplorerKind::FrontierTour => Box::new(FrontierTour::new(self.tour_clusters)),
+            ExplorerKind::DistanceAdvantage => Box::new(DistanceAdvantage::new(
+                self.advantage,
+                self.tour_clusters,
+            )),
             ExplorerKind::RandomFrontier => Box::new(RandomFrontier::new(self.seed)),
             ExplorerKind::RandomWalk => Box::new(RandomWalk::new(self.seed)),
             ExplorerKind::Oracle => Box::new(Oracle::new(self.view_size, self.replan)),
