@@ -35,7 +35,7 @@ fn decisions(k: usize) -> Vec<(usize, Vec<f32>, Vec<f32>)> {
             fr.update(map, &mut planner);
             let (mut feats, mut mask, mut index) =
                 (vec![0.0; k * CAND_FEATURES], vec![false; k], Vec::new());
-            if write_candidates(map, &fr, k, &mut feats, &mut mask, &mut index) == 0 {
+            if write_candidates(map, &fr, k, &mut feats, &mut mask, &mut index, None) == 0 {
                 continue;
             }
             let s = map.side();

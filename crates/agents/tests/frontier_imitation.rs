@@ -192,7 +192,7 @@ fn imitation_on_real_expert_data_learns_and_resumes() {
         ..ExpertConfig::default()
     };
     generate(&expert, dir.path(), false, &|_| {}).unwrap();
-    let data = ImitationSet::load(dir.path(), 16, None).unwrap();
+    let data = ImitationSet::load(dir.path(), 16, None, false).unwrap();
     assert!(data.len > 200, "{}", data.len);
     let dev = fnav_learning::default_device();
     let net_cfg = FrontierPolicyConfig {

@@ -507,6 +507,11 @@ impl FrontierInference {
         })
     }
 
+    /// Features per candidate row the policy reads (its `cand_in` inputs).
+    pub fn cand_features(&self) -> usize {
+        self.cand_features
+    }
+
     /// Whether the weights hold a critic ([`FrontierInference::logits_and_value_with`]).
     pub fn has_critic(&self) -> bool {
         self.critic.is_some()

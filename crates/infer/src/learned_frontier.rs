@@ -16,9 +16,11 @@
 use std::path::Path;
 
 use fnav_mapping::{Choice, DecisionContext, Explorer, Frontiers, ObservedMap};
-use fnav_tasks::frontier_task::{CAND_FEATURES, MapPlanes, UNSEEN_PLANES, write_candidates};
+use fnav_tasks::frontier_task::{
+    CAND_FEATURES, MapPlanes, TOUR_FEATURES, TourScratch, UNSEEN_PLANES, write_candidates,
+};
 
-use crate::{Changes, FrontierInference, Params, Result};
+use crate::{Changes, Error, FrontierInference, Params, Result};
 
 /// Scores the frontier clusters of a map with a frontier-selection policy (see the module
 /// docs).
@@ -33,6 +35,8 @@ pub struct FrontierScorer {
     feats: Vec<f32>,
     mask: Vec<bool>,
     index: Vec<usize>,
+    /// The tour features' scratch, for a policy that reads them (20 features a row).
+    tour: Option<TourScratch>,
     logits: Vec<f32>,
     ranked: Vec<(f32, usize)>,
 }
@@ -47,33 +51,48 @@ impl FrontierScorer {
         max_candidates: usize,
     ) -> Result<FrontierScorer> {
         let kernel = FrontierInference::from_params(params, ignore_features, &UNSEEN_PLANES)?;
-        Ok(FrontierScorer::with_kernel(kernel, max_candidates))
+        FrontierScorer::with_kernel(kernel, max_candidates)
     }
 
-    /// A scorer around `kernel`, `max_candidates` rows per decision.
-    pub fn with_kernel(kernel: FrontierInference, max_candidates: usize) -> FrontierScorer {
-        FrontierScorer {
+    /// A scorer around `kernel`, `max_candidates` rows per decision. The rows carry the tour
+    /// features when the policy reads 20 features (`tour_features` in its task); a policy
+    /// that reads neither 16 nor 20 is refused.
+    pub fn with_kernel(kernel: FrontierInference, max_candidates: usize) -> Result<FrontierScorer> {
+        let f = kernel.cand_features();
+        let tour = match f {
+            CAND_FEATURES => None,
+            _ if f == CAND_FEATURES + TOUR_FEATURES => Some(TourScratch::default()),
+            _ => {
+                return Err(Error::Mismatch(format!(
+                    "the frontier policy reads {f} features per candidate; the task writes \
+                     {CAND_FEATURES}, or {} with tour features",
+                    CAND_FEATURES + TOUR_FEATURES
+                )));
+            }
+        };
+        Ok(FrontierScorer {
             kernel,
             max_candidates,
             planes: MapPlanes::new(),
-            feats: vec![0.0; max_candidates * CAND_FEATURES],
+            feats: vec![0.0; max_candidates * f],
             mask: vec![false; max_candidates],
             index: Vec::with_capacity(max_candidates),
+            tour,
             logits: Vec::with_capacity(max_candidates),
             ranked: Vec::with_capacity(max_candidates),
-        }
+        })
     }
 
     /// Loads a frontier-policy file ([`FrontierInference::load`]); errors name the file.
     pub fn load(path: &Path) -> Result<FrontierScorer> {
         let (kernel, k) = FrontierInference::load(path, &UNSEEN_PLANES)?;
-        Ok(FrontierScorer::with_kernel(kernel, k))
+        FrontierScorer::with_kernel(kernel, k)
     }
 
     /// [`FrontierScorer::load`] of a file's bytes; `source` names it in errors.
     pub fn from_bytes(bytes: &[u8], source: &str) -> Result<FrontierScorer> {
         let (kernel, k) = FrontierInference::from_bytes(bytes, source, &UNSEEN_PLANES)?;
-        Ok(FrontierScorer::with_kernel(kernel, k))
+        FrontierScorer::with_kernel(kernel, k)
     }
 
     /// Candidate clusters of `frontiers` (updated on `map` with every target) ranked by the
@@ -87,6 +106,7 @@ impl FrontierScorer {
             &mut self.feats,
             &mut self.mask,
             &mut self.index,
+            self.tour.as_mut(),
         );
         if count == 0 {
             return &self.ranked;

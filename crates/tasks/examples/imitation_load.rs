@@ -21,7 +21,7 @@ fn main() {
             .unwrap_or_default()
     };
     let t0 = std::time::Instant::now();
-    let set = match ImitationSet::load(dir, 32, None) {
+    let set = match ImitationSet::load(dir, 32, None, false) {
         Ok(s) => s,
         Err(e) => {
             eprintln!("error: {e}");

@@ -28,9 +28,14 @@ impl EpisodeObserver for Decisions {
 }
 
 fn task(replan: Replan, max_candidates: usize) -> FrontierTask {
+    task_with(replan, max_candidates, false)
+}
+
+fn task_with(replan: Replan, max_candidates: usize, tour_features: bool) -> FrontierTask {
     FrontierTask::new(FrontierTaskConfig {
         replan,
         max_candidates,
+        tour_features,
         ..FrontierTaskConfig::default()
     })
     .unwrap()
@@ -243,11 +248,13 @@ fn imitation_set_holds_the_live_observations_and_the_expert_choices() {
     let dir = tmp.path().join("expert");
     let cfg = generate(&dir, ExplorerKind::NearestFrontier, 7);
     let targets = shard_targets(&dir);
-    for max_candidates in [32, 3] {
-        let set = ImitationSet::load(&dir, max_candidates, None).unwrap();
+    // With and without the tour features (20 and 16 a row): the set's rows come from the
+    // shards' snapshots, the live ones from the task, through one writer.
+    for (max_candidates, tour) in [(32, false), (3, false), (32, true), (3, true)] {
+        let set = ImitationSet::load(&dir, max_candidates, None, tour).unwrap();
         assert_eq!(set.len, targets.len());
         assert_eq!(set.dropped(), 0);
-        let mut t = task(Replan::OnChange, max_candidates);
+        let mut t = task_with(Replan::OnChange, max_candidates, tour);
         assert_eq!(set.layout, t.layout());
         let (mut live, mut live_mask) = obs_buffers(&t);
         let (mut obs, mut mask) = obs_buffers(&t);
@@ -275,7 +282,7 @@ fn imitation_set_holds_the_live_observations_and_the_expert_choices() {
             }
         }
         assert_eq!(i, set.len);
-        let cut = ImitationSet::load(&dir, max_candidates, Some(5)).unwrap();
+        let cut = ImitationSet::load(&dir, max_candidates, Some(5), tour).unwrap();
         assert_eq!(cut.len, 5);
         cut.write_obs(4, &mut obs, &mut mask);
         set.write_obs(4, &mut live, &mut live_mask);
@@ -289,13 +296,13 @@ fn imitation_of_another_expert_drops_choices_beyond_the_rows() {
     let dir = tmp.path().join("random");
     generate(&dir, ExplorerKind::RandomFrontier, 4);
     let targets = shard_targets(&dir);
-    let all = ImitationSet::load(&dir, 64, None).unwrap();
+    let all = ImitationSet::load(&dir, 64, None, false).unwrap();
     assert_eq!((all.len, all.dropped()), (targets.len(), 0));
     assert!(
         (0..all.len).any(|i| all.label(i) > 0),
         "random picks are not all the nearest"
     );
-    let one = ImitationSet::load(&dir, 1, None).unwrap();
+    let one = ImitationSet::load(&dir, 1, None, false).unwrap();
     assert!(one.dropped() > 0);
     assert_eq!(one.len + one.dropped(), targets.len());
     assert!((0..one.len).all(|i| one.label(i) == 0 && one.count(i) == 1));
@@ -304,13 +311,13 @@ fn imitation_of_another_expert_drops_choices_beyond_the_rows() {
 #[test]
 fn bad_directories_give_errors_naming_the_file() {
     let tmp = tempfile::tempdir().unwrap();
-    let e = ImitationSet::load(tmp.path(), 32, None)
+    let e = ImitationSet::load(tmp.path(), 32, None, false)
         .unwrap_err()
         .to_string();
     assert!(e.contains("manifest.json"), "{e}");
     let dir = tmp.path().join("d");
     generate(&dir, ExplorerKind::NearestFrontier, 2);
-    assert!(ImitationSet::load(&dir, 0, None).is_err());
+    assert!(ImitationSet::load(&dir, 0, None, false).is_err());
     // A manifest whose canvas side disagrees with its world size.
     let mpath = dir.join("manifest.json");
     let text = std::fs::read_to_string(&mpath).unwrap();
@@ -319,7 +326,9 @@ fn bad_directories_give_errors_naming_the_file() {
         text.replace("\"canvas_side\": 40", "\"canvas_side\": 30"),
     )
     .unwrap();
-    let e = ImitationSet::load(&dir, 32, None).unwrap_err().to_string();
+    let e = ImitationSet::load(&dir, 32, None, false)
+        .unwrap_err()
+        .to_string();
     assert!(
         e.contains("manifest.json") && e.contains("canvas_side 30"),
         "{e}"
@@ -329,17 +338,23 @@ fn bad_directories_give_errors_naming_the_file() {
     v["world_size"] = serde_json::json!([14, 14]);
     v["canvas_side"] = serde_json::json!(30);
     std::fs::write(&mpath, v.to_string()).unwrap();
-    let e = ImitationSet::load(&dir, 32, None).unwrap_err().to_string();
+    let e = ImitationSet::load(&dir, 32, None, false)
+        .unwrap_err()
+        .to_string();
     assert!(e.contains("shard-00000.npz") && e.contains("cells"), "{e}");
     std::fs::write(&mpath, &text).unwrap();
     // A truncated shard.
     let shard = dir.join("shard-00000.npz");
     let bytes = std::fs::read(&shard).unwrap();
     std::fs::write(&shard, &bytes[..bytes.len() / 2]).unwrap();
-    let e = ImitationSet::load(&dir, 32, None).unwrap_err().to_string();
+    let e = ImitationSet::load(&dir, 32, None, false)
+        .unwrap_err()
+        .to_string();
     assert!(e.contains("shard-00000.npz"), "{e}");
     // A missing shard.
     std::fs::remove_file(&shard).unwrap();
-    let e = ImitationSet::load(&dir, 32, None).unwrap_err().to_string();
+    let e = ImitationSet::load(&dir, 32, None, false)
+        .unwrap_err()
+        .to_string();
     assert!(e.contains("shard-00000.npz"), "{e}");
 }

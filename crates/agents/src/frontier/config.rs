@@ -170,6 +170,7 @@ impl FrontierTrainConfig {
         FrontierPolicyConfig {
             side,
             max_candidates: self.task.max_candidates,
+            cand_features: self.task.cand_features(),
             conv_channels: self.net.conv_channels.clone(),
             hidden: self.net.hidden,
             ignore_features: self.net.ignore_features.clone(),

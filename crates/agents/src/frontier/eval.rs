@@ -26,7 +26,7 @@ use fnav_learning::burn::tensor::{Device, Tensor, TensorData};
 use fnav_mapping::{EpisodeStats, ExploreSummary, Frontiers, PosePlanner};
 use fnav_tasks::frontier_task::{
     CAND_FEATURES, FrontierObsLayout, FrontierTask, FrontierTaskConfig, MAP_CHANNELS,
-    write_candidates, write_map_planes,
+    TOUR_FEATURES, TourScratch, write_candidates, write_map_planes,
 };
 use fnav_tasks::global_task::{GlobalConfig, GlobalTask};
 use fnav_tasks::seeds::Seeds;
@@ -81,7 +81,7 @@ pub fn argmax_batch(
     let cands = map.clone().narrow(1, l.map_len(), l.cand_len()).reshape([
         n,
         l.max_candidates,
-        CAND_FEATURES,
+        l.cand_features,
     ]);
     let map = map
         .narrow(1, 0, l.map_len())
@@ -114,10 +114,11 @@ pub(crate) fn inference(policy: &FrontierPolicy) -> (FrontierPolicy, Device) {
 /// Checks that `policy` reads observations of layout `l`.
 fn check_layout(policy: &FrontierPolicy, l: FrontierObsLayout) -> Result<()> {
     let c = policy.config();
-    if c.map_channels != MAP_CHANNELS || c.cand_features != CAND_FEATURES {
+    if c.map_channels != MAP_CHANNELS || c.cand_features != l.cand_features {
         return Err(Error::Mismatch(format!(
-            "the policy reads {} map planes and {} candidate features, the task writes {} and {}",
-            c.map_channels, c.cand_features, MAP_CHANNELS, CAND_FEATURES
+            "the policy reads {} map planes and {} candidate features, the task writes {} and {} \
+             (tour_features adds {TOUR_FEATURES} to the {CAND_FEATURES})",
+            c.map_channels, c.cand_features, MAP_CHANNELS, l.cand_features
         )));
     }
     if c.max_candidates != l.max_candidates {
@@ -214,6 +215,7 @@ struct ProtoScratch {
     frontiers: Frontiers,
     planner: PosePlanner,
     cluster_index: Vec<usize>,
+    tour: Option<TourScratch>,
 }
 
 /// The paper's protocol (DESIGN.md) with the frontier-selection policy as proposer: at each
@@ -237,9 +239,12 @@ pub fn evaluate_protocol(
         .map()
         .side();
     let max_candidates = policy.config().max_candidates;
+    // The policy's own row width says whether it reads the tour features.
+    let tour_features = policy.config().cand_features == CAND_FEATURES + TOUR_FEATURES;
     let l = FrontierObsLayout {
         side,
         max_candidates,
+        cand_features: CAND_FEATURES + if tour_features { TOUR_FEATURES } else { 0 },
     };
     check_layout(policy, l)?;
     let (net, device) = inference(policy);
@@ -249,6 +254,7 @@ pub fn evaluate_protocol(
             frontiers: Frontiers::new(),
             planner: PosePlanner::new(),
             cluster_index: Vec::new(),
+            tour: tour_features.then(TourScratch::default),
         })
         .collect();
     let mut obs = vec![0.0f32; parallel * d];
@@ -272,6 +278,7 @@ pub fn evaluate_protocol(
                     &mut o[l.map_len()..d],
                     m,
                     &mut s.cluster_index,
+                    s.tour.as_mut(),
                 )
             })
             .collect();

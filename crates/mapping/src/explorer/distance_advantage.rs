@@ -101,9 +101,7 @@ impl Explorer for DistanceAdvantage {
                 .min()
                 .expect("n >= 2")
         };
-        let scored: Vec<(u32, u32)> = (0..n)
-            .map(|i| (cands[i].0, isolation(i, field)))
-            .collect();
+        let scored: Vec<(u32, u32)> = (0..n).map(|i| (cands[i].0, isolation(i, field))).collect();
         let k = pick(scored.into_iter(), self.weight).expect("n >= 2");
         Choice::Cluster(self.cands[k].2)
     }

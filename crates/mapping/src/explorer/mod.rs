@@ -256,10 +256,9 @@ impl ExploreConfig {
             ExplorerKind::NearestFrontier => Box::new(NearestFrontier),
             ExplorerKind::Utility => Box::new(Utility::new(self.lambda, self.view_size)),
             ExplorerKind::FrontierTour => Box::new(FrontierTour::new(self.tour_clusters)),
-            ExplorerKind::DistanceAdvantage => Box::new(DistanceAdvantage::new(
-                self.advantage,
-                self.tour_clusters,
-            )),
+            ExplorerKind::DistanceAdvantage => {
+                Box::new(DistanceAdvantage::new(self.advantage, self.tour_clusters))
+            }
             ExplorerKind::RandomFrontier => Box::new(RandomFrontier::new(self.seed)),
             ExplorerKind::RandomWalk => Box::new(RandomWalk::new(self.seed)),
             ExplorerKind::Oracle => Box::new(Oracle::new(self.view_size, self.replan)),

@@ -9,7 +9,7 @@ use fnav_world::Pos;
 
 use super::{
     CAND_FEATURES, COST_SCALE, DIST_SCALE, GAIN_VIEW, MAP_CHANNELS, NEAR_RADIUS, SIZE_SCALE,
-    WIDE_RADIUS,
+    TOUR_FEATURES, WIDE_RADIUS,
 };
 
 /// Cell code: never seen.
@@ -121,7 +121,8 @@ fn is_frontier(map: &impl CodeMap, p: Pos) -> bool {
 }
 
 /// Writes the feature rows of `count` candidates (already in order, `cand(k)` for rank `k`)
-/// into `feats[..count * CAND_FEATURES]` and zeroes the rest of `feats`. `total_frontier` is the
+/// into the first [`CAND_FEATURES`] columns of rows of `stride` values in `feats` and zeroes
+/// the rest of `feats` (the tour columns too: [`write_tour_rows`] fills them). `total_frontier` is the
 /// number of frontier cells over all clusters, `reachable` the number of reachable clusters
 /// before truncation (so no row depends on `max_candidates`).
 pub(crate) fn write_rows(
@@ -131,6 +132,7 @@ pub(crate) fn write_rows(
     reachable: usize,
     count: usize,
     cand: impl Fn(usize) -> CandInfo,
+    stride: usize,
     feats: &mut [f32],
 ) {
     feats.fill(0.0);
@@ -145,7 +147,7 @@ pub(crate) fn write_rows(
     let wide_area = ((2 * WIDE_RADIUS + 1) * (2 * WIDE_RADIUS + 1)) as f32;
     for k in 0..count {
         let c = cand(k);
-        let row = &mut feats[k * CAND_FEATURES..(k + 1) * CAND_FEATURES];
+        let row = &mut feats[k * stride..k * stride + CAND_FEATURES];
         let o = c.target - agent.pos;
         let along = (o.x * fwd.x + o.y * fwd.y) as f32;
         let across = (o.x * right.x + o.y * right.y) as f32;
@@ -200,4 +202,144 @@ pub(crate) fn cand_of(frontiers: &Frontiers, k: usize) -> Option<CandInfo> {
         reach: c.reach?,
         reach_cost: c.reach_cost,
     })
+}
+
+/// Scratch of the tour features (features 16-19, [`write_tour_rows`]): BFS lengths between
+/// the candidates' targets over the known traversable cells. Reused between decisions.
+#[derive(Clone, Debug, Default)]
+pub struct TourScratch {
+    dist: Vec<u32>,
+    queue: Vec<u32>,
+    /// `count x count` BFS lengths (+1, a turn's worth, as `frontier-tour` counts them).
+    between: Vec<u32>,
+    used: Vec<bool>,
+}
+
+/// A BFS length that stands for "not connected" (not expected: every candidate is reachable
+/// from the agent, so from each other), as `frontier-tour` counts a miss.
+const FAR: u32 = u32::MAX / 4;
+
+/// The largest value of features 16-18 (in units of [`COST_SCALE`]).
+const TOUR_CAP: f32 = 64.0;
+
+impl TourScratch {
+    /// BFS lengths from `from` over `map`'s traversable cells into `self.dist` (`u32::MAX`
+    /// where not reached).
+    fn bfs(&mut self, map: &impl CodeMap, from: Pos) {
+        let side = map.side();
+        self.dist.clear();
+        self.dist.resize(side * side, u32::MAX);
+        self.queue.clear();
+        let Some(s) = map.index(from) else { return };
+        self.dist[s] = 0;
+        self.queue.push(s as u32);
+        let mut head = 0;
+        while head < self.queue.len() {
+            let i = self.queue[head] as usize;
+            head += 1;
+            let (x, y) = (i / side, i % side);
+            let d = self.dist[i] + 1;
+            let mut visit = |j: usize| {
+                if self.dist[j] == u32::MAX && map.code(j) == TRAVERSABLE {
+                    self.dist[j] = d;
+                    self.queue.push(j as u32);
+                }
+            };
+            if x > 0 {
+                visit(i - side);
+            }
+            if x + 1 < side {
+                visit(i + side);
+            }
+            if y > 0 {
+                visit(i - 1);
+            }
+            if y + 1 < side {
+                visit(i + 1);
+            }
+        }
+    }
+}
+
+/// Writes features 16-19 (the tour features, module docs) of the `count` candidates (`cand(k)`
+/// in order) into columns `CAND_FEATURES..CAND_FEATURES + TOUR_FEATURES` of the rows of
+/// `feats` (stride `CAND_FEATURES + TOUR_FEATURES`, rows already written by [`write_rows`]).
+/// They are computed over the candidates kept, so with more clusters than rows they read
+/// only the cheapest `count`.
+pub(crate) fn write_tour_rows(
+    map: &impl CodeMap,
+    count: usize,
+    cand: impl Fn(usize) -> CandInfo,
+    scratch: &mut TourScratch,
+    feats: &mut [f32],
+) {
+    let stride = CAND_FEATURES + TOUR_FEATURES;
+    let n = count;
+    if n == 0 {
+        return;
+    }
+    scratch.between.clear();
+    scratch.between.resize(n * n, 0);
+    for i in 0..n {
+        scratch.bfs(map, cand(i).target);
+        for j in 0..n {
+            if i != j {
+                let d = map
+                    .index(cand(j).target)
+                    .map_or(u32::MAX, |t| scratch.dist[t]);
+                scratch.between[i * n + j] = if d == u32::MAX { FAR } else { d + 1 };
+            }
+        }
+    }
+    // The greedy (nearest-neighbour) path from each candidate through all the others: what
+    // nearest-frontier would walk next if nothing new were seen.
+    let mut greedy = [0u64; 64];
+    let mut greedy_v = Vec::new();
+    let greedy: &mut [u64] = if n <= greedy.len() {
+        &mut greedy[..n]
+    } else {
+        greedy_v.resize(n, 0);
+        &mut greedy_v
+    };
+    for (start, g) in greedy.iter_mut().enumerate() {
+        scratch.used.clear();
+        scratch.used.resize(n, false);
+        scratch.used[start] = true;
+        let (mut cur, mut total) = (start, cand(start).reach_cost as u64);
+        for _ in 1..n {
+            let (d, j) = (0..n)
+                .filter(|&j| !scratch.used[j])
+                .map(|j| (scratch.between[cur * n + j], j))
+                .min()
+                .expect("an unused candidate is left");
+            scratch.used[j] = true;
+            total += d as u64;
+            cur = j;
+        }
+        *g = total;
+    }
+    let best = *greedy.iter().min().expect("n >= 1");
+    let near = 2 * WIDE_RADIUS as u32;
+    for k in 0..n {
+        let row = &mut feats[k * stride + CAND_FEATURES..(k + 1) * stride];
+        let others = || (0..n).filter(move |&j| j != k);
+        let isolation = others().map(|j| scratch.between[k * n + j]).min();
+        let close = others()
+            .filter(|&j| scratch.between[k * n + j] <= near)
+            .count();
+        // Capped, so that a (not expected) disconnected pair gives a large value, not 1e6.
+        let scaled = |d: u64| (d as f32 / COST_SCALE).min(TOUR_CAP);
+        row[0] = isolation.map_or(0.0, |d| scaled(d as u64));
+        row[1] = scaled(greedy[k] - best);
+        row[2] = if k == 0 {
+            0.0
+        } else {
+            scaled(scratch.between[k * n] as u64)
+        };
+        row[3] = if n > 1 {
+            close as f32 / (n - 1) as f32
+        } else {
+            0.0
+        };
+    }
 }

@@ -80,7 +80,8 @@ use fnav_world::{Action, Layout};
 use serde::{Deserialize, Serialize};
 
 use crate::error::{Error, Result};
-use features::{CandInfo, cand_of, order_key, write_planes, write_rows};
+pub use features::TourScratch;
+use features::{CandInfo, cand_of, order_key, write_planes, write_rows, write_tour_rows};
 
 /// Map planes: 0 seen traversable, 1 seen blocked, 2 unseen, 3 the agent's cell.
 pub const MAP_CHANNELS: usize = 4;
@@ -89,6 +90,8 @@ pub const MAP_CHANNELS: usize = 4;
 pub const UNSEEN_PLANES: [f32; MAP_CHANNELS] = [0.0, 0.0, 1.0, 0.0];
 /// Features per candidate (see the module docs); feature 0 is 1.0 for a real candidate.
 pub const CAND_FEATURES: usize = 16;
+/// Tour features after them with [`FrontierTaskConfig::tour_features`] (16-19).
+pub const TOUR_FEATURES: usize = 4;
 /// Pose-space cost scale (actions) of features 3, 4 and 8.
 pub const COST_SCALE: f32 = 32.0;
 /// Distance scale (cells) of features 5-7.
@@ -109,6 +112,8 @@ pub struct FrontierObsLayout {
     pub side: usize,
     /// Candidate rows.
     pub max_candidates: usize,
+    /// Features per row: [`CAND_FEATURES`], plus [`TOUR_FEATURES`] with the tour features.
+    pub cand_features: usize,
 }
 
 impl FrontierObsLayout {
@@ -117,9 +122,9 @@ impl FrontierObsLayout {
         MAP_CHANNELS * self.side * self.side
     }
 
-    /// Length of the candidate rows, `max_candidates * CAND_FEATURES`.
+    /// Length of the candidate rows, `max_candidates * cand_features`.
     pub fn cand_len(&self) -> usize {
-        self.max_candidates * CAND_FEATURES
+        self.max_candidates * self.cand_features
     }
 
     /// Total observation length.
@@ -138,10 +143,11 @@ pub fn write_map_planes(map: &ObservedMap, out: &mut [f32]) {
 
 /// Writes the candidates of `frontiers` (updated on `map` with every target, i.e.
 /// [`Frontiers::update`]): the reachable clusters in nearest-frontier order, at most
-/// `max_candidates` (the cheapest). Fills `feats[..max_candidates * CAND_FEATURES]` (rows past
-/// the count zero), `mask[..max_candidates]` (true for `k < count`) and `cluster_index`
+/// `max_candidates` (the cheapest). Fills `feats[..max_candidates * F]` (rows past the count
+/// zero; `F` is [`CAND_FEATURES`], plus [`TOUR_FEATURES`] when `tour` is given: the tour
+/// features' scratch), `mask[..max_candidates]` (true for `k < count`) and `cluster_index`
 /// (cleared; `cluster_index[k]` is candidate `k`'s index into `frontiers.clusters()`), and
-/// returns the count. Allocates nothing once `cluster_index` has grown.
+/// returns the count. Allocates nothing once `cluster_index` and `tour` have grown.
 ///
 /// # Panics
 /// If `feats` or `mask` is shorter than `max_candidates` rows.
@@ -152,6 +158,7 @@ pub fn write_candidates(
     feats: &mut [f32],
     mask: &mut [bool],
     cluster_index: &mut Vec<usize>,
+    tour: Option<&mut TourScratch>,
 ) -> usize {
     cluster_index.clear();
     for k in 0..frontiers.clusters().len() {
@@ -170,15 +177,21 @@ pub fn write_candidates(
     let cand = |k: usize| -> CandInfo {
         cand_of(frontiers, cluster_index[k]).expect("only reachable clusters are listed")
     };
+    let stride = CAND_FEATURES + if tour.is_some() { TOUR_FEATURES } else { 0 };
+    let feats = &mut feats[..max_candidates * stride];
     write_rows(
         map,
         map.agent(),
         frontiers.cells().len() as u32,
         reachable,
         count,
-        cand,
-        &mut feats[..max_candidates * CAND_FEATURES],
+        &cand,
+        stride,
+        feats,
     );
+    if let Some(scratch) = tour {
+        write_tour_rows(map, count, &cand, scratch, feats);
+    }
     for (k, m) in mask[..max_candidates].iter_mut().enumerate() {
         *m = k < count;
     }
@@ -204,6 +217,12 @@ pub struct FrontierTaskConfig {
     pub step_scale: f32,
     /// Egocentric view side, odd, 3..=31 (default: 7).
     pub view_size: usize,
+    /// Append the tour features 16-19 to every candidate row (module docs): BFS lengths
+    /// between the candidates, the greedy completion cost, the distance to
+    /// nearest-frontier's pick, close neighbours (default: false, the 16 features the shipped
+    /// policy reads).
+    #[serde(skip_serializing_if = "std::ops::Not::not")]
+    pub tour_features: bool,
 }
 
 impl Default for FrontierTaskConfig {
@@ -216,11 +235,18 @@ impl Default for FrontierTaskConfig {
             coverage_threshold: 1.0,
             step_scale: 100.0,
             view_size: 7,
+            tour_features: false,
         }
     }
 }
 
 impl FrontierTaskConfig {
+    /// Features per candidate row: [`CAND_FEATURES`], plus [`TOUR_FEATURES`] with
+    /// `tour_features`.
+    pub fn cand_features(&self) -> usize {
+        CAND_FEATURES + if self.tour_features { TOUR_FEATURES } else { 0 }
+    }
+
     /// Checks every field's range, naming the field on failure (the env id is checked by
     /// [`FrontierTask::new`] when it builds it).
     pub fn validate(&self) -> Result<()> {
@@ -280,6 +306,8 @@ pub struct FrontierTask {
     feats: Vec<f32>,
     mask: Vec<bool>,
     cluster_index: Vec<usize>,
+    /// The tour features' scratch, with `tour_features`.
+    tour: Option<TourScratch>,
     count: usize,
     decisions: u32,
     stuck: bool,
@@ -305,9 +333,10 @@ impl FrontierTask {
             planner: PosePlanner::new(),
             frontiers: Frontiers::new(),
             plan: Vec::with_capacity(256),
-            feats: vec![0.0; m * CAND_FEATURES],
+            feats: vec![0.0; m * cfg.cand_features()],
             mask: vec![false; m],
             cluster_index: Vec::with_capacity(m.max(64)),
+            tour: cfg.tour_features.then(TourScratch::default),
             count: 0,
             decisions: 0,
             stuck: false,
@@ -326,6 +355,7 @@ impl FrontierTask {
         FrontierObsLayout {
             side: self.exec.map().side(),
             max_candidates: self.cfg.max_candidates,
+            cand_features: self.cfg.cand_features(),
         }
     }
 
@@ -370,6 +400,7 @@ impl FrontierTask {
             &mut self.feats,
             &mut self.mask,
             &mut self.cluster_index,
+            self.tour.as_mut(),
         );
         self.stuck = self.count == 0;
     }
@@ -601,6 +632,119 @@ mod tests {
         assert!(checked > 100, "{checked}");
     }
 
+    /// Features 16-19 (the tour features) recomputed independently: BFS lengths from the
+    /// mapping crate's distance field over the plan grid (free cells and doors, as
+    /// `frontier-tour` measures), the greedy completion by an explicit nearest-neighbour walk.
+    /// The first 16 features are the plain task's, bit for bit.
+    #[test]
+    fn tour_features_match_an_independent_computation() {
+        use fnav_mapping::distance_field::DistanceField;
+        use fnav_mapping::traversable::Passage;
+        let cfg = FrontierTaskConfig {
+            tour_features: true,
+            ..FrontierTaskConfig::default()
+        };
+        let mut t = FrontierTask::new(cfg.clone()).unwrap();
+        let mut plain = FrontierTask::new(FrontierTaskConfig::default()).unwrap();
+        let (l, lp) = (t.layout(), plain.layout());
+        assert_eq!(l.cand_features, 20);
+        let mut obs = vec![0.0; l.obs_dim()];
+        let mut obs_p = vec![0.0; lp.obs_dim()];
+        let mut mask = vec![false; l.max_candidates];
+        let mut field = DistanceField::new();
+        let (mut checked, mut nonzero) = (0, [0usize; 4]);
+        for seed in [100000, 100001, 100002, 100003] {
+            t.reset(seed);
+            plain.reset(seed);
+            let mut pick = 0usize;
+            while !t.done() {
+                let n = t.write_obs(&mut obs, &mut mask);
+                assert_eq!(plain.write_obs(&mut obs_p, &mut mask), n);
+                let m = t.executor().map();
+                let targets: Vec<Pos> = (0..n)
+                    .map(|k| {
+                        t.frontiers().clusters()[t.cluster_index()[k]]
+                            .target
+                            .unwrap()
+                    })
+                    .collect();
+                let costs: Vec<u64> = (0..n)
+                    .map(|k| t.frontiers().clusters()[t.cluster_index()[k]].reach_cost as u64)
+                    .collect();
+                let mut between = vec![0u64; n * n];
+                for i in 0..n {
+                    field.compute(m.plan_grid(), &[targets[i]], |p| {
+                        p == Passage::Free || p == Passage::Door
+                    });
+                    for j in 0..n {
+                        if i != j {
+                            between[i * n + j] = field.get(targets[j]).unwrap() as u64 + 1;
+                        }
+                    }
+                }
+                let greedy: Vec<u64> = (0..n)
+                    .map(|s| {
+                        let mut left: Vec<usize> = (0..n).filter(|&j| j != s).collect();
+                        let (mut cur, mut total) = (s, costs[s]);
+                        while !left.is_empty() {
+                            let (at, &j) = left
+                                .iter()
+                                .enumerate()
+                                .min_by_key(|&(_, &j)| (between[cur * n + j], j))
+                                .unwrap();
+                            total += between[cur * n + j];
+                            cur = j;
+                            left.remove(at);
+                        }
+                        total
+                    })
+                    .collect();
+                let best = *greedy.iter().min().unwrap();
+                for k in 0..n {
+                    let row = &obs[l.map_len() + k * 20..][..20];
+                    let row_p = &obs_p[lp.map_len() + k * 16..][..16];
+                    assert_eq!(
+                        &row[..16],
+                        row_p,
+                        "seed {seed} candidate {k}: base features"
+                    );
+                    let others: Vec<u64> = (0..n)
+                        .filter(|&j| j != k)
+                        .map(|j| between[k * n + j])
+                        .collect();
+                    let want = [
+                        others.iter().min().map_or(0.0, |&d| d as f32 / 32.0),
+                        (greedy[k] - best) as f32 / 32.0,
+                        if k == 0 {
+                            0.0
+                        } else {
+                            between[k * n] as f32 / 32.0
+                        },
+                        if n > 1 {
+                            others.iter().filter(|&&d| d <= 14).count() as f32 / (n - 1) as f32
+                        } else {
+                            0.0
+                        },
+                    ];
+                    assert_eq!(&row[16..], &want[..], "seed {seed} candidate {k}");
+                    for (c, v) in nonzero.iter_mut().zip(&want) {
+                        *c += (*v != 0.0) as usize;
+                    }
+                    checked += 1;
+                }
+                pick += 1;
+                let k = pick % n;
+                t.step(k).unwrap();
+                plain.step(k).unwrap();
+            }
+        }
+        assert!(checked > 100, "{checked}");
+        assert!(
+            nonzero.iter().all(|&c| c > 20),
+            "every tour feature varies: {nonzero:?}"
+        );
+    }
+
     #[test]
     fn buffers_stop_growing_once_warmed_up() {
         let mut t = FrontierTask::new(FrontierTaskConfig::default()).unwrap();
@@ -678,9 +822,15 @@ mod tests {
         let l = FrontierObsLayout {
             side: 40,
             max_candidates: 32,
+            cand_features: 16,
         };
         assert_eq!(l.map_len(), 4 * 1600);
         assert_eq!(l.cand_len(), 32 * 16);
         assert_eq!(l.obs_dim(), 6400 + 512);
+        let l = FrontierObsLayout {
+            cand_features: 20,
+            ..l
+        };
+        assert_eq!(l.obs_dim(), 6400 + 640);
     }
 }

@@ -17,7 +17,7 @@
 use std::path::Path;
 
 use super::snapshots::Snapshots;
-use super::{CAND_FEATURES, FrontierObsLayout, FrontierTask};
+use super::{FrontierObsLayout, FrontierTask};
 use crate::error::{Error, Result};
 use crate::npz::{Compression, NpzReader, NpzWriter};
 
@@ -115,7 +115,7 @@ impl ReturnSet {
             )));
         }
         let map = task.executor().map();
-        let rows = &task.feats[..returns.len() * CAND_FEATURES];
+        let rows = &task.feats[..returns.len() * task.layout().cand_features];
         self.snaps.push(map, map.agent().pos, rows);
         self.seeds.push(task.executor().seed());
         self.returns.extend_from_slice(returns);
@@ -279,7 +279,7 @@ mod tests {
                 let n = t.write_obs(&mut obs, &mut mask);
                 let keep = out.len();
                 assert_eq!(keep, n.min(3));
-                obs[l.map_len() + keep * CAND_FEATURES..].fill(0.0);
+                obs[l.map_len() + keep * l.cand_features..].fill(0.0);
                 for (k, m) in mask.iter_mut().enumerate() {
                     *m = k < keep;
                 }

@@ -7,7 +7,7 @@
 use fnav_world::Pos;
 
 use super::features::{BLOCKED, CodeMap};
-use super::{CAND_FEATURES, FrontierObsLayout, MAP_CHANNELS};
+use super::{CAND_FEATURES, FrontierObsLayout, MAP_CHANNELS, TOUR_FEATURES};
 use crate::error::{Error, Result};
 use crate::npz::{Array, NpzReader, NpzWriter};
 
@@ -55,7 +55,7 @@ impl Snapshots {
 
     /// Total candidate rows.
     pub fn rows(&self) -> usize {
-        self.feats.len() / CAND_FEATURES
+        self.feats.len() / self.layout.cand_features
     }
 
     /// Adds a snapshot of `map` (side `layout.side`) with the agent at `agent` and the
@@ -63,8 +63,9 @@ impl Snapshots {
     pub fn push(&mut self, map: &impl CodeMap, agent: Pos, rows: &[f32]) {
         let side = self.layout.side;
         debug_assert_eq!(map.side(), side);
-        debug_assert!(rows.len().is_multiple_of(CAND_FEATURES));
-        debug_assert!(rows.len() / CAND_FEATURES <= self.layout.max_candidates);
+        let f = self.layout.cand_features;
+        debug_assert!(rows.len().is_multiple_of(f));
+        debug_assert!(rows.len() / f <= self.layout.max_candidates);
         let (mut x0, mut y0, mut x1, mut y1) = (side, side, 0, 0);
         for i in 0..side * side {
             if map.code(i) != 0 {
@@ -92,8 +93,7 @@ impl Snapshots {
         self.agent
             .push((agent.x as usize * side + agent.y as usize) as u32);
         self.feats.extend_from_slice(rows);
-        self.cand_offset
-            .push(self.feats.len() as u64 / CAND_FEATURES as u64);
+        self.cand_offset.push((self.feats.len() / f) as u64);
     }
 
     /// Appends every snapshot of `other` (same layout).
@@ -159,8 +159,8 @@ impl Snapshots {
         );
         let count = r1 - r0;
         cands.fill(0.0);
-        cands[..count * CAND_FEATURES]
-            .copy_from_slice(&self.feats[r0 * CAND_FEATURES..r1 * CAND_FEATURES]);
+        let f = l.cand_features;
+        cands[..count * f].copy_from_slice(&self.feats[r0 * f..r1 * f]);
         for (k, m) in mask[..l.max_candidates].iter_mut().enumerate() {
             *m = k < count;
         }
@@ -188,7 +188,7 @@ impl Snapshots {
             &[self.cand_offset.len()],
             &self.cand_offset,
         )?;
-        w.add("snap_feats", &[self.rows(), CAND_FEATURES], &self.feats)?;
+        w.add("snap_feats", &[self.rows(), l.cand_features], &self.feats)?;
         Ok(())
     }
 
@@ -216,11 +216,15 @@ impl Snapshots {
         let cand_offset = r.read::<u64>("snap_cand_offset")?.data;
         let feats_a = r.read::<f32>("snap_feats")?;
         let d = agent.len();
-        if crop_a.shape != [d, 4] || feats_a.shape.get(1) != Some(&CAND_FEATURES) {
+        let f = feats_a.shape.get(1).copied().unwrap_or(0);
+        let features_ok = f == CAND_FEATURES || f == CAND_FEATURES + TOUR_FEATURES;
+        if crop_a.shape != [d, 4] || feats_a.shape.len() != 2 || !features_ok {
             return Err(bad(format!(
                 "snap_crop {:?} / snap_feats {:?} do not fit {d} snapshots of {CAND_FEATURES} \
-                 features",
-                crop_a.shape, feats_a.shape
+                 or {} features",
+                crop_a.shape,
+                feats_a.shape,
+                CAND_FEATURES + TOUR_FEATURES
             )));
         }
         let monotone = |o: &[u64], end: usize| {
@@ -261,6 +265,7 @@ impl Snapshots {
             layout: FrontierObsLayout {
                 side,
                 max_candidates,
+                cand_features: f,
             },
             agent,
             crop,
