@@ -47,6 +47,8 @@ pub trait Decisions: Sync {
     fn side(&self) -> usize;
     /// Candidate rows per observation.
     fn max_candidates(&self) -> usize;
+    /// Features per candidate row (16, or 20 with the tour features).
+    fn cand_features(&self) -> usize;
     /// Number of decisions.
     fn len(&self) -> usize;
     /// Whether there are none.
@@ -67,6 +69,9 @@ impl Decisions for fnav_tasks::frontier_task::ImitationSet {
     }
     fn max_candidates(&self) -> usize {
         self.layout.max_candidates
+    }
+    fn cand_features(&self) -> usize {
+        self.layout.cand_features
     }
     fn len(&self) -> usize {
         self.len
@@ -432,13 +437,19 @@ pub(crate) fn read_adam(
 }
 
 fn check_layout(cfg: &FrontierPolicyConfig, data: &dyn Decisions) -> Result<()> {
-    if cfg.side != data.side() || cfg.max_candidates != data.max_candidates() {
+    if cfg.side != data.side()
+        || cfg.max_candidates != data.max_candidates()
+        || cfg.cand_features != data.cand_features()
+    {
         return Err(Error::Mismatch(format!(
-            "the policy reads side {} with {} candidates, the data has side {} with {}",
+            "the policy reads side {} with {} candidates of {} features, the data has side {} \
+             with {} of {}",
             cfg.side,
             cfg.max_candidates,
+            cfg.cand_features,
             data.side(),
-            data.max_candidates()
+            data.max_candidates(),
+            data.cand_features()
         )));
     }
     Ok(())
@@ -488,6 +499,7 @@ fn obs_dim_of(data: &dyn Decisions) -> usize {
     FrontierPolicyConfig {
         side: data.side(),
         max_candidates: data.max_candidates(),
+        cand_features: data.cand_features(),
         ..FrontierPolicyConfig::default()
     }
     .obs_dim()

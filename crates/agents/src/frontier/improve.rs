@@ -41,7 +41,7 @@ use fnav_learning::nets::FrontierPolicy;
 use fnav_learning::optimizer::Adam;
 use fnav_learning::ppo::derive_seed;
 use fnav_tasks::frontier_task::{
-    CAND_FEATURES, FrontierTask, FrontierTaskConfig, MAP_CHANNELS, ReturnSet, returns_to_go,
+    FrontierTask, FrontierTaskConfig, MAP_CHANNELS, ReturnSet, returns_to_go,
 };
 use fnav_tasks::seeds::{Seeds, check_training_range, check_validation_range};
 use rand::seq::SliceRandom;
@@ -415,14 +415,14 @@ fn batch_tensors(
         });
     let (map_len, side) = (l.map_len(), l.side);
     let mut maps = Vec::with_capacity(n * map_len);
-    let mut cands = Vec::with_capacity(n * k * CAND_FEATURES);
+    let mut cands = Vec::with_capacity(n * k * l.cand_features);
     for o in obs.chunks(d) {
         maps.extend_from_slice(&o[..map_len]);
         cands.extend_from_slice(&o[map_len..]);
     }
     (
         Tensor::from_data(TensorData::new(maps, [n, MAP_CHANNELS, side, side]), device),
-        Tensor::from_data(TensorData::new(cands, [n, k, CAND_FEATURES]), device),
+        Tensor::from_data(TensorData::new(cands, [n, k, l.cand_features]), device),
         Tensor::from_data(TensorData::new(tg, [n, k]), device),
         Tensor::from_data(TensorData::new(valid, [n, k]), device),
     )
