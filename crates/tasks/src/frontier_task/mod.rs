@@ -48,6 +48,18 @@
 //! | 14 | seen traversable cells in the wide window / area | known free space around |
 //! | 15 | frontier cells (any cluster) in the wide window / area | how much frontier work is left near it |
 //!
+//! With [`FrontierTaskConfig::tour_features`] every row has four more ([`TOUR_FEATURES`]),
+//! computed over the kept candidates with `d(i, j)` the BFS length between two targets over
+//! known traversable cells plus one (a turn's worth, as `frontier-tour` counts it), each
+//! capped at 64:
+//!
+//! | # | feature | why |
+//! |---|---------|-----|
+//! | 16 | `min_j d(k, j) / COST_SCALE` over the other candidates (0 when alone) | isolation: what leaving it costs later |
+//! | 17 | (`cost` + the nearest-neighbour path from `t` through all others) minus its minimum over candidates, `/ COST_SCALE` | what nearest-frontier would walk next if nothing new were seen |
+//! | 18 | `d(k, 0) / COST_SCALE` (0 for `k = 0`) | how far from nearest-frontier's pick |
+//! | 19 | other candidates with `d(k, j) <= 2 WIDE_RADIUS`, over `count - 1` | frontiers in the same region |
+//!
 //! Window cells off the canvas count as neither unseen nor seen. Features 1, 2 and 4 make
 //! nearest-frontier exactly learnable; 9-15 carry what beating it needs (a small cluster next to
 //! much unseen space in the agent's room is worth finishing before a cheap one beyond a door).
