@@ -204,7 +204,7 @@ pub(crate) fn cand_of(frontiers: &Frontiers, k: usize) -> Option<CandInfo> {
     })
 }
 
-/// Scratch of the tour features (features 16-19, [`write_tour_rows`]): BFS lengths between
+/// Scratch of the tour features (features 16-19, the module docs): BFS lengths between
 /// the candidates' targets over the known traversable cells. Reused between decisions.
 #[derive(Clone, Debug, Default)]
 pub struct TourScratch {
