@@ -27,9 +27,9 @@
 
 use fnav_world::Pos;
 
+use super::frontier_tour::{cheapest_clusters, distances_between};
 use super::{Choice, DecisionContext, Explorer};
 use crate::distance_field::DistanceField;
-use crate::traversable::Passage;
 
 /// The distance-advantage explorer (see the module docs).
 #[derive(Clone, Debug)]
@@ -41,6 +41,8 @@ pub struct DistanceAdvantage {
     field: DistanceField,
     /// `(reach cost, target, cluster index)` of the candidates.
     cands: Vec<(u32, Pos, usize)>,
+    /// `n x n` BFS lengths between candidates.
+    between: Vec<u32>,
 }
 
 impl DistanceAdvantage {
@@ -51,6 +53,7 @@ impl DistanceAdvantage {
             max_clusters: max_clusters.max(1),
             field: DistanceField::new(),
             cands: Vec::new(),
+            between: Vec::new(),
         }
     }
 }
@@ -74,14 +77,7 @@ impl Explorer for DistanceAdvantage {
     }
 
     fn choose(&mut self, ctx: &DecisionContext<'_>) -> Choice {
-        self.cands.clear();
-        for (k, c) in ctx.frontiers.clusters().iter().enumerate() {
-            if let (Some(t), Some(_)) = (c.target, c.reach) {
-                self.cands.push((c.reach_cost, t, k));
-            }
-        }
-        self.cands.sort_by_key(|&(cost, t, _)| (cost, t.x, t.y));
-        self.cands.truncate(self.max_clusters);
+        cheapest_clusters(ctx, self.max_clusters, &mut self.cands);
         let n = self.cands.len();
         if n <= 1 {
             return self
@@ -89,20 +85,17 @@ impl Explorer for DistanceAdvantage {
                 .first()
                 .map_or(Choice::Stop, |c| Choice::Cluster(c.2));
         }
-        let grid = ctx.map.plan_grid();
-        let (field, cands) = (&mut self.field, &self.cands);
-        let isolation = |i: usize, field: &mut DistanceField| {
-            field.compute(grid, &[cands[i].1], |p| {
-                p == Passage::Free || p == Passage::Door
-            });
-            (0..n)
+        distances_between(ctx, &self.cands, &mut self.field, &mut self.between);
+        let between = &self.between;
+        let scored = self.cands.iter().enumerate().map(|(i, c)| {
+            let isolation = (0..n)
                 .filter(|&j| j != i)
-                .map(|j| field.get(cands[j].1).map_or(u32::MAX / 4, |d| d + 1))
+                .map(|j| between[i * n + j])
                 .min()
-                .expect("n >= 2")
-        };
-        let scored: Vec<(u32, u32)> = (0..n).map(|i| (cands[i].0, isolation(i, field))).collect();
-        let k = pick(scored.into_iter(), self.weight).expect("n >= 2");
+                .expect("n >= 2");
+            (c.0, isolation)
+        });
+        let k = pick(scored, self.weight).expect("n >= 2");
         Choice::Cluster(self.cands[k].2)
     }
 }

@@ -128,15 +128,7 @@ impl Explorer for FrontierTour {
     }
 
     fn choose(&mut self, ctx: &DecisionContext<'_>) -> Choice {
-        self.cands.clear();
-        for (k, c) in ctx.frontiers.clusters().iter().enumerate() {
-            if let (Some(t), Some(_)) = (c.target, c.reach) {
-                self.cands.push((c.reach_cost, t, k));
-            }
-        }
-        // Nearest-frontier's order: reach cost, then target (x, y).
-        self.cands.sort_by_key(|&(cost, t, _)| (cost, t.x, t.y));
-        self.cands.truncate(self.max_clusters);
+        cheapest_clusters(ctx, self.max_clusters, &mut self.cands);
         let n = self.cands.len();
         if n <= 1 {
             return self
@@ -144,24 +136,7 @@ impl Explorer for FrontierTour {
                 .first()
                 .map_or(Choice::Stop, |c| Choice::Cluster(c.2));
         }
-        self.between.clear();
-        self.between.resize(n * n, 0);
-        let grid = ctx.map.plan_grid();
-        for i in 0..n {
-            self.field.compute(grid, &[self.cands[i].1], |p| {
-                p == Passage::Free || p == Passage::Door
-            });
-            for j in 0..n {
-                if i != j {
-                    // Targets are reachable from the agent, so from each other; a miss (not
-                    // expected) costs as much as a detour can.
-                    self.between[i * n + j] = self
-                        .field
-                        .get(self.cands[j].1)
-                        .map_or(u32::MAX / 4, |d| d + 1);
-                }
-            }
-        }
+        distances_between(ctx, &self.cands, &mut self.field, &mut self.between);
         let mut best_cost = u64::MAX;
         for start in 0..n {
             self.build(start);
@@ -172,6 +147,51 @@ impl Explorer for FrontierTour {
             }
         }
         Choice::Cluster(self.cands[self.best[0]].2)
+    }
+}
+
+/// The reachable clusters as `(reach cost, target, cluster index)`, in nearest-frontier's
+/// order (reach cost, then target `(x, y)`), the cheapest `max` kept: the candidates of
+/// `frontier-tour` and `distance-advantage`.
+pub(super) fn cheapest_clusters(
+    ctx: &DecisionContext<'_>,
+    max: usize,
+    cands: &mut Vec<(u32, Pos, usize)>,
+) {
+    cands.clear();
+    for (k, c) in ctx.frontiers.clusters().iter().enumerate() {
+        if let (Some(t), Some(_)) = (c.target, c.reach) {
+            cands.push((c.reach_cost, t, k));
+        }
+    }
+    cands.sort_by_key(|&(cost, t, _)| (cost, t.x, t.y));
+    cands.truncate(max);
+}
+
+/// `between[i * n + j]`: the BFS length between candidates `i` and `j`'s targets over known
+/// traversable cells (closed doors passable) plus one action, a turn's worth (0 on the
+/// diagonal).
+pub(super) fn distances_between(
+    ctx: &DecisionContext<'_>,
+    cands: &[(u32, Pos, usize)],
+    field: &mut DistanceField,
+    between: &mut Vec<u32>,
+) {
+    let n = cands.len();
+    between.clear();
+    between.resize(n * n, 0);
+    let grid = ctx.map.plan_grid();
+    for i in 0..n {
+        field.compute(grid, &[cands[i].1], |p| {
+            p == Passage::Free || p == Passage::Door
+        });
+        for j in 0..n {
+            if i != j {
+                // Targets are reachable from the agent, so from each other; a miss (not
+                // expected) costs as much as a detour can.
+                between[i * n + j] = field.get(cands[j].1).map_or(u32::MAX / 4, |d| d + 1);
+            }
+        }
     }
 }
 
