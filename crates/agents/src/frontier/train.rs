@@ -80,6 +80,15 @@ fn meta(
     }
 }
 
+/// `x` with `digits` decimals, or `-` when it is not a number.
+fn finite_or_dash(x: f64, digits: usize) -> String {
+    if x.is_finite() {
+        format!("{x:.digits$}")
+    } else {
+        "-".into()
+    }
+}
+
 fn append_jsonl(path: &Path, v: &Value) -> Result<()> {
     let mut f = std::fs::OpenOptions::new()
         .create(true)
@@ -344,8 +353,8 @@ pub fn train(opts: &RunOptions, expert: Option<&Path>) -> Result<()> {
                     .collect();
                 eprintln!(
                     "improve iteration {}: {:?} labelled, loss {:.4}, kept epoch {} (held-out \
-                     excess over nearest-frontier {}), best-pick {:.3} \
-                     (excess {:.2} steps; nearest-frontier {:.3}, {:.2}), validation x nearest-frontier: {} (mean {:.4}), \
+                     excess over nearest-frontier {}), best-pick {} \
+                     (excess {} steps; nearest-frontier {:.3}, {:.2}), validation x nearest-frontier: {} (mean {:.4}), \
                      {:.0}/{:.0}/{:.0} s",
                     st.iteration,
                     st.collected,
@@ -353,8 +362,9 @@ pub fn train(opts: &RunOptions, expert: Option<&Path>) -> Result<()> {
                     st.kept_epoch,
                     st.held_out_excess
                         .map_or("-".into(), |x| format!("{x:+.2} steps")),
-                    st.fresh_best_pick,
-                    st.fresh_excess,
+                    // NaN where no decision of this iteration was measured.
+                    finite_or_dash(st.fresh_best_pick, 3),
+                    finite_or_dash(st.fresh_excess, 2),
                     st.expert_best_pick,
                     st.expert_excess,
                     v.join(", "),
