@@ -76,6 +76,9 @@ impl Decisions for Synthetic {
     fn max_candidates(&self) -> usize {
         K
     }
+    fn cand_features(&self) -> usize {
+        F
+    }
     fn len(&self) -> usize {
         self.labels.len()
     }
