@@ -27,7 +27,7 @@
 
 use fnav_world::Pos;
 
-use super::frontier_tour::{cheapest_clusters, distances_between};
+use super::frontier_tour::{cheapest_clusters, distances_between, without_choice};
 use super::{Choice, DecisionContext, Explorer};
 use crate::distance_field::DistanceField;
 
@@ -78,13 +78,10 @@ impl Explorer for DistanceAdvantage {
 
     fn choose(&mut self, ctx: &DecisionContext<'_>) -> Choice {
         cheapest_clusters(ctx, self.max_clusters, &mut self.cands);
-        let n = self.cands.len();
-        if n <= 1 {
-            return self
-                .cands
-                .first()
-                .map_or(Choice::Stop, |c| Choice::Cluster(c.2));
+        if let Some(choice) = without_choice(&self.cands) {
+            return choice;
         }
+        let n = self.cands.len();
         distances_between(ctx, &self.cands, &mut self.field, &mut self.between);
         let between = &self.between;
         let scored = self.cands.iter().enumerate().map(|(i, c)| {

@@ -129,13 +129,10 @@ impl Explorer for FrontierTour {
 
     fn choose(&mut self, ctx: &DecisionContext<'_>) -> Choice {
         cheapest_clusters(ctx, self.max_clusters, &mut self.cands);
-        let n = self.cands.len();
-        if n <= 1 {
-            return self
-                .cands
-                .first()
-                .map_or(Choice::Stop, |c| Choice::Cluster(c.2));
+        if let Some(choice) = without_choice(&self.cands) {
+            return choice;
         }
+        let n = self.cands.len();
         distances_between(ctx, &self.cands, &mut self.field, &mut self.between);
         let mut best_cost = u64::MAX;
         for start in 0..n {
@@ -166,6 +163,15 @@ pub(super) fn cheapest_clusters(
     }
     cands.sort_by_key(|&(cost, t, _)| (cost, t.x, t.y));
     cands.truncate(max);
+}
+
+/// The choice when there is nothing to weigh: stop without candidates, the only one with one.
+pub(super) fn without_choice(cands: &[(u32, Pos, usize)]) -> Option<Choice> {
+    match cands {
+        [] => Some(Choice::Stop),
+        [only] => Some(Choice::Cluster(only.2)),
+        _ => None,
+    }
 }
 
 /// `between[i * n + j]`: the BFS length between candidates `i` and `j`'s targets over known
