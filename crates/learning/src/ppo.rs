@@ -369,17 +369,24 @@ impl<P: Policy, E: VecEnv> Trainer<P, E> {
         Ok(())
     }
 
-    /// The critic's values `[N]` of `obs`, by the host forward where there is one.
-    fn values_of(&mut self, final_obs: bool, starts: &[bool]) -> Vec<f32> {
-        let obs = if final_obs {
-            &self.buffers.final_obs
+    /// The critic's values `[N]` of the observations after the step (`final_obs` false) or of
+    /// the cut-off episodes' last ones (`final_obs` true, read from the recurrent state that saw
+    /// them, not advanced), by the host forward where there is one.
+    fn values_of(&mut self, final_obs: bool) -> Vec<f32> {
+        let n = self.spec.num_envs;
+        let (obs, continuing);
+        let starts = if final_obs {
+            obs = &self.buffers.final_obs;
+            continuing = vec![false; n];
+            &continuing[..]
         } else {
-            &self.buffers.obs
+            obs = &self.buffers.obs;
+            &self.next_starts[..]
         };
         match &mut self.host {
             Some(host) => {
                 let mut values = Vec::new();
-                host.forward(obs, self.spec.num_envs, &mut self.host_scratch, &mut values);
+                host.forward(obs, n, &mut self.host_scratch, &mut values);
                 values
             }
             None => self.agent.values(obs, starts),
@@ -505,10 +512,8 @@ impl<P: Policy, E: VecEnv> Trainer<P, E> {
             self.env.step(actions, &mut self.buffers)?;
             self.timings.env += t1.elapsed().as_secs_f64();
             if cfg.bootstrap_truncated && self.buffers.has_final_obs.contains(&true) {
-                // The value of each cut-off episode's last observation, from the recurrent
-                // state that saw that episode (not advanced).
-                let continuing = vec![false; n];
-                let final_values = self.values_of(true, &continuing);
+                // The value of each cut-off episode's last observation.
+                let final_values = self.values_of(true);
                 bootstrap_truncated(
                     &mut self.buffers.rewards,
                     &self.buffers.has_final_obs,
@@ -533,8 +538,7 @@ impl<P: Policy, E: VecEnv> Trainer<P, E> {
 
         // GAE(lambda), bootstrapped from the value of the observation after the rollout.
         let t_update = Instant::now();
-        let starts = self.next_starts.clone();
-        let last_values = self.values_of(false, &starts);
+        let last_values = self.values_of(false);
         let (advantages, returns) = gae(
             &self.storage.rewards,
             &self.storage.values,
