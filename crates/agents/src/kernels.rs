@@ -51,7 +51,8 @@ pub fn conv_lstm_kernel(net: &ConvLstmPolicy) -> Result<ConvLstmInference> {
 /// since that env's last decision; the envs run in parallel on rayon's threads. Each env's
 /// result depends only on its own inputs, never on the thread count.
 pub struct FrontierHostForward {
-    kernels: Vec<FrontierInference>,
+    /// Each env's kernel, with its logits buffer (no allocation per step).
+    kernels: Vec<(FrontierInference, Vec<f32>)>,
     /// The policy's canvas side, map-plane length and candidate rows (`config`'s).
     side: usize,
     map_len: usize,
@@ -96,7 +97,7 @@ impl HostForward<FrontierPolicy> for FrontierHostForward {
         (self.rows, self.cand_features) = (c.max_candidates, c.cand_features);
         // One per env, cloned in `forward` (the count is the batch's).
         self.kernels.clear();
-        self.kernels.push(kernel);
+        self.kernels.push((kernel, Vec::new()));
         Ok(())
     }
 
@@ -130,7 +131,7 @@ impl HostForward<FrontierPolicy> for FrontierHostForward {
             .zip(obs.par_chunks(dim))
             .zip(logits.par_chunks_mut(k))
             .zip(values.par_iter_mut())
-            .for_each_init(Vec::new, |row, (((kernel, o), l), v)| {
+            .for_each(|((((kernel, row), o), l), v)| {
                 let (planes, cands) = o.split_at(map_len);
                 *v = kernel
                     .logits_and_value_with(planes, side, Changes::Compare, cands, row)
