@@ -17,7 +17,7 @@ use std::path::Path;
 
 use fnav_mapping::{Choice, DecisionContext, Explorer, Frontiers, ObservedMap};
 use fnav_tasks::frontier_task::{
-    CAND_FEATURES, MapPlanes, TOUR_FEATURES, TourScratch, UNSEEN_PLANES, write_candidates,
+    MapPlanes, TourScratch, UNSEEN_PLANES, row_features, tour_features_of, write_candidates,
 };
 
 use crate::{Changes, Error, FrontierInference, Params, Result};
@@ -59,17 +59,15 @@ impl FrontierScorer {
     /// that reads neither 16 nor 20 is refused.
     pub fn with_kernel(kernel: FrontierInference, max_candidates: usize) -> Result<FrontierScorer> {
         let f = kernel.cand_features();
-        let tour = match f {
-            CAND_FEATURES => None,
-            _ if f == CAND_FEATURES + TOUR_FEATURES => Some(TourScratch::default()),
-            _ => {
-                return Err(Error::Mismatch(format!(
-                    "the frontier policy reads {f} features per candidate; the task writes \
-                     {CAND_FEATURES}, or {} with tour features",
-                    CAND_FEATURES + TOUR_FEATURES
-                )));
-            }
+        let Some(tour_features) = tour_features_of(f) else {
+            return Err(Error::Mismatch(format!(
+                "the frontier policy reads {f} features per candidate; the task writes {}, or \
+                 {} with tour features",
+                row_features(false),
+                row_features(true)
+            )));
         };
+        let tour = tour_features.then(TourScratch::default);
         Ok(FrontierScorer {
             kernel,
             max_candidates,

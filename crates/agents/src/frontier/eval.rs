@@ -26,7 +26,7 @@ use fnav_learning::burn::tensor::{Device, Tensor, TensorData};
 use fnav_mapping::{EpisodeStats, ExploreSummary, Frontiers, PosePlanner};
 use fnav_tasks::frontier_task::{
     CAND_FEATURES, FrontierObsLayout, FrontierTask, FrontierTaskConfig, MAP_CHANNELS,
-    TOUR_FEATURES, TourScratch, write_candidates, write_map_planes,
+    TOUR_FEATURES, TourScratch, row_features, tour_features_of, write_candidates, write_map_planes,
 };
 use fnav_tasks::global_task::{GlobalConfig, GlobalTask};
 use fnav_tasks::seeds::Seeds;
@@ -240,11 +240,12 @@ pub fn evaluate_protocol(
         .side();
     let max_candidates = policy.config().max_candidates;
     // The policy's own row width says whether it reads the tour features.
-    let tour_features = policy.config().cand_features == CAND_FEATURES + TOUR_FEATURES;
+    // (Another width is refused by check_layout.)
+    let tour_features = tour_features_of(policy.config().cand_features).unwrap_or(false);
     let l = FrontierObsLayout {
         side,
         max_candidates,
-        cand_features: CAND_FEATURES + if tour_features { TOUR_FEATURES } else { 0 },
+        cand_features: row_features(tour_features),
     };
     check_layout(policy, l)?;
     let (net, device) = inference(policy);

@@ -19,7 +19,7 @@ use fnav_world::{Dir, Pos};
 
 use super::features::{CandInfo, Codes, TourScratch, order_key, write_rows, write_tour_rows};
 use super::snapshots::Snapshots;
-use super::{CAND_FEATURES, FrontierObsLayout, TOUR_FEATURES};
+use super::{FrontierObsLayout, row_features};
 use crate::error::{Error, Result};
 use crate::expert::Manifest;
 use crate::npz::{Array, Element, NpzReader};
@@ -166,7 +166,7 @@ impl ImitationSet {
         let limit = max_decisions.unwrap_or(usize::MAX);
         // A capacity hint only: the file's count is not trusted with an allocation.
         let hint = (manifest.counts.decisions as usize).min(limit).min(1 << 16);
-        let stride = CAND_FEATURES + if tour_features { TOUR_FEATURES } else { 0 };
+        let stride = row_features(tour_features);
         let layout = FrontierObsLayout {
             side,
             max_candidates,

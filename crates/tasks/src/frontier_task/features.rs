@@ -213,6 +213,8 @@ pub struct TourScratch {
     /// `count x count` BFS lengths (+1, a turn's worth, as `frontier-tour` counts them).
     between: Vec<u32>,
     used: Vec<bool>,
+    /// Per candidate, the greedy completion's length.
+    greedy: Vec<u64>,
 }
 
 /// A BFS length that stands for "not connected" (not expected: every candidate is reachable
@@ -293,15 +295,9 @@ pub(crate) fn write_tour_rows(
     }
     // The greedy (nearest-neighbour) path from each candidate through all the others: what
     // nearest-frontier would walk next if nothing new were seen.
-    let mut greedy = [0u64; 64];
-    let mut greedy_v = Vec::new();
-    let greedy: &mut [u64] = if n <= greedy.len() {
-        &mut greedy[..n]
-    } else {
-        greedy_v.resize(n, 0);
-        &mut greedy_v
-    };
-    for (start, g) in greedy.iter_mut().enumerate() {
+    scratch.greedy.clear();
+    scratch.greedy.resize(n, 0);
+    for (start, g) in scratch.greedy.iter_mut().enumerate() {
         scratch.used.clear();
         scratch.used.resize(n, false);
         scratch.used[start] = true;
@@ -318,6 +314,7 @@ pub(crate) fn write_tour_rows(
         }
         *g = total;
     }
+    let greedy = &scratch.greedy;
     let best = *greedy.iter().min().expect("n >= 1");
     let near = 2 * WIDE_RADIUS as u32;
     for k in 0..n {

@@ -104,6 +104,20 @@ pub const UNSEEN_PLANES: [f32; MAP_CHANNELS] = [0.0, 0.0, 1.0, 0.0];
 pub const CAND_FEATURES: usize = 16;
 /// Tour features after them with [`FrontierTaskConfig::tour_features`] (16-19).
 pub const TOUR_FEATURES: usize = 4;
+
+/// Features per candidate row: [`CAND_FEATURES`], plus [`TOUR_FEATURES`] with the tour
+/// features.
+pub const fn row_features(tour_features: bool) -> usize {
+    CAND_FEATURES + if tour_features { TOUR_FEATURES } else { 0 }
+}
+
+/// Whether rows of `width` features carry the tour features ([`row_features`] inverted);
+/// `None` for a width the task never writes.
+pub fn tour_features_of(width: usize) -> Option<bool> {
+    [false, true]
+        .into_iter()
+        .find(|&t| row_features(t) == width)
+}
 /// Pose-space cost scale (actions) of features 3, 4 and 8.
 pub const COST_SCALE: f32 = 32.0;
 /// Distance scale (cells) of features 5-7.
@@ -189,7 +203,7 @@ pub fn write_candidates(
     let cand = |k: usize| -> CandInfo {
         cand_of(frontiers, cluster_index[k]).expect("only reachable clusters are listed")
     };
-    let stride = CAND_FEATURES + if tour.is_some() { TOUR_FEATURES } else { 0 };
+    let stride = row_features(tour.is_some());
     let feats = &mut feats[..max_candidates * stride];
     write_rows(
         map,
@@ -197,12 +211,12 @@ pub fn write_candidates(
         frontiers.cells().len() as u32,
         reachable,
         count,
-        &cand,
+        cand,
         stride,
         feats,
     );
     if let Some(scratch) = tour {
-        write_tour_rows(map, count, &cand, scratch, feats);
+        write_tour_rows(map, count, cand, scratch, feats);
     }
     for (k, m) in mask[..max_candidates].iter_mut().enumerate() {
         *m = k < count;
@@ -256,7 +270,7 @@ impl FrontierTaskConfig {
     /// Features per candidate row: [`CAND_FEATURES`], plus [`TOUR_FEATURES`] with
     /// `tour_features`.
     pub fn cand_features(&self) -> usize {
-        CAND_FEATURES + if self.tour_features { TOUR_FEATURES } else { 0 }
+        row_features(self.tour_features)
     }
 
     /// Checks every field's range, naming the field on failure (the env id is checked by
