@@ -14,7 +14,7 @@ use fnav_learning::burn::tensor::{Tensor, TensorData};
 use fnav_learning::nets::FrontierPolicy;
 use fnav_mapping::{EpisodeRunner, ExploreConfig, Frontiers, PosePlanner};
 use fnav_tasks::frontier_task::{
-    CAND_FEATURES, MAP_CHANNELS, UNSEEN_PLANES, write_candidates, write_map_planes,
+    CAND_FEATURES, MAP_CHANNELS, RowWriter, UNSEEN_PLANES, write_candidates, write_map_planes,
 };
 
 /// Map planes and candidate rows of every decision of nearest-frontier episodes from seed
@@ -23,6 +23,7 @@ fn decisions(k: usize) -> Vec<(usize, Vec<f32>, Vec<f32>)> {
     let mut out = Vec::new();
     let mut planner = PosePlanner::new();
     let mut fr = Frontiers::new();
+    let mut rows = RowWriter::default();
     for seed in 100_000..100_010 {
         for steps in (4..80).step_by(4) {
             let cfg = ExploreConfig {
@@ -35,7 +36,7 @@ fn decisions(k: usize) -> Vec<(usize, Vec<f32>, Vec<f32>)> {
             fr.update(map, &mut planner);
             let (mut feats, mut mask, mut index) =
                 (vec![0.0; k * CAND_FEATURES], vec![false; k], Vec::new());
-            if write_candidates(map, &fr, k, &mut feats, &mut mask, &mut index, None) == 0 {
+            if write_candidates(map, &fr, k, &mut feats, &mut mask, &mut index, &mut rows) == 0 {
                 continue;
             }
             let s = map.side();

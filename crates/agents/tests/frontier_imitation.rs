@@ -12,6 +12,7 @@ use std::collections::BTreeMap;
 
 use fnav_agents::frontier::imitation::{Decisions, Imitation, ImitationConfig, agreement};
 use fnav_learning::nets::{FrontierPolicy, FrontierPolicyConfig};
+use fnav_tasks::frontier_task::RowLayout;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
@@ -195,7 +196,7 @@ fn imitation_on_real_expert_data_learns_and_resumes() {
         ..ExpertConfig::default()
     };
     generate(&expert, dir.path(), false, &|_| {}).unwrap();
-    let data = ImitationSet::load(dir.path(), 16, None, false).unwrap();
+    let data = ImitationSet::load(dir.path(), 16, None, RowLayout::default()).unwrap();
     assert!(data.len > 200, "{}", data.len);
     let dev = fnav_learning::default_device();
     let net_cfg = FrontierPolicyConfig {

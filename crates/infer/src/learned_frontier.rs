@@ -16,9 +16,7 @@
 use std::path::Path;
 
 use fnav_mapping::{Choice, DecisionContext, Explorer, Frontiers, ObservedMap};
-use fnav_tasks::frontier_task::{
-    MapPlanes, TourScratch, UNSEEN_PLANES, row_features, tour_features_of, write_candidates,
-};
+use fnav_tasks::frontier_task::{MapPlanes, RowLayout, RowWriter, UNSEEN_PLANES, write_candidates};
 
 use crate::{Changes, Error, FrontierInference, Params, Result};
 
@@ -35,8 +33,8 @@ pub struct FrontierScorer {
     feats: Vec<f32>,
     mask: Vec<bool>,
     index: Vec<usize>,
-    /// The tour features' scratch, for a policy that reads them (20 features a row).
-    tour: Option<TourScratch>,
+    /// Writes the rows the policy reads (its width says which [`RowLayout`]).
+    rows: RowWriter,
     logits: Vec<f32>,
     ranked: Vec<(f32, usize)>,
 }
@@ -54,20 +52,17 @@ impl FrontierScorer {
         FrontierScorer::with_kernel(kernel, max_candidates)
     }
 
-    /// A scorer around `kernel`, `max_candidates` rows per decision. The rows carry the tour
-    /// features when the policy reads 20 features (`tour_features` in its task); a policy
-    /// that reads neither 16 nor 20 is refused.
+    /// A scorer around `kernel`, `max_candidates` rows per decision. The rows are of the
+    /// [`RowLayout`] of the policy's width (tour features, candidate view); a policy that
+    /// reads another width is refused.
     pub fn with_kernel(kernel: FrontierInference, max_candidates: usize) -> Result<FrontierScorer> {
         let f = kernel.cand_features();
-        let Some(tour_features) = tour_features_of(f) else {
+        let Some(layout) = RowLayout::of_width(f) else {
             return Err(Error::Mismatch(format!(
-                "the frontier policy reads {f} features per candidate; the task writes {}, or \
-                 {} with tour features",
-                row_features(false),
-                row_features(true)
+                "the frontier policy reads {f} features per candidate; the task writes {}",
+                RowLayout::widths()
             )));
         };
-        let tour = tour_features.then(TourScratch::default);
         Ok(FrontierScorer {
             kernel,
             max_candidates,
@@ -75,7 +70,7 @@ impl FrontierScorer {
             feats: vec![0.0; max_candidates * f],
             mask: vec![false; max_candidates],
             index: Vec::with_capacity(max_candidates),
-            tour,
+            rows: RowWriter::new(layout),
             logits: Vec::with_capacity(max_candidates),
             ranked: Vec::with_capacity(max_candidates),
         })
@@ -104,7 +99,7 @@ impl FrontierScorer {
             &mut self.feats,
             &mut self.mask,
             &mut self.index,
-            self.tour.as_mut(),
+            &mut self.rows,
         );
         if count == 0 {
             return &self.ranked;

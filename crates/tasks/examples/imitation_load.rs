@@ -5,7 +5,7 @@
 
 use std::path::Path;
 
-use fnav_tasks::frontier_task::ImitationSet;
+use fnav_tasks::frontier_task::{ImitationSet, RowLayout};
 
 fn main() {
     let dir = std::env::var("FNAV_EXPERT_DIR").unwrap_or_else(|_| "data/expert-2k".into());
@@ -21,7 +21,7 @@ fn main() {
             .unwrap_or_default()
     };
     let t0 = std::time::Instant::now();
-    let set = match ImitationSet::load(dir, 32, None, false) {
+    let set = match ImitationSet::load(dir, 32, None, RowLayout::default()) {
         Ok(s) => s,
         Err(e) => {
             eprintln!("error: {e}");

@@ -11,7 +11,7 @@ use std::path::{Path, PathBuf};
 
 use fnav_base::fuzz::{Mix, cases, mutate_bytes};
 use fnav_tasks::expert::{self, ExpertConfig, MANIFEST_FILE};
-use fnav_tasks::frontier_task::ImitationSet;
+use fnav_tasks::frontier_task::{ImitationSet, RowLayout};
 use fnav_tasks::{SubmapConfig, SubmapSource};
 
 /// A JSON manifest with one number, string or list replaced by an edge value.
@@ -54,7 +54,7 @@ fn check(dir: &Path, what: &str) -> usize {
     let readers: [Reader; 2] = [
         (
             "ImitationSet::load",
-            Box::new(|| ImitationSet::load(dir, 32, None, false).map(|s| s.len)),
+            Box::new(|| ImitationSet::load(dir, 32, None, RowLayout::default()).map(|s| s.len)),
         ),
         (
             "SubmapSource::from_shards",
@@ -171,7 +171,7 @@ fn manifests_with_impossible_sizes_are_refused_before_allocating() {
         *bad.pointer_mut(pointer).unwrap() = v;
         std::fs::write(&path, serde_json::to_string(&bad).unwrap()).unwrap();
         for err in [
-            ImitationSet::load(t.path(), 32, None, false)
+            ImitationSet::load(t.path(), 32, None, RowLayout::default())
                 .map(|_| ())
                 .unwrap_err(),
             SubmapSource::from_shards(t.path(), SubmapConfig::default())

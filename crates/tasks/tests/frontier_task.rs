@@ -10,7 +10,9 @@ use fnav_mapping::{
     Replan,
 };
 use fnav_tasks::expert::{self, ExpertConfig};
-use fnav_tasks::frontier_task::{CAND_FEATURES, FrontierTask, FrontierTaskConfig, ImitationSet};
+use fnav_tasks::frontier_task::{
+    CAND_FEATURES, FrontierTask, FrontierTaskConfig, ImitationSet, RowLayout,
+};
 use fnav_tasks::npz::NpzReader;
 use fnav_world::Pos;
 use rand::{Rng, SeedableRng};
@@ -28,14 +30,15 @@ impl EpisodeObserver for Decisions {
 }
 
 fn task(replan: Replan, max_candidates: usize) -> FrontierTask {
-    task_with(replan, max_candidates, false)
+    task_with(replan, max_candidates, RowLayout::default())
 }
 
-fn task_with(replan: Replan, max_candidates: usize, tour_features: bool) -> FrontierTask {
+fn task_with(replan: Replan, max_candidates: usize, rows: RowLayout) -> FrontierTask {
     FrontierTask::new(FrontierTaskConfig {
         replan,
         max_candidates,
-        tour_features,
+        tour_features: rows.tour,
+        candidate_view: rows.view,
         ..FrontierTaskConfig::default()
     })
     .unwrap()
@@ -248,13 +251,13 @@ fn imitation_set_holds_the_live_observations_and_the_expert_choices() {
     let dir = tmp.path().join("expert");
     let cfg = generate(&dir, ExplorerKind::NearestFrontier, 7);
     let targets = shard_targets(&dir);
-    // With and without the tour features (20 and 16 a row): the set's rows come from the
-    // shards' snapshots, the live ones from the task, through one writer.
-    for (max_candidates, tour) in [(32, false), (3, false), (32, true), (3, true)] {
-        let set = ImitationSet::load(&dir, max_candidates, None, tour).unwrap();
+    // Every row layout (16, 20, 258 and 262 a row): the set's rows come from the shards'
+    // snapshots, the live ones from the task, through one writer.
+    for (max_candidates, rows) in RowLayout::ALL.into_iter().flat_map(|l| [(32, l), (3, l)]) {
+        let set = ImitationSet::load(&dir, max_candidates, None, rows).unwrap();
         assert_eq!(set.len, targets.len());
         assert_eq!(set.dropped(), 0);
-        let mut t = task_with(Replan::OnChange, max_candidates, tour);
+        let mut t = task_with(Replan::OnChange, max_candidates, rows);
         assert_eq!(set.layout, t.layout());
         let (mut live, mut live_mask) = obs_buffers(&t);
         let (mut obs, mut mask) = obs_buffers(&t);
@@ -282,7 +285,7 @@ fn imitation_set_holds_the_live_observations_and_the_expert_choices() {
             }
         }
         assert_eq!(i, set.len);
-        let cut = ImitationSet::load(&dir, max_candidates, Some(5), tour).unwrap();
+        let cut = ImitationSet::load(&dir, max_candidates, Some(5), rows).unwrap();
         assert_eq!(cut.len, 5);
         cut.write_obs(4, &mut obs, &mut mask);
         set.write_obs(4, &mut live, &mut live_mask);
@@ -296,13 +299,13 @@ fn imitation_of_another_expert_drops_choices_beyond_the_rows() {
     let dir = tmp.path().join("random");
     generate(&dir, ExplorerKind::RandomFrontier, 4);
     let targets = shard_targets(&dir);
-    let all = ImitationSet::load(&dir, 64, None, false).unwrap();
+    let all = ImitationSet::load(&dir, 64, None, RowLayout::default()).unwrap();
     assert_eq!((all.len, all.dropped()), (targets.len(), 0));
     assert!(
         (0..all.len).any(|i| all.label(i) > 0),
         "random picks are not all the nearest"
     );
-    let one = ImitationSet::load(&dir, 1, None, false).unwrap();
+    let one = ImitationSet::load(&dir, 1, None, RowLayout::default()).unwrap();
     assert!(one.dropped() > 0);
     assert_eq!(one.len + one.dropped(), targets.len());
     assert!((0..one.len).all(|i| one.label(i) == 0 && one.count(i) == 1));
@@ -311,13 +314,13 @@ fn imitation_of_another_expert_drops_choices_beyond_the_rows() {
 #[test]
 fn bad_directories_give_errors_naming_the_file() {
     let tmp = tempfile::tempdir().unwrap();
-    let e = ImitationSet::load(tmp.path(), 32, None, false)
+    let e = ImitationSet::load(tmp.path(), 32, None, RowLayout::default())
         .unwrap_err()
         .to_string();
     assert!(e.contains("manifest.json"), "{e}");
     let dir = tmp.path().join("d");
     generate(&dir, ExplorerKind::NearestFrontier, 2);
-    assert!(ImitationSet::load(&dir, 0, None, false).is_err());
+    assert!(ImitationSet::load(&dir, 0, None, RowLayout::default()).is_err());
     // A manifest whose canvas side disagrees with its world size.
     let mpath = dir.join("manifest.json");
     let text = std::fs::read_to_string(&mpath).unwrap();
@@ -326,7 +329,7 @@ fn bad_directories_give_errors_naming_the_file() {
         text.replace("\"canvas_side\": 40", "\"canvas_side\": 30"),
     )
     .unwrap();
-    let e = ImitationSet::load(&dir, 32, None, false)
+    let e = ImitationSet::load(&dir, 32, None, RowLayout::default())
         .unwrap_err()
         .to_string();
     assert!(
@@ -338,7 +341,7 @@ fn bad_directories_give_errors_naming_the_file() {
     v["world_size"] = serde_json::json!([14, 14]);
     v["canvas_side"] = serde_json::json!(30);
     std::fs::write(&mpath, v.to_string()).unwrap();
-    let e = ImitationSet::load(&dir, 32, None, false)
+    let e = ImitationSet::load(&dir, 32, None, RowLayout::default())
         .unwrap_err()
         .to_string();
     assert!(e.contains("shard-00000.npz") && e.contains("cells"), "{e}");
@@ -347,13 +350,13 @@ fn bad_directories_give_errors_naming_the_file() {
     let shard = dir.join("shard-00000.npz");
     let bytes = std::fs::read(&shard).unwrap();
     std::fs::write(&shard, &bytes[..bytes.len() / 2]).unwrap();
-    let e = ImitationSet::load(&dir, 32, None, false)
+    let e = ImitationSet::load(&dir, 32, None, RowLayout::default())
         .unwrap_err()
         .to_string();
     assert!(e.contains("shard-00000.npz"), "{e}");
     // A missing shard.
     std::fs::remove_file(&shard).unwrap();
-    let e = ImitationSet::load(&dir, 32, None, false)
+    let e = ImitationSet::load(&dir, 32, None, RowLayout::default())
         .unwrap_err()
         .to_string();
     assert!(e.contains("shard-00000.npz"), "{e}");

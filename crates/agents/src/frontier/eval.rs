@@ -25,8 +25,8 @@ use fnav_learning::burn::module::Module;
 use fnav_learning::burn::tensor::{Device, Tensor, TensorData};
 use fnav_mapping::{EpisodeStats, ExploreSummary, Frontiers, PosePlanner};
 use fnav_tasks::frontier_task::{
-    CAND_FEATURES, FrontierObsLayout, FrontierTask, FrontierTaskConfig, MAP_CHANNELS,
-    TOUR_FEATURES, TourScratch, row_features, tour_features_of, write_candidates, write_map_planes,
+    FrontierObsLayout, FrontierTask, FrontierTaskConfig, MAP_CHANNELS, RowLayout, RowWriter,
+    write_candidates, write_map_planes,
 };
 use fnav_tasks::global_task::{GlobalConfig, GlobalTask};
 use fnav_tasks::seeds::Seeds;
@@ -117,8 +117,12 @@ fn check_layout(policy: &FrontierPolicy, l: FrontierObsLayout) -> Result<()> {
     if c.map_channels != MAP_CHANNELS || c.cand_features != l.cand_features {
         return Err(Error::Mismatch(format!(
             "the policy reads {} map planes and {} candidate features, the task writes {} and {} \
-             (tour_features adds {TOUR_FEATURES} to the {CAND_FEATURES})",
-            c.map_channels, c.cand_features, MAP_CHANNELS, l.cand_features
+             (rows of {})",
+            c.map_channels,
+            c.cand_features,
+            MAP_CHANNELS,
+            l.cand_features,
+            RowLayout::widths()
         )));
     }
     if c.max_candidates != l.max_candidates {
@@ -215,7 +219,7 @@ struct ProtoScratch {
     frontiers: Frontiers,
     planner: PosePlanner,
     cluster_index: Vec<usize>,
-    tour: Option<TourScratch>,
+    rows: RowWriter,
 }
 
 /// The paper's protocol (DESIGN.md) with the frontier-selection policy as proposer: at each
@@ -239,13 +243,13 @@ pub fn evaluate_protocol(
         .map()
         .side();
     let max_candidates = policy.config().max_candidates;
-    // The policy's own row width says whether it reads the tour features.
-    // (Another width is refused by check_layout.)
-    let tour_features = tour_features_of(policy.config().cand_features).unwrap_or(false);
+    // The policy's own row width says which rows it reads (another width is refused by
+    // check_layout).
+    let rows = RowLayout::of_width(policy.config().cand_features).unwrap_or_default();
     let l = FrontierObsLayout {
         side,
         max_candidates,
-        cand_features: row_features(tour_features),
+        cand_features: rows.width(),
     };
     check_layout(policy, l)?;
     let (net, device) = inference(policy);
@@ -255,7 +259,7 @@ pub fn evaluate_protocol(
             frontiers: Frontiers::new(),
             planner: PosePlanner::new(),
             cluster_index: Vec::new(),
-            tour: tour_features.then(TourScratch::default),
+            rows: RowWriter::new(rows),
         })
         .collect();
     let mut obs = vec![0.0f32; parallel * d];
@@ -279,7 +283,7 @@ pub fn evaluate_protocol(
                     &mut o[l.map_len()..d],
                     m,
                     &mut s.cluster_index,
-                    s.tour.as_mut(),
+                    &mut s.rows,
                 )
             })
             .collect();

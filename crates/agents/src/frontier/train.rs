@@ -261,7 +261,7 @@ pub fn train(opts: &RunOptions, expert: Option<&Path>) -> Result<()> {
         let dir = expert_dir(&cfg, out, expert)?;
         let t0 = Instant::now();
         let max = (cfg.data.max_decisions > 0).then_some(cfg.data.max_decisions);
-        let data = ImitationSet::load(&dir, cfg.task.max_candidates, max, cfg.task.tour_features)
+        let data = ImitationSet::load(&dir, cfg.task.max_candidates, max, cfg.task.row_layout())
             .with_context(|| format!("expert data {}", dir.display()))?;
         if data.layout.side != side {
             bail!(

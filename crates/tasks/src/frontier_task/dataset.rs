@@ -17,9 +17,9 @@ use std::path::Path;
 use fnav_mapping::{Passage, Pose};
 use fnav_world::{Dir, Pos};
 
-use super::features::{CandInfo, Codes, TourScratch, order_key, write_rows, write_tour_rows};
+use super::features::{CandInfo, Codes, RowWriter, order_key};
 use super::snapshots::Snapshots;
-use super::{FrontierObsLayout, row_features};
+use super::{FrontierObsLayout, RowLayout};
 use crate::error::{Error, Result};
 use crate::expert::Manifest;
 use crate::npz::{Array, Element, NpzReader};
@@ -148,14 +148,13 @@ impl ImitationSet {
     /// at most `max_decisions`, with `max_candidates` candidate rows. A decision whose chosen
     /// cluster is not among the kept candidates (possible only for experts other than
     /// nearest-frontier, with more clusters than rows) is skipped and counted in
-    /// [`ImitationSet::dropped`]. With `tour_features` the rows carry features 16-19 too
-    /// (the task's [`super::FrontierTaskConfig::tour_features`]). Errors name the file and the
-    /// problem.
+    /// [`ImitationSet::dropped`]. The rows are of `rows` (the task's
+    /// [`super::FrontierTaskConfig::row_layout`]). Errors name the file and the problem.
     pub fn load(
         dir: &Path,
         max_candidates: usize,
         max_decisions: Option<usize>,
-        tour_features: bool,
+        rows: RowLayout,
     ) -> Result<ImitationSet> {
         if max_candidates == 0 {
             return Err(Error::Config("max_candidates must be at least 1".into()));
@@ -166,13 +165,13 @@ impl ImitationSet {
         let limit = max_decisions.unwrap_or(usize::MAX);
         // A capacity hint only: the file's count is not trusted with an allocation.
         let hint = (manifest.counts.decisions as usize).min(limit).min(1 << 16);
-        let stride = row_features(tour_features);
+        let stride = rows.width();
         let layout = FrontierObsLayout {
             side,
             max_candidates,
             cand_features: stride,
         };
-        let mut tour = tour_features.then(TourScratch::default);
+        let mut writer = RowWriter::new(rows);
         let mut set = ImitationSet {
             layout,
             len: 0,
@@ -183,7 +182,7 @@ impl ImitationSet {
             dropped: 0,
         };
         let mut codes = vec![0u8; n];
-        let mut rows = vec![0f32; max_candidates * stride];
+        let mut row_buf = vec![0f32; max_candidates * stride];
         let mut cands: Vec<(CandInfo, usize)> = Vec::new();
         'shards: for info in &manifest.shards {
             if set.len >= limit {
@@ -271,20 +270,17 @@ impl ImitationSet {
                         side,
                         codes: &codes,
                     };
-                    write_rows(
+                    let cands = &cands;
+                    writer.write(
                         &map,
                         agent,
                         total,
                         reachable,
                         count,
                         |k| cands[k].0,
-                        stride,
-                        &mut rows,
+                        &mut row_buf,
                     );
-                    if let Some(scratch) = tour.as_mut() {
-                        write_tour_rows(&map, count, |k| cands[k].0, scratch, &mut rows);
-                    }
-                    set.snaps.push(&map, agent.pos, &rows[..count * stride]);
+                    set.snaps.push(&map, agent.pos, &row_buf[..count * stride]);
                     set.label.push(label as u32);
                     set.episode.push(seed_base + e as u32);
                     set.len += 1;

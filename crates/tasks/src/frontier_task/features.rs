@@ -8,8 +8,8 @@ use fnav_mapping::{Frontiers, MapView, ObservedMap, Pose};
 use fnav_world::Pos;
 
 use super::{
-    CAND_FEATURES, COST_SCALE, DIST_SCALE, GAIN_VIEW, MAP_CHANNELS, NEAR_RADIUS, SIZE_SCALE,
-    TOUR_FEATURES, WIDE_RADIUS,
+    CAND_FEATURES, COST_SCALE, DIST_SCALE, GAIN_VIEW, MAP_CHANNELS, NEAR_RADIUS, RowLayout,
+    SIZE_SCALE, TOUR_FEATURES, VIEW_CELLS, VIEW_FEATURES, VIEW_RADIUS, VIEW_SIDE, WIDE_RADIUS,
 };
 
 /// Cell code: never seen.
@@ -265,7 +265,7 @@ impl TourScratch {
 
 /// Writes features 16-19 (the tour features, module docs) of the `count` candidates (`cand(k)`
 /// in order) into columns `CAND_FEATURES..CAND_FEATURES + TOUR_FEATURES` of the rows of
-/// `feats` (stride `CAND_FEATURES + TOUR_FEATURES`, rows already written by [`write_rows`]).
+/// `feats` (rows of `stride` values already written by [`write_rows`]).
 /// They are computed over the candidates kept, so with more clusters than rows they read
 /// only the cheapest `count`.
 pub(crate) fn write_tour_rows(
@@ -273,9 +273,9 @@ pub(crate) fn write_tour_rows(
     count: usize,
     cand: impl Fn(usize) -> CandInfo,
     scratch: &mut TourScratch,
+    stride: usize,
     feats: &mut [f32],
 ) {
-    let stride = CAND_FEATURES + TOUR_FEATURES;
     let n = count;
     if n == 0 {
         return;
@@ -318,7 +318,7 @@ pub(crate) fn write_tour_rows(
     let best = *greedy.iter().min().expect("n >= 1");
     let near = 2 * WIDE_RADIUS as u32;
     for k in 0..n {
-        let row = &mut feats[k * stride + CAND_FEATURES..(k + 1) * stride];
+        let row = &mut feats[k * stride + CAND_FEATURES..][..TOUR_FEATURES];
         let others = || (0..n).filter(move |&j| j != k);
         let isolation = others().map(|j| scratch.between[k * n + j]).min();
         let close = others()
@@ -338,5 +338,103 @@ pub(crate) fn write_tour_rows(
         } else {
             0.0
         };
+    }
+}
+
+/// Writes the candidate view of `count` candidates into columns `offset..offset +
+/// VIEW_FEATURES` of rows of `stride` values (zeroed by [`write_rows`]): the
+/// [`VIEW_SIDE`]` x `[`VIEW_SIDE`] cells around each target in the frame of its reach pose,
+/// so that "ahead" is where the agent will look from there (row `a` lies `a - VIEW_RADIUS`
+/// cells ahead of the target, column `b` lies `b - VIEW_RADIUS` cells to its right).
+/// Cell `a * VIEW_SIDE + b` is 1 in the unseen plane (the first [`VIEW_CELLS`]) when unseen,
+/// 1 in the blocked plane (the next [`VIEW_CELLS`]) when seen blocked or off the canvas, 0 in
+/// both when seen traversable.
+///
+/// Why: the 16 features summarise a target's surroundings as counts; how the seen walls and
+/// the unseen area lie around it (a doorway into an unseen room, a dead-end corridor, a room
+/// nearly seen) is what tells a frontier worth finishing now from one that can wait, and
+/// the frame makes the same shape read the same whichever way it faces.
+pub(crate) fn write_view_rows(
+    map: &impl CodeMap,
+    count: usize,
+    cand: impl Fn(usize) -> CandInfo,
+    stride: usize,
+    offset: usize,
+    feats: &mut [f32],
+) {
+    let r = VIEW_RADIUS as i32;
+    for k in 0..count {
+        let c = cand(k);
+        let (f, rt) = (c.reach.dir.vec(), c.reach.dir.right_vec());
+        let row = &mut feats[k * stride + offset..][..VIEW_FEATURES];
+        for a in 0..VIEW_SIDE {
+            let ahead = a as i32 - r;
+            for b in 0..VIEW_SIDE {
+                let right = b as i32 - r;
+                let p = c.target + Pos::new(ahead * f.x + right * rt.x, ahead * f.y + right * rt.y);
+                let cell = a * VIEW_SIDE + b;
+                match map.code_at(p) {
+                    Some(UNSEEN) => row[cell] = 1.0,
+                    Some(TRAVERSABLE) => {}
+                    _ => row[VIEW_CELLS + cell] = 1.0,
+                }
+            }
+        }
+    }
+}
+
+/// Writes candidate rows of a [`RowLayout`], holding what the optional parts need between
+/// decisions (the tour features' BFS buffers), so a decision allocates nothing once warm.
+#[derive(Clone, Debug, Default)]
+pub struct RowWriter {
+    layout: RowLayout,
+    tour: TourScratch,
+}
+
+impl RowWriter {
+    /// A writer of rows of `layout`.
+    pub fn new(layout: RowLayout) -> RowWriter {
+        RowWriter {
+            layout,
+            tour: TourScratch::default(),
+        }
+    }
+
+    /// The rows it writes.
+    pub fn layout(&self) -> RowLayout {
+        self.layout
+    }
+
+    /// Writes the rows of `count` ordered candidates into `feats` (rows of
+    /// [`RowLayout::width`] values; the rest of `feats` is zeroed): [`write_rows`], then the
+    /// tour features and the candidate view where the layout has them.
+    #[allow(clippy::too_many_arguments)]
+    pub(crate) fn write(
+        &mut self,
+        map: &impl CodeMap,
+        agent: Pose,
+        total_frontier: u32,
+        reachable: usize,
+        count: usize,
+        cand: impl Fn(usize) -> CandInfo + Copy,
+        feats: &mut [f32],
+    ) {
+        let stride = self.layout.width();
+        write_rows(
+            map,
+            agent,
+            total_frontier,
+            reachable,
+            count,
+            cand,
+            stride,
+            feats,
+        );
+        if self.layout.tour {
+            write_tour_rows(map, count, cand, &mut self.tour, stride, feats);
+        }
+        if self.layout.view {
+            write_view_rows(map, count, cand, stride, self.layout.view_offset(), feats);
+        }
     }
 }

@@ -60,6 +60,16 @@
 //! | 18 | `d(k, 0) / COST_SCALE` (0 for `k = 0`) | how far from nearest-frontier's pick |
 //! | 19 | other candidates with `d(k, j) <= 2 WIDE_RADIUS`, over `count - 1` | frontiers in the same region |
 //!
+//! With [`FrontierTaskConfig::candidate_view`] every row ends with the candidate view
+//! ([`VIEW_FEATURES`] values after the features above): the [`VIEW_SIDE`]` x `[`VIEW_SIDE`]
+//! cells around the target `t` in the frame of its reach pose `p` (view row `a` lies
+//! `a - VIEW_RADIUS` cells ahead of `t` in `p`'s heading, column `b` that many to its right),
+//! as two planes: cell `a * VIEW_SIDE + b` of the first is 1 when unseen, of the second 1
+//! when seen blocked or off the canvas (0 in both: seen traversable). It is a
+//! candidate-centred map: the shape of the walls and the unseen area behind each frontier,
+//! which the counts of 12-15 and the map embedding pooled over the canvas do not carry.
+//! [`RowLayout`] names the four row layouts; the width alone tells them apart.
+//!
 //! Window cells off the canvas count as neither unseen nor seen. Features 1, 2 and 4 make
 //! nearest-frontier exactly learnable; 9-15 carry what beating it needs (a small cluster next to
 //! much unseen space in the agent's room is worth finishing before a cheap one beyond a door).
@@ -92,8 +102,8 @@ use fnav_world::{Action, Layout};
 use serde::{Deserialize, Serialize};
 
 use crate::error::{Error, Result};
-pub use features::TourScratch;
-use features::{CandInfo, cand_of, order_key, write_planes, write_rows, write_tour_rows};
+pub use features::RowWriter;
+use features::{CandInfo, cand_of, order_key, write_planes};
 
 /// Map planes: 0 seen traversable, 1 seen blocked, 2 unseen, 3 the agent's cell.
 pub const MAP_CHANNELS: usize = 4;
@@ -105,19 +115,69 @@ pub const CAND_FEATURES: usize = 16;
 /// Tour features after them with [`FrontierTaskConfig::tour_features`] (16-19).
 pub const TOUR_FEATURES: usize = 4;
 
-/// Features per candidate row: [`CAND_FEATURES`], plus [`TOUR_FEATURES`] with the tour
-/// features.
-pub const fn row_features(tour_features: bool) -> usize {
-    CAND_FEATURES + if tour_features { TOUR_FEATURES } else { 0 }
+/// Half side of the candidate view ([`FrontierTaskConfig::candidate_view`]): 11 x 11 cells.
+pub const VIEW_RADIUS: usize = 5;
+/// Side of the candidate view, `2 VIEW_RADIUS + 1`.
+pub const VIEW_SIDE: usize = 2 * VIEW_RADIUS + 1;
+/// Cells of the candidate view.
+pub const VIEW_CELLS: usize = VIEW_SIDE * VIEW_SIDE;
+/// Candidate-view features: an unseen plane and a blocked plane over [`VIEW_CELLS`].
+pub const VIEW_FEATURES: usize = 2 * VIEW_CELLS;
+
+/// What a candidate row holds: the [`CAND_FEATURES`] always, then the [`TOUR_FEATURES`] with
+/// `tour`, then the [`VIEW_FEATURES`] with `view`. The width alone tells the four apart
+/// ([`RowLayout::of_width`]), which is how a policy file says which rows it reads.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct RowLayout {
+    /// The tour features 16-19.
+    pub tour: bool,
+    /// The candidate-centred view of the map.
+    pub view: bool,
 }
 
-/// Whether rows of `width` features carry the tour features ([`row_features`] inverted);
-/// `None` for a width the task never writes.
-pub fn tour_features_of(width: usize) -> Option<bool> {
-    [false, true]
-        .into_iter()
-        .find(|&t| row_features(t) == width)
+impl RowLayout {
+    /// Every layout, narrowest first.
+    pub const ALL: [RowLayout; 4] = [
+        RowLayout {
+            tour: false,
+            view: false,
+        },
+        RowLayout {
+            tour: true,
+            view: false,
+        },
+        RowLayout {
+            tour: false,
+            view: true,
+        },
+        RowLayout {
+            tour: true,
+            view: true,
+        },
+    ];
+
+    /// Features per row.
+    pub const fn width(self) -> usize {
+        self.view_offset() + if self.view { VIEW_FEATURES } else { 0 }
+    }
+
+    /// Column of the first candidate-view feature (the width without the view).
+    pub const fn view_offset(self) -> usize {
+        CAND_FEATURES + if self.tour { TOUR_FEATURES } else { 0 }
+    }
+
+    /// The layout of rows of `width` features; `None` for a width the task never writes.
+    pub fn of_width(width: usize) -> Option<RowLayout> {
+        Self::ALL.into_iter().find(|l| l.width() == width)
+    }
+
+    /// The widths the task writes, for error messages: "16, 20, 258 or 262".
+    pub fn widths() -> String {
+        let w: Vec<String> = Self::ALL.iter().map(|l| l.width().to_string()).collect();
+        format!("{} or {}", w[..w.len() - 1].join(", "), w[w.len() - 1])
+    }
 }
+
 /// Pose-space cost scale (actions) of features 3, 4 and 8.
 pub const COST_SCALE: f32 = 32.0;
 /// Distance scale (cells) of features 5-7.
@@ -138,7 +198,7 @@ pub struct FrontierObsLayout {
     pub side: usize,
     /// Candidate rows.
     pub max_candidates: usize,
-    /// Features per row: [`CAND_FEATURES`], plus [`TOUR_FEATURES`] with the tour features.
+    /// Features per row, a [`RowLayout::width`].
     pub cand_features: usize,
 }
 
@@ -170,10 +230,10 @@ pub fn write_map_planes(map: &ObservedMap, out: &mut [f32]) {
 /// Writes the candidates of `frontiers` (updated on `map` with every target, i.e.
 /// [`Frontiers::update`]): the reachable clusters in nearest-frontier order, at most
 /// `max_candidates` (the cheapest). Fills `feats[..max_candidates * F]` (rows past the count
-/// zero; `F` is [`CAND_FEATURES`], plus [`TOUR_FEATURES`] when `tour` is given: the tour
-/// features' scratch), `mask[..max_candidates]` (true for `k < count`) and `cluster_index`
-/// (cleared; `cluster_index[k]` is candidate `k`'s index into `frontiers.clusters()`), and
-/// returns the count. Allocates nothing once `cluster_index` and `tour` have grown.
+/// zero; `F` is the width of `rows`' [`RowLayout`]), `mask[..max_candidates]` (true for
+/// `k < count`) and `cluster_index` (cleared; `cluster_index[k]` is candidate `k`'s index into
+/// `frontiers.clusters()`), and returns the count. Allocates nothing once `cluster_index` and
+/// `rows` have grown.
 ///
 /// # Panics
 /// If `feats` or `mask` is shorter than `max_candidates` rows.
@@ -184,7 +244,7 @@ pub fn write_candidates(
     feats: &mut [f32],
     mask: &mut [bool],
     cluster_index: &mut Vec<usize>,
-    tour: Option<&mut TourScratch>,
+    rows: &mut RowWriter,
 ) -> usize {
     cluster_index.clear();
     for k in 0..frontiers.clusters().len() {
@@ -200,24 +260,20 @@ pub fn write_candidates(
     let reachable = cluster_index.len();
     cluster_index.truncate(max_candidates);
     let count = cluster_index.len();
+    let index = &*cluster_index;
     let cand = |k: usize| -> CandInfo {
-        cand_of(frontiers, cluster_index[k]).expect("only reachable clusters are listed")
+        cand_of(frontiers, index[k]).expect("only reachable clusters are listed")
     };
-    let stride = row_features(tour.is_some());
-    let feats = &mut feats[..max_candidates * stride];
-    write_rows(
+    let stride = rows.layout().width();
+    rows.write(
         map,
         map.agent(),
         frontiers.cells().len() as u32,
         reachable,
         count,
         cand,
-        stride,
-        feats,
+        &mut feats[..max_candidates * stride],
     );
-    if let Some(scratch) = tour {
-        write_tour_rows(map, count, cand, scratch, feats);
-    }
     for (k, m) in mask[..max_candidates].iter_mut().enumerate() {
         *m = k < count;
     }
@@ -249,6 +305,11 @@ pub struct FrontierTaskConfig {
     /// policy reads).
     #[serde(skip_serializing_if = "std::ops::Not::not")]
     pub tour_features: bool,
+    /// Append the candidate view to every candidate row ([`VIEW_FEATURES`] values): the
+    /// unseen and blocked cells of the `VIEW_SIDE x VIEW_SIDE` window around the target in
+    /// the frame of its reach pose (module docs; default: false).
+    #[serde(skip_serializing_if = "std::ops::Not::not")]
+    pub candidate_view: bool,
 }
 
 impl Default for FrontierTaskConfig {
@@ -262,15 +323,23 @@ impl Default for FrontierTaskConfig {
             step_scale: 100.0,
             view_size: 7,
             tour_features: false,
+            candidate_view: false,
         }
     }
 }
 
 impl FrontierTaskConfig {
-    /// Features per candidate row: [`CAND_FEATURES`], plus [`TOUR_FEATURES`] with
-    /// `tour_features`.
+    /// What a candidate row holds (`tour_features`, `candidate_view`).
+    pub fn row_layout(&self) -> RowLayout {
+        RowLayout {
+            tour: self.tour_features,
+            view: self.candidate_view,
+        }
+    }
+
+    /// Features per candidate row, [`RowLayout::width`] of [`Self::row_layout`].
     pub fn cand_features(&self) -> usize {
-        row_features(self.tour_features)
+        self.row_layout().width()
     }
 
     /// Checks every field's range, naming the field on failure (the env id is checked by
@@ -332,8 +401,8 @@ pub struct FrontierTask {
     feats: Vec<f32>,
     mask: Vec<bool>,
     cluster_index: Vec<usize>,
-    /// The tour features' scratch, with `tour_features`.
-    tour: Option<TourScratch>,
+    /// Writes the candidate rows (their layout, the tour features' scratch).
+    rows: RowWriter,
     count: usize,
     decisions: u32,
     stuck: bool,
@@ -362,7 +431,7 @@ impl FrontierTask {
             feats: vec![0.0; m * cfg.cand_features()],
             mask: vec![false; m],
             cluster_index: Vec::with_capacity(m.max(64)),
-            tour: cfg.tour_features.then(TourScratch::default),
+            rows: RowWriter::new(cfg.row_layout()),
             count: 0,
             decisions: 0,
             stuck: false,
@@ -426,7 +495,7 @@ impl FrontierTask {
             &mut self.feats,
             &mut self.mask,
             &mut self.cluster_index,
-            self.tour.as_mut(),
+            &mut self.rows,
         );
         self.stuck = self.count == 0;
     }
@@ -656,6 +725,97 @@ mod tests {
             }
         }
         assert!(checked > 100, "{checked}");
+    }
+
+    /// The candidate view recomputed independently: each cell's world offset by turning the
+    /// east-facing frame `(ahead, right) = (x, y)` clockwise once per step of the reach
+    /// heading's index (MiniGrid's 0 east, 1 south, 2 west, 3 north), read with the observed
+    /// map's own accessors. The cell straight ahead of the target is unseen (the reach pose
+    /// faces an unseen neighbour) and the target itself seen traversable, which pins the
+    /// frame; the first 16 features are the plain task's, bit for bit.
+    #[test]
+    fn candidate_view_matches_an_independent_computation() {
+        let cfg = FrontierTaskConfig {
+            candidate_view: true,
+            ..FrontierTaskConfig::default()
+        };
+        let mut t = FrontierTask::new(cfg).unwrap();
+        let mut plain = FrontierTask::new(FrontierTaskConfig::default()).unwrap();
+        let (l, lp) = (t.layout(), plain.layout());
+        assert_eq!(l.cand_features, 16 + 242);
+        assert_eq!(
+            RowLayout::of_width(l.cand_features),
+            Some(t.config().row_layout())
+        );
+        let mut obs = vec![0.0; l.obs_dim()];
+        let mut obs_p = vec![0.0; lp.obs_dim()];
+        let mut mask = vec![false; l.max_candidates];
+        let (mut checked, mut headings, mut blocked, mut unseen) = (0, [0usize; 4], 0, 0);
+        for seed in [100000, 100001, 100002] {
+            t.reset(seed);
+            plain.reset(seed);
+            let mut pick = 0usize;
+            while !t.done() {
+                let n = t.write_obs(&mut obs, &mut mask);
+                assert_eq!(plain.write_obs(&mut obs_p, &mut mask), n);
+                let m = t.executor().map();
+                for k in 0..n {
+                    let c = t.frontiers().clusters()[t.cluster_index()[k]];
+                    let (target, reach) = (c.target.unwrap(), c.reach.unwrap());
+                    let row = &obs[l.map_len() + k * l.cand_features..][..l.cand_features];
+                    let row_p = &obs_p[lp.map_len() + k * 16..][..16];
+                    assert_eq!(
+                        &row[..16],
+                        row_p,
+                        "seed {seed} candidate {k}: base features"
+                    );
+                    let view = &row[16..];
+                    let turns = reach.dir as u32;
+                    headings[turns as usize] += 1;
+                    for a in 0..11i32 {
+                        for b in 0..11i32 {
+                            let (mut x, mut y) = (a - 5, b - 5);
+                            for _ in 0..turns {
+                                (x, y) = (-y, x);
+                            }
+                            let p = Pos::new(target.x + x, target.y + y);
+                            let on = p.x >= 0
+                                && p.y >= 0
+                                && (p.x as usize) < m.side()
+                                && (p.y as usize) < m.side();
+                            let want_unseen = on && !m.is_seen(p);
+                            let want_blocked =
+                                !on || (m.is_seen(p) && !m.passage_at(p).traversable());
+                            let cell = (a * 11 + b) as usize;
+                            assert_eq!(
+                                (view[cell], view[121 + cell]),
+                                (want_unseen as u8 as f32, want_blocked as u8 as f32),
+                                "seed {seed} candidate {k} cell ({a}, {b})"
+                            );
+                            unseen += want_unseen as usize;
+                            blocked += want_blocked as usize;
+                        }
+                    }
+                    // The target, then the unseen cell its reach pose faces.
+                    assert_eq!((view[5 * 11 + 5], view[121 + 5 * 11 + 5]), (0.0, 0.0));
+                    assert_eq!(view[6 * 11 + 5], 1.0, "seed {seed} candidate {k}");
+                    checked += 1;
+                }
+                pick += 1;
+                let k = pick % n;
+                t.step(k).unwrap();
+                plain.step(k).unwrap();
+            }
+        }
+        assert!(checked > 100, "{checked}");
+        assert!(
+            headings.iter().all(|&h| h > 5),
+            "every heading: {headings:?}"
+        );
+        assert!(
+            unseen > 1000 && blocked > 1000,
+            "{unseen} unseen, {blocked} blocked"
+        );
     }
 
     /// Features 16-19 (the tour features) recomputed independently: BFS lengths from the

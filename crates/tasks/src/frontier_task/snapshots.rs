@@ -7,7 +7,7 @@
 use fnav_world::Pos;
 
 use super::features::{BLOCKED, CodeMap};
-use super::{CAND_FEATURES, FrontierObsLayout, MAP_CHANNELS, row_features, tour_features_of};
+use super::{FrontierObsLayout, MAP_CHANNELS, RowLayout};
 use crate::error::{Error, Result};
 use crate::npz::{Array, NpzReader, NpzWriter};
 
@@ -217,14 +217,13 @@ impl Snapshots {
         let feats_a = r.read::<f32>("snap_feats")?;
         let d = agent.len();
         let f = feats_a.shape.get(1).copied().unwrap_or(0);
-        let features_ok = tour_features_of(f).is_some();
+        let features_ok = RowLayout::of_width(f).is_some();
         if crop_a.shape != [d, 4] || feats_a.shape.len() != 2 || !features_ok {
             return Err(bad(format!(
-                "snap_crop {:?} / snap_feats {:?} do not fit {d} snapshots of {CAND_FEATURES} \
-                 or {} features",
+                "snap_crop {:?} / snap_feats {:?} do not fit {d} snapshots of {} features",
                 crop_a.shape,
                 feats_a.shape,
-                row_features(true)
+                RowLayout::widths()
             )));
         }
         let monotone = |o: &[u64], end: usize| {
