@@ -52,11 +52,11 @@ def test_every_classical_explorer_matches_the_cli(explorer, replan):
 
 
 # `frontier-nav explore --explorer learned-frontier --episodes 200 --json` (the shipped
-# policy, burn's forward at the time) on FourRooms seeds 100000..100199, as the CLI printed it.
-CLI_LEARNED = {"covered": 200, "steps_mean": 71.85, "steps_median": 70.0, "steps_p90": 87.0,
-               "subgoals_mean": 32.955, "steps_to": {"0.9": 55.735, "0.95": 59.935},
-               "coverage_at": {"25": 0.5598461543023586, "50": 0.8458269241452218,
-                               "75": 0.9937692266702652, "100": 0.9998269227147102}}
+# candidate-view policy of session 12) on FourRooms seeds 100000..100199, as the CLI printed it.
+CLI_LEARNED = {"covered": 200, "steps_mean": 67.47, "steps_median": 66.0, "steps_p90": 79.1,
+               "subgoals_mean": 31.08, "steps_to": {"0.9": 54.02, "0.95": 57.81},
+               "coverage_at": {"25": 0.5704230765998364, "50": 0.8704615366458893,
+                               "75": 0.9931153830885887, "100": 0.9999230769276619}}
 
 
 def test_learned_frontier_matches_recorded_cli_output():

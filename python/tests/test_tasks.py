@@ -43,6 +43,37 @@ def test_frontier_task_passes_check_env(replan):
     assert env.action_space.n == 16
 
 
+def test_frontier_task_candidate_view_rows():
+    # 16 features, then the 11 x 11 view around the target in its reach pose's frame: an
+    # unseen plane and a blocked plane; the reach pose faces an unseen cell (view row 6,
+    # column 5) and stands on its seen traversable target (row 5, column 5).
+    plain = FrontierTaskEnv(max_candidates=8)
+    env = FrontierTaskEnv(max_candidates=8, candidate_view=True)
+    side = 40
+    map_len = 4 * side * side
+    assert plain.observation_space.shape == (map_len + 8 * 16,)
+    assert env.observation_space.shape == (map_len + 8 * (16 + 242),)
+    check_env(env, skip_render_check=True)
+    obs, info = env.reset(seed=100_000)
+    pobs, _ = plain.reset(seed=100_000)
+    seen = 0
+    for _ in range(10):
+        rows = obs[map_len:].reshape(8, 258)
+        n = info["candidates"]
+        np.testing.assert_array_equal(rows[:n, :16], pobs[map_len:].reshape(8, 16)[:n])
+        for k in range(n):
+            unseen, blocked = rows[k, 16:137].reshape(11, 11), rows[k, 137:].reshape(11, 11)
+            assert unseen[6, 5] == 1 and unseen[5, 5] == 0 and blocked[5, 5] == 0
+            assert not np.any((unseen == 1) & (blocked == 1))
+            seen += 1
+        assert not np.any(rows[n:])
+        obs, _, te, tr, info = env.step(0)
+        pobs, *_ = plain.step(0)
+        if te or tr:
+            break
+    assert seen > 10
+
+
 @pytest.mark.parametrize("task", [{}, {"observation": "view", "reward": "sparse"},
                                   {"frame": "agent", "reward": "euclidean"}])
 def test_local_task_passes_check_env(task):
