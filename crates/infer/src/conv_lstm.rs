@@ -179,7 +179,7 @@ impl ConvLstmInference {
                     }
                     let o = oy * wo + ox;
                     let out = &mut self.next[o * c_out..(o + 1) * c_out];
-                    conv.forward_with(&self.patch, out, &mut self.nonzero);
+                    conv.forward(&self.patch, out, &mut self.nonzero);
                     relu(out);
                 }
             }
@@ -197,9 +197,9 @@ impl ConvLstmInference {
         }
         let hs = self.hidden;
         self.lstm_input
-            .forward_with(&self.act, &mut self.gates, &mut self.nonzero);
+            .forward(&self.act, &mut self.gates, &mut self.nonzero);
         self.lstm_hidden
-            .add_with(&self.h, &mut self.gates, &mut self.nonzero);
+            .add(&self.h, &mut self.gates, &mut self.nonzero);
         for j in 0..hs {
             let i = sigmoid(self.gates[j]);
             let f = sigmoid(self.gates[hs + j]);
@@ -209,6 +209,6 @@ impl ConvLstmInference {
             self.h[j] = o * self.c[j].tanh();
         }
         logits.resize(self.actor.d_out, 0.0);
-        self.actor.forward_with(&self.h, logits, &mut self.nonzero);
+        self.actor.forward(&self.h, logits, &mut self.nonzero);
     }
 }

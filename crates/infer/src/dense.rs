@@ -23,11 +23,14 @@ impl Dense {
         self.w.len() / self.d_out
     }
 
-    /// `out = b + x W`, terms with `x_i == 0` skipped (they add exactly zero).
+    /// `out = b + x W`, terms with `x_i == 0` skipped (they add exactly zero); the non-zero
+    /// list lives in `scratch`, which the kernel keeps between calls so that nothing is
+    /// zeroed per call (a stack list cost a 3 KB memset a call, several percent of a
+    /// ConvLSTM step).
     #[inline(always)]
-    pub(crate) fn forward(&self, x: &[f32], out: &mut [f32]) {
+    pub(crate) fn forward(&self, x: &[f32], out: &mut [f32], scratch: &mut Scratch) {
         out.copy_from_slice(&self.b);
-        self.add(x, out);
+        self.add(x, out, scratch);
     }
 
     /// `out += x W` (no bias), zero terms skipped.
@@ -40,24 +43,7 @@ impl Dense {
     /// same additions in the same order (the rows in input order, no fused multiply-add), so
     /// the bits are those of the one-row-at-a-time loop.
     #[inline(always)]
-    pub(crate) fn add(&self, x: &[f32], out: &mut [f32]) {
-        let mut vals = [0.0f32; BLOCK];
-        let mut rows = [0usize; BLOCK];
-        self.add_listed(x, out, &mut vals, &mut rows);
-    }
-
-    /// [`Dense::forward`] with the non-zero list in `scratch`, so that nothing is zeroed
-    /// per call: the hot loops' form ([`Dense::add`]'s stack lists cost a 3 KB memset a
-    /// call, several percent of a ConvLSTM step).
-    #[inline(always)]
-    pub(crate) fn forward_with(&self, x: &[f32], out: &mut [f32], scratch: &mut Scratch) {
-        out.copy_from_slice(&self.b);
-        self.add_with(x, out, scratch);
-    }
-
-    /// [`Dense::add`] with the non-zero list in `scratch`.
-    #[inline(always)]
-    pub(crate) fn add_with(&self, x: &[f32], out: &mut [f32], scratch: &mut Scratch) {
+    pub(crate) fn add(&self, x: &[f32], out: &mut [f32], scratch: &mut Scratch) {
         scratch.vals.resize(BLOCK, 0.0);
         scratch.rows.resize(BLOCK, 0);
         self.add_listed(x, out, &mut scratch.vals, &mut scratch.rows);
@@ -104,14 +90,14 @@ impl Dense {
     }
 }
 
-/// The non-zero list of [`Dense::add_with`], kept by a kernel between calls.
+/// The non-zero list of [`Dense::add`], kept by a kernel between calls.
 #[derive(Clone, Debug, Default)]
 pub(crate) struct Scratch {
     vals: Vec<f32>,
     rows: Vec<usize>,
 }
 
-/// Inputs listed per block by [`Dense::add`] (its stack scratch).
+/// Inputs listed per block by [`Dense::add`].
 const BLOCK: usize = 256;
 
 /// Outputs held in registers at a time by [`Dense::add`]: four AVX2 vectors.
@@ -183,7 +169,7 @@ mod tests {
                     }
                 }
                 let mut got = vec![0.0; d_out];
-                layer.forward(&x, &mut got);
+                layer.forward(&x, &mut got, &mut Scratch::default());
                 let bits = |v: &[f32]| v.iter().map(|f| f.to_bits()).collect::<Vec<_>>();
                 assert_eq!(bits(&got), bits(&want), "{d_in} x {d_out}");
             }

@@ -160,10 +160,11 @@ impl FrontierInference {
         }
         let mut bg_out = Vec::with_capacity(convs.len());
         let mut prev = background.to_vec();
+        let mut scratch = Scratch::default();
         for conv in &convs {
             let patch: Vec<f32> = (0..4).flat_map(|_| prev.iter().copied()).collect();
             let mut out = vec![0.0; conv.d_out];
-            conv.forward(&patch, &mut out);
+            conv.forward(&patch, &mut out, &mut scratch);
             relu(&mut out);
             bg_out.push(out.clone());
             prev = out;
@@ -396,7 +397,7 @@ impl FrontierInference {
                         }
                     }
                 }
-                conv.forward_with(&self.patch, out, &mut self.nonzero);
+                conv.forward(&self.patch, out, &mut self.nonzero);
                 relu(out);
             }
             std::mem::swap(&mut self.dirty_in, &mut self.dirty_out);
@@ -426,7 +427,7 @@ impl FrontierInference {
         }
         let hd = self.hidden;
         self.map_fc
-            .forward_with(pooled, &mut self.tmp[..hd], &mut self.nonzero);
+            .forward(pooled, &mut self.tmp[..hd], &mut self.nonzero);
         relu(&mut self.tmp[..hd]);
     }
 
@@ -544,10 +545,10 @@ impl FrontierInference {
         }
         let z = &mut self.critic_act;
         z.resize(hidden.d_out, 0.0);
-        hidden.forward_with(input, z, &mut self.nonzero);
+        hidden.forward(input, z, &mut self.nonzero);
         relu(z);
         let mut v = [0.0f32];
-        out.forward_with(z, &mut v, &mut self.nonzero);
+        out.forward(z, &mut v, &mut self.nonzero);
         Some(v[0])
     }
 
@@ -567,7 +568,7 @@ impl FrontierInference {
         let (emb, rest) = self.tmp.split_at_mut(hd);
         let (hm, mean) = rest.split_at_mut(hd);
         hm.fill(0.0);
-        self.cand_map.add_with(emb, hm, &mut self.nonzero);
+        self.cand_map.add(emb, hm, &mut self.nonzero);
         // h1 of the real rows, and their mean.
         self.h1.resize(k * hd, 0.0);
         self.patch.resize(f.max(hd), 0.0);
@@ -584,7 +585,7 @@ impl FrontierInference {
                 *xi = if keep { v } else { 0.0 };
             }
             let h1 = &mut self.h1[r * hd..(r + 1) * hd];
-            self.cand_in.forward_with(x, h1, &mut self.nonzero);
+            self.cand_in.forward(x, h1, &mut self.nonzero);
             for (a, &b) in h1.iter_mut().zip(hm.iter()) {
                 *a = (*a + b).max(0.0);
             }
@@ -598,7 +599,7 @@ impl FrontierInference {
         }
         // ctx = mean W_ctx (no bias), in tmp[h..2h] (hm is no longer needed).
         hm.fill(0.0);
-        self.cand_ctx.add_with(mean, hm, &mut self.nonzero);
+        self.cand_ctx.add(mean, hm, &mut self.nonzero);
         out.clear();
         out.resize(k, MASKED_LOGIT);
         let mut logit = [0.0f32];
@@ -609,12 +610,11 @@ impl FrontierInference {
             }
             let h2 = &mut self.patch[..hd];
             self.cand_hidden
-                .forward_with(&self.h1[r * hd..(r + 1) * hd], h2, &mut self.nonzero);
+                .forward(&self.h1[r * hd..(r + 1) * hd], h2, &mut self.nonzero);
             for (a, &b) in h2.iter_mut().zip(hm.iter()) {
                 *a = (*a + b).max(0.0);
             }
-            self.cand_out
-                .forward_with(h2, &mut logit, &mut self.nonzero);
+            self.cand_out.forward(h2, &mut logit, &mut self.nonzero);
             *o = logit[0];
         }
     }

@@ -202,7 +202,11 @@ mod tests {
         let p = Params::in_memory(map);
         let d = p.dense("fc", Some(3)).unwrap();
         let mut out = [0.0; 2];
-        d.forward(&[1.0, 0.0, 2.0], &mut out);
+        d.forward(
+            &[1.0, 0.0, 2.0],
+            &mut out,
+            &mut crate::dense::Scratch::default(),
+        );
         assert_eq!(out, [2.5, 2.5]);
         for (name, want_in, needle) in [
             ("fc", Some(4), "expected [4, _]"),

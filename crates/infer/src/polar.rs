@@ -27,7 +27,7 @@ use fnav_world::Pos;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
-use crate::dense::{Dense, dispatch, sigmoid};
+use crate::dense::{Dense, Scratch, dispatch, sigmoid};
 use crate::params::Params;
 use crate::proposer::{ProposalContext, Proposer};
 use crate::{CHECKPOINT_FORMAT, Error, Result};
@@ -44,6 +44,7 @@ pub struct MlpInference {
     obs_dim: usize,
     a: Vec<f32>,
     b: Vec<f32>,
+    scratch: Scratch,
 }
 
 impl MlpInference {
@@ -89,6 +90,7 @@ impl MlpInference {
             obs_dim,
             a: Vec::new(),
             b: Vec::new(),
+            scratch: Scratch::default(),
         })
     }
 
@@ -127,14 +129,14 @@ impl MlpInference {
         self.a.extend_from_slice(obs);
         for layer in &self.hidden {
             self.b.resize(layer.d_out, 0.0);
-            layer.forward(&self.a, &mut self.b);
+            layer.forward(&self.a, &mut self.b, &mut self.scratch);
             for v in &mut self.b {
                 *v = sigmoid(*v * 2.0) * 2.0 - 1.0;
             }
             std::mem::swap(&mut self.a, &mut self.b);
         }
         mean.resize(self.out.d_out, 0.0);
-        self.out.forward(&self.a, mean);
+        self.out.forward(&self.a, mean, &mut self.scratch);
         log_std.clear();
         log_std.extend_from_slice(&self.log_std);
         if let Some((i, gain, cap)) = self.log_std_input {
