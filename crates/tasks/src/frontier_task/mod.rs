@@ -727,6 +727,54 @@ mod tests {
         assert!(checked > 100, "{checked}");
     }
 
+    /// Runs a task of `cfg` beside the plain task (16 features a row) on `seeds`, both taking
+    /// candidate `i % n` at the `i`-th decision of an episode (`i` from 1, so later decisions
+    /// are not only nearest-frontier's), and checks at every decision that they have the same
+    /// candidates and that each row's first 16 features are the plain task's, bit for bit.
+    /// `check(seed, task, extra)` gets the rest of the rows: `extra[k]` is candidate `k`'s
+    /// columns after the 16. Returns the number of rows checked.
+    fn beside_plain(
+        cfg: FrontierTaskConfig,
+        seeds: &[u64],
+        mut check: impl FnMut(u64, &FrontierTask, &[&[f32]]),
+    ) -> usize {
+        let mut t = FrontierTask::new(cfg).unwrap();
+        let mut plain = FrontierTask::new(FrontierTaskConfig::default()).unwrap();
+        let (l, lp) = (t.layout(), plain.layout());
+        let mut obs = vec![0.0; l.obs_dim()];
+        let mut obs_p = vec![0.0; lp.obs_dim()];
+        let mut mask = vec![false; l.max_candidates];
+        let mut checked = 0;
+        for &seed in seeds {
+            t.reset(seed);
+            plain.reset(seed);
+            let mut pick = 0usize;
+            while !t.done() {
+                let n = t.write_obs(&mut obs, &mut mask);
+                assert_eq!(plain.write_obs(&mut obs_p, &mut mask), n);
+                let rows: Vec<&[f32]> = (0..n)
+                    .map(|k| &obs[l.map_len() + k * l.cand_features..][..l.cand_features])
+                    .collect();
+                for (k, row) in rows.iter().enumerate() {
+                    let row_p = &obs_p[lp.map_len() + k * 16..][..16];
+                    assert_eq!(
+                        &row[..16],
+                        row_p,
+                        "seed {seed} candidate {k}: base features"
+                    );
+                }
+                let extra: Vec<&[f32]> = rows.iter().map(|r| &r[16..]).collect();
+                check(seed, &t, &extra);
+                checked += n;
+                pick += 1;
+                let k = pick % n;
+                t.step(k).unwrap();
+                plain.step(k).unwrap();
+            }
+        }
+        checked
+    }
+
     /// The candidate view recomputed independently: each cell's world offset by turning the
     /// east-facing frame `(ahead, right) = (x, y)` clockwise once per step of the reach
     /// heading's index (MiniGrid's 0 east, 1 south, 2 west, 3 north), read with the observed
@@ -739,74 +787,48 @@ mod tests {
             candidate_view: true,
             ..FrontierTaskConfig::default()
         };
-        let mut t = FrontierTask::new(cfg).unwrap();
-        let mut plain = FrontierTask::new(FrontierTaskConfig::default()).unwrap();
-        let (l, lp) = (t.layout(), plain.layout());
-        assert_eq!(l.cand_features, 16 + 242);
+        assert_eq!(cfg.cand_features(), 16 + 242);
         assert_eq!(
-            RowLayout::of_width(l.cand_features),
-            Some(t.config().row_layout())
+            RowLayout::of_width(cfg.cand_features()),
+            Some(cfg.row_layout())
         );
-        let mut obs = vec![0.0; l.obs_dim()];
-        let mut obs_p = vec![0.0; lp.obs_dim()];
-        let mut mask = vec![false; l.max_candidates];
-        let (mut checked, mut headings, mut blocked, mut unseen) = (0, [0usize; 4], 0, 0);
-        for seed in [100000, 100001, 100002] {
-            t.reset(seed);
-            plain.reset(seed);
-            let mut pick = 0usize;
-            while !t.done() {
-                let n = t.write_obs(&mut obs, &mut mask);
-                assert_eq!(plain.write_obs(&mut obs_p, &mut mask), n);
-                let m = t.executor().map();
-                for k in 0..n {
-                    let c = t.frontiers().clusters()[t.cluster_index()[k]];
-                    let (target, reach) = (c.target.unwrap(), c.reach.unwrap());
-                    let row = &obs[l.map_len() + k * l.cand_features..][..l.cand_features];
-                    let row_p = &obs_p[lp.map_len() + k * 16..][..16];
-                    assert_eq!(
-                        &row[..16],
-                        row_p,
-                        "seed {seed} candidate {k}: base features"
-                    );
-                    let view = &row[16..];
-                    let turns = reach.dir as u32;
-                    headings[turns as usize] += 1;
-                    for a in 0..11i32 {
-                        for b in 0..11i32 {
-                            let (mut x, mut y) = (a - 5, b - 5);
-                            for _ in 0..turns {
-                                (x, y) = (-y, x);
-                            }
-                            let p = Pos::new(target.x + x, target.y + y);
-                            let on = p.x >= 0
-                                && p.y >= 0
-                                && (p.x as usize) < m.side()
-                                && (p.y as usize) < m.side();
-                            let want_unseen = on && !m.is_seen(p);
-                            let want_blocked =
-                                !on || (m.is_seen(p) && !m.passage_at(p).traversable());
-                            let cell = (a * 11 + b) as usize;
-                            assert_eq!(
-                                (view[cell], view[121 + cell]),
-                                (want_unseen as u8 as f32, want_blocked as u8 as f32),
-                                "seed {seed} candidate {k} cell ({a}, {b})"
-                            );
-                            unseen += want_unseen as usize;
-                            blocked += want_blocked as usize;
+        let (mut headings, mut blocked, mut unseen) = ([0usize; 4], 0, 0);
+        let checked = beside_plain(cfg, &[100000, 100001, 100002], |seed, t, extra| {
+            let m = t.executor().map();
+            for (k, view) in extra.iter().enumerate() {
+                assert_eq!(view.len(), 242);
+                let c = t.frontiers().clusters()[t.cluster_index()[k]];
+                let (target, reach) = (c.target.unwrap(), c.reach.unwrap());
+                let turns = reach.dir as u32;
+                headings[turns as usize] += 1;
+                for a in 0..11i32 {
+                    for b in 0..11i32 {
+                        let (mut x, mut y) = (a - 5, b - 5);
+                        for _ in 0..turns {
+                            (x, y) = (-y, x);
                         }
+                        let p = Pos::new(target.x + x, target.y + y);
+                        let on = p.x >= 0
+                            && p.y >= 0
+                            && (p.x as usize) < m.side()
+                            && (p.y as usize) < m.side();
+                        let want_unseen = on && !m.is_seen(p);
+                        let want_blocked = !on || (m.is_seen(p) && !m.passage_at(p).traversable());
+                        let cell = (a * 11 + b) as usize;
+                        assert_eq!(
+                            (view[cell], view[121 + cell]),
+                            (want_unseen as u8 as f32, want_blocked as u8 as f32),
+                            "seed {seed} candidate {k} cell ({a}, {b})"
+                        );
+                        unseen += want_unseen as usize;
+                        blocked += want_blocked as usize;
                     }
-                    // The target, then the unseen cell its reach pose faces.
-                    assert_eq!((view[5 * 11 + 5], view[121 + 5 * 11 + 5]), (0.0, 0.0));
-                    assert_eq!(view[6 * 11 + 5], 1.0, "seed {seed} candidate {k}");
-                    checked += 1;
                 }
-                pick += 1;
-                let k = pick % n;
-                t.step(k).unwrap();
-                plain.step(k).unwrap();
+                // The target, then the unseen cell its reach pose faces.
+                assert_eq!((view[5 * 11 + 5], view[121 + 5 * 11 + 5]), (0.0, 0.0));
+                assert_eq!(view[6 * 11 + 5], 1.0, "seed {seed} candidate {k}");
             }
-        }
+        });
         assert!(checked > 100, "{checked}");
         assert!(
             headings.iter().all(|&h| h > 5),
@@ -830,100 +852,77 @@ mod tests {
             tour_features: true,
             ..FrontierTaskConfig::default()
         };
-        let mut t = FrontierTask::new(cfg.clone()).unwrap();
-        let mut plain = FrontierTask::new(FrontierTaskConfig::default()).unwrap();
-        let (l, lp) = (t.layout(), plain.layout());
-        assert_eq!(l.cand_features, 20);
-        let mut obs = vec![0.0; l.obs_dim()];
-        let mut obs_p = vec![0.0; lp.obs_dim()];
-        let mut mask = vec![false; l.max_candidates];
+        assert_eq!(cfg.cand_features(), 20);
         let mut field = DistanceField::new();
-        let (mut checked, mut nonzero) = (0, [0usize; 4]);
-        for seed in [100000, 100001, 100002, 100003] {
-            t.reset(seed);
-            plain.reset(seed);
-            let mut pick = 0usize;
-            while !t.done() {
-                let n = t.write_obs(&mut obs, &mut mask);
-                assert_eq!(plain.write_obs(&mut obs_p, &mut mask), n);
-                let m = t.executor().map();
-                let targets: Vec<Pos> = (0..n)
-                    .map(|k| {
-                        t.frontiers().clusters()[t.cluster_index()[k]]
-                            .target
-                            .unwrap()
-                    })
-                    .collect();
-                let costs: Vec<u64> = (0..n)
-                    .map(|k| t.frontiers().clusters()[t.cluster_index()[k]].reach_cost as u64)
-                    .collect();
-                let mut between = vec![0u64; n * n];
-                for i in 0..n {
-                    field.compute(m.plan_grid(), &[targets[i]], |p| {
-                        p == Passage::Free || p == Passage::Door
-                    });
-                    for j in 0..n {
-                        if i != j {
-                            between[i * n + j] = field.get(targets[j]).unwrap() as u64 + 1;
-                        }
+        let mut nonzero = [0usize; 4];
+        let seeds = [100000, 100001, 100002, 100003];
+        let checked = beside_plain(cfg, &seeds, |seed, t, extra| {
+            let n = extra.len();
+            let m = t.executor().map();
+            let targets: Vec<Pos> = (0..n)
+                .map(|k| {
+                    t.frontiers().clusters()[t.cluster_index()[k]]
+                        .target
+                        .unwrap()
+                })
+                .collect();
+            let costs: Vec<u64> = (0..n)
+                .map(|k| t.frontiers().clusters()[t.cluster_index()[k]].reach_cost as u64)
+                .collect();
+            let mut between = vec![0u64; n * n];
+            for i in 0..n {
+                field.compute(m.plan_grid(), &[targets[i]], |p| {
+                    p == Passage::Free || p == Passage::Door
+                });
+                for j in 0..n {
+                    if i != j {
+                        between[i * n + j] = field.get(targets[j]).unwrap() as u64 + 1;
                     }
                 }
-                let greedy: Vec<u64> = (0..n)
-                    .map(|s| {
-                        let mut left: Vec<usize> = (0..n).filter(|&j| j != s).collect();
-                        let (mut cur, mut total) = (s, costs[s]);
-                        while !left.is_empty() {
-                            let (at, &j) = left
-                                .iter()
-                                .enumerate()
-                                .min_by_key(|&(_, &j)| (between[cur * n + j], j))
-                                .unwrap();
-                            total += between[cur * n + j];
-                            cur = j;
-                            left.remove(at);
-                        }
-                        total
-                    })
-                    .collect();
-                let best = *greedy.iter().min().unwrap();
-                for k in 0..n {
-                    let row = &obs[l.map_len() + k * 20..][..20];
-                    let row_p = &obs_p[lp.map_len() + k * 16..][..16];
-                    assert_eq!(
-                        &row[..16],
-                        row_p,
-                        "seed {seed} candidate {k}: base features"
-                    );
-                    let others: Vec<u64> = (0..n)
-                        .filter(|&j| j != k)
-                        .map(|j| between[k * n + j])
-                        .collect();
-                    let want = [
-                        others.iter().min().map_or(0.0, |&d| d as f32 / 32.0),
-                        (greedy[k] - best) as f32 / 32.0,
-                        if k == 0 {
-                            0.0
-                        } else {
-                            between[k * n] as f32 / 32.0
-                        },
-                        if n > 1 {
-                            others.iter().filter(|&&d| d <= 14).count() as f32 / (n - 1) as f32
-                        } else {
-                            0.0
-                        },
-                    ];
-                    assert_eq!(&row[16..], &want[..], "seed {seed} candidate {k}");
-                    for (c, v) in nonzero.iter_mut().zip(&want) {
-                        *c += (*v != 0.0) as usize;
-                    }
-                    checked += 1;
-                }
-                pick += 1;
-                let k = pick % n;
-                t.step(k).unwrap();
-                plain.step(k).unwrap();
             }
-        }
+            let greedy: Vec<u64> = (0..n)
+                .map(|s| {
+                    let mut left: Vec<usize> = (0..n).filter(|&j| j != s).collect();
+                    let (mut cur, mut total) = (s, costs[s]);
+                    while !left.is_empty() {
+                        let (at, &j) = left
+                            .iter()
+                            .enumerate()
+                            .min_by_key(|&(_, &j)| (between[cur * n + j], j))
+                            .unwrap();
+                        total += between[cur * n + j];
+                        cur = j;
+                        left.remove(at);
+                    }
+                    total
+                })
+                .collect();
+            let best = *greedy.iter().min().unwrap();
+            for (k, tour) in extra.iter().enumerate() {
+                let others: Vec<u64> = (0..n)
+                    .filter(|&j| j != k)
+                    .map(|j| between[k * n + j])
+                    .collect();
+                let want = [
+                    others.iter().min().map_or(0.0, |&d| d as f32 / 32.0),
+                    (greedy[k] - best) as f32 / 32.0,
+                    if k == 0 {
+                        0.0
+                    } else {
+                        between[k * n] as f32 / 32.0
+                    },
+                    if n > 1 {
+                        others.iter().filter(|&&d| d <= 14).count() as f32 / (n - 1) as f32
+                    } else {
+                        0.0
+                    },
+                ];
+                assert_eq!(*tour, &want[..], "seed {seed} candidate {k}");
+                for (c, v) in nonzero.iter_mut().zip(&want) {
+                    *c += (*v != 0.0) as usize;
+                }
+            }
+        });
         assert!(checked > 100, "{checked}");
         assert!(
             nonzero.iter().all(|&c| c > 20),
