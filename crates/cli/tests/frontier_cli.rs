@@ -61,6 +61,27 @@ fn smoke_train_frontier_runs_resumes_and_evaluates() {
         "{err}"
     );
     assert!(!t.join("run2/imitation.safetensors").exists());
+    // The weights do not depend on the number of candidate rows (the candidate MLP is shared
+    // over them), so they start a task with other rows; another hidden width is refused.
+    t.write(
+        "init_k.toml",
+        format!("init = \"run/best.safetensors\"\n{TINY_FRONTIER}")
+            .replace("max_candidates = 8", "max_candidates = 3"),
+    );
+    let err = stderr(&t.run("train frontier --config init_k.toml --out run_k"));
+    assert!(err.contains("PPO starts from"), "{err}");
+    let k = jsonl(&t.join("run_k/metrics.jsonl"));
+    assert!(k[0]["eval/steps_mean"].as_f64().unwrap() > 0.0, "{k:?}");
+    t.write(
+        "init_h.toml",
+        format!("init = \"run/best.safetensors\"\n{TINY_FRONTIER}")
+            .replace("hidden = 16", "hidden = 24"),
+    );
+    let err = stderr(&t.run_fail("train frontier --config init_h.toml --out run_h"));
+    assert!(
+        err.contains("run/best.safetensors") && err.contains("hidden 16"),
+        "{err}"
+    );
     t.write(
         "noinit.toml",
         format!("init = \"nope.safetensors\"\n{TINY_FRONTIER}"),

@@ -228,25 +228,24 @@ pub fn train(opts: &RunOptions, expert: Option<&Path>) -> Result<()> {
         let (got, want) = (p.config().clone(), &net_cfg);
         if got.conv_channels != want.conv_channels
             || got.hidden != want.hidden
-            || got.max_candidates != want.max_candidates
             || got.cand_features != want.cand_features
         {
             bail!(
-                "init {}: its network (conv {:?}, hidden {}, {} candidates x {} features) is not \
-                 the config's (conv {:?}, hidden {}, {} x {})",
+                "init {}: its network (conv {:?}, hidden {}, {} features a candidate) is not \
+                 the config's (conv {:?}, hidden {}, {})",
                 init.display(),
                 got.conv_channels,
                 got.hidden,
-                got.max_candidates,
                 got.cand_features,
                 want.conv_channels,
                 want.hidden,
-                want.max_candidates,
                 want.cand_features
             );
         }
-        // The weights read any canvas; the flat observation is this task's.
+        // The weights read any canvas and any number of candidates (the candidate MLP is
+        // shared over rows); the flat observation is this task's.
         p.config.side = side;
+        p.config.max_candidates = want.max_candidates;
         eprintln!("imitation: skipped, PPO starts from {}", init.display());
         p
     } else if imit_final.exists() {
