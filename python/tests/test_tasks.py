@@ -74,6 +74,29 @@ def test_frontier_task_candidate_view_rows():
     assert seen > 10
 
 
+def test_frontier_task_coarse_view_rows():
+    # After the fine view, the 33 x 33 window in 3 x 3 blocks: unseen and blocked fractions;
+    # its centre block holds the fine view's centre 3 x 3 cells. It needs the fine view.
+    env = FrontierTaskEnv(max_candidates=8, candidate_view=True, coarse_view=True)
+    map_len = 4 * 40 * 40
+    assert env.observation_space.shape == (map_len + 8 * (16 + 242 + 242),)
+    check_env(env, skip_render_check=True)
+    obs, info = env.reset(seed=100_001)
+    rows = obs[map_len:].reshape(8, 500)
+    n = info["candidates"]
+    assert n > 0
+    for k in range(n):
+        fine = rows[k, 16:258].reshape(2, 11, 11)
+        coarse = rows[k, 258:].reshape(2, 11, 11)
+        assert np.all((coarse >= 0) & (coarse <= 1)) and np.all(coarse.sum(axis=0) <= 1 + 1e-6)
+        np.testing.assert_allclose(coarse[:, 5, 5] * 9, fine[:, 4:7, 4:7].sum(axis=(1, 2)),
+                                   atol=1e-5)
+        # Far blocks reach past the fine window: some of them are unseen.
+        assert coarse[0].sum() > fine[0].sum() / 9
+    with pytest.raises(ValueError, match="coarse_view"):
+        FrontierTaskEnv(coarse_view=True)
+
+
 @pytest.mark.parametrize("task", [{}, {"observation": "view", "reward": "sparse"},
                                   {"frame": "agent", "reward": "euclidean"}])
 def test_local_task_passes_check_env(task):

@@ -39,6 +39,7 @@ fn task_with(replan: Replan, max_candidates: usize, rows: RowLayout) -> Frontier
         max_candidates,
         tour_features: rows.tour,
         candidate_view: rows.view,
+        coarse_view: rows.coarse,
         ..FrontierTaskConfig::default()
     })
     .unwrap()

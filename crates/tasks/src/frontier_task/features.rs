@@ -8,8 +8,9 @@ use fnav_mapping::{Frontiers, MapView, ObservedMap, Pose};
 use fnav_world::Pos;
 
 use super::{
-    CAND_FEATURES, COST_SCALE, DIST_SCALE, GAIN_VIEW, MAP_CHANNELS, NEAR_RADIUS, RowLayout,
-    SIZE_SCALE, TOUR_FEATURES, VIEW_CELLS, VIEW_FEATURES, VIEW_RADIUS, VIEW_SIDE, WIDE_RADIUS,
+    CAND_FEATURES, COARSE_BLOCK, COARSE_CELLS, COARSE_FEATURES, COARSE_SIDE, COST_SCALE,
+    DIST_SCALE, GAIN_VIEW, MAP_CHANNELS, NEAR_RADIUS, RowLayout, SIZE_SCALE, TOUR_FEATURES,
+    VIEW_CELLS, VIEW_FEATURES, VIEW_RADIUS, VIEW_SIDE, WIDE_RADIUS,
 };
 
 /// Cell code: never seen.
@@ -383,6 +384,55 @@ pub(crate) fn write_view_rows(
     }
 }
 
+/// Writes the coarse view of `count` candidates into columns `offset..offset +
+/// COARSE_FEATURES` of rows of `stride` values (zeroed by [`write_rows`]): in the frame of
+/// [`write_view_rows`], block `A * COARSE_SIDE + B` covers the [`COARSE_BLOCK`]` x
+/// `[`COARSE_BLOCK`] cells centred `COARSE_BLOCK * (A - 5)` ahead of the target and
+/// `COARSE_BLOCK * (B - 5)` to its right, and holds the fraction of them unseen (the first
+/// [`COARSE_CELLS`]) and seen blocked or off the canvas (the next).
+///
+/// Why: an 11 x 11 window holds a FourRooms room, but not the rooms of a large floorplan or
+/// the next turns of a maze; at a third of the resolution the same 11 x 11 shape reaches
+/// three times as far (whether a frontier opens into a big unseen region or onto the map's
+/// edge), for the same number of values.
+pub(crate) fn write_coarse_rows(
+    map: &impl CodeMap,
+    count: usize,
+    cand: impl Fn(usize) -> CandInfo,
+    stride: usize,
+    offset: usize,
+    feats: &mut [f32],
+) {
+    let (r, blk) = ((COARSE_SIDE / 2) as i32, COARSE_BLOCK as i32);
+    let per_cell = 1.0 / (COARSE_BLOCK * COARSE_BLOCK) as f32;
+    for k in 0..count {
+        let c = cand(k);
+        let (f, rt) = (c.reach.dir.vec(), c.reach.dir.right_vec());
+        let row = &mut feats[k * stride + offset..][..COARSE_FEATURES];
+        for a in 0..COARSE_SIDE {
+            for b in 0..COARSE_SIDE {
+                let (mut unseen, mut blocked) = (0u32, 0u32);
+                for i in -blk / 2..=blk / 2 {
+                    let ahead = (a as i32 - r) * blk + i;
+                    for j in -blk / 2..=blk / 2 {
+                        let right = (b as i32 - r) * blk + j;
+                        let p = c.target
+                            + Pos::new(ahead * f.x + right * rt.x, ahead * f.y + right * rt.y);
+                        match map.code_at(p) {
+                            Some(UNSEEN) => unseen += 1,
+                            Some(TRAVERSABLE) => {}
+                            _ => blocked += 1,
+                        }
+                    }
+                }
+                let cell = a * COARSE_SIDE + b;
+                row[cell] = unseen as f32 * per_cell;
+                row[COARSE_CELLS + cell] = blocked as f32 * per_cell;
+            }
+        }
+    }
+}
+
 /// Writes candidate rows of a [`RowLayout`], holding what the optional parts need between
 /// decisions (the tour features' BFS buffers), so a decision allocates nothing once warm.
 #[derive(Clone, Debug, Default)]
@@ -407,7 +457,7 @@ impl RowWriter {
 
     /// Writes the rows of `count` ordered candidates into `feats` (rows of
     /// [`RowLayout::width`] values; the rest of `feats` is zeroed): [`write_rows`], then the
-    /// tour features and the candidate view where the layout has them.
+    /// tour features, the candidate view and the coarse view where the layout has them.
     #[allow(clippy::too_many_arguments)]
     pub(crate) fn write(
         &mut self,
@@ -435,6 +485,9 @@ impl RowWriter {
         }
         if self.layout.view {
             write_view_rows(map, count, cand, stride, self.layout.view_offset(), feats);
+        }
+        if self.layout.coarse {
+            write_coarse_rows(map, count, cand, stride, self.layout.coarse_offset(), feats);
         }
     }
 }

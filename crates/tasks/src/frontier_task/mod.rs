@@ -68,7 +68,16 @@
 //! when seen blocked or off the canvas (0 in both: seen traversable). It is a
 //! candidate-centred map: the shape of the walls and the unseen area behind each frontier,
 //! which the counts of 12-15 and the map embedding pooled over the canvas do not carry.
-//! [`RowLayout`] names the four row layouts; the width alone tells them apart.
+//!
+//! With [`FrontierTaskConfig::coarse_view`] (and the candidate view) every row ends with the
+//! coarse view ([`COARSE_FEATURES`] values): the `33 x 33` cells around `t` in the same frame,
+//! as [`COARSE_SIDE`]` x `[`COARSE_SIDE`] blocks of [`COARSE_BLOCK`]` x `[`COARSE_BLOCK`]
+//! cells; block `(A, B)` covers the cells `3 (A - 5) - 1 ..= 3 (A - 5) + 1` ahead and
+//! `3 (B - 5) - 1 ..= 3 (B - 5) + 1` to the right, and holds the fraction of them unseen (first
+//! plane) and seen blocked or off the canvas (second plane). The fine view covers one
+//! FourRooms room; the rooms of a 64 x 64 floorplan and the turns of a maze reach past it.
+//!
+//! [`RowLayout`] names the six row layouts; the width alone tells them apart.
 //!
 //! Window cells off the canvas count as neither unseen nor seen. Features 1, 2 and 4 make
 //! nearest-frontier exactly learnable; 9-15 carry what beating it needs (a small cluster next to
@@ -123,47 +132,57 @@ pub const VIEW_SIDE: usize = 2 * VIEW_RADIUS + 1;
 pub const VIEW_CELLS: usize = VIEW_SIDE * VIEW_SIDE;
 /// Candidate-view features: an unseen plane and a blocked plane over [`VIEW_CELLS`].
 pub const VIEW_FEATURES: usize = 2 * VIEW_CELLS;
+/// Side, in cells, of one block of the coarse view ([`FrontierTaskConfig::coarse_view`]).
+pub const COARSE_BLOCK: usize = 3;
+/// Side of the coarse view in blocks (its window is `COARSE_SIDE * COARSE_BLOCK` = 33 cells).
+pub const COARSE_SIDE: usize = VIEW_SIDE;
+/// Blocks of the coarse view.
+pub const COARSE_CELLS: usize = COARSE_SIDE * COARSE_SIDE;
+/// Coarse-view features: the unseen and the blocked fraction of every block.
+pub const COARSE_FEATURES: usize = 2 * COARSE_CELLS;
 
 /// What a candidate row holds: the [`CAND_FEATURES`] always, then the [`TOUR_FEATURES`] with
-/// `tour`, then the [`VIEW_FEATURES`] with `view`. The width alone tells the four apart
-/// ([`RowLayout::of_width`]), which is how a policy file says which rows it reads.
+/// `tour`, then the [`VIEW_FEATURES`] with `view`, then the [`COARSE_FEATURES`] with `coarse`
+/// (which needs `view`). The width alone tells the six apart ([`RowLayout::of_width`]), which
+/// is how a policy file says which rows it reads.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub struct RowLayout {
     /// The tour features 16-19.
     pub tour: bool,
     /// The candidate-centred view of the map.
     pub view: bool,
+    /// The coarse candidate-centred view after it (only with `view`).
+    pub coarse: bool,
 }
 
 impl RowLayout {
     /// Every layout, narrowest first.
-    pub const ALL: [RowLayout; 4] = [
-        RowLayout {
-            tour: false,
-            view: false,
-        },
-        RowLayout {
-            tour: true,
-            view: false,
-        },
-        RowLayout {
-            tour: false,
-            view: true,
-        },
-        RowLayout {
-            tour: true,
-            view: true,
-        },
+    pub const ALL: [RowLayout; 6] = [
+        RowLayout::new(false, false, false),
+        RowLayout::new(true, false, false),
+        RowLayout::new(false, true, false),
+        RowLayout::new(true, true, false),
+        RowLayout::new(false, true, true),
+        RowLayout::new(true, true, true),
     ];
+
+    const fn new(tour: bool, view: bool, coarse: bool) -> RowLayout {
+        RowLayout { tour, view, coarse }
+    }
 
     /// Features per row.
     pub const fn width(self) -> usize {
-        self.view_offset() + if self.view { VIEW_FEATURES } else { 0 }
+        self.coarse_offset() + if self.coarse { COARSE_FEATURES } else { 0 }
     }
 
-    /// Column of the first candidate-view feature (the width without the view).
+    /// Column of the first candidate-view feature (the width without the views).
     pub const fn view_offset(self) -> usize {
         CAND_FEATURES + if self.tour { TOUR_FEATURES } else { 0 }
+    }
+
+    /// Column of the first coarse-view feature (the width without it).
+    pub const fn coarse_offset(self) -> usize {
+        self.view_offset() + if self.view { VIEW_FEATURES } else { 0 }
     }
 
     /// The layout of rows of `width` features; `None` for a width the task never writes.
@@ -171,7 +190,7 @@ impl RowLayout {
         Self::ALL.into_iter().find(|l| l.width() == width)
     }
 
-    /// The widths the task writes, for error messages: "16, 20, 258 or 262".
+    /// The widths the task writes, for error messages: "16, 20, 258, 262, 500 or 504".
     pub fn widths() -> String {
         let w: Vec<String> = Self::ALL.iter().map(|l| l.width().to_string()).collect();
         format!("{} or {}", w[..w.len() - 1].join(", "), w[w.len() - 1])
@@ -310,6 +329,13 @@ pub struct FrontierTaskConfig {
     /// the frame of its reach pose (module docs; default: false).
     #[serde(skip_serializing_if = "std::ops::Not::not")]
     pub candidate_view: bool,
+    /// Append the coarse candidate view after the candidate view ([`COARSE_FEATURES`]
+    /// values; needs `candidate_view`): the unseen and the blocked fraction of each
+    /// [`COARSE_BLOCK`]` x `[`COARSE_BLOCK`] block of the 33 x 33 cells around the target, in
+    /// the same frame, so a row sees the rooms beyond the one the fine view covers (module
+    /// docs; default: false).
+    #[serde(skip_serializing_if = "std::ops::Not::not")]
+    pub coarse_view: bool,
 }
 
 impl Default for FrontierTaskConfig {
@@ -324,16 +350,18 @@ impl Default for FrontierTaskConfig {
             view_size: 7,
             tour_features: false,
             candidate_view: false,
+            coarse_view: false,
         }
     }
 }
 
 impl FrontierTaskConfig {
-    /// What a candidate row holds (`tour_features`, `candidate_view`).
+    /// What a candidate row holds (`tour_features`, `candidate_view`, `coarse_view`).
     pub fn row_layout(&self) -> RowLayout {
         RowLayout {
             tour: self.tour_features,
             view: self.candidate_view,
+            coarse: self.coarse_view,
         }
     }
 
@@ -372,6 +400,13 @@ impl FrontierTaskConfig {
                 "view_size = {} must be odd and in 3..=31",
                 self.view_size
             ));
+        }
+        if self.coarse_view && !self.candidate_view {
+            return bad(
+                "coarse_view = true needs candidate_view = true (it follows the \
+                        candidate view in each row)"
+                    .into(),
+            );
         }
         Ok(())
     }
@@ -783,11 +818,20 @@ mod tests {
     /// frame; the first 16 features are the plain task's, bit for bit.
     #[test]
     fn candidate_view_matches_an_independent_computation() {
-        let cfg = FrontierTaskConfig {
-            candidate_view: true,
-            ..FrontierTaskConfig::default()
-        };
-        assert_eq!(cfg.cand_features(), 16 + 242);
+        for coarse_view in [false, true] {
+            check_candidate_view(FrontierTaskConfig {
+                candidate_view: true,
+                coarse_view,
+                ..FrontierTaskConfig::default()
+            });
+        }
+    }
+
+    fn check_candidate_view(cfg: FrontierTaskConfig) {
+        assert_eq!(
+            cfg.cand_features(),
+            16 + 242 + if cfg.coarse_view { 242 } else { 0 }
+        );
         assert_eq!(
             RowLayout::of_width(cfg.cand_features()),
             Some(cfg.row_layout())
@@ -795,8 +839,8 @@ mod tests {
         let (mut headings, mut blocked, mut unseen) = ([0usize; 4], 0, 0);
         let checked = beside_plain(cfg, &[100000, 100001, 100002], |seed, t, extra| {
             let m = t.executor().map();
-            for (k, view) in extra.iter().enumerate() {
-                assert_eq!(view.len(), 242);
+            for (k, row) in extra.iter().enumerate() {
+                let view = &row[..242];
                 let c = t.frontiers().clusters()[t.cluster_index()[k]];
                 let (target, reach) = (c.target.unwrap(), c.reach.unwrap());
                 let turns = reach.dir as u32;
@@ -837,6 +881,82 @@ mod tests {
         assert!(
             unseen > 1000 && blocked > 1000,
             "{unseen} unseen, {blocked} blocked"
+        );
+    }
+
+    /// The coarse view recomputed independently: the same frame turns as in
+    /// [`candidate_view_matches_an_independent_computation`], every cell of the 33 x 33 window
+    /// read with the observed map's accessors and counted into its block; its centre block is
+    /// the fine view's centre 3 x 3 cells (the fine view before it is checked by
+    /// `candidate_view_matches_an_independent_computation`, in this layout too).
+    #[test]
+    fn coarse_view_matches_an_independent_computation() {
+        let cfg = FrontierTaskConfig {
+            candidate_view: true,
+            coarse_view: true,
+            ..FrontierTaskConfig::default()
+        };
+        assert_eq!(cfg.cand_features(), 16 + 242 + 242);
+        assert_eq!(
+            RowLayout::of_width(cfg.cand_features()),
+            Some(cfg.row_layout())
+        );
+        let (mut fractional, mut off_canvas) = (0usize, 0usize);
+        let checked = beside_plain(cfg, &[100000, 100001, 100002], |seed, t, extra| {
+            let m = t.executor().map();
+            let side = m.side() as i32;
+            for (k, row) in extra.iter().enumerate() {
+                assert_eq!(row.len(), 242 + 242);
+                let (view, coarse) = row.split_at(242);
+                let c = t.frontiers().clusters()[t.cluster_index()[k]];
+                let (target, reach) = (c.target.unwrap(), c.reach.unwrap());
+                let turns = reach.dir as u32;
+                let (mut unseen, mut blocked) = ([0u32; 121], [0u32; 121]);
+                for x0 in -16..=16i32 {
+                    for y0 in -16..=16i32 {
+                        let (mut x, mut y) = (x0, y0);
+                        for _ in 0..turns {
+                            (x, y) = (-y, x);
+                        }
+                        let p = Pos::new(target.x + x, target.y + y);
+                        let on = p.x >= 0 && p.y >= 0 && p.x < side && p.y < side;
+                        let block = ((x0 + 16) / 3 * 11 + (y0 + 16) / 3) as usize;
+                        if !on {
+                            off_canvas += 1;
+                            blocked[block] += 1;
+                        } else if !m.is_seen(p) {
+                            unseen[block] += 1;
+                        } else if !m.passage_at(p).traversable() {
+                            blocked[block] += 1;
+                        }
+                    }
+                }
+                for b in 0..121 {
+                    assert_eq!(
+                        (coarse[b], coarse[121 + b]),
+                        (unseen[b] as f32 / 9.0, blocked[b] as f32 / 9.0),
+                        "seed {seed} candidate {k} block {b}"
+                    );
+                    fractional += (unseen[b] % 9 != 0) as usize;
+                }
+                // The centre block is the fine view's centre 3 x 3.
+                let centre = |plane: usize| -> f32 {
+                    (4..=6)
+                        .flat_map(|a| (4..=6).map(move |b| view[plane * 121 + a * 11 + b]))
+                        .sum()
+                };
+                assert_eq!(coarse[60] * 9.0, centre(0), "seed {seed} candidate {k}");
+                assert_eq!(
+                    coarse[121 + 60] * 9.0,
+                    centre(1),
+                    "seed {seed} candidate {k}"
+                );
+            }
+        });
+        assert!(checked > 100, "{checked}");
+        assert!(
+            fractional > 500 && off_canvas > 1000,
+            "{fractional} fractional blocks, {off_canvas} cells off the canvas"
         );
     }
 
