@@ -82,6 +82,22 @@ fn smoke_train_frontier_runs_resumes_and_evaluates() {
         err.contains("run/best.safetensors") && err.contains("hidden 16"),
         "{err}"
     );
+    // Rows that begin with the policy's own (16 features, then the candidate view) widen its
+    // first layer; rows that do not (the tour features from a candidate-view policy) are
+    // refused.
+    let with = |key: &str| {
+        format!("init = \"run/best.safetensors\"\n{TINY_FRONTIER}")
+            .replace("[task]\n", &format!("[task]\n{key} = true\n"))
+    };
+    t.write("init_v.toml", with("candidate_view"));
+    let err = stderr(&t.run("train frontier --config init_v.toml --out run_v"));
+    assert!(err.contains("rows widened from 16 to 258"), "{err}");
+    t.write(
+        "init_t.toml",
+        with("tour_features").replace("run/best", "run_v/best"),
+    );
+    let err = stderr(&t.run_fail("train frontier --config init_t.toml --out run_t"));
+    assert!(err.contains("258 features"), "{err}");
     t.write(
         "noinit.toml",
         format!("init = \"nope.safetensors\"\n{TINY_FRONTIER}"),

@@ -252,7 +252,7 @@ fn imitation_set_holds_the_live_observations_and_the_expert_choices() {
     let dir = tmp.path().join("expert");
     let cfg = generate(&dir, ExplorerKind::NearestFrontier, 7);
     let targets = shard_targets(&dir);
-    // Every row layout (16, 20, 258 and 262 a row): the set's rows come from the shards'
+    // Every row layout (16, 20, 258, 262, 500 and 504 a row): the set's rows come from the shards'
     // snapshots, the live ones from the task, through one writer.
     for (max_candidates, rows) in RowLayout::ALL.into_iter().flat_map(|l| [(32, l), (3, l)]) {
         let set = ImitationSet::load(&dir, max_candidates, None, rows).unwrap();
@@ -292,6 +292,49 @@ fn imitation_set_holds_the_live_observations_and_the_expert_choices() {
         set.write_obs(4, &mut live, &mut live_mask);
         assert_eq!(obs, live);
     }
+}
+
+/// `RowLayout::is_prefix_of` against what the tasks write: on the same states (lockstep
+/// episodes, a varied pick), layout `a`'s rows are the first `a.width()` values of layout
+/// `b`'s at every decision exactly when `a.is_prefix_of(b)`.
+#[test]
+fn row_prefixes_are_what_the_tasks_write() {
+    let mut prefixes = 0;
+    for a in RowLayout::ALL {
+        for b in RowLayout::ALL {
+            let (mut ta, mut tb) = (
+                task_with(Replan::OnChange, 8, a),
+                task_with(Replan::OnChange, 8, b),
+            );
+            let ((mut oa, mut ma), (mut ob, mut mb)) = (obs_buffers(&ta), obs_buffers(&tb));
+            let (la, lb) = (ta.layout(), tb.layout());
+            // A wider layout is never a prefix (nothing to compare).
+            let mut always = la.cand_features <= lb.cand_features;
+            let seeds: &[u64] = if always { &[100000, 100001] } else { &[] };
+            for &seed in seeds {
+                ta.reset(seed);
+                tb.reset(seed);
+                let mut pick = 0;
+                while !ta.done() {
+                    let n = ta.write_obs(&mut oa, &mut ma);
+                    assert_eq!(tb.write_obs(&mut ob, &mut mb), n);
+                    always &= (0..n).all(|k| {
+                        let ra = &oa[la.map_len() + k * la.cand_features..][..la.cand_features];
+                        let rb = &ob[lb.map_len() + k * lb.cand_features..][..la.cand_features];
+                        ra == rb
+                    });
+                    pick += 1;
+                    ta.step(pick % n).unwrap();
+                    tb.step(pick % n).unwrap();
+                }
+            }
+            assert_eq!(a.is_prefix_of(b), always, "{a:?} in {b:?}");
+            prefixes += always as usize;
+        }
+    }
+    // Each layout in itself, the 16 features in the five others, the tour features in the
+    // two wider ones with them, the view in the coarse one, the tour and view in the widest.
+    assert_eq!(prefixes, 6 + 5 + 2 + 1 + 1);
 }
 
 #[test]

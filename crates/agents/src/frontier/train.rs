@@ -27,7 +27,7 @@ use fnav_learning::nets::{FrontierPolicy, FrontierPolicyConfig};
 use fnav_learning::ppo::{Trainer, derive_seed, resume_with_total, streams};
 use fnav_mapping::ExploreConfig;
 use fnav_tasks::expert::{self, ExpertConfig};
-use fnav_tasks::frontier_task::{FrontierTask, ImitationSet};
+use fnav_tasks::frontier_task::{FrontierTask, ImitationSet, RowLayout};
 use serde::{Deserialize, Serialize};
 use serde_json::{Value, json};
 
@@ -226,9 +226,26 @@ pub fn train(opts: &RunOptions, expert: Option<&Path>) -> Result<()> {
     let policy = if let Some(init) = &cfg.init {
         let mut p = FrontierPolicy::load(init, &device)?;
         let (got, want) = (p.config().clone(), &net_cfg);
+        // Rows that begin with the policy's own (a feature block appended, as the coarse view
+        // after the candidate view) start from it with zero weights for the new columns.
+        let widens = got.cand_features < want.cand_features
+            && matches!(
+                (RowLayout::of_width(got.cand_features), RowLayout::of_width(want.cand_features)),
+                (Some(a), Some(b)) if a.is_prefix_of(b)
+            );
+        if widens {
+            eprintln!(
+                "init {}: rows widened from {} to {} features (the new columns start at zero \
+                 weight)",
+                init.display(),
+                got.cand_features,
+                want.cand_features
+            );
+            p = p.with_wider_rows(want.cand_features)?;
+        }
         if got.conv_channels != want.conv_channels
             || got.hidden != want.hidden
-            || got.cand_features != want.cand_features
+            || p.config().cand_features != want.cand_features
         {
             bail!(
                 "init {}: its network (conv {:?}, hidden {}, {} features a candidate) is not \

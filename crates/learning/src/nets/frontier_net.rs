@@ -35,7 +35,7 @@
 use std::collections::{BTreeMap, HashMap};
 use std::path::Path;
 
-use burn::module::Module;
+use burn::module::{Module, Param};
 use burn::nn::Linear;
 use burn::tensor::activation::relu;
 use burn::tensor::{Device, Tensor, TensorData};
@@ -251,6 +251,31 @@ impl FrontierPolicy {
     /// The shape it was built with.
     pub fn config(&self) -> &FrontierPolicyConfig {
         &self.config
+    }
+
+    /// The same policy reading rows of `width >= cand_features` values whose first
+    /// `cand_features` are the rows it was trained on: the first layer gets zero weights for
+    /// the new columns, so its logits and values do not depend on them (until training moves
+    /// those weights). Why: a feature block appended to the rows (the coarse view after the
+    /// candidate view) can start from a trained policy instead of a fresh network.
+    pub fn with_wider_rows(mut self, width: usize) -> Result<FrontierPolicy> {
+        let old = self.config.cand_features;
+        if width < old {
+            return Err(Error::Config(format!(
+                "frontier policy: cannot narrow its rows from {old} to {width} features"
+            )));
+        }
+        if width > old {
+            let w = self.cand_in.weight.val(); // [old, hidden]
+            let device = w.device();
+            let pad = Tensor::zeros([width - old, self.config.hidden], &device);
+            // Through the host, so the new weight is a leaf of its own (autodiff backends
+            // refuse to track a tensor computed from another).
+            let data = Tensor::cat(vec![w, pad], 0).into_data();
+            self.cand_in.weight = Param::from_tensor(Tensor::from_data(data, &device));
+            self.config.cand_features = width;
+        }
+        Ok(self)
     }
 
     /// Map embedding `[B, hidden]` of map planes `[B, C, S, S]`, any `S`.
@@ -772,6 +797,47 @@ mod tests {
             };
             assert!(c.validate().is_err());
         }
+    }
+
+    /// A policy widened to more columns scores rows with anything in the new columns as the
+    /// original scores their first columns; it is refused a narrower width.
+    #[test]
+    fn wider_rows_start_at_the_same_policy() {
+        let dev = crate::default_device();
+        let cfg = small();
+        let net = cfg.init(&dev, 4).unwrap();
+        let wide = net.clone().with_wider_rows(cfg.cand_features + 7).unwrap();
+        let wcfg = wide.config().clone();
+        assert_eq!(wcfg.cand_features, cfg.cand_features + 7);
+        let o = obs(&cfg, 3, 4, 2);
+        let mut w = obs(&wcfg, 3, 4, 9); // random in every column, real rows as in `o`
+        let (map_len, f) = (cfg.map_channels * cfg.side * cfg.side, cfg.cand_features);
+        for n in 0..3 {
+            let (src, dst) = (&o[n * cfg.obs_dim()..], n * wcfg.obs_dim());
+            w[dst..dst + map_len].copy_from_slice(&src[..map_len]);
+            for k in 0..cfg.max_candidates {
+                let row = dst + map_len + k * wcfg.cand_features;
+                w[row..row + f].copy_from_slice(&src[map_len + k * f..][..f]);
+                if k >= 4 {
+                    w[row..row + wcfg.cand_features].fill(0.0);
+                }
+            }
+        }
+        let (a, b) = (logits_of(&net, &o, 3), logits_of(&wide, &w, 3));
+        assert!(
+            a.iter()
+                .zip(&b)
+                .all(|(x, y)| (x - y).abs() <= 1e-5 * (1.0 + x.abs())),
+            "{a:?} {b:?}"
+        );
+        // The new columns matter once their weights move: a fresh network of the wide shape
+        // reads them.
+        let fresh = wcfg.init(&dev, 4).unwrap();
+        let mut w2 = w.clone();
+        w2[map_len + f] += 3.0;
+        assert_ne!(logits_of(&fresh, &w, 3), logits_of(&fresh, &w2, 3));
+        assert_eq!(logits_of(&wide, &w, 3), logits_of(&wide, &w2, 3));
+        assert!(net.with_wider_rows(cfg.cand_features - 1).is_err());
     }
 
     #[test]

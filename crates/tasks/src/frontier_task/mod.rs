@@ -190,6 +190,19 @@ impl RowLayout {
         Self::ALL.into_iter().find(|l| l.width() == width)
     }
 
+    /// Whether every row of `self` is the first [`Self::width`] values of the same row in
+    /// `wider`: its blocks (the 16 features, the tour features, the view, the coarse view)
+    /// begin `wider`'s in the same order. A policy trained on `self`'s rows then reads
+    /// `wider`'s unchanged when its first layer gets zero weights for the new columns
+    /// (`train frontier`'s `init`).
+    pub fn is_prefix_of(self, wider: RowLayout) -> bool {
+        let blocks = |l: RowLayout| [true, l.tour, l.view, l.coarse];
+        let (mine, theirs) = (blocks(self), blocks(wider));
+        // Drop `self`'s absent trailing blocks; what is left must be `wider`'s first blocks.
+        let used = mine.iter().rposition(|&b| b).map_or(0, |i| i + 1);
+        mine[..used] == theirs[..used]
+    }
+
     /// The widths the task writes, for error messages: "16, 20, 258, 262, 500 or 504".
     pub fn widths() -> String {
         let w: Vec<String> = Self::ALL.iter().map(|l| l.width().to_string()).collect();
