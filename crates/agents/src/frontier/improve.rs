@@ -14,6 +14,12 @@
 //!    step of policy improvement over nearest-frontier; labelling the learner's own states
 //!    keeps that guarantee for the states it visits (DAgger-style aggregation: every
 //!    iteration's data is kept, saved as `improve/ENV_iterN.npz`).
+//!
+//!    With `continuation = "policy"` the iteration's own policy both collects the states
+//!    (from iteration 0 on) and finishes the rollouts, so the labels are its cost-to-go and
+//!    each iteration improves on the last one (approximate policy iteration, Bertsekas'
+//!    rollout algorithm) instead of improving on nearest-frontier once more; its rollouts run
+//!    the network at every decision.
 //! 3. **Regression.** The policy's logit of candidate `k` is fitted to
 //!    `-min(Q_k - min_j Q_j, cap) / step_unit` with a shift-invariant squared error (the
 //!    error's mean over the decision's candidates is removed first), so argmax of the logits
@@ -94,6 +100,21 @@ pub enum ImproveLoss {
     Mse,
 }
 
+/// Who decides after a labelled decision's first pick in its rollouts.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Continuation {
+    /// Nearest-frontier: the labels are the expert's cost-to-go (AggreVaTe), and every
+    /// iteration is one step of improvement over nearest-frontier.
+    #[default]
+    Expert,
+    /// The iteration's own policy (the one that collects the states, from the first
+    /// iteration on): the labels are that policy's cost-to-go, so each iteration is a step of
+    /// approximate policy iteration over the previous one rather than over nearest-frontier
+    /// again. Rollouts run the network at every decision, several times slower.
+    Policy,
+}
+
 /// Settings of the improvement stage (see the module docs).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
@@ -142,6 +163,10 @@ pub struct ImproveConfig {
     /// First validation seed, in 90000..100000; validation skips held-out layouts too
     /// (default: 90000).
     pub eval_seed: u64,
+    /// Who finishes the label rollouts: `expert` (nearest-frontier) or `policy` (the
+    /// iteration's policy, which then also collects the first iteration's states)
+    /// (default: expert).
+    pub continuation: Continuation,
 }
 
 impl Default for ImproveConfig {
@@ -163,6 +188,7 @@ impl Default for ImproveConfig {
             deviation_cost: 0.0,
             held_out_fraction: 0.15,
             eval_seed: 90_000,
+            continuation: Continuation::Expert,
         }
     }
 }
@@ -261,13 +287,28 @@ pub struct EpisodeRun {
     pub data: ReturnSet,
 }
 
+/// The candidate of `t`'s decision that `scorer` picks (its argmax), or nearest-frontier's
+/// (0) without one.
+fn pick(scorer: Option<&mut fnav_infer::FrontierScorer>, t: &FrontierTask) -> usize {
+    let Some(s) = scorer else { return 0 };
+    let c = s
+        .pick(t.executor().map(), t.frontiers())
+        .expect("a decision has candidates");
+    t.cluster_index()
+        .iter()
+        .position(|&i| i == c)
+        .expect("the scorer ranks the task's candidates")
+}
+
 /// Runs episode `seed` of `cfg` with `behaviour`, a random candidate with probability
-/// `epsilon`, labelling each decision with probability `label_prob` (random draws from
-/// `stream`, so the episode is a function of its arguments alone).
+/// `epsilon`, labelling each decision with probability `label_prob` by rollouts that
+/// `continuation` finishes (random draws from `stream`, so the episode is a function of its
+/// arguments alone).
 pub fn run_episode(
     cfg: &FrontierTaskConfig,
     seed: u64,
     behaviour: Behaviour<'_>,
+    continuation: Behaviour<'_>,
     epsilon: f64,
     label_prob: f64,
     stream: u64,
@@ -275,29 +316,23 @@ pub fn run_episode(
     let mut t = FrontierTask::new(cfg.clone()).map_err(|e| msg!("{}: {e}", cfg.env))?;
     let mut data = ReturnSet::new(t.layout());
     let mut rng = ChaCha8Rng::seed_from_u64(stream);
-    let mut scorer = match behaviour {
+    let own = |b: Behaviour<'_>| match b {
         Behaviour::Policy(s) => Some(s.clone()),
         Behaviour::Expert => None,
     };
+    let (mut scorer, mut after) = (own(behaviour), own(continuation));
     let (mut scratch, mut out) = (None, Vec::new());
     t.reset(seed);
     while !t.done() {
         if label_prob > 0.0 && rng.random::<f64>() < label_prob {
-            returns_to_go(&t, t.count(), &mut |_| 0, &mut scratch, &mut out);
+            let mut base = |c: &FrontierTask| pick(after.as_mut(), c);
+            returns_to_go(&t, t.count(), &mut base, &mut scratch, &mut out);
             data.push(&t, &out).map_err(|e| msg!("{e}"))?;
         }
         let k = if epsilon > 0.0 && rng.random::<f64>() < epsilon {
             rng.random_range(0..t.count())
-        } else if let Some(s) = scorer.as_mut() {
-            let c = s
-                .pick(t.executor().map(), t.frontiers())
-                .expect("a decision has candidates");
-            t.cluster_index()
-                .iter()
-                .position(|&i| i == c)
-                .expect("the scorer ranks the task's candidates")
         } else {
-            0
+            pick(scorer.as_mut(), &t)
         };
         t.step(k).map_err(|e| msg!("{e}"))?;
     }
@@ -327,7 +362,10 @@ pub fn mean_steps(
         .map_err(|x| msg!("{}: {x}", cfg.env))?;
     let runs: Vec<(u32, bool)> = seeds
         .par_iter()
-        .map(|&s| run_episode(cfg, s, behaviour, 0.0, 0.0, 0).map(|r| (r.steps, r.covered)))
+        .map(|&s| {
+            run_episode(cfg, s, behaviour, Behaviour::Expert, 0.0, 0.0, 0)
+                .map(|r| (r.steps, r.covered))
+        })
         .collect::<Result<_>>()?;
     let mean = runs.iter().map(|r| r.0 as f64).sum::<f64>() / runs.len().max(1) as f64;
     Ok((mean, runs.iter().filter(|r| r.1).count()))
@@ -362,6 +400,7 @@ fn collect(
     e: &ImproveEnv,
     iter: usize,
     behaviour: Behaviour<'_>,
+    continuation: Behaviour<'_>,
 ) -> Result<ReturnSet> {
     let tc = env_task(task, e);
     let seeds = training_seeds(cfg, e, iter)?;
@@ -369,7 +408,16 @@ fn collect(
         .par_iter()
         .map(|&s| {
             let stream = derive_seed(cfg.seed, ((j as u64) << 40) ^ ((iter as u64) << 32) ^ s);
-            run_episode(&tc, s, behaviour, cfg.epsilon, e.label_prob, stream).map(|r| r.data)
+            run_episode(
+                &tc,
+                s,
+                behaviour,
+                continuation,
+                cfg.epsilon,
+                e.label_prob,
+                stream,
+            )
+            .map(|r| r.data)
         })
         .collect::<Result<_>>()?;
     let mut all = ReturnSet::new(runs[0].layout());
@@ -731,10 +779,16 @@ pub fn run(
     for it in done..cfg.iterations {
         let t0 = Instant::now();
         let sc = scorer(&policy)?;
-        let behaviour = if it == 0 {
+        let policy_labels = cfg.continuation == Continuation::Policy;
+        let behaviour = if it == 0 && !policy_labels {
             Behaviour::Expert
         } else {
             Behaviour::Policy(&sc)
+        };
+        let continuation = if policy_labels {
+            Behaviour::Policy(&sc)
+        } else {
+            Behaviour::Expert
         };
         let mut fresh = Vec::new();
         for (j, e) in mix.iter().enumerate() {
@@ -742,7 +796,7 @@ pub fn run(
             let s = if path.exists() {
                 ReturnSet::load(&path).map_err(|x| msg!("{x}"))?
             } else {
-                let s = collect(cfg, task, j, e, it, behaviour)?;
+                let s = collect(cfg, task, j, e, it, behaviour, continuation)?;
                 s.save(&path).map_err(|x| msg!("{x}"))?;
                 s
             };
@@ -866,6 +920,56 @@ mod tests {
         assert!((l - 0.1).abs() < 1e-6, "{l}");
     }
 
+    /// Labels that the policy's own rollouts finish: with the same policy deciding the
+    /// episode (no random picks), the label of the policy's first pick is the episode's length,
+    /// and the label of nearest-frontier's first candidate is what a copy of the task takes
+    /// with that candidate first and the policy after it. A fresh network's picks differ from
+    /// nearest-frontier's, so labels finished by nearest-frontier fail the first check.
+    #[test]
+    fn policy_continuation_labels_are_the_policys_cost_to_go() {
+        let task = FrontierTaskConfig {
+            max_candidates: 8,
+            replan: Replan::OnChange,
+            ..Default::default()
+        };
+        let device = fnav_learning::default_device();
+        let net = FrontierPolicyConfig {
+            side: 40,
+            max_candidates: 8,
+            ..Default::default()
+        }
+        .init(&device, 5)
+        .unwrap();
+        let sc = scorer(&net).unwrap();
+        let (mut checked, mut differs) = (0, 0);
+        for seed in 0..6 {
+            let policy = Behaviour::Policy(&sc);
+            let run = run_episode(&task, seed, policy, policy, 0.0, 1.0, 9).unwrap();
+            let expert = run_episode(&task, seed, policy, Behaviour::Expert, 0.0, 1.0, 9).unwrap();
+            assert_eq!(
+                (run.steps, run.data.len()),
+                (expert.steps, expert.data.len())
+            );
+            let mut t = FrontierTask::new(task.clone()).unwrap();
+            t.reset(seed);
+            let first = pick(Some(&mut sc.clone()), &t);
+            assert_eq!(run.data.returns(0)[first], run.steps, "seed {seed}");
+            // Candidate 0 first, then the policy, replayed by hand.
+            let mut copy = t.clone();
+            let mut mine = sc.clone();
+            copy.step(0).unwrap();
+            while !copy.done() {
+                let k = pick(Some(&mut mine), &copy);
+                copy.step(k).unwrap();
+            }
+            assert_eq!(run.data.returns(0)[0], copy.steps(), "seed {seed}");
+            differs += (run.data.returns(0) != expert.data.returns(0)) as usize;
+            checked += 1;
+        }
+        assert_eq!(checked, 6);
+        assert!(differs >= 3, "{differs} of 6 first decisions differ");
+    }
+
     /// The fit learns: on decisions labelled by rollouts, a fresh network fitted to the
     /// cost-to-go picks a best candidate more often than nearest-frontier does and with less
     /// excess. Untrained, its picks are near random among 8 candidates (far worse than
@@ -888,7 +992,16 @@ mod tests {
             episodes: 24,
             ..Default::default()
         };
-        let set = collect(&cfg, &task, 0, &env, 0, Behaviour::Expert).unwrap();
+        let set = collect(
+            &cfg,
+            &task,
+            0,
+            &env,
+            0,
+            Behaviour::Expert,
+            Behaviour::Expert,
+        )
+        .unwrap();
         assert!(set.len() > 300, "{}", set.len());
         let idx: Vec<usize> = (0..set.len()).collect();
         let (mut e_hit, mut e_exc) = (0usize, 0.0);
