@@ -82,6 +82,10 @@ pub struct Args {
     /// Tile size in pixels of the GIF.
     #[arg(long, default_value_t = 16)]
     tile: u32,
+    /// Also write every episode (seed, covered, steps, decisions, final coverage) to this CSV
+    /// file, for `compare` (paired ratios with bootstrap intervals).
+    #[arg(long, value_name = "FILE")]
+    episodes_out: Option<PathBuf>,
     /// Print one JSON object on stdout.
     #[arg(long)]
     json: bool,
@@ -142,6 +146,10 @@ pub fn run(args: Args) -> Result<ExitCode> {
         total_steps as f64 / dt,
         rayon::current_num_threads()
     );
+    if let Some(path) = &args.episodes_out {
+        crate::util::write_atomic(path, crate::compare::episodes_csv(&stats).as_bytes())
+            .context("--episodes-out")?;
+    }
     if let Some(path) = &args.gif {
         // The first episode's seed (with --held-out-layouts, the first held-out one).
         let seed = stats.first().map_or(seed, |s| s.seed);

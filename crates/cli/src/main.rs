@@ -5,6 +5,7 @@ use std::process::ExitCode;
 use clap::{Parser, Subcommand};
 
 mod bench;
+mod compare;
 mod conformance;
 mod demo;
 mod eval;
@@ -43,6 +44,8 @@ enum Command {
     Bench(bench::Args),
     /// Run an explorer over many layouts and report steps to coverage.
     Explore(explore::Args),
+    /// Compare two explorers on the same seeds (`explore --episodes-out` files), paired.
+    Compare(compare::Args),
     /// Generate datasets (`generate expert`).
     Generate(generate::Args),
     /// Train a policy (`train global`, `train local`, `train frontier`).
@@ -64,6 +67,7 @@ fn main() -> ExitCode {
         Command::Render(a) => render::run(a),
         Command::Bench(a) => bench::run(a),
         Command::Explore(a) => explore::run(a),
+        Command::Compare(a) => compare::run(a),
         Command::Generate(a) => generate::run(a),
         Command::Train(a) => train::run(a),
         Command::Eval(a) => eval::run(a),

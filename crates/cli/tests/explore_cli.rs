@@ -573,3 +573,60 @@ fn bench_train_times_a_short_run() {
     );
     assert!(stderr(&t.run_fail("bench train --train-steps 0")).contains("positive"));
 }
+
+/// `explore --episodes-out` and `compare`: the files hold every episode, `compare` pairs them
+/// by seed (its means are explore's own, its ratio their quotient, its interval holds it), and
+/// files on other seeds or broken ones are refused with the file named.
+#[test]
+fn compare_pairs_two_explorers_by_seed() {
+    let t = Scratch::new();
+    let nf = t.run_json(
+        "explore --explorer nearest-frontier --episodes 12 --seed 100000 --episodes-out nf.csv --json",
+    );
+    let rw = t.run_json(
+        "explore --explorer random-frontier --episodes 12 --seed 100000 --episodes-out rf.csv --json",
+    );
+    let text = std::fs::read_to_string(t.join("nf.csv")).unwrap();
+    assert_eq!(text.lines().count(), 13, "{text}");
+    assert!(text.starts_with("seed,covered,steps,decisions,coverage\n100000,1,"));
+    let c = t.run_json("compare nf.csv rf.csv --resamples 500 --json");
+    assert_eq!(c["episodes"], 12);
+    assert_eq!(
+        (c["base_covered"].clone(), c["other_covered"].clone()),
+        (nf["covered"].clone(), rw["covered"].clone())
+    );
+    // Every episode is covered, so the means are explore's (over covered episodes).
+    let (a, b) = (
+        c["base_mean"].as_f64().unwrap(),
+        c["other_mean"].as_f64().unwrap(),
+    );
+    assert!((a - nf["steps_mean"].as_f64().unwrap()).abs() < 1e-9);
+    assert!((b - rw["steps_mean"].as_f64().unwrap()).abs() < 1e-9);
+    let r = c["ratio"].as_f64().unwrap();
+    assert!((r - b / a).abs() < 1e-12 && r > 1.0, "{c}");
+    let ci = c["ratio_ci95"].as_array().unwrap();
+    assert!(
+        ci[0].as_f64().unwrap() <= r && r <= ci[1].as_f64().unwrap(),
+        "{c}"
+    );
+    let n = ["other_shorter", "equal", "other_longer"].map(|k| c[k].as_u64().unwrap());
+    assert_eq!(n.iter().sum::<u64>(), 12);
+    // Same seeds, same result (a seeded bootstrap).
+    assert_eq!(
+        t.run_json("compare nf.csv rf.csv --resamples 500 --json"),
+        c
+    );
+
+    t.run("explore --episodes 5 --seed 100003 --episodes-out other.csv");
+    let err = stderr(&t.run_fail("compare nf.csv other.csv"));
+    assert!(
+        err.contains("nf.csv has seed 100000 but other.csv does not"),
+        "{err}"
+    );
+    t.write("bad.csv", "seed,steps\n1,2\n");
+    let err = stderr(&t.run_fail("compare bad.csv nf.csv"));
+    assert!(
+        err.contains("bad.csv") && err.contains("first line"),
+        "{err}"
+    );
+}
