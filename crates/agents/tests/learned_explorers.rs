@@ -141,3 +141,50 @@ fn an_untrained_frontier_proposer_ends_in_budget_without_waste() {
         assert!(s.decisions > 2);
     }
 }
+
+/// `FrontierScorer::with_margin` on an untrained policy (its picks differ from
+/// nearest-frontier's) at every decision of lockstep FourRooms episodes: the margin-`m` pick is
+/// the argmax when its logit leads nearest-frontier's pick's by at least `m` and
+/// nearest-frontier's pick otherwise, where nearest-frontier's pick is the frontier task's
+/// candidate 0 (the expert's choice, independent of the scorer); both cases occur.
+#[test]
+fn a_margin_defers_to_nearest_frontier_unless_the_policy_leads_by_it() {
+    use fnav_learning::nets::FrontierPolicyConfig;
+    use fnav_tasks::frontier_task::{FrontierTask, FrontierTaskConfig};
+    let net = FrontierPolicyConfig {
+        max_candidates: 8,
+        ..Default::default()
+    }
+    .init(&fnav_learning::default_device(), 11)
+    .unwrap();
+    let plain = scorer(&net).unwrap();
+    let m = 0.0005;
+    let mut sure = plain.clone().with_margin(m);
+    let mut plain = plain;
+    let mut t = FrontierTask::new(FrontierTaskConfig {
+        max_candidates: 8,
+        ..Default::default()
+    })
+    .unwrap();
+    let (mut kept, mut deferred) = (0, 0);
+    for seed in 100000..100004 {
+        t.reset(seed);
+        while !t.done() {
+            let nf = t.cluster_index()[0];
+            let ranked = plain.rank(t.executor().map(), t.frontiers()).to_vec();
+            let (best, lead) = (ranked[0].1, ranked[0].0);
+            let nf_logit = ranked.iter().find(|r| r.1 == nf).unwrap().0;
+            let got = sure.pick(t.executor().map(), t.frontiers()).unwrap();
+            if best != nf && lead - nf_logit >= m {
+                assert_eq!(got, best, "seed {seed}");
+                kept += 1;
+            } else {
+                assert_eq!(got, nf, "seed {seed}");
+                deferred += (best != nf) as usize;
+            }
+            let k = t.cluster_index().iter().position(|&c| c == best).unwrap();
+            t.step(k).unwrap();
+        }
+    }
+    assert!(kept > 5 && deferred > 5, "{kept} kept, {deferred} deferred");
+}

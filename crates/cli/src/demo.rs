@@ -82,6 +82,7 @@ pub fn run(args: Args) -> Result<ExitCode> {
             global: args.global.clone(),
             global_kind: GlobalKind::Frontier,
             local: args.local.clone(),
+            ..ExplorerOptions::default()
         };
         let hier = ExplorerSpec::Learned("hierarchical").load(&opts)?;
         let planner = ExplorerSpec::Learned("learned-frontier").load(&ExplorerOptions {

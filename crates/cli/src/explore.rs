@@ -71,6 +71,11 @@ pub struct Args {
     /// What `--global` is: `auto` reads it from the file's metadata.
     #[arg(long, value_enum, default_value = "auto")]
     global_kind: GlobalKind,
+    /// With a frontier-selection policy (learned-frontier, hierarchical): keep
+    /// nearest-frontier's pick unless the policy's best logit leads its logit by at least
+    /// this much (0: the policy's argmax; large: nearest-frontier).
+    #[arg(long, default_value_t = 0.0)]
+    margin: f32,
     /// Local policy of hierarchical, a `train local` checkpoint
     /// [default: assets/local_any.safetensors].
     #[arg(long, value_name = "PATH")]
@@ -101,6 +106,7 @@ pub fn run(args: Args) -> Result<ExitCode> {
         global: args.global.clone(),
         global_kind: args.global_kind,
         local: args.local.clone(),
+        margin: args.margin,
     })?;
     let kind = match &explorer {
         LoadedExplorer::Classical(k) => *k,

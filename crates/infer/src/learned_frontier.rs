@@ -37,6 +37,9 @@ pub struct FrontierScorer {
     rows: RowWriter,
     logits: Vec<f32>,
     ranked: Vec<(f32, usize)>,
+    /// Logit lead the best candidate needs over nearest-frontier's pick to be ranked above
+    /// it ([`FrontierScorer::with_margin`]; 0: plain argmax).
+    margin: f32,
 }
 
 impl FrontierScorer {
@@ -73,7 +76,25 @@ impl FrontierScorer {
             rows: RowWriter::new(layout),
             logits: Vec::with_capacity(max_candidates),
             ranked: Vec::with_capacity(max_candidates),
+            margin: 0.0,
         })
+    }
+
+    /// The same scorer, deferring to nearest-frontier unless the policy is sure: its best
+    /// candidate is ranked first only when its logit leads nearest-frontier's pick's (the
+    /// first candidate row) by at least `margin`; otherwise nearest-frontier's pick goes first
+    /// and the rest keep their order. 0 is the plain argmax; a huge margin is
+    /// nearest-frontier. Why: a policy fitted to cost-to-go has logits in units of expected
+    /// steps, and where it is unsure (families it was not trained on) its small leads are
+    /// mostly noise; the margin trades its gains for the heuristic's safety, chosen on
+    /// validation seeds.
+    ///
+    /// # Panics
+    /// If `margin` is negative or not finite.
+    pub fn with_margin(mut self, margin: f32) -> FrontierScorer {
+        assert!(margin.is_finite() && margin >= 0.0, "margin {margin}");
+        self.margin = margin;
+        self
     }
 
     /// Loads a frontier-policy file ([`FrontierInference::load`]); errors name the file.
@@ -122,6 +143,16 @@ impl FrontierScorer {
         // Best logit first; ties keep the candidate order (nearest-frontier's).
         self.ranked
             .sort_by(|a, b| b.0.total_cmp(&a.0).then(a.1.cmp(&b.1)));
+        if self.margin > 0.0 && self.ranked[0].1 != 0 && self.ranked[0].0 - logits[0] < self.margin
+        {
+            // Nearest-frontier's pick (row 0) to the front, the others in their order.
+            let at = self
+                .ranked
+                .iter()
+                .position(|r| r.1 == 0)
+                .expect("row 0 is real");
+            self.ranked[..=at].rotate_right(1);
+        }
         for r in &mut self.ranked {
             r.1 = self.index[r.1];
         }

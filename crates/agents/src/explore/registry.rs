@@ -80,7 +80,7 @@ pub enum GlobalKind {
 }
 
 /// The options of the learned explorers.
-#[derive(Clone, Debug, Default, PartialEq, Eq)]
+#[derive(Clone, Debug, Default, PartialEq)]
 pub struct ExplorerOptions {
     /// The global policy: a weights path or `nearest-frontier` (hierarchical only)
     /// (default: the shipped frontier-selection policy).
@@ -89,6 +89,9 @@ pub struct ExplorerOptions {
     pub global_kind: GlobalKind,
     /// The local policy of `hierarchical` (default: the shipped one).
     pub local: Option<PathBuf>,
+    /// A frontier-selection policy's logit lead needed to overrule nearest-frontier's pick
+    /// ([`FrontierScorer::with_margin`]; default 0: its argmax).
+    pub margin: f32,
 }
 
 /// An explorer named on the command line, before its weights are loaded.
@@ -238,8 +241,21 @@ fn load_learned(explorer: &str, opts: &ExplorerOptions) -> Result<LoadedExplorer
         .global
         .clone()
         .unwrap_or_else(|| global_default.display().to_string());
+    if !(opts.margin.is_finite() && opts.margin >= 0.0) {
+        bail!("--margin {} must be finite and at least 0", opts.margin);
+    }
+    let load = || -> Result<GlobalPolicy> {
+        Ok(match GlobalPolicy::load(&global, opts.global_kind)? {
+            GlobalPolicy::Frontier(s) => GlobalPolicy::Frontier(s.with_margin(opts.margin)),
+            other if opts.margin > 0.0 => bail!(
+                "--margin needs a frontier-selection policy; --global {global} is {}",
+                other.name()
+            ),
+            other => other,
+        })
+    };
     match explorer {
-        "learned-frontier" => match GlobalPolicy::load(&global, opts.global_kind)? {
+        "learned-frontier" => match load()? {
             GlobalPolicy::Frontier(s) => Ok(LoadedExplorer::Frontier(s)),
             other => bail!(
                 "--explorer learned-frontier needs a frontier-selection policy; --global {global} \
@@ -248,7 +264,7 @@ fn load_learned(explorer: &str, opts: &ExplorerOptions) -> Result<LoadedExplorer
             ),
         },
         _ => {
-            let g = GlobalPolicy::load(&global, opts.global_kind)?;
+            let g = load()?;
             let local = opts
                 .local
                 .clone()

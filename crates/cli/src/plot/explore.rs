@@ -93,6 +93,7 @@ pub fn run(a: Args) -> Result<ExitCode> {
                 global: global.map(str::to_string),
                 global_kind: kind,
                 local: None,
+                ..ExplorerOptions::default()
             })
             .with_context(|| format!("--explorers {spec:?}"))?;
         // A learned runner ignores the config's explorer field.
