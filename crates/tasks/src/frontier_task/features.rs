@@ -8,9 +8,9 @@ use fnav_mapping::{Frontiers, MapView, ObservedMap, Pose};
 use fnav_world::Pos;
 
 use super::{
-    CAND_FEATURES, COARSE_BLOCK, COARSE_CELLS, COARSE_FEATURES, COARSE_SIDE, COST_SCALE,
-    DIST_SCALE, GAIN_VIEW, MAP_CHANNELS, NEAR_RADIUS, RowLayout, SIZE_SCALE, TOUR_FEATURES,
-    VIEW_CELLS, VIEW_FEATURES, VIEW_RADIUS, VIEW_SIDE, WIDE_RADIUS,
+    CAND_FEATURES, COARSE_BLOCK, COARSE_CELLS, COARSE_SIDE, COST_SCALE, DIST_SCALE, GAIN_VIEW,
+    MAP_CHANNELS, NEAR_RADIUS, RowLayout, SIZE_SCALE, TOUR_FEATURES, VIEW_CELLS, VIEW_RADIUS,
+    VIEW_SIDE, WIDE_RADIUS,
 };
 
 /// Cell code: never seen.
@@ -342,75 +342,44 @@ pub(crate) fn write_tour_rows(
     }
 }
 
-/// Writes the candidate view of `count` candidates into columns `offset..offset +
-/// VIEW_FEATURES` of rows of `stride` values (zeroed by [`write_rows`]): the
-/// [`VIEW_SIDE`]` x `[`VIEW_SIDE`] cells around each target in the frame of its reach pose,
-/// so that "ahead" is where the agent will look from there (row `a` lies `a - VIEW_RADIUS`
-/// cells ahead of the target, column `b` lies `b - VIEW_RADIUS` cells to its right).
-/// Cell `a * VIEW_SIDE + b` is 1 in the unseen plane (the first [`VIEW_CELLS`]) when unseen,
-/// 1 in the blocked plane (the next [`VIEW_CELLS`]) when seen blocked or off the canvas, 0 in
-/// both when seen traversable.
+/// Writes a candidate-centred window of `count` candidates into columns `offset..offset +
+/// 2 * VIEW_CELLS` of rows of `stride` values (zeroed by [`write_rows`]): [`VIEW_SIDE`]` x
+/// `[`VIEW_SIDE`] blocks of `block x block` cells around each target, in the frame of its
+/// reach pose, so that "ahead" is where the agent will look from there. Block `(a, b)` is
+/// centred `block * (a - VIEW_RADIUS)` cells ahead of the target and `block * (b -
+/// VIEW_RADIUS)` to its right; `a * VIEW_SIDE + b` of the first plane holds the fraction of its
+/// cells unseen, of the second the fraction seen blocked or off the canvas (seen traversable
+/// cells count in neither).
 ///
-/// Why: the 16 features summarise a target's surroundings as counts; how the seen walls and
-/// the unseen area lie around it (a doorway into an unseen room, a dead-end corridor, a room
-/// nearly seen) is what tells a frontier worth finishing now from one that can wait, and
-/// the frame makes the same shape read the same whichever way it faces.
-pub(crate) fn write_view_rows(
+/// With `block = 1` this is the candidate view ([`super::VIEW_FEATURES`]: each value 0 or 1). Why:
+/// the 16 features summarise a target's surroundings as counts; how the seen walls and the
+/// unseen area lie around it (a doorway into an unseen room, a dead-end corridor, a room
+/// nearly seen) is what tells a frontier worth finishing now from one that can wait, and the
+/// frame makes the same shape read the same whichever way it faces.
+///
+/// With `block = `[`COARSE_BLOCK`] it is the coarse view ([`super::COARSE_FEATURES`]): an 11 x 11
+/// window holds a FourRooms room, but not the rooms of a large floorplan or the next turns of
+/// a maze; at a third of the resolution the same shape reaches three times as far (whether a
+/// frontier opens into a big unseen region or onto the map's edge), for as many values.
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn write_window_rows(
     map: &impl CodeMap,
     count: usize,
     cand: impl Fn(usize) -> CandInfo,
+    block: usize,
     stride: usize,
     offset: usize,
     feats: &mut [f32],
 ) {
-    let r = VIEW_RADIUS as i32;
+    debug_assert_eq!((COARSE_SIDE, COARSE_CELLS), (VIEW_SIDE, VIEW_CELLS));
+    let (r, blk) = (VIEW_RADIUS as i32, block as i32);
+    let per_cell = 1.0 / (block * block) as f32;
     for k in 0..count {
         let c = cand(k);
         let (f, rt) = (c.reach.dir.vec(), c.reach.dir.right_vec());
-        let row = &mut feats[k * stride + offset..][..VIEW_FEATURES];
+        let row = &mut feats[k * stride + offset..][..2 * VIEW_CELLS];
         for a in 0..VIEW_SIDE {
-            let ahead = a as i32 - r;
             for b in 0..VIEW_SIDE {
-                let right = b as i32 - r;
-                let p = c.target + Pos::new(ahead * f.x + right * rt.x, ahead * f.y + right * rt.y);
-                let cell = a * VIEW_SIDE + b;
-                match map.code_at(p) {
-                    Some(UNSEEN) => row[cell] = 1.0,
-                    Some(TRAVERSABLE) => {}
-                    _ => row[VIEW_CELLS + cell] = 1.0,
-                }
-            }
-        }
-    }
-}
-
-/// Writes the coarse view of `count` candidates into columns `offset..offset +
-/// COARSE_FEATURES` of rows of `stride` values (zeroed by [`write_rows`]): in the frame of
-/// [`write_view_rows`], block `A * COARSE_SIDE + B` covers the [`COARSE_BLOCK`]` x
-/// `[`COARSE_BLOCK`] cells centred `COARSE_BLOCK * (A - 5)` ahead of the target and
-/// `COARSE_BLOCK * (B - 5)` to its right, and holds the fraction of them unseen (the first
-/// [`COARSE_CELLS`]) and seen blocked or off the canvas (the next).
-///
-/// Why: an 11 x 11 window holds a FourRooms room, but not the rooms of a large floorplan or
-/// the next turns of a maze; at a third of the resolution the same 11 x 11 shape reaches
-/// three times as far (whether a frontier opens into a big unseen region or onto the map's
-/// edge), for the same number of values.
-pub(crate) fn write_coarse_rows(
-    map: &impl CodeMap,
-    count: usize,
-    cand: impl Fn(usize) -> CandInfo,
-    stride: usize,
-    offset: usize,
-    feats: &mut [f32],
-) {
-    let (r, blk) = ((COARSE_SIDE / 2) as i32, COARSE_BLOCK as i32);
-    let per_cell = 1.0 / (COARSE_BLOCK * COARSE_BLOCK) as f32;
-    for k in 0..count {
-        let c = cand(k);
-        let (f, rt) = (c.reach.dir.vec(), c.reach.dir.right_vec());
-        let row = &mut feats[k * stride + offset..][..COARSE_FEATURES];
-        for a in 0..COARSE_SIDE {
-            for b in 0..COARSE_SIDE {
                 let (mut unseen, mut blocked) = (0u32, 0u32);
                 for i in -blk / 2..=blk / 2 {
                     let ahead = (a as i32 - r) * blk + i;
@@ -425,9 +394,9 @@ pub(crate) fn write_coarse_rows(
                         }
                     }
                 }
-                let cell = a * COARSE_SIDE + b;
+                let cell = a * VIEW_SIDE + b;
                 row[cell] = unseen as f32 * per_cell;
-                row[COARSE_CELLS + cell] = blocked as f32 * per_cell;
+                row[VIEW_CELLS + cell] = blocked as f32 * per_cell;
             }
         }
     }
@@ -484,10 +453,12 @@ impl RowWriter {
             write_tour_rows(map, count, cand, &mut self.tour, stride, feats);
         }
         if self.layout.view {
-            write_view_rows(map, count, cand, stride, self.layout.view_offset(), feats);
+            let at = self.layout.view_offset();
+            write_window_rows(map, count, cand, 1, stride, at, feats);
         }
         if self.layout.coarse {
-            write_coarse_rows(map, count, cand, stride, self.layout.coarse_offset(), feats);
+            let at = self.layout.coarse_offset();
+            write_window_rows(map, count, cand, COARSE_BLOCK, stride, at, feats);
         }
     }
 }
