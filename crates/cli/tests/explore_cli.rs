@@ -66,7 +66,7 @@ fn bad_inputs_fail_naming_the_problem() {
     t.write("bad.txt", "#####\n#>..#\n###\n");
     // Walls all round the agent: only its own cell is reachable.
     t.write("boxed.txt", "#####\n#>#.#\n#####\n");
-    let cases: [(&str, &[&str]); 7] = [
+    let cases: [(&str, &[&str]); 9] = [
         (
             "explore --map boxed.txt --episodes 1",
             &["boxed.txt", "nothing is reachable"],
@@ -86,6 +86,14 @@ fn bad_inputs_fail_naming_the_problem() {
             &["--threshold", "1.5"],
         ),
         ("explore --replan sometimes", &["sometimes"]),
+        (
+            "explore --explorer nearest-frontier --margin 0.2 --episodes 1",
+            &["--margin", "learned-frontier"],
+        ),
+        (
+            "explore --explorer learned-frontier --margin=-1 --episodes 1",
+            &["--margin -1", "at least 0"],
+        ),
     ];
     for (line, words) in cases {
         let o = t.run_fail(line);

@@ -124,8 +124,10 @@ impl ExplorerSpec {
     pub fn load(&self, opts: &ExplorerOptions) -> Result<LoadedExplorer> {
         match self {
             ExplorerSpec::Classical(kind) => {
-                if opts.global.is_some() || opts.local.is_some() {
-                    bail!("--global and --local are for learned-frontier and hierarchical");
+                if opts.global.is_some() || opts.local.is_some() || opts.margin != 0.0 {
+                    bail!(
+                        "--global, --local and --margin are for learned-frontier and hierarchical"
+                    );
                 }
                 Ok(LoadedExplorer::Classical(*kind))
             }
