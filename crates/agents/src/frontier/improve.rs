@@ -776,10 +776,10 @@ pub fn run(
             join(&mut sets, j, &s)?;
         }
     }
+    let policy_labels = cfg.continuation == Continuation::Policy;
     for it in done..cfg.iterations {
         let t0 = Instant::now();
         let sc = scorer(&policy)?;
-        let policy_labels = cfg.continuation == Continuation::Policy;
         let behaviour = if it == 0 && !policy_labels {
             Behaviour::Expert
         } else {

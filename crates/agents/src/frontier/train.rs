@@ -233,19 +233,9 @@ pub fn train(opts: &RunOptions, expert: Option<&Path>) -> Result<()> {
                 (RowLayout::of_width(got.cand_features), RowLayout::of_width(want.cand_features)),
                 (Some(a), Some(b)) if a.is_prefix_of(b)
             );
-        if widens {
-            eprintln!(
-                "init {}: rows widened from {} to {} features (the new columns start at zero \
-                 weight)",
-                init.display(),
-                got.cand_features,
-                want.cand_features
-            );
-            p = p.with_wider_rows(want.cand_features)?;
-        }
         if got.conv_channels != want.conv_channels
             || got.hidden != want.hidden
-            || p.config().cand_features != want.cand_features
+            || (got.cand_features != want.cand_features && !widens)
         {
             bail!(
                 "init {}: its network (conv {:?}, hidden {}, {} features a candidate) is not \
@@ -258,6 +248,16 @@ pub fn train(opts: &RunOptions, expert: Option<&Path>) -> Result<()> {
                 want.hidden,
                 want.cand_features
             );
+        }
+        if widens {
+            eprintln!(
+                "init {}: rows widened from {} to {} features (the new columns start at zero \
+                 weight)",
+                init.display(),
+                got.cand_features,
+                want.cand_features
+            );
+            p = p.with_wider_rows(want.cand_features)?;
         }
         // The weights read any canvas and any number of candidates (the candidate MLP is
         // shared over rows); the flat observation is this task's.

@@ -8,9 +8,8 @@ use fnav_mapping::{Frontiers, MapView, ObservedMap, Pose};
 use fnav_world::Pos;
 
 use super::{
-    CAND_FEATURES, COARSE_BLOCK, COARSE_CELLS, COARSE_SIDE, COST_SCALE, DIST_SCALE, GAIN_VIEW,
-    MAP_CHANNELS, NEAR_RADIUS, RowLayout, SIZE_SCALE, TOUR_FEATURES, VIEW_CELLS, VIEW_RADIUS,
-    VIEW_SIDE, WIDE_RADIUS,
+    CAND_FEATURES, COARSE_BLOCK, COST_SCALE, DIST_SCALE, GAIN_VIEW, MAP_CHANNELS, NEAR_RADIUS,
+    RowLayout, SIZE_SCALE, TOUR_FEATURES, VIEW_CELLS, VIEW_RADIUS, VIEW_SIDE, WIDE_RADIUS,
 };
 
 /// Cell code: never seen.
@@ -371,7 +370,6 @@ pub(crate) fn write_window_rows(
     offset: usize,
     feats: &mut [f32],
 ) {
-    debug_assert_eq!((COARSE_SIDE, COARSE_CELLS), (VIEW_SIDE, VIEW_CELLS));
     let (r, blk) = (VIEW_RADIUS as i32, block as i32);
     let per_cell = 1.0 / (block * block) as f32;
     for k in 0..count {
