@@ -109,13 +109,13 @@ fn frontier_scorer(policy: Option<&str>) -> PyResult<FrontierScorer> {
             SHIPPED_FRONTIER_POLICY,
             "the shipped assets/frontier_policy.safetensors",
         ),
-        Some(p) => FrontierScorer::load(Path::new(p)),
+        Some(p) => FrontierScorer::load_spec(p),
     }
     .map_err(|e| errors::value(e.to_string()))
 }
 
 /// Runs `episodes` exploration episodes of an explorer (a classical one; `learned-frontier`
-/// with the shipped policy or `policy=PATH`; `hierarchical` with the shipped or `policy=PATH`
+/// with the shipped policy or `policy=PATH` (`A+B+...`: an ensemble, the mean of their logits); `hierarchical` with the shipped or `policy=PATH`
 /// frontier proposer, or `policy="nearest-frontier"`, and the shipped or `local=PATH` local
 /// policy) on a layout id (or a text map: every episode on that one map) and returns the
 /// CLI's `explore --json` object:
@@ -154,7 +154,7 @@ pub fn explore<'py>(
                 Some("nearest-frontier") => Global::NearestFrontier,
                 None => Global::Frontier(frontier_scorer(None)?),
                 // As the CLI's `--global PATH`: a frontier-selection policy, else a polar one.
-                Some(p) => match FrontierScorer::load(Path::new(p)) {
+                Some(p) => match FrontierScorer::load_spec(p) {
                     Ok(s) => Global::Frontier(s),
                     Err(fe) => Global::Polar(PolarProposer::load(Path::new(p)).map_err(|pe| {
                         errors::value(format!(

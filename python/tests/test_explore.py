@@ -82,6 +82,27 @@ def test_learned_frontier_matches_the_cli(env, replan):
         assert ref[k] == v, k
 
 
+def test_an_ensemble_matches_the_cli():
+    # `A+B` is the mean of the two policies' logits, in the package's kernel as in the CLI's
+    # `--global A+B`; it explores unlike either member alone.
+    a, b = (str(REPO / "assets" / f) for f in ("frontier_any.safetensors",
+                                               "frontier_policy.safetensors"))
+    args = ["explore", "--explorer", "learned-frontier", "--global", f"{a}+{b}",
+            "--env", "FrontierNav-Floorplan-32x32-v0", "--episodes", "8", "--json"]
+    ref = json.loads(subprocess.run([cli(), *args], capture_output=True, check=True, text=True).stdout)
+    ours = frontier_nav.explore("FrontierNav-Floorplan-32x32-v0", explorer="learned-frontier",
+                                episodes=8, policy=f"{a}+{b}")
+    for k, v in ours.items():
+        assert ref[k] == v, k
+    for member in (a, b):
+        alone = frontier_nav.explore("FrontierNav-Floorplan-32x32-v0",
+                                     explorer="learned-frontier", episodes=8, policy=member)
+        assert alone["steps_mean"] != ours["steps_mean"], member
+    with pytest.raises(ValueError, match="local_any.safetensors"):
+        frontier_nav.explore(explorer="learned-frontier", episodes=1,
+                             policy=a + "+" + str(REPO / "assets" / "local_any.safetensors"))
+
+
 @pytest.mark.parametrize(
     "env, episodes, extra",
     [

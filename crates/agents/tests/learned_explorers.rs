@@ -188,3 +188,73 @@ fn a_margin_defers_to_nearest_frontier_unless_the_policy_leads_by_it() {
     }
     assert!(kept > 5 && deferred > 5, "{kept} kept, {deferred} deferred");
 }
+
+/// `FrontierScorer::ensemble` of two untrained policies of different widths (the 16 features
+/// and the candidate view's 258) at every decision of lockstep FourRooms episodes: every
+/// candidate's ensemble logit is the mean of the two members' own logits (each member scored
+/// alone, on rows its own width), so the narrower member reads exactly the prefix of the
+/// widest member's rows; the ensemble's pick is the argmax of that mean and differs from
+/// both members' picks at some decision. A member whose rows do not begin the widest one's
+/// (the tour features' 20 against the view's 258) is refused.
+#[test]
+fn an_ensemble_scores_the_mean_of_its_members_logits() {
+    use fnav_agents::frontier::learned::FrontierScorer;
+    use fnav_learning::nets::FrontierPolicyConfig;
+    use fnav_tasks::frontier_task::{FrontierTask, FrontierTaskConfig, RowLayout};
+    let net = |cand_features: usize, seed: u64| {
+        let n = FrontierPolicyConfig {
+            max_candidates: 8,
+            cand_features,
+            ..Default::default()
+        }
+        .init(&fnav_learning::default_device(), seed)
+        .unwrap();
+        scorer(&n).unwrap()
+    };
+    let view = RowLayout::ALL
+        .iter()
+        .find(|l| l.view && !l.tour && !l.coarse)
+        .unwrap();
+    let tour = RowLayout::ALL.iter().find(|l| l.tour && !l.view).unwrap();
+    let (mut narrow, mut wide) = (net(16, 21), net(view.width(), 22));
+    let mut ens = FrontierScorer::ensemble(vec![narrow.clone(), wide.clone()]).unwrap();
+    assert_eq!(ens.ensemble_size(), 2);
+    let err = FrontierScorer::ensemble(vec![net(tour.width(), 23), wide.clone()])
+        .err()
+        .expect("20 does not begin 258");
+    assert!(err.to_string().contains("do not begin"), "{err}");
+    let mut t = FrontierTask::new(FrontierTaskConfig {
+        max_candidates: 8,
+        candidate_view: true,
+        ..Default::default()
+    })
+    .unwrap();
+    let (mut checked, mut own_pick) = (0, 0);
+    for seed in 100000..100008 {
+        t.reset(seed);
+        while !t.done() {
+            let (m, f) = (t.executor().map(), t.frontiers());
+            let a = narrow.rank(m, f).to_vec();
+            let b = wide.rank(m, f).to_vec();
+            let e = ens.rank(m, f).to_vec();
+            assert_eq!(e.len(), a.len());
+            for &(le, c) in &e {
+                let la = a.iter().find(|r| r.1 == c).unwrap().0;
+                let lb = b.iter().find(|r| r.1 == c).unwrap().0;
+                let want = (la + lb) / 2.0;
+                assert!(
+                    (le - want).abs() <= 1e-5 * (1.0 + want.abs()),
+                    "seed {seed}: {le} vs {want}"
+                );
+                checked += 1;
+            }
+            own_pick += (e[0].1 != a[0].1 && e[0].1 != b[0].1) as usize;
+            let k = t.cluster_index().iter().position(|&c| c == e[0].1).unwrap();
+            t.step(k).unwrap();
+        }
+    }
+    assert!(
+        checked > 100 && own_pick > 0,
+        "{checked} logits, {own_pick} own picks"
+    );
+}

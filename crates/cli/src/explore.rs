@@ -8,7 +8,8 @@
 //!
 //! - `learned-frontier`: the frontier-selection policy picks a cluster, the pose planner executes
 //!   it under the classical replan rules (`--replan`) and budget. Weights: `--global PATH`
-//!   (default `assets/frontier_policy.safetensors`).
+//!   (default `assets/frontier_policy.safetensors`), or `--global A+B+...`: an ensemble of
+//!   frontier-selection policies whose logits are averaged (`FrontierScorer::ensemble`).
 //! - `hierarchical`: a global policy proposes a sub-goal cell and the local policy drives there
 //!   on the growing map (budget `2 * optimal + 10` per sub-goal, 2000 steps and 1000 proposals
 //!   per episode; `--replan on-change` also ends a drive when its frontier goal stops being a
@@ -63,9 +64,10 @@ pub struct Args {
     explorer: String,
     #[command(flatten)]
     opts: ExploreJob,
-    /// Global policy of learned-frontier and hierarchical: a frontier-selection weights file, a
-    /// polar `train global` checkpoint (hierarchical only), or `nearest-frontier` (hierarchical
-    /// only) [default: assets/frontier_policy.safetensors].
+    /// Global policy of learned-frontier and hierarchical: a frontier-selection weights file
+    /// (`A+B+...`: an ensemble, the mean of their logits), a polar `train global` checkpoint
+    /// (hierarchical only), or `nearest-frontier` (hierarchical only)
+    /// [default: assets/frontier_policy.safetensors].
     #[arg(long, value_name = "PATH")]
     global: Option<String>,
     /// What `--global` is: `auto` reads it from the file's metadata.

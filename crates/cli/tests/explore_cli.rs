@@ -103,6 +103,39 @@ fn bad_inputs_fail_naming_the_problem() {
         }
         assert!(stdout(&o).is_empty(), "{line} printed {}", stdout(&o));
     }
+    // Ensembles (`--global A+B`): a missing member, a member of another kind, a polar kind.
+    let assets = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../assets");
+    let any = assets
+        .join("frontier_any.safetensors")
+        .display()
+        .to_string();
+    let local = assets.join("local_any.safetensors").display().to_string();
+    let cases: [(String, &[&str]); 3] = [
+        (
+            format!(
+                "explore --explorer learned-frontier --global {any}+missing.safetensors --episodes 1"
+            ),
+            &["missing.safetensors", "no such weights file"],
+        ),
+        (
+            format!("explore --explorer learned-frontier --global {any}+{local} --episodes 1"),
+            &["local_any.safetensors", "frontier-selection"],
+        ),
+        (
+            format!(
+                "explore --explorer hierarchical --global {any}+{any} --global-kind polar --episodes 1"
+            ),
+            &["ensemble", "frontier-selection"],
+        ),
+    ];
+    for (line, words) in cases {
+        let o = t.run_fail(&line);
+        let err = stderr(&o);
+        for w in words {
+            assert!(err.contains(w), "{line}: {w:?} not in {err}");
+        }
+        assert!(stdout(&o).is_empty(), "{line} printed {}", stdout(&o));
+    }
 }
 
 #[test]

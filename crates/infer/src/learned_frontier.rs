@@ -25,6 +25,13 @@ use crate::{Changes, Error, FrontierInference, Params, Result};
 #[derive(Clone, Debug)]
 pub struct FrontierScorer {
     kernel: FrontierInference,
+    /// Further members of an ensemble ([`FrontierScorer::ensemble`]): each reads the
+    /// prefix of the rows it was trained on; their logits are averaged with `kernel`'s.
+    members: Vec<FrontierInference>,
+    /// A member's rows cut to its width (scratch).
+    narrow: Vec<f32>,
+    /// A member's logits (scratch).
+    member_logits: Vec<f32>,
     max_candidates: usize,
     /// The map planes, rewritten only where the map changed since the last decision; the
     /// kernel is told which cells those are, so a decision costs nothing proportional to
@@ -68,6 +75,9 @@ impl FrontierScorer {
         };
         Ok(FrontierScorer {
             kernel,
+            members: Vec::new(),
+            narrow: Vec::new(),
+            member_logits: Vec::new(),
             max_candidates,
             planes: MapPlanes::new(),
             feats: vec![0.0; max_candidates * f],
@@ -97,10 +107,78 @@ impl FrontierScorer {
         self
     }
 
+    /// An ensemble of frontier policies: every decision's logits are the mean of the members'
+    /// logits (each member's rows are written once, in the widest member's layout, and every
+    /// narrower member reads the prefix it was trained on: [`RowLayout::is_prefix_of`]).
+    /// Why: the regression policies of `train frontier`'s improvement stage fit cost-to-go
+    /// labels of single rollouts, and their logits are in units of expected steps; averaging
+    /// several fits (bagging) keeps the deviations from nearest-frontier they agree on and
+    /// averages away the noise each one memorised. The first member's `max_candidates` and
+    /// margin are the ensemble's. A single member is that member. Errors when `members` is
+    /// empty or a member's rows do not begin the widest member's.
+    pub fn ensemble(members: Vec<FrontierScorer>) -> Result<FrontierScorer> {
+        let Some(widest) = members
+            .iter()
+            .map(|m| m.rows.layout())
+            .max_by_key(|l| l.width())
+        else {
+            return Err(Error::Mismatch(
+                "an ensemble needs at least one policy".into(),
+            ));
+        };
+        let mut kernels = Vec::new();
+        let (mut max_candidates, mut margin) = (None, 0.0);
+        for (i, m) in members.into_iter().enumerate() {
+            let l = m.rows.layout();
+            if !l.is_prefix_of(widest) {
+                return Err(Error::Mismatch(format!(
+                    "ensemble member {} reads {} features per candidate, which do not begin                      the {} of the widest member",
+                    i + 1,
+                    l.width(),
+                    widest.width()
+                )));
+            }
+            if max_candidates.is_none() {
+                max_candidates = Some(m.max_candidates);
+                margin = m.margin;
+            }
+            kernels.push(m.kernel);
+            kernels.extend(m.members);
+        }
+        // The widest member writes the rows and runs first.
+        let first = kernels
+            .iter()
+            .position(|k| k.cand_features() == widest.width())
+            .expect("the widest layout is a member's");
+        let kernel = kernels.remove(first);
+        let mut s = FrontierScorer::with_kernel(kernel, max_candidates.expect("one member"))?;
+        s.members = kernels;
+        s.margin = margin;
+        Ok(s)
+    }
+
+    /// Number of policies whose logits are averaged (1 for a single policy).
+    pub fn ensemble_size(&self) -> usize {
+        1 + self.members.len()
+    }
+
     /// Loads a frontier-policy file ([`FrontierInference::load`]); errors name the file.
     pub fn load(path: &Path) -> Result<FrontierScorer> {
         let (kernel, k) = FrontierInference::load(path, &UNSEEN_PLANES)?;
         FrontierScorer::with_kernel(kernel, k)
+    }
+
+    /// [`FrontierScorer::load`] of `spec`, or of each of `A+B+...` as an
+    /// [`FrontierScorer::ensemble`]; errors name the file.
+    pub fn load_spec(spec: &str) -> Result<FrontierScorer> {
+        if !spec.contains('+') {
+            return FrontierScorer::load(Path::new(spec));
+        }
+        let members = spec
+            .split('+')
+            .map(|p| FrontierScorer::load(Path::new(p)))
+            .collect::<Result<Vec<_>>>()?;
+        FrontierScorer::ensemble(members).map_err(|e| Error::Mismatch(format!("{spec}: {e}")))
     }
 
     /// [`FrontierScorer::load`] of a file's bytes; `source` names it in errors.
@@ -137,6 +215,37 @@ impl FrontierScorer {
             &self.feats,
             &mut self.logits,
         );
+        if !self.members.is_empty() {
+            let wide = self.kernel.cand_features();
+            let rows = self.feats.len() / wide;
+            for m in &mut self.members {
+                let w = m.cand_features();
+                let cands: &[f32] = if w == wide {
+                    &self.feats
+                } else {
+                    self.narrow.clear();
+                    for r in self.feats.chunks_exact(wide) {
+                        self.narrow.extend_from_slice(&r[..w]);
+                    }
+                    &self.narrow
+                };
+                m.logits_with(
+                    self.planes.planes(),
+                    self.planes.side(),
+                    changes,
+                    cands,
+                    &mut self.member_logits,
+                );
+                debug_assert_eq!(self.member_logits.len(), rows);
+                for (a, b) in self.logits.iter_mut().zip(&self.member_logits) {
+                    *a += b;
+                }
+            }
+            let n = self.ensemble_size() as f32;
+            for a in &mut self.logits {
+                *a /= n;
+            }
+        }
         // The kernel wrote one logit per row; the first `count` rows are the real ones.
         let logits = &self.logits;
         self.ranked.extend((0..count).map(|j| (logits[j], j)));

@@ -153,6 +153,22 @@ impl GlobalPolicy {
         if spec == "nearest-frontier" {
             return Ok(GlobalPolicy::NearestFrontier);
         }
+        if spec.contains('+') {
+            // An ensemble of frontier-selection policies: `A+B+...`.
+            if kind == GlobalKind::Polar {
+                bail!("--global {spec}: an ensemble (`A+B`) is of frontier-selection policies");
+            }
+            let mut members = Vec::new();
+            for part in spec.split('+') {
+                match GlobalPolicy::load(part, GlobalKind::Frontier)? {
+                    GlobalPolicy::Frontier(s) => members.push(s),
+                    _ => bail!("--global {spec}: {part} is not a frontier-selection policy"),
+                }
+            }
+            return Ok(GlobalPolicy::Frontier(
+                FrontierScorer::ensemble(members).map_err(|e| msg!("--global {spec}: {e}"))?,
+            ));
+        }
         let path = Path::new(spec);
         if !path.is_file() {
             bail!("--global {}: no such weights file", path.display());
