@@ -415,6 +415,37 @@ fn learned_frontier_runs_the_shipped_frontier_policy() {
     assert!(h["coverage_at"]["100"].as_f64().unwrap() > 0.5, "{h}");
 }
 
+/// The small-map policy (`assets/frontier_small.safetensors`: trained on no map larger than
+/// 24x24) and its ensemble with the any policy (`--global A+B`) take fewer steps than
+/// nearest-frontier on 32x32 floorplans, a size neither was trained on (validation seeds:
+/// docs/explore/small_maps.md measured 0.973x and 0.963x on 200 of them). An untrained policy
+/// or a broken ensemble does not.
+#[test]
+fn the_small_map_policy_and_its_ensemble_beat_nearest_frontier_on_larger_floorplans() {
+    let t = Scratch::new();
+    let (small, any) = (
+        asset("frontier_small.safetensors"),
+        asset("frontier_any.safetensors"),
+    );
+    let args = "--env FrontierNav-Floorplan-32x32-v0 --episodes 100 --any-seed --seed 90000 --json";
+    let steps = |explorer: &str, global: Option<&str>| -> f64 {
+        let mut c = match global {
+            Some(g) => t.cmd_path(&format!("explore --explorer {explorer} --global"), g, args),
+            None => t.cmd(&format!("explore --explorer {explorer} {args}")),
+        };
+        let v = json(&run(&mut c));
+        assert_eq!(v["covered"], 100, "{v}");
+        v["steps_mean"].as_f64().unwrap()
+    };
+    let nf = steps("nearest-frontier", None);
+    let s = steps("learned-frontier", Some(&small));
+    let e = steps("learned-frontier", Some(&format!("{any}+{small}")));
+    assert!(
+        s < 0.99 * nf && e < 0.99 * nf,
+        "nf {nf}, small {s}, ensemble {e}"
+    );
+}
+
 /// `plot explore` with learned entries draws what `explore` measures on the same seeds (its
 /// stderr line per curve against `explore --json`), and a bad entry fails naming itself before
 /// any file is written.
