@@ -220,8 +220,7 @@ fn an_ensemble_scores_the_mean_of_its_members_logits() {
     let mut ens = FrontierScorer::ensemble(vec![narrow.clone(), wide.clone()]).unwrap();
     assert_eq!(ens.ensemble_size(), 2);
     let err = FrontierScorer::ensemble(vec![net(tour.width(), 23), wide.clone()])
-        .err()
-        .expect("20 does not begin 258");
+        .expect_err("20 does not begin 258");
     assert!(err.to_string().contains("do not begin"), "{err}");
     let mut t = FrontierTask::new(FrontierTaskConfig {
         max_candidates: 8,

@@ -99,7 +99,7 @@ fn main() {
             let mut out = Vec::new();
             while !t.done() {
                 let d = t.decisions();
-                if d % every == 0 && t.count() >= 2 {
+                if d.is_multiple_of(every) && t.count() >= 2 {
                     let mut labels = Vec::with_capacity(s_n);
                     for s in 0..s_n {
                         let mut rng = ChaCha8Rng::seed_from_u64(
