@@ -6,9 +6,17 @@
 //! with a perfect cost-to-go estimate, and it is a second full-knowledge yardstick beside the
 //! oracle's tour planner.
 //!
+//!
+//! With `HORIZON` > 0 each rollout stops after `HORIZON` low-level steps, and its label is
+//! the steps taken plus `alpha` times the reachable cells still unseen, where `alpha` is
+//! nearest-frontier's own steps per reachable cell on that map (privileged, constant per
+//! episode). That is a truncated rollout with a crude estimate of the rest: whether a label
+//! that does not run to the end of a long episode (and so does not carry its chaos) still
+//! carries the improvement.
+//!
 //! ```sh
 //! cargo run --release -p fnav-tasks --example rollout_bound -- MiniGrid-FourRooms-v0 100 8
-//! # ENV EPISODES K [FIRST_SEED=100000]; on-change, budget 200000
+//! # ENV EPISODES K [FIRST_SEED=100000] [HORIZON=0: to the end]; on-change, budget 200000
 //! ```
 
 use fnav_mapping::Replan;
@@ -18,7 +26,7 @@ use rayon::prelude::*;
 fn main() {
     let args: Vec<String> = std::env::args().collect();
     if args.len() < 4 {
-        eprintln!("usage: rollout_bound ENV EPISODES K [FIRST_SEED]");
+        eprintln!("usage: rollout_bound ENV EPISODES K [FIRST_SEED] [HORIZON]");
         std::process::exit(2);
     }
     let parse = |s: &str, what: &str| -> u64 {
@@ -29,6 +37,7 @@ fn main() {
     };
     let (n, k_max) = (parse(&args[2], "EPISODES"), parse(&args[3], "K") as usize);
     let first = args.get(4).map_or(100_000, |s| parse(s, "FIRST_SEED"));
+    let horizon = args.get(5).map_or(0, |s| parse(s, "HORIZON")) as u32;
     let cfg = FrontierTaskConfig {
         env: args[1].clone(),
         replan: Replan::OnChange,
@@ -50,10 +59,19 @@ fn main() {
                 nf.step(0).expect("a candidate");
             }
             let (mut scratch, mut q) = (None, Vec::new());
+            let reachable = nf.executor().coverage().reachable_cells().max(1) as f64;
+            let alpha = nf.steps() as f64 / reachable;
+            let mut labels = Vec::new();
             while !t.done() {
-                returns_to_go(&t, k_max, &mut |_| 0, &mut scratch, &mut q);
-                let best = (0..q.len())
-                    .min_by_key(|&k| (q[k], k))
+                if horizon == 0 {
+                    returns_to_go(&t, k_max, &mut |_| 0, &mut scratch, &mut q);
+                    labels.clear();
+                    labels.extend(q.iter().map(|&x| x as f64));
+                } else {
+                    truncated(&t, k_max, horizon, alpha, &mut labels);
+                }
+                let best = (0..labels.len())
+                    .min_by(|&a, &b| labels[a].total_cmp(&labels[b]).then(a.cmp(&b)))
                     .expect("a candidate");
                 t.step(best).expect("a candidate");
             }
@@ -66,11 +84,31 @@ fn main() {
     let (nf, la) = (mean(&|r| r.0), mean(&|r| r.1));
     println!(
         "{{\"env\": \"{}\", \"episodes\": {n}, \"first_seed\": {first}, \"k\": {k_max}, \
-         \"covered\": {}, \"nearest_frontier\": {nf:.1}, \"lookahead\": {la:.1}, \
+         \"horizon\": {horizon}, \"covered\": {}, \"nearest_frontier\": {nf:.1}, \"lookahead\": {la:.1}, \
          \"ratio\": {:.4}, \"seconds\": {:.1}}}",
         args[1],
         runs.iter().filter(|r| r.2).count(),
         la / nf,
         t0.elapsed().as_secs_f64()
     );
+}
+
+/// The truncated labels of the module docs: each candidate `k` (of the first `k_max`) is
+/// picked on a copy, nearest-frontier continues for `horizon` low-level steps, and the label
+/// is the steps taken plus `alpha` per reachable cell left unseen.
+fn truncated(task: &FrontierTask, k_max: usize, horizon: u32, alpha: f64, out: &mut Vec<f64>) {
+    out.clear();
+    let now = task.steps();
+    for k in 0..task.count().min(k_max) {
+        let mut copy = task.clone();
+        let mut pick = k;
+        while !copy.done() && copy.steps() - now < horizon {
+            copy.step(pick)
+                .expect("a candidate of the current decision");
+            pick = 0;
+        }
+        let c = copy.executor().coverage();
+        let unseen = (c.reachable_cells() - c.seen_cells()) as f64;
+        out.push((copy.steps() - now) as f64 + alpha * unseen);
+    }
 }
