@@ -18,13 +18,21 @@
 //!   `between_sd`, the standard deviation of the candidates' means around the decision's mean;
 //! - `best_agrees`: how often the two halves' cheapest candidates coincide.
 //!
+//! With `HORIZON` > 0 the rollouts are truncated ([`truncated_returns_to_go`]): each stops
+//! after `HORIZON` low-level steps and adds the full-knowledge oracle's tour of the rest
+//! ([`OracleTail`]), scaled by nearest-frontier's steps over the oracle's tour from the start
+//! of that map. Such a label carries the chaos of `HORIZON` steps of continuation only.
+//!
 //! ```sh
 //! cargo run --release -p fnav-tasks --example label_noise -- FrontierNav-Floorplan-32x32-v0 40 8 8 0.2
-//! # ENV EPISODES K S EPS [EVERY=4] [FIRST_SEED=90000]; on-change, budget 200000
+//! # ENV EPISODES K S EPS [EVERY=4] [FIRST_SEED=90000] [HORIZON=0: to the end]
+//! # on-change, budget 200000
 //! ```
 
 use fnav_mapping::Replan;
-use fnav_tasks::frontier_task::{FrontierTask, FrontierTaskConfig, returns_to_go};
+use fnav_tasks::frontier_task::{
+    FrontierTask, FrontierTaskConfig, OracleTail, returns_to_go, truncated_returns_to_go,
+};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use rayon::prelude::*;
@@ -58,7 +66,7 @@ fn relative(q: &Labels, rs: std::ops::Range<usize>) -> Vec<f64> {
 fn main() {
     let args: Vec<String> = std::env::args().collect();
     if args.len() < 6 {
-        eprintln!("usage: label_noise ENV EPISODES K S EPS [EVERY] [FIRST_SEED]");
+        eprintln!("usage: label_noise ENV EPISODES K S EPS [EVERY] [FIRST_SEED] [HORIZON]");
         std::process::exit(2);
     }
     let num = |i: usize, what: &str, default: f64| -> f64 {
@@ -75,6 +83,7 @@ fn main() {
     let eps = num(5, "EPS", 0.0);
     let every = num(6, "EVERY", 4.0) as u32;
     let first = num(7, "FIRST_SEED", 90000.0) as u64;
+    let horizon = num(8, "HORIZON", 0.0) as u32;
     if s_n < 2 || k_max < 2 || every == 0 || !(0.0..=1.0).contains(&eps) {
         eprintln!("need S >= 2, K >= 2, EVERY >= 1 and EPS in [0, 1]");
         std::process::exit(2);
@@ -96,7 +105,20 @@ fn main() {
             let mut t = FrontierTask::new(cfg.clone()).expect("checked above");
             t.reset(first + i);
             let (mut scratch, mut q) = (None, Vec::new());
+            let mut qf = Vec::new();
             let mut out = Vec::new();
+            // The oracle tail's scale: nearest-frontier's steps over the oracle's tour, here.
+            let mut oracle = (horizon > 0).then(|| OracleTail::new(&t));
+            let beta = match &mut oracle {
+                Some(o) => {
+                    let mut nf = t.clone();
+                    while !nf.done() {
+                        nf.step(0).expect("a candidate");
+                    }
+                    nf.steps() as f64 / o.cost(&t).max(1) as f64
+                }
+                None => 1.0,
+            };
             while !t.done() {
                 let d = t.decisions();
                 if d.is_multiple_of(every) && t.count() >= 2 {
@@ -112,8 +134,25 @@ fn main() {
                                 0
                             }
                         };
-                        returns_to_go(&t, k_max, &mut base, &mut scratch, &mut q);
-                        labels.push(q.iter().map(|&x| x as f64).collect::<Vec<_>>());
+                        match &mut oracle {
+                            None => {
+                                returns_to_go(&t, k_max, &mut base, &mut scratch, &mut q);
+                                labels.push(q.iter().map(|&x| x as f64).collect::<Vec<_>>());
+                            }
+                            Some(o) => {
+                                let mut tail = |c: &FrontierTask| beta * o.cost(c) as f64;
+                                truncated_returns_to_go(
+                                    &t,
+                                    k_max,
+                                    horizon,
+                                    &mut base,
+                                    &mut tail,
+                                    &mut scratch,
+                                    &mut qf,
+                                );
+                                labels.push(qf.clone());
+                            }
+                        }
                     }
                     out.push(labels);
                 }
@@ -153,7 +192,7 @@ fn main() {
     }
     let d = decisions.len().max(1) as f64;
     println!(
-        "{{\"env\": \"{}\", \"episodes\": {n}, \"decisions\": {}, \"k\": {k_max}, \"s\": {s_n}, \
+        "{{\"env\": \"{}\", \"episodes\": {n}, \"horizon\": {horizon}, \"decisions\": {}, \"k\": {k_max}, \"s\": {s_n}, \
          \"eps\": {eps}, \"split_r1\": {r1:.3}, \"split_half\": {rh:.3}, \"reliability_s\": \
          {rel_s:.3}, \"within_sd\": {:.2}, \"between_sd\": {:.2}, \"best_agrees\": {:.3}, \
          \"seconds\": {:.1}}}",

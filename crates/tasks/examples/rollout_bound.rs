@@ -7,26 +7,32 @@
 //! oracle's tour planner.
 //!
 //!
-//! With `HORIZON` > 0 each rollout stops after `HORIZON` low-level steps, and its label is
-//! the steps taken plus `alpha` times the reachable cells still unseen, where `alpha` is
-//! nearest-frontier's own steps per reachable cell on that map (privileged, constant per
-//! episode). That is a truncated rollout with a crude estimate of the rest: whether a label
-//! that does not run to the end of a long episode (and so does not carry its chaos) still
-//! carries the improvement.
+//! With `HORIZON` > 0 each rollout stops after `HORIZON` low-level steps (at the end of the
+//! decision that crosses it), and its label is the steps taken plus an estimate of the rest
+//! (`TAIL`, privileged like the rollouts): `count` is `alpha` times the reachable cells still
+//! unseen, `alpha` being nearest-frontier's own steps per reachable cell on that map; `oracle`
+//! is `beta` times the length of the full-knowledge oracle's tour of the rest
+//! (`OracleTail`), `beta` being nearest-frontier's steps over the oracle's tour from the
+//! start on that map. Both constants are per episode. Whether a label that does not run to the
+//! end of a long episode (and so does not carry the rest's chaos) still carries the
+//! improvement.
 //!
 //! ```sh
 //! cargo run --release -p fnav-tasks --example rollout_bound -- MiniGrid-FourRooms-v0 100 8
-//! # ENV EPISODES K [FIRST_SEED=100000] [HORIZON=0: to the end]; on-change, budget 200000
+//! # ENV EPISODES K [FIRST_SEED=100000] [HORIZON=0: to the end] [TAIL=count|oracle]
+//! # on-change, budget 200000
 //! ```
 
 use fnav_mapping::Replan;
-use fnav_tasks::frontier_task::{FrontierTask, FrontierTaskConfig, returns_to_go};
+use fnav_tasks::frontier_task::{
+    FrontierTask, FrontierTaskConfig, OracleTail, returns_to_go, truncated_returns_to_go,
+};
 use rayon::prelude::*;
 
 fn main() {
     let args: Vec<String> = std::env::args().collect();
     if args.len() < 4 {
-        eprintln!("usage: rollout_bound ENV EPISODES K [FIRST_SEED] [HORIZON]");
+        eprintln!("usage: rollout_bound ENV EPISODES K [FIRST_SEED] [HORIZON] [TAIL]");
         std::process::exit(2);
     }
     let parse = |s: &str, what: &str| -> u64 {
@@ -38,6 +44,14 @@ fn main() {
     let (n, k_max) = (parse(&args[2], "EPISODES"), parse(&args[3], "K") as usize);
     let first = args.get(4).map_or(100_000, |s| parse(s, "FIRST_SEED"));
     let horizon = args.get(5).map_or(0, |s| parse(s, "HORIZON")) as u32;
+    let oracle_tail = match args.get(6).map_or("count", |s| s.as_str()) {
+        "count" => false,
+        "oracle" => true,
+        other => {
+            eprintln!("TAIL = {other:?} is not count or oracle");
+            std::process::exit(2)
+        }
+    };
     let cfg = FrontierTaskConfig {
         env: args[1].clone(),
         replan: Replan::OnChange,
@@ -61,6 +75,17 @@ fn main() {
             let (mut scratch, mut q) = (None, Vec::new());
             let reachable = nf.executor().coverage().reachable_cells().max(1) as f64;
             let alpha = nf.steps() as f64 / reachable;
+            let mut oracle = oracle_tail.then(|| OracleTail::new(&t));
+            let beta = oracle
+                .as_mut()
+                .map_or(1.0, |o| nf.steps() as f64 / o.cost(&t).max(1) as f64);
+            let mut tail = |c: &FrontierTask| match &mut oracle {
+                Some(o) => beta * o.cost(c) as f64,
+                None => {
+                    let cov = c.executor().coverage();
+                    alpha * (cov.reachable_cells() - cov.seen_cells()) as f64
+                }
+            };
             let mut labels = Vec::new();
             while !t.done() {
                 if horizon == 0 {
@@ -68,7 +93,15 @@ fn main() {
                     labels.clear();
                     labels.extend(q.iter().map(|&x| x as f64));
                 } else {
-                    truncated(&t, k_max, horizon, alpha, &mut labels);
+                    truncated_returns_to_go(
+                        &t,
+                        k_max,
+                        horizon,
+                        &mut |_| 0,
+                        &mut tail,
+                        &mut scratch,
+                        &mut labels,
+                    );
                 }
                 let best = (0..labels.len())
                     .min_by(|&a, &b| labels[a].total_cmp(&labels[b]).then(a.cmp(&b)))
@@ -91,24 +124,4 @@ fn main() {
         la / nf,
         t0.elapsed().as_secs_f64()
     );
-}
-
-/// The truncated labels of the module docs: each candidate `k` (of the first `k_max`) is
-/// picked on a copy, nearest-frontier continues for `horizon` low-level steps, and the label
-/// is the steps taken plus `alpha` per reachable cell left unseen.
-fn truncated(task: &FrontierTask, k_max: usize, horizon: u32, alpha: f64, out: &mut Vec<f64>) {
-    out.clear();
-    let now = task.steps();
-    for k in 0..task.count().min(k_max) {
-        let mut copy = task.clone();
-        let mut pick = k;
-        while !copy.done() && copy.steps() - now < horizon {
-            copy.step(pick)
-                .expect("a candidate of the current decision");
-            pick = 0;
-        }
-        let c = copy.executor().coverage();
-        let unseen = (c.reachable_cells() - c.seen_cells()) as f64;
-        out.push((copy.steps() - now) as f64 + alpha * unseen);
-    }
 }

@@ -16,6 +16,8 @@
 
 use std::path::Path;
 
+use fnav_mapping::{Pose, TourPlanner};
+
 use super::snapshots::Snapshots;
 use super::{FrontierObsLayout, FrontierTask};
 use crate::error::{Error, Result};
@@ -58,6 +60,87 @@ pub fn returns_to_go(
             copy.steps() - now
         } else {
             budget.saturating_sub(now)
+        });
+    }
+}
+
+/// The full-knowledge oracle's tour of the rest of an episode on the true world
+/// ([`TourPlanner`]): a privileged estimate of the cost-to-go after a truncated rollout
+/// ([`truncated_returns_to_go`]). Unlike the rest of a nearest-frontier rollout, it does not
+/// depend on the chaos of a long continuation, and unlike a count of unseen cells it sees how
+/// they lie (a pocket left behind costs its way back).
+#[derive(Clone, Debug)]
+pub struct OracleTail {
+    planner: TourPlanner,
+    seen: Vec<u64>,
+}
+
+impl OracleTail {
+    /// A tail for `task`'s current episode (its true grid, loaded once per episode).
+    pub fn new(task: &FrontierTask) -> OracleTail {
+        let env = task.executor().env();
+        let mut planner = TourPlanner::new(task.config().view_size);
+        planner.load(env.grid(), env.see_through_walls(), env.agent_pos());
+        OracleTail {
+            planner,
+            seen: Vec::new(),
+        }
+    }
+
+    /// Low-level steps of the oracle's tour from `task`'s pose over the reachable cells its
+    /// map has not seen (0 when nothing is left).
+    pub fn cost(&mut self, task: &FrontierTask) -> u32 {
+        let (env, map) = (task.executor().env(), task.executor().map());
+        self.seen.clear();
+        self.seen.resize(self.planner.words(), 0);
+        for r in 0..self.planner.reachable() {
+            if map.is_seen(map.to_canvas(self.planner.cell_pos(r))) {
+                self.seen[r / 64] |= 1 << (r % 64);
+            }
+        }
+        let pose = Pose::new(env.agent_pos(), env.agent_dir());
+        self.planner
+            .plan(env.grid(), pose, &self.seen)
+            .actions
+            .len() as u32
+    }
+}
+
+/// [`returns_to_go`] truncated: each copy stops after `horizon` low-level steps (at the end of
+/// the decision that reaches it) or when the episode ends, and the entry is the steps taken
+/// plus `tail(copy)` for a copy whose episode has not ended (an estimate of the rest, e.g.
+/// [`OracleTail::cost`] scaled). `horizon` = `u32::MAX` with any tail is [`returns_to_go`]
+/// for episodes that end covered.
+pub fn truncated_returns_to_go(
+    task: &FrontierTask,
+    k_max: usize,
+    horizon: u32,
+    base: &mut dyn FnMut(&FrontierTask) -> usize,
+    tail: &mut dyn FnMut(&FrontierTask) -> f64,
+    scratch: &mut Option<FrontierTask>,
+    out: &mut Vec<f64>,
+) {
+    out.clear();
+    let now = task.steps();
+    for k in 0..task.count().min(k_max) {
+        let copy = match scratch {
+            Some(s) => {
+                s.clone_from(task);
+                s
+            }
+            None => scratch.insert(task.clone()),
+        };
+        let mut pick = k;
+        while !copy.done() && copy.steps() - now < horizon {
+            copy.step(pick)
+                .expect("a candidate of the current decision");
+            pick = if copy.done() { 0 } else { base(copy) };
+        }
+        let taken = (copy.steps() - now) as f64;
+        out.push(if copy.done() {
+            taken
+        } else {
+            taken + tail(copy)
         });
     }
 }
@@ -256,6 +339,94 @@ mod tests {
                 }
             }
             assert!(checked > 20, "{checked}");
+        }
+    }
+
+    /// Truncated returns: past the episode's end they are the full ones; with a horizon each
+    /// entry is an independent replay's steps up to the first decision end at or past it,
+    /// plus the tail of that replay's state (here its decision count times 1000, so a wrong
+    /// cut shows); an episode that ends inside the horizon gets no tail.
+    #[test]
+    fn truncated_returns_stop_at_the_horizon_and_add_the_tail() {
+        let mut t = task(Replan::OnChange);
+        let (mut scratch, mut full, mut cut) = (None, Vec::new(), Vec::new());
+        let (mut checked, mut ended) = (0, 0);
+        let mut tail = |c: &FrontierTask| 1000.0 * c.decisions() as f64;
+        for seed in [100000, 100001] {
+            t.reset(seed);
+            let mut d = 0usize;
+            while !t.done() {
+                returns_to_go(&t, 4, &mut |_| 0, &mut scratch, &mut full);
+                truncated_returns_to_go(
+                    &t,
+                    4,
+                    u32::MAX,
+                    &mut |_| 0,
+                    &mut tail,
+                    &mut scratch,
+                    &mut cut,
+                );
+                let want: Vec<f64> = full.iter().map(|&x| x as f64).collect();
+                assert_eq!(cut, want, "seed {seed} decision {d}");
+                let h = 12;
+                truncated_returns_to_go(&t, 4, h, &mut |_| 0, &mut tail, &mut scratch, &mut cut);
+                let picks = t.episode_log().1.to_vec();
+                for (k, &r) in cut.iter().enumerate() {
+                    let mut fresh = task(Replan::OnChange);
+                    fresh.replay(seed, &picks).unwrap();
+                    let now = fresh.steps();
+                    fresh.step(k).unwrap();
+                    while !fresh.done() && fresh.steps() - now < h {
+                        fresh.step(0).unwrap();
+                    }
+                    let taken = (fresh.steps() - now) as f64;
+                    let want = if fresh.done() {
+                        ended += 1;
+                        taken
+                    } else {
+                        taken + 1000.0 * fresh.decisions() as f64
+                    };
+                    assert_eq!(r, want, "seed {seed} decision {d} k {k}");
+                    checked += 1;
+                }
+                t.step((d * 5 + 1) % t.count()).unwrap();
+                d += 1;
+            }
+        }
+        assert!(
+            checked > 40 && ended > 0,
+            "{checked} checked, {ended} ended"
+        );
+    }
+
+    /// The oracle tail at the start of an episode is the length of the tour that the oracle
+    /// explorer walks in commit mode (one plan, executed exactly); along a nearest-frontier
+    /// episode it is positive while cells are unseen, and 0 once the map is covered.
+    #[test]
+    fn the_oracle_tail_is_the_oracle_explorers_tour() {
+        use fnav_mapping::{EpisodeRunner, ExploreConfig, ExplorerKind};
+        let mut t = task(Replan::OnChange);
+        let mut oracle = EpisodeRunner::new(
+            "MiniGrid-FourRooms-v0",
+            ExploreConfig {
+                explorer: ExplorerKind::Oracle,
+                replan: Replan::Commit,
+                ..ExploreConfig::default()
+            },
+        )
+        .unwrap();
+        for seed in 100000..100010 {
+            t.reset(seed);
+            let mut tail = OracleTail::new(&t);
+            let run = oracle.run(seed);
+            assert!(run.covered);
+            assert_eq!(tail.cost(&t), run.steps, "seed {seed}");
+            while !t.done() {
+                assert!(tail.cost(&t) > 0, "seed {seed}: cells unseen, empty tour");
+                t.step(0).unwrap();
+            }
+            assert!(t.covered());
+            assert_eq!(tail.cost(&t), 0, "seed {seed}: covered, non-empty tour");
         }
     }
 
