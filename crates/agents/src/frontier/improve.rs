@@ -47,7 +47,8 @@ use fnav_learning::nets::FrontierPolicy;
 use fnav_learning::optimizer::Adam;
 use fnav_learning::ppo::derive_seed;
 use fnav_tasks::frontier_task::{
-    FrontierTask, FrontierTaskConfig, MAP_CHANNELS, ReturnSet, returns_to_go,
+    FrontierTask, FrontierTaskConfig, MAP_CHANNELS, OracleTail, ReturnSet, returns_to_go,
+    truncated_returns_to_go,
 };
 use fnav_tasks::seeds::{Seeds, check_training_range, check_validation_range};
 use rand::seq::SliceRandom;
@@ -167,6 +168,15 @@ pub struct ImproveConfig {
     /// iteration's policy, which then also collects the first iteration's states)
     /// (default: expert).
     pub continuation: Continuation,
+    /// Low-level steps after which a label's rollout stops (at the end of the decision that
+    /// reaches it); what is left is then estimated by the full-knowledge oracle's tour of the
+    /// rest on the true world (`fnav_tasks::frontier_task::OracleTail`), scaled by the
+    /// continuation's steps over the oracle's tour from that episode's start. Why: on large
+    /// maps most of a full label's spread between candidates is the chaos of the long
+    /// continuation (the `label_noise` example: 88% on Floorplan-64), which no observation
+    /// predicts; a truncated label carries `horizon` steps of it only. 0: every rollout runs to
+    /// the end (default: 0).
+    pub horizon: u32,
 }
 
 impl Default for ImproveConfig {
@@ -189,6 +199,7 @@ impl Default for ImproveConfig {
             held_out_fraction: 0.15,
             eval_seed: 90_000,
             continuation: Continuation::Expert,
+            horizon: 0,
         }
     }
 }
@@ -302,8 +313,10 @@ fn pick(scorer: Option<&mut fnav_infer::FrontierScorer>, t: &FrontierTask) -> us
 
 /// Runs episode `seed` of `cfg` with `behaviour`, a random candidate with probability
 /// `epsilon`, labelling each decision with probability `label_prob` by rollouts that
-/// `continuation` finishes (random draws from `stream`, so the episode is a function of its
-/// arguments alone).
+/// `continuation` finishes, or continues for `horizon` low-level steps before the oracle's
+/// tail ([`ImproveConfig::horizon`]; 0: to the end) (random draws from `stream`, so the
+/// episode is a function of its arguments alone).
+#[allow(clippy::too_many_arguments)]
 pub fn run_episode(
     cfg: &FrontierTaskConfig,
     seed: u64,
@@ -311,6 +324,7 @@ pub fn run_episode(
     continuation: Behaviour<'_>,
     epsilon: f64,
     label_prob: f64,
+    horizon: u32,
     stream: u64,
 ) -> Result<EpisodeRun> {
     let mut t = FrontierTask::new(cfg.clone()).map_err(|e| msg!("{}: {e}", cfg.env))?;
@@ -321,12 +335,43 @@ pub fn run_episode(
         Behaviour::Expert => None,
     };
     let (mut scorer, mut after) = (own(behaviour), own(continuation));
-    let (mut scratch, mut out) = (None, Vec::new());
+    let (mut scratch, mut out, mut cut) = (None, Vec::new(), Vec::new());
     t.reset(seed);
+    // The oracle tail and its scale: the continuation's steps over the oracle's tour, from
+    // this episode's start.
+    let mut tail = if horizon > 0 && label_prob > 0.0 {
+        let mut o = OracleTail::new(&t);
+        let mut full = t.clone();
+        while !full.done() {
+            let k = pick(after.as_mut(), &full);
+            full.step(k).map_err(|e| msg!("{e}"))?;
+        }
+        let beta = full.steps() as f64 / o.cost(&t).max(1) as f64;
+        Some((o, beta))
+    } else {
+        None
+    };
     while !t.done() {
         if label_prob > 0.0 && rng.random::<f64>() < label_prob {
             let mut base = |c: &FrontierTask| pick(after.as_mut(), c);
-            returns_to_go(&t, t.count(), &mut base, &mut scratch, &mut out);
+            match &mut tail {
+                None => returns_to_go(&t, t.count(), &mut base, &mut scratch, &mut out),
+                Some((o, beta)) => {
+                    let beta = *beta;
+                    let mut rest = |c: &FrontierTask| beta * o.cost(c) as f64;
+                    truncated_returns_to_go(
+                        &t,
+                        t.count(),
+                        horizon,
+                        &mut base,
+                        &mut rest,
+                        &mut scratch,
+                        &mut cut,
+                    );
+                    out.clear();
+                    out.extend(cut.iter().map(|&x| x.round() as u32));
+                }
+            }
             data.push(&t, &out).map_err(|e| msg!("{e}"))?;
         }
         let k = if epsilon > 0.0 && rng.random::<f64>() < epsilon {
@@ -363,7 +408,7 @@ pub fn mean_steps(
     let runs: Vec<(u32, bool)> = seeds
         .par_iter()
         .map(|&s| {
-            run_episode(cfg, s, behaviour, Behaviour::Expert, 0.0, 0.0, 0)
+            run_episode(cfg, s, behaviour, Behaviour::Expert, 0.0, 0.0, 0, 0)
                 .map(|r| (r.steps, r.covered))
         })
         .collect::<Result<_>>()?;
@@ -415,6 +460,7 @@ fn collect(
                 continuation,
                 cfg.epsilon,
                 e.label_prob,
+                cfg.horizon,
                 stream,
             )
             .map(|r| r.data)
@@ -920,6 +966,54 @@ mod tests {
         assert!((l - 0.1).abs() < 1e-6, "{l}");
     }
 
+    /// Truncated labels ([`ImproveConfig::horizon`]): a horizon past every episode's end
+    /// gives the full labels exactly; a short one gives labels that differ, and each is at
+    /// least the steps of its own first leg and at most the budget. Nearest-frontier collects
+    /// and continues (the oracle tail's scale is its own episode over the oracle's tour).
+    #[test]
+    fn a_horizon_truncates_the_labels_and_adds_the_oracle_tail() {
+        let task = FrontierTaskConfig {
+            max_candidates: 8,
+            replan: Replan::OnChange,
+            ..Default::default()
+        };
+        let (mut differs, mut labels) = (0, 0);
+        for seed in 0..4 {
+            let e = Behaviour::Expert;
+            let full = run_episode(&task, seed, e, e, 0.0, 1.0, 0, 9).unwrap();
+            let past = run_episode(&task, seed, e, e, 0.0, 1.0, u32::MAX, 9).unwrap();
+            let cut = run_episode(&task, seed, e, e, 0.0, 1.0, 10, 9).unwrap();
+            assert_eq!(full.steps, cut.steps);
+            assert_eq!(full.data.len(), past.data.len());
+            assert_eq!(full.data.len(), cut.data.len());
+            let mut t = FrontierTask::new(task.clone()).unwrap();
+            t.reset(seed);
+            for i in 0..full.data.len() {
+                assert_eq!(
+                    full.data.returns(i),
+                    past.data.returns(i),
+                    "seed {seed} {i}"
+                );
+                for (k, &q) in cut.data.returns(i).iter().enumerate() {
+                    let mut c = t.clone();
+                    let now = c.steps();
+                    let first = c.step(k).unwrap().steps;
+                    assert!(
+                        q >= first && q <= task.max_steps - now,
+                        "seed {seed} {i} {k}: {q}"
+                    );
+                    labels += 1;
+                }
+                differs += (full.data.returns(i) != cut.data.returns(i)) as usize;
+                t.step(0).unwrap();
+            }
+        }
+        assert!(
+            labels > 100 && differs > 10,
+            "{labels} labels, {differs} differ"
+        );
+    }
+
     /// Labels that the policy's own rollouts finish: with the same policy deciding the
     /// episode (no random picks), the label of the policy's first pick is the episode's length,
     /// and the label of nearest-frontier's first candidate is what a copy of the task takes
@@ -944,8 +1038,9 @@ mod tests {
         let (mut checked, mut differs) = (0, 0);
         for seed in 0..6 {
             let policy = Behaviour::Policy(&sc);
-            let run = run_episode(&task, seed, policy, policy, 0.0, 1.0, 9).unwrap();
-            let expert = run_episode(&task, seed, policy, Behaviour::Expert, 0.0, 1.0, 9).unwrap();
+            let run = run_episode(&task, seed, policy, policy, 0.0, 1.0, 0, 9).unwrap();
+            let expert =
+                run_episode(&task, seed, policy, Behaviour::Expert, 0.0, 1.0, 0, 9).unwrap();
             assert_eq!(
                 (run.steps, run.data.len()),
                 (expert.steps, expert.data.len())
