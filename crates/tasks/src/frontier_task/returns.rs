@@ -43,25 +43,43 @@ pub fn returns_to_go(
     let now = task.steps();
     let budget = task.config().max_steps;
     for k in 0..task.count().min(k_max) {
-        let copy = match scratch {
-            Some(s) => {
-                s.clone_from(task);
-                s
-            }
-            None => scratch.insert(task.clone()),
-        };
-        let mut pick = k;
-        while !copy.done() {
-            copy.step(pick)
-                .expect("a candidate of the current decision");
-            pick = if copy.done() { 0 } else { base(copy) };
-        }
+        let copy = rollout(task, k, u32::MAX, base, scratch);
         out.push(if copy.covered() {
             copy.steps() - now
         } else {
             budget.saturating_sub(now)
         });
     }
+}
+
+/// A copy of `task` (in `scratch`) that picks candidate `k`, then `base` until the episode
+/// ends or `horizon` low-level steps from now have passed (at the end of the decision that
+/// reaches them): the rollout of [`returns_to_go`] and [`truncated_returns_to_go`].
+///
+/// # Panics
+/// If `base` returns a candidate that does not exist.
+fn rollout<'a>(
+    task: &FrontierTask,
+    k: usize,
+    horizon: u32,
+    base: &mut dyn FnMut(&FrontierTask) -> usize,
+    scratch: &'a mut Option<FrontierTask>,
+) -> &'a mut FrontierTask {
+    let now = task.steps();
+    let copy = match scratch {
+        Some(s) => {
+            s.clone_from(task);
+            s
+        }
+        None => scratch.insert(task.clone()),
+    };
+    let mut pick = k;
+    while !copy.done() && copy.steps() - now < horizon {
+        copy.step(pick)
+            .expect("a candidate of the current decision");
+        pick = if copy.done() { 0 } else { base(copy) };
+    }
+    copy
 }
 
 /// The full-knowledge oracle's tour of the rest of an episode on the true world
@@ -123,19 +141,7 @@ pub fn truncated_returns_to_go(
     out.clear();
     let now = task.steps();
     for k in 0..task.count().min(k_max) {
-        let copy = match scratch {
-            Some(s) => {
-                s.clone_from(task);
-                s
-            }
-            None => scratch.insert(task.clone()),
-        };
-        let mut pick = k;
-        while !copy.done() && copy.steps() - now < horizon {
-            copy.step(pick)
-                .expect("a candidate of the current decision");
-            pick = if copy.done() { 0 } else { base(copy) };
-        }
+        let copy = rollout(task, k, horizon, base, scratch);
         let taken = (copy.steps() - now) as f64;
         out.push(if copy.done() {
             taken
