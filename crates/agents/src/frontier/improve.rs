@@ -77,6 +77,11 @@ pub struct ImproveEnv {
     pub max_steps: u32,
     /// Validation episodes per iteration (default: 50).
     pub eval_episodes: u64,
+    /// This env's [`ImproveConfig::horizon`], in place of the stage's. Why: full labels are
+    /// mostly signal on small maps and mostly the continuation's chaos on large ones (the
+    /// `label_noise` example), and in one mixture each kind of label won on its own side
+    /// (docs/explore/small_maps.md) (default: the stage's).
+    pub horizon: Option<u32>,
 }
 
 impl Default for ImproveEnv {
@@ -87,6 +92,7 @@ impl Default for ImproveEnv {
             label_prob: 1.0,
             max_steps: 50_000,
             eval_episodes: 50,
+            horizon: None,
         }
     }
 }
@@ -460,7 +466,7 @@ fn collect(
                 continuation,
                 cfg.epsilon,
                 e.label_prob,
-                cfg.horizon,
+                e.horizon.unwrap_or(cfg.horizon),
                 stream,
             )
             .map(|r| r.data)
@@ -1012,6 +1018,41 @@ mod tests {
             labels > 100 && differs > 10,
             "{labels} labels, {differs} differ"
         );
+    }
+
+    /// An env's own horizon replaces the stage's for that env only: with the stage at 10, an
+    /// env that says 0 collects the full labels of a stage at 0, and one that says nothing the
+    /// truncated labels of the stage's 10, which differ.
+    #[test]
+    fn an_envs_horizon_overrides_the_stages() {
+        let task = FrontierTaskConfig {
+            max_candidates: 8,
+            replan: Replan::OnChange,
+            ..Default::default()
+        };
+        let labels = |stage: u32, own: Option<u32>| {
+            let cfg = ImproveConfig {
+                iterations: 1,
+                horizon: stage,
+                ..Default::default()
+            };
+            let e = ImproveEnv {
+                episodes: 6,
+                horizon: own,
+                ..Default::default()
+            };
+            let set = collect(&cfg, &task, 0, &e, 0, Behaviour::Expert, Behaviour::Expert);
+            let set = set.unwrap();
+            (0..set.len())
+                .map(|i| set.returns(i).to_vec())
+                .collect::<Vec<_>>()
+        };
+        let full = labels(0, None);
+        let cut = labels(10, None);
+        assert!(full.len() > 50, "{} decisions", full.len());
+        assert_ne!(full, cut);
+        assert_eq!(labels(10, Some(0)), full);
+        assert_eq!(labels(0, Some(10)), cut);
     }
 
     /// Labels that the policy's own rollouts finish: with the same policy deciding the
