@@ -193,6 +193,23 @@ episodes = 4
     );
     assert_eq!(v["episodes"], 3);
 
+    // From another policy's weights (`init`) imitation is skipped and the log names the stage
+    // that starts; an env's own `horizon` is read from its mixture entry.
+    let init = cfg.replace("label_prob = 0.5", "label_prob = 0.5\nhorizon = 20");
+    t.write(
+        "init.toml",
+        format!("init = \"run/improve.safetensors\"\n{init}"),
+    );
+    let err = stderr(&t.run("train frontier --config init.toml --out run_init"));
+    assert!(
+        err.contains(
+            "imitation: skipped, the improvement stage starts from run/improve.safetensors"
+        ),
+        "{err}"
+    );
+    let saved = std::fs::read_to_string(t.join("run_init/config.toml")).unwrap();
+    assert!(saved.contains("horizon = 20"), "{saved}");
+
     // A bad mixture entry names the section and the env.
     t.write(
         "bad.toml",

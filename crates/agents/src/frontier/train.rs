@@ -263,7 +263,14 @@ pub fn train(opts: &RunOptions, expert: Option<&Path>) -> Result<()> {
         // shared over rows); the flat observation is this task's.
         p.config.side = side;
         p.config.max_candidates = want.max_candidates;
-        eprintln!("imitation: skipped, PPO starts from {}", init.display());
+        let next = if cfg.improve.iterations > 0 {
+            "the improvement stage"
+        } else if cfg.skip_ppo {
+            "nothing (no improvement iterations, skip_ppo)"
+        } else {
+            "PPO"
+        };
+        eprintln!("imitation: skipped, {next} starts from {}", init.display());
         p
     } else if imit_final.exists() {
         eprintln!(
