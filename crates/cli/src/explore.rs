@@ -57,8 +57,8 @@ use fnav_agents::explore::{ExploreJob, GlobalKind};
     reached it (null if none did)."
 )]
 pub struct Args {
-    /// Explorer: nearest-frontier, utility, frontier-tour, distance-advantage, random-frontier,
-    /// random-walk, oracle (knows the true map: the lower-bound yardstick), learned-frontier or
+    /// Explorer: nearest-frontier, utility, frontier-tour, distance-advantage, room-first,
+    /// random-frontier, random-walk, oracle (knows the true map: the lower-bound yardstick), learned-frontier or
     /// hierarchical.
     #[arg(long, default_value = "nearest-frontier")]
     explorer: String,
@@ -208,6 +208,8 @@ pub fn run(args: Args) -> Result<ExitCode> {
             format!("utility (lambda {})", cfg.lambda)
         } else if !explorer.is_learned() && kind == ExplorerKind::DistanceAdvantage {
             format!("distance-advantage (weight {})", cfg.advantage)
+        } else if !explorer.is_learned() && kind == ExplorerKind::RoomFirst {
+            format!("room-first (door penalty {})", cfg.door_penalty)
         } else {
             name.to_string()
         };

@@ -180,6 +180,7 @@ fn every_frontier_explorer_covers_and_every_layout_runs() {
         ExplorerKind::RandomFrontier,
         ExplorerKind::NearestFrontier,
         ExplorerKind::DistanceAdvantage,
+        ExplorerKind::RoomFirst,
     ] {
         let cfg = ExploreConfig {
             explorer: kind,
@@ -221,6 +222,128 @@ fn distance_advantage_at_weight_zero_is_nearest_frontier() {
             nf.iter().zip(&one).any(|(a, b)| a.steps != b.steps),
             "{replan:?}: the weight changes nothing"
         );
+    }
+}
+
+const FLOORPLAN: &str = "FrontierNav-Floorplan-24x24-v0";
+
+fn run_env(env: &str, cfg: ExploreConfig, seeds: std::ops::Range<u64>) -> Vec<EpisodeStats> {
+    let mut r = EpisodeRunner::new(env, cfg).unwrap();
+    seeds.map(|s| r.run(s)).collect()
+}
+
+/// `room-first` at penalty 0 is nearest-frontier step for step, on floorplans (doors) and
+/// FourRooms (none); on FourRooms any penalty is (no door, so no target is outside the room);
+/// on floorplans a positive one changes episodes.
+#[test]
+fn room_first_at_penalty_zero_is_nearest_frontier() {
+    let cfg = |explorer, door_penalty| ExploreConfig {
+        explorer,
+        door_penalty,
+        max_steps: 20_000,
+        ..ExploreConfig::default()
+    };
+    let nf = run_env(FLOORPLAN, cfg(ExplorerKind::NearestFrontier, 5.0), 0..30);
+    let zero = run_env(FLOORPLAN, cfg(ExplorerKind::RoomFirst, 0.0), 0..30);
+    assert_eq!(nf, zero);
+    let big = run_env(FLOORPLAN, cfg(ExplorerKind::RoomFirst, 1e6), 0..30);
+    assert!(big.iter().all(|s| s.covered));
+    assert!(
+        nf.iter().zip(&big).any(|(a, b)| a.steps != b.steps),
+        "the penalty changes nothing on floorplans"
+    );
+    let nf = run_all(cfg(ExplorerKind::NearestFrontier, 0.0), 100000..100030);
+    let big = run_all(cfg(ExplorerKind::RoomFirst, 1e6), 100000..100030);
+    assert_eq!(nf, big, "FourRooms has no doors");
+}
+
+/// Checks each `room-first` decision against the rule read directly: the agent's room is
+/// flooded here over the map's encodings (empty, floor or goal cells, from the agent's cell),
+/// and the chosen cluster has the lowest `(cost + penalty * outside, cost, x, y)`.
+struct RoomRule {
+    penalty: f64,
+    decisions: usize,
+    left_with_inside: usize,
+    chose_inside: usize,
+}
+
+impl EpisodeObserver for RoomRule {
+    fn wants_all_targets(&self) -> bool {
+        true
+    }
+    fn on_decision(&mut self, rec: &DecisionRecord<'_>) {
+        let m = rec.map;
+        let side = m.side() as i32;
+        let open = |x: i32, y: i32| {
+            (0..side).contains(&x)
+                && (0..side).contains(&y)
+                && matches!(m.cells()[(x * side + y) as usize][0], 1 | 3 | 8)
+        };
+        let mut room = vec![false; (side * side) as usize];
+        let start = rec.agent.pos;
+        let mut stack = vec![(start.x, start.y)];
+        room[(start.x * side + start.y) as usize] = true;
+        while let Some((x, y)) = stack.pop() {
+            for (dx, dy) in [(1, 0), (-1, 0), (0, 1), (0, -1)] {
+                let (u, v) = (x + dx, y + dy);
+                if open(u, v) && !room[(u * side + v) as usize] {
+                    room[(u * side + v) as usize] = true;
+                    stack.push((u, v));
+                }
+            }
+        }
+        let key = |c: &fnav_mapping::Cluster| {
+            let t = c.target.unwrap();
+            let outside = !room[(t.x * side + t.y) as usize];
+            let score = c.reach_cost as f64 + if outside { self.penalty } else { 0.0 };
+            (score, c.reach_cost, t.x, t.y, outside)
+        };
+        let clusters = rec.frontiers.clusters();
+        let best = clusters
+            .iter()
+            .filter(|c| c.target.is_some() && c.reach.is_some())
+            .map(key)
+            .min_by(|a, b| a.partial_cmp(b).unwrap())
+            .unwrap();
+        let chosen = key(&clusters[rec.chosen]);
+        assert_eq!(chosen, best, "decision {} at step {}", rec.index, rec.step);
+        self.decisions += 1;
+        self.chose_inside += !chosen.4 as usize;
+        let any_inside = clusters
+            .iter()
+            .filter(|c| c.target.is_some() && c.reach.is_some())
+            .any(|c| !key(c).4);
+        self.left_with_inside += (chosen.4 && any_inside) as usize;
+    }
+}
+
+#[test]
+fn room_first_picks_the_lowest_penalised_cost_and_finishes_rooms() {
+    for penalty in [1e6, 3.0] {
+        let cfg = ExploreConfig {
+            explorer: ExplorerKind::RoomFirst,
+            door_penalty: penalty,
+            max_steps: 20_000,
+            ..ExploreConfig::default()
+        };
+        let mut r = EpisodeRunner::new(FLOORPLAN, cfg).unwrap();
+        let mut rule = RoomRule {
+            penalty,
+            decisions: 0,
+            left_with_inside: 0,
+            chose_inside: 0,
+        };
+        for seed in 0..10 {
+            let mut stats = EpisodeStats::default();
+            r.run_with(seed, &mut stats, &mut rule);
+            assert!(stats.covered, "seed {seed}");
+        }
+        assert!(rule.decisions > 200, "{} decisions", rule.decisions);
+        // Both kinds of target occur, so the rule was exercised both ways.
+        assert!(rule.chose_inside > 20 && rule.chose_inside < rule.decisions);
+        if penalty >= 1e6 {
+            assert_eq!(rule.left_with_inside, 0);
+        }
     }
 }
 

@@ -79,6 +79,13 @@ pub struct ExploreJob {
         arg(long, default_value_t = 0.2, allow_negative_numbers = true)
     )]
     pub advantage: f64,
+    /// `room-first`'s extra actions for a frontier whose reach pose is outside the agent's
+    /// room (what it reaches without crossing a door; 0 is nearest-frontier).
+    #[cfg_attr(
+        feature = "cli",
+        arg(long, default_value_t = 1.0, allow_negative_numbers = true)
+    )]
+    pub door_penalty: f64,
     /// Coverage (fraction of reachable cells seen) at which an episode counts as covered and
     /// ends, in (0, 1].
     #[cfg_attr(
@@ -145,11 +152,18 @@ impl ExploreJob {
         if !(self.advantage.is_finite() && self.advantage >= 0.0) {
             bail!("--advantage {} must be finite and >= 0", self.advantage);
         }
+        if !(self.door_penalty.is_finite() && self.door_penalty >= 0.0) {
+            bail!(
+                "--door-penalty {} must be finite and >= 0",
+                self.door_penalty
+            );
+        }
         let cfg = ExploreConfig {
             explorer,
             replan: self.replan.into(),
             lambda: self.lambda,
             advantage: self.advantage,
+            door_penalty: self.door_penalty,
             coverage_threshold: self.threshold,
             max_steps: self.budget,
             ..ExploreConfig::default()

@@ -11,6 +11,7 @@ mod nearest_frontier;
 mod oracle;
 mod random_frontier;
 mod random_walk;
+mod room_first;
 mod utility;
 
 pub use distance_advantage::DistanceAdvantage;
@@ -19,6 +20,7 @@ pub use nearest_frontier::NearestFrontier;
 pub use oracle::{Oracle, Tour, TourPlanner};
 pub use random_frontier::RandomFrontier;
 pub use random_walk::RandomWalk;
+pub use room_first::RoomFirst;
 pub use utility::{Utility, view_gain};
 
 use fnav_world::{Action, Env};
@@ -96,6 +98,9 @@ pub enum ExplorerKind {
     /// `cost - weight * isolation` over clusters: nearest-frontier with a bonus for the
     /// clusters it would have to come back for.
     DistanceAdvantage,
+    /// `cost + penalty * [outside the agent's room]` over clusters: nearest-frontier that
+    /// finishes the room it is in (rooms: what the agent reaches without crossing a door).
+    RoomFirst,
     /// A uniformly random reachable cluster (seeded).
     RandomFrontier,
     /// Uniformly random primitive actions (seeded).
@@ -107,11 +112,12 @@ pub enum ExplorerKind {
 
 impl ExplorerKind {
     /// Every kind.
-    pub const ALL: [ExplorerKind; 7] = [
+    pub const ALL: [ExplorerKind; 8] = [
         ExplorerKind::NearestFrontier,
         ExplorerKind::Utility,
         ExplorerKind::FrontierTour,
         ExplorerKind::DistanceAdvantage,
+        ExplorerKind::RoomFirst,
         ExplorerKind::RandomFrontier,
         ExplorerKind::RandomWalk,
         ExplorerKind::Oracle,
@@ -124,6 +130,7 @@ impl ExplorerKind {
             ExplorerKind::Utility => "utility",
             ExplorerKind::FrontierTour => "frontier-tour",
             ExplorerKind::DistanceAdvantage => "distance-advantage",
+            ExplorerKind::RoomFirst => "room-first",
             ExplorerKind::RandomFrontier => "random-frontier",
             ExplorerKind::RandomWalk => "random-walk",
             ExplorerKind::Oracle => "oracle",
@@ -184,6 +191,11 @@ pub struct ExploreConfig {
     /// (0 = nearest-frontier; default: 0.2, the best non-zero weight on validation seeds,
     /// docs/explore/families.md).
     pub advantage: f64,
+    /// `room-first`'s extra actions for a cluster outside the agent's room, >= 0
+    /// (0 = nearest-frontier; default: 1, the best non-zero penalty on validation seeds: no
+    /// penalty beats nearest-frontier beyond noise, and finishing every room first costs
+    /// 10-14% on floorplans, docs/explore/families.md).
+    pub door_penalty: f64,
     /// Low-level step budget per episode (default: 2000).
     pub max_steps: u32,
     /// Seed of the random explorers' streams, mixed with each env seed (default: 0).
@@ -202,6 +214,7 @@ impl Default for ExploreConfig {
             lambda: 0.3,
             tour_clusters: 16,
             advantage: 0.2,
+            door_penalty: 1.0,
             coverage_threshold: 1.0,
             max_steps: 2000,
             seed: 0,
@@ -241,6 +254,12 @@ impl ExploreConfig {
                 self.advantage
             )));
         }
+        if !(self.door_penalty.is_finite() && self.door_penalty >= 0.0) {
+            return Err(Error::Config(format!(
+                "door_penalty = {} must be finite and >= 0",
+                self.door_penalty
+            )));
+        }
         if self.view_size.is_multiple_of(2) || !(3..=31).contains(&self.view_size) {
             return Err(Error::Config(format!(
                 "view_size = {} must be odd and in 3..=31",
@@ -259,6 +278,7 @@ impl ExploreConfig {
             ExplorerKind::DistanceAdvantage => {
                 Box::new(DistanceAdvantage::new(self.advantage, self.tour_clusters))
             }
+            ExplorerKind::RoomFirst => Box::new(RoomFirst::new(self.door_penalty)),
             ExplorerKind::RandomFrontier => Box::new(RandomFrontier::new(self.seed)),
             ExplorerKind::RandomWalk => Box::new(RandomWalk::new(self.seed)),
             ExplorerKind::Oracle => Box::new(Oracle::new(self.view_size, self.replan)),
