@@ -418,10 +418,13 @@ fn learned_frontier_runs_the_shipped_frontier_policy() {
 /// The small-map policy (`assets/frontier_small.safetensors`: trained on no map larger than
 /// 24x24) and its ensemble with the any policy (`--global A+B`) take fewer steps than
 /// nearest-frontier on 32x32 floorplans, a size neither was trained on (validation seeds:
-/// docs/explore/small_maps.md measured 0.973x and 0.963x on 200 of them). An untrained policy
-/// or a broken ensemble does not.
+/// docs/explore/small_maps.md measured 0.973x and 0.963x on 200 of them). So do the
+/// mixed-horizon policy (`assets/frontier_mixed.safetensors`, whose mixture has Floorplan-32 at
+/// training seeds; 0.975x) and the three-member families ensemble (0.962x). On these 100:
+/// 346.9 (small), 343.7 (any + small), 345.4 (mixed) and 343.1 (the three) against 355.3. An
+/// untrained policy or a broken ensemble does not.
 #[test]
-fn the_small_map_policy_and_its_ensemble_beat_nearest_frontier_on_larger_floorplans() {
+fn the_small_map_policies_and_their_ensembles_beat_nearest_frontier_on_larger_floorplans() {
     let t = Scratch::new();
     let (small, any) = (
         asset("frontier_small.safetensors"),
@@ -440,9 +443,12 @@ fn the_small_map_policy_and_its_ensemble_beat_nearest_frontier_on_larger_floorpl
     let nf = steps("nearest-frontier", None);
     let s = steps("learned-frontier", Some(&small));
     let e = steps("learned-frontier", Some(&format!("{any}+{small}")));
+    let mixed = asset("frontier_mixed.safetensors");
+    let m = steps("learned-frontier", Some(&mixed));
+    let e3 = steps("learned-frontier", Some(&format!("{any}+{small}+{mixed}")));
     assert!(
-        s < 0.99 * nf && e < 0.99 * nf,
-        "nf {nf}, small {s}, ensemble {e}"
+        s < 0.99 * nf && e < 0.99 * nf && m < 0.99 * nf && e3 < 0.98 * nf,
+        "nf {nf}, small {s}, ensemble {e}, mixed {m}, ensemble of three {e3}"
     );
 }
 
