@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # Coverage against low-level steps per structured family (issue 14, docs/explore/curves/):
-# oracle, nearest-frontier, frontier-tour, the shipped learned-frontier and the hierarchical
-# explorer on the same evaluation seeds (from 100000), on-change, a budget every episode
+# oracle, nearest-frontier, frontier-tour, learned-frontier and the hierarchical explorer with the
+# families ensemble (`/families`) on the same evaluation seeds (from 100000), on-change, a budget every episode
 # finishes in. Usage: scripts/family_curves.sh [OUT_DIR] (default docs/explore/curves); needs a
 # release build.
 set -euo pipefail
@@ -9,7 +9,7 @@ cd "$(dirname "$0")/.."
 OUT=${1:-docs/explore/curves}
 B=target/release/frontier-nav
 mkdir -p "$OUT"
-EXPLORERS=oracle,nearest-frontier,frontier-tour,learned-frontier,hierarchical
+EXPLORERS=oracle,nearest-frontier,frontier-tour,learned-frontier/families,hierarchical/families
 # env, episodes, last step on the x axis
 for spec in "MiniGrid-MultiRoom-N6-v0 100 90" "FrontierNav-Floorplan-32x32-v0 50 500" \
   "FrontierNav-Floorplan-64x64-v0 20 2000" "FrontierNav-Maze-31x31-v0 50 1100" \

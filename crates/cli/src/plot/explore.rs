@@ -39,15 +39,17 @@ pub struct Args {
 
 const EXPLORERS_HELP: &str = "\
 --explorers entries are NAME[/GLOBAL][:REPLAN]:
-  NAME    nearest-frontier, utility, frontier-tour, distance-advantage, random-frontier,
-          random-walk, oracle
+  NAME    nearest-frontier, utility, frontier-tour, distance-advantage, room-first,
+          random-frontier, random-walk, oracle
           (classical; oracle knows the true map, the lower-bound yardstick), learned-frontier
           (the frontier-selection policy, sub-goals executed by the pose planner) or hierarchical
           (a global policy proposes, the local policy assets/local_any.safetensors drives).
-  GLOBAL  hierarchical only, its global policy: frontier (default,
-          assets/frontier_policy.safetensors), polar-sparse (assets/global_sparse.safetensors),
-          polar-dense (assets/global_dense_agent.safetensors; polar policies are sampled, seeded
-          per episode) or nearest-frontier (the classical proposer).
+  GLOBAL  learned-frontier and hierarchical, the global policy: frontier (default,
+          assets/frontier_policy.safetensors), any (assets/frontier_any.safetensors), families
+          (the ensemble of frontier_any, frontier_small and frontier_mixed, `--global A+B+C`);
+          hierarchical only: polar-sparse (assets/global_sparse.safetensors), polar-dense
+          (assets/global_dense_agent.safetensors; polar policies are sampled, seeded per
+          episode) or nearest-frontier (the classical proposer).
   REPLAN  commit or on-change, overriding --replan for that entry.
 Every entry runs the same episodes (seeds SEED..SEED+EPISODES-1) with the same weights and rules
 as `explore --explorer NAME` (learned-frontier and hierarchical load their default assets).

@@ -21,25 +21,36 @@ pub(super) struct Entry {
     pub(super) replan: Option<Replan>,
 }
 
-/// The global policies `hierarchical/GLOBAL` names: (name, asset file or `None` for the
-/// classical proposer, kind).
-const GLOBALS: [(&str, Option<&str>, GlobalKind); 4] = [
+/// The global policies `learned-frontier/GLOBAL` and `hierarchical/GLOBAL` name: (name, asset
+/// files, several being an ensemble, or none for the classical proposer, kind).
+/// learned-frontier takes the frontier-selection ones only.
+const GLOBALS: [(&str, &[&str], GlobalKind); 6] = [
     (
         "frontier",
-        Some("frontier_policy.safetensors"),
+        &["frontier_policy.safetensors"],
+        GlobalKind::Frontier,
+    ),
+    ("any", &["frontier_any.safetensors"], GlobalKind::Frontier),
+    (
+        "families",
+        &[
+            "frontier_any.safetensors",
+            "frontier_small.safetensors",
+            "frontier_mixed.safetensors",
+        ],
         GlobalKind::Frontier,
     ),
     (
         "polar-sparse",
-        Some("global_sparse.safetensors"),
+        &["global_sparse.safetensors"],
         GlobalKind::Polar,
     ),
     (
         "polar-dense",
-        Some("global_dense_agent.safetensors"),
+        &["global_dense_agent.safetensors"],
         GlobalKind::Polar,
     ),
-    ("nearest-frontier", None, GlobalKind::Auto),
+    ("nearest-frontier", &[], GlobalKind::Auto),
 ];
 
 /// Parses one `--explorers` entry; errors quote it and say what is allowed.
@@ -66,21 +77,33 @@ pub(super) fn parse_entry(spec: &str) -> Result<Entry> {
     }
     let resolved = match global {
         None => None,
-        Some(g) if name != "hierarchical" => {
+        Some(g) if !learned => {
             return Err(bad(format!(
-                "/{g}: only hierarchical takes a global policy"
+                "/{g}: only learned-frontier and hierarchical take a global policy"
             )));
         }
         Some(g) => {
-            let Some(&(_, file, kind)) = GLOBALS.iter().find(|(n, ..)| *n == g) else {
+            let Some(&(_, files, kind)) = GLOBALS.iter().find(|(n, ..)| *n == g) else {
                 return Err(bad(format!(
                     "global policy {g:?} is unknown: known are {}",
                     GLOBALS.map(|(n, ..)| n).join(", ")
                 )));
             };
-            let path = file.map_or("nearest-frontier".to_string(), |f| {
-                default_asset(f).display().to_string()
-            });
+            if name == "learned-frontier" && kind != GlobalKind::Frontier {
+                return Err(bad(format!(
+                    "/{g}: learned-frontier takes a frontier-selection policy (frontier, any, \
+                     families)"
+                )));
+            }
+            let path = if files.is_empty() {
+                "nearest-frontier".to_string()
+            } else {
+                files
+                    .iter()
+                    .map(|f| default_asset(f).display().to_string())
+                    .collect::<Vec<_>>()
+                    .join("+")
+            };
             Some((path, kind))
         }
     };
@@ -109,11 +132,24 @@ mod tests {
         assert_eq!((e.global, e.replan), (None, Some(Replan::OnChange)));
         let e = parse_entry("hierarchical/nearest-frontier").unwrap();
         assert_eq!(e.global.unwrap().0, "nearest-frontier");
+        let e = parse_entry("learned-frontier/families").unwrap();
+        let (path, kind) = e.global.unwrap();
+        let members: Vec<&str> = path.split('+').collect();
+        assert_eq!(members.len(), 3, "{path}");
+        assert!(members[2].ends_with("frontier_mixed.safetensors") && kind == GlobalKind::Frontier);
         for (spec, want) in [
             ("nearest-frontie", "unknown"),
             ("utility:sometimes", "commit or on-change"),
-            ("learned-frontier/polar-sparse", "only hierarchical"),
-            ("hierarchical/polar", "known are frontier, polar-sparse"),
+            ("utility/any", "only learned-frontier and hierarchical"),
+            ("learned-frontier/polar-sparse", "frontier-selection policy"),
+            (
+                "learned-frontier/nearest-frontier",
+                "frontier-selection policy",
+            ),
+            (
+                "hierarchical/polar",
+                "known are frontier, any, families, polar-sparse",
+            ),
         ] {
             let m = format!("{:#}", parse_entry(spec).unwrap_err());
             assert!(m.contains(spec) && m.contains(want), "{spec}: {m}");
