@@ -22,6 +22,7 @@ use fnav_mapping::{
     COVERAGE_AT, EpisodeRunner, EpisodeStats, ExploreConfig, ExploreSummary, ExplorerKind,
     NoObserver, Replan, RunEpisode, mean_coverage_after, mean_steps_to,
 };
+use fnav_tasks::seeds::Seeds;
 use fnav_world::Layout;
 use fnav_world::layout::FixedLayout;
 use pyo3::prelude::*;
@@ -119,14 +120,15 @@ fn frontier_scorer(policy: Option<&str>) -> PyResult<FrontierScorer> {
 /// frontier proposer, or `policy="nearest-frontier"`, and the shipped or `local=PATH` local
 /// policy) on a layout id (or a text map: every episode on that one map) and returns the
 /// CLI's `explore --json` object:
-/// `explorer, env, replan, seed, episodes, covered, steps_mean, steps_median, steps_p90,
+/// `explorer, env, replan, seed, layouts, episodes, covered, steps_mean, steps_median, steps_p90,
 /// subgoals_mean, coverage_at {"25", "50", "75", "100"}, steps_to {"0.9", "0.95"}` (step statistics over covered
 /// episodes; NaN when none is covered).
 ///
 /// Seeds below 100000 (training and validation layouts) need `any_seed=True`, as the CLI's
-/// `--any-seed`.
+/// `--any-seed`; the episodes' seeds are the CLI's (below 100000 the layouts held out of
+/// training are skipped; `held_out_layouts=True`, as `--held-out-layouts`, keeps only those).
 #[pyfunction]
-#[pyo3(signature = (env="MiniGrid-FourRooms-v0", *, explorer="nearest-frontier", seed=100_000, episodes=1000, replan="on-change", lambda_=0.3, threshold=1.0, budget=2000, text=None, any_seed=false, policy=None, local=None))]
+#[pyo3(signature = (env="MiniGrid-FourRooms-v0", *, explorer="nearest-frontier", seed=100_000, episodes=1000, replan="on-change", lambda_=0.3, threshold=1.0, budget=2000, text=None, any_seed=false, held_out_layouts=false, policy=None, local=None))]
 pub fn explore<'py>(
     py: Python<'py>,
     env: &str,
@@ -139,6 +141,7 @@ pub fn explore<'py>(
     budget: u32,
     text: Option<&str>,
     any_seed: bool,
+    held_out_layouts: bool,
     policy: Option<&str>,
     local: Option<&str>,
 ) -> PyResult<Bound<'py, PyDict>> {
@@ -233,17 +236,22 @@ pub fn explore<'py>(
     // explore.
     fnav_mapping::Executor::check_explorable(layout.clone(), config.view_size, seed)
         .map_err(|e| errors::value(format!("{env_name}: {e}")))?;
+    // The CLI's episode seeds: below 100000 the layouts held out of training are skipped (the
+    // validation seeds), and `held_out_layouts` keeps only those from 100000.
+    let seeds = Seeds::new(seed, held_out_layouts)
+        .first(&layout, episodes)
+        .map_err(|m| errors::value(format!("seed: {m}")))?;
     let stats: Vec<EpisodeStats> = py
         .detach(|| {
-            (0..episodes)
-                .into_par_iter()
+            seeds
+                .par_iter()
                 .map_init(
                     || chosen.runner(&layout, &config),
-                    |runner, i| {
+                    |runner, &s| {
                         let r = runner.as_mut().map_err(|e| e.clone())?;
-                        let mut s = EpisodeStats::default();
-                        r.run_with(seed + i, &mut s, &mut NoObserver);
-                        Ok(s)
+                        let mut stats = EpisodeStats::default();
+                        r.run_with(s, &mut stats, &mut NoObserver);
+                        Ok(stats)
                     },
                 )
                 .collect::<Result<Vec<_>, String>>()
@@ -255,6 +263,7 @@ pub fn explore<'py>(
     out.set_item("env", env_name)?;
     out.set_item("replan", replan.name())?;
     out.set_item("seed", seed)?;
+    out.set_item("layouts", if held_out_layouts { "held-out" } else { "all" })?;
     out.set_item("episodes", s.episodes)?;
     out.set_item("covered", s.covered)?;
     out.set_item("steps_mean", s.steps_mean)?;

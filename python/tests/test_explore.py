@@ -11,7 +11,8 @@ import pytest
 import frontier_nav
 
 REPO = pathlib.Path(__file__).resolve().parents[2]
-CLASSICAL = ["nearest-frontier", "utility", "frontier-tour", "random-frontier", "random-walk", "oracle"]
+CLASSICAL = ["nearest-frontier", "utility", "frontier-tour", "distance-advantage", "room-first",
+             "random-frontier", "random-walk", "oracle"]
 
 # `frontier-nav explore --episodes 200 --json` (and `--replan commit`) on FourRooms seeds
 # 100000..100199, as the CLI printed them.
@@ -49,6 +50,25 @@ def test_every_classical_explorer_matches_the_cli(explorer, replan):
     ours = frontier_nav.explore(explorer=explorer, replan=replan, episodes=20)
     for k, v in ours.items():
         assert ref[k] == v, k
+
+
+@pytest.mark.parametrize("seed,extra", [(90_000, ["--any-seed"]), (100_000, ["--held-out-layouts"])])
+def test_validation_and_held_out_seeds_are_the_clis(seed, extra):
+    # Below 100000 the CLI skips the layouts held out of training, and --held-out-layouts keeps
+    # only those: the same episodes must run here (on Floorplan-24, whose layouts vary).
+    env = "FrontierNav-Floorplan-24x24-v0"
+    args = ["explore", "--env", env, "--seed", str(seed), "--episodes", "20", "--json", *extra]
+    ref = json.loads(subprocess.run([cli(), *args], capture_output=True, check=True, text=True).stdout)
+    ours = frontier_nav.explore(env, seed=seed, episodes=20, any_seed=seed < 100_000,
+                                held_out_layouts="--held-out-layouts" in extra)
+    assert ours["layouts"] == ref["layouts"]
+    for k, v in ours.items():
+        assert ref[k] == v, k
+    plain = frontier_nav.explore(env, seed=seed, episodes=20, any_seed=seed < 100_000)
+    if seed < 100_000:
+        assert plain == ours
+    else:
+        assert plain["steps_mean"] != ours["steps_mean"]
 
 
 # `frontier-nav explore --explorer learned-frontier --episodes 200 --json` (the shipped
