@@ -420,8 +420,8 @@ fn learned_frontier_runs_the_shipped_frontier_policy() {
 /// nearest-frontier on 32x32 floorplans, a size neither was trained on (validation seeds:
 /// docs/explore/small_maps.md measured 0.973x and 0.963x on 200 of them). So do the
 /// mixed-horizon policy (`assets/frontier_mixed.safetensors`, whose mixture has Floorplan-32 at
-/// training seeds; 0.975x) and the three-member families ensemble (0.962x). On these 100:
-/// 346.9 (small), 343.7 (any + small), 345.4 (mixed) and 343.1 (the three) against 355.3. An
+/// training seeds; 0.962x) and the three-member families ensemble (0.957x). On these 100:
+/// 346.9 (small), 343.7 (any + small), 342.7 (mixed) and 343.1 (the three) against 355.3. An
 /// untrained policy or a broken ensemble does not.
 #[test]
 fn the_small_map_policies_and_their_ensembles_beat_nearest_frontier_on_larger_floorplans() {
