@@ -58,8 +58,8 @@ use fnav_agents::explore::{ExploreJob, GlobalKind};
 )]
 pub struct Args {
     /// Explorer: nearest-frontier, utility, frontier-tour, distance-advantage, room-first,
-    /// random-frontier, random-walk, oracle (knows the true map: the lower-bound yardstick), learned-frontier or
-    /// hierarchical.
+    /// random-frontier, random-walk, oracle (knows the true map: the lower-bound yardstick),
+    /// learned-frontier or hierarchical.
     #[arg(long, default_value = "nearest-frontier")]
     explorer: String,
     #[command(flatten)]

@@ -27,7 +27,7 @@
 
 use fnav_world::Pos;
 
-use super::frontier_tour::{cheapest_clusters, distances_between, without_choice};
+use super::frontier_tour::{cheapest_clusters, distances_between, lowest_score, without_choice};
 use super::{Choice, DecisionContext, Explorer};
 use crate::distance_field::DistanceField;
 
@@ -61,14 +61,7 @@ impl DistanceAdvantage {
 /// The winner among candidates `(reach cost, isolation)` in nearest-frontier order: the lowest
 /// `cost - weight * isolation`, the earliest on ties.
 pub(crate) fn pick(costs: impl Iterator<Item = (u32, u32)>, weight: f64) -> Option<usize> {
-    let mut best: Option<(f64, usize)> = None;
-    for (k, (cost, isolation)) in costs.enumerate() {
-        let score = cost as f64 - weight * isolation as f64;
-        if best.is_none_or(|(b, _)| score < b) {
-            best = Some((score, k));
-        }
-    }
-    best.map(|(_, k)| k)
+    lowest_score(costs.map(|(cost, isolation)| cost as f64 - weight * isolation as f64))
 }
 
 impl Explorer for DistanceAdvantage {

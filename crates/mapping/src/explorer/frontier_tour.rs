@@ -165,6 +165,19 @@ pub(super) fn cheapest_clusters(
     cands.truncate(max);
 }
 
+/// The index of the lowest of `scores`, the earliest on ties (candidates come in
+/// nearest-frontier order, so ties go its way); `None` when there are none. The pick rule of
+/// the explorers that score nearest-frontier's candidates (distance-advantage, room-first).
+pub(super) fn lowest_score(scores: impl Iterator<Item = f64>) -> Option<usize> {
+    let mut best: Option<(f64, usize)> = None;
+    for (k, score) in scores.enumerate() {
+        if best.is_none_or(|(b, _)| score < b) {
+            best = Some((score, k));
+        }
+    }
+    best.map(|(_, k)| k)
+}
+
 /// The choice when there is nothing to weigh: stop without candidates, the only one with one.
 pub(super) fn without_choice(cands: &[(u32, Pos, usize)]) -> Option<Choice> {
     match cands {

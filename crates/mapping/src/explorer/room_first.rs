@@ -20,7 +20,7 @@
 
 use fnav_world::{Object, Pos};
 
-use super::frontier_tour::{cheapest_clusters, without_choice};
+use super::frontier_tour::{cheapest_clusters, lowest_score, without_choice};
 use super::{Choice, DecisionContext, Explorer};
 use crate::distance_field::DistanceField;
 use crate::traversable::{Passage, PlanGrid};
@@ -73,15 +73,11 @@ impl Explorer for RoomFirst {
         let grid = PlanGrid::new(side, side, &self.walls).expect("the map's own size");
         self.field
             .compute(grid, &[map.agent().pos], |p| p == Passage::Free);
-        let field = &self.field;
-        let mut best: Option<(f64, usize)> = None;
-        for (i, &(cost, target, _)) in self.cands.iter().enumerate() {
+        let (field, penalty) = (&self.field, self.penalty);
+        let scores = self.cands.iter().map(|&(cost, target, _)| {
             let outside = field.get(target).is_none();
-            let score = cost as f64 + if outside { self.penalty } else { 0.0 };
-            if best.is_none_or(|(b, _)| score < b) {
-                best = Some((score, i));
-            }
-        }
-        Choice::Cluster(self.cands[best.expect("n >= 2").1].2)
+            cost as f64 + if outside { penalty } else { 0.0 }
+        });
+        Choice::Cluster(self.cands[lowest_score(scores).expect("n >= 2")].2)
     }
 }
