@@ -21,6 +21,14 @@
 //! - Closed doors are opaque until a planned `toggle` opens them in the simulated grid; then
 //!   the visible sets of the poses within view reach of the door are recomputed, so the
 //!   simulation stays exact with doors too.
+//! - Caches, none of which changes a tour ([`TourPlanner::plain`] is the planner without
+//!   them; a test in `fnav-tasks` compares the two plan for plan): simulated toggles write an
+//!   undo log that restoring copies back; a door opening's changed visible sets are kept per
+//!   door and reused when the grid around it is the same; the set cover is a lazy greedy over
+//!   a heap of stale gains; a greedy tour keeps every pose's gain current as cells are seen
+//!   (through per-cell lists of the poses that see them) instead of counting it afresh at
+//!   every leg. On Floorplan-64 a plan takes about a quarter of the plain planner's time, on
+//!   Floorplan-128 a tenth (`examples/tail_cost.rs` in `fnav-tasks`).
 //!
 //! # Replan modes
 //!
@@ -34,6 +42,9 @@
 //! It is not a possible policy (it knows the map), only the reference the others are divided by.
 //! How far from optimal it is was measured against an exhaustive search over
 //! `(pose, seen set)` states on small maps (`tests/oracle_explorer.rs`, `docs/explore/oracle.md`).
+
+use std::cmp::Reverse;
+use std::collections::BinaryHeap;
 
 use fnav_world::view::{view_cells, view_to_world};
 use fnav_world::{Action, Cell, Dir, DoorState, Env, Grid, Object, Pos};
@@ -49,7 +60,7 @@ const NO_CELL: u32 = u32::MAX;
 
 /// A planned tour: actions, where each waypoint's leg starts, and the simulated seen count
 /// after every action.
-#[derive(Clone, Debug, Default)]
+#[derive(Clone, Debug, Default, PartialEq, Eq)]
 pub struct Tour {
     /// The actions, in order.
     pub actions: Vec<Action>,
@@ -95,6 +106,39 @@ pub struct TourPlanner {
     scratch: Vec<Action>,
     best: Tour,
     cand: Tour,
+    /// What the simulated toggles since the last [`TourPlanner::restore`] overwrote, so that
+    /// restoring copies it back instead of recomputing views: grid cells, and pose indices
+    /// with their old visible sets (`words` each).
+    undo_cells: Vec<(Pos, Cell)>,
+    undo_poses: Vec<u32>,
+    undo_vis: Vec<u64>,
+    /// Door openings already simulated, per flat cell: the visible sets an opening changes
+    /// depend only on the grid within twice the view reach of the door, so the same opening
+    /// in the same surroundings (every tour of every plan on one world opens the same doors)
+    /// is a copy.
+    openings: Vec<Vec<Opening>>,
+    window_buf: Vec<Cell>,
+    old_buf: Vec<u64>,
+    /// Per reachable cell, the poses whose visible set holds it or once held it (a superset:
+    /// read with a check of the pose's current set), so that a greedy tour keeps every pose's
+    /// gain current as cells are seen instead of counting it again at every leg.
+    seers: Vec<Vec<u32>>,
+    /// Every pose's count of visible cells not in the greedy tour's seen set, while
+    /// `tracking`.
+    gain: Vec<u32>,
+    tracking: bool,
+    /// Plans without the undo log, the door-opening cache, the lazy set cover and the tracked
+    /// gains ([`TourPlanner::plain`]).
+    plain: bool,
+}
+
+/// One simulated door opening: the grid around the door before it (`window`), and the poses
+/// whose visible sets it changed, with their new sets (`words` each).
+#[derive(Clone, Debug)]
+struct Opening {
+    window: Vec<Cell>,
+    poses: Vec<u32>,
+    vis: Vec<u64>,
 }
 
 fn count(bits: &[u64]) -> u32 {
@@ -129,6 +173,28 @@ impl TourPlanner {
             scratch: Vec::new(),
             best: Tour::default(),
             cand: Tour::default(),
+            undo_cells: Vec::new(),
+            undo_poses: Vec::new(),
+            undo_vis: Vec::new(),
+            openings: Vec::new(),
+            window_buf: Vec::new(),
+            old_buf: Vec::new(),
+            seers: Vec::new(),
+            gain: Vec::new(),
+            tracking: false,
+            plain: false,
+        }
+    }
+
+    /// A planner that recomputes every visible set a simulated door changes, rescans every
+    /// pose for each set-cover pick and counts every pose's gain afresh at every greedy leg:
+    /// the plain algorithm, which the default planner's caches must reproduce tour for tour
+    /// (tested), and the reference for what they save (`examples/tail_cost.rs` in
+    /// `fnav-tasks`).
+    pub fn plain(view: usize) -> TourPlanner {
+        TourPlanner {
+            plain: true,
+            ..TourPlanner::new(view)
         }
     }
 
@@ -168,6 +234,43 @@ impl TourPlanner {
         }
         self.words = self.cells.len().div_ceil(64).max(1);
         self.compute_vis();
+        self.undo_cells.clear();
+        self.undo_poses.clear();
+        self.undo_vis.clear();
+        self.openings.clear();
+        self.openings.resize_with(self.w * self.h, Vec::new);
+        self.seers.iter_mut().for_each(Vec::clear);
+        self.seers.resize_with(self.cells.len(), Vec::new);
+        for k in 0..self.cells.len() * 4 {
+            let b = k * self.words;
+            for (wi, &v) in self.vis[b..b + self.words].iter().enumerate() {
+                let mut v = v;
+                while v != 0 {
+                    self.seers[wi * 64 + v.trailing_zeros() as usize].push(k as u32);
+                    v &= v - 1;
+                }
+            }
+        }
+    }
+
+    /// Pose `k`'s visible set changed from `old`: adds it to the seers of the cells it now
+    /// sees and did not before, and refreshes its gain while a greedy tour tracks gains.
+    fn vis_changed(&mut self, k: usize, old: &[u64], seen: Option<&[u64]>) {
+        let words = self.words;
+        let b = k * words;
+        for wi in 0..words {
+            let mut v = self.vis[b + wi] & !old[wi];
+            while v != 0 {
+                let list = &mut self.seers[wi * 64 + v.trailing_zeros() as usize];
+                if !list.contains(&(k as u32)) {
+                    list.push(k as u32);
+                }
+                v &= v - 1;
+            }
+        }
+        if let Some(seen) = seen {
+            self.gain[k] = new_bits(&self.vis[b..b + words], seen);
+        }
     }
 
     /// Number of reachable cells.
@@ -251,20 +354,88 @@ impl TourPlanner {
     }
 
     /// Sets world cell `c` of the simulated grid and recomputes the visible sets of every pose
-    /// whose view can include it (cells within `view - 1` of it).
-    fn set_cell(&mut self, c: Pos, cell: Cell) {
+    /// whose view can include it (cells within `view - 1` of it). With `log`, the old cell and
+    /// the old sets of the poses that changed go to the undo log.
+    fn set_cell(&mut self, c: Pos, cell: Cell, log: bool) {
+        if log {
+            self.undo_cells.push((c, self.grid.get(c)));
+        }
         self.grid.set(c, cell);
         let reach = self.view as i32 - 1;
         let (w, h) = (self.w as i32, self.h as i32);
+        let words = self.words;
         for x in (c.x - reach).max(0)..=(c.x + reach).min(w - 1) {
             for y in (c.y - reach).max(0)..=(c.y + reach).min(h - 1) {
                 if let Some(r) = self.cell_index(Pos::new(x, y)) {
                     for d in Dir::ALL {
+                        let b = (r * 4 + d as usize) * words;
+                        self.old_buf.clear();
+                        self.old_buf.extend_from_slice(&self.vis[b..b + words]);
                         self.fill_vis(r, d);
+                        if self.old_buf[..] != self.vis[b..b + words] {
+                            let old = std::mem::take(&mut self.old_buf);
+                            self.vis_changed(r * 4 + d as usize, &old, None);
+                            self.old_buf = old;
+                            if log {
+                                self.undo_poses.push((r * 4 + d as usize) as u32);
+                                self.undo_vis.extend_from_slice(&self.old_buf);
+                            }
+                        }
                     }
                 }
             }
         }
+    }
+
+    /// Opens the closed door at `f` in the simulation (logged for [`TourPlanner::restore`]),
+    /// from [`TourPlanner::openings`] when this opening was simulated before in the same
+    /// surroundings.
+    fn open_door(&mut self, f: Pos, open: Cell) {
+        if self.plain {
+            self.set_cell(f, open, false);
+            return;
+        }
+        let reach = 2 * (self.view as i32 - 1);
+        let (w, h) = (self.w as i32, self.h as i32);
+        let mut window = std::mem::take(&mut self.window_buf);
+        window.clear();
+        for x in f.x - reach..=f.x + reach {
+            for y in f.y - reach..=f.y + reach {
+                let p = Pos::new(x, y);
+                window.push(if x < 0 || y < 0 || x >= w || y >= h {
+                    Cell::WALL
+                } else {
+                    self.grid.get(p)
+                });
+            }
+        }
+        let key = f.x as usize * self.h + f.y as usize;
+        let words = self.words;
+        if let Some(o) = self.openings[key].iter().find(|o| o.window == window) {
+            self.undo_cells.push((f, self.grid.get(f)));
+            self.grid.set(f, open);
+            for (i, &k) in o.poses.iter().enumerate() {
+                let b = k as usize * words;
+                self.undo_poses.push(k);
+                self.undo_vis.extend_from_slice(&self.vis[b..b + words]);
+                self.vis[b..b + words].copy_from_slice(&o.vis[i * words..(i + 1) * words]);
+            }
+        } else {
+            let first = self.undo_poses.len();
+            self.set_cell(f, open, true);
+            let poses = self.undo_poses[first..].to_vec();
+            let mut vis = Vec::with_capacity(poses.len() * words);
+            for &k in &poses {
+                let b = k as usize * words;
+                vis.extend_from_slice(&self.vis[b..b + words]);
+            }
+            self.openings[key].push(Opening {
+                window: window.clone(),
+                poses,
+                vis,
+            });
+        }
+        self.window_buf = window;
     }
 
     /// The visible set of `pose` (world coordinates, a reachable cell).
@@ -311,7 +482,7 @@ impl TourPlanner {
                     let c = self.grid.get(f);
                     if c.object == Object::Door && c.state == DoorState::Closed {
                         self.class[f.x as usize * self.h + f.y as usize] = Passage::Free;
-                        self.set_cell(f, Cell::door(c.color, DoorState::Open));
+                        self.open_door(f, Cell::door(c.color, DoorState::Open));
                     }
                 }
                 pose
@@ -324,11 +495,33 @@ impl TourPlanner {
     /// seen; returns the final pose.
     fn walk(&mut self, mut pose: Pose, plan: &[Action], seen: &mut [u64], tour: &mut Tour) -> Pose {
         let total = self.cells.len() as u32;
+        let words = self.words;
         for &a in plan {
+            let logged = self.undo_poses.len();
             pose = self.sim_step(pose, a);
+            if self.tracking {
+                // A door opened: the changed poses' gains against the seen set.
+                for i in logged..self.undo_poses.len() {
+                    let k = self.undo_poses[i] as usize;
+                    self.gain[k] = new_bits(&self.vis[k * words..(k + 1) * words], seen);
+                }
+            }
             let b = self.vis_base(pose);
-            for (s, v) in seen.iter_mut().zip(&self.vis[b..b + self.words]) {
-                *s |= v;
+            for wi in 0..words {
+                let mut fresh = self.vis[b + wi] & !seen[wi];
+                seen[wi] |= fresh;
+                if self.tracking {
+                    while fresh != 0 {
+                        let i = wi * 64 + fresh.trailing_zeros() as usize;
+                        for &k in &self.seers[i] {
+                            let k = k as usize;
+                            if self.vis[k * words + wi] >> (i % 64) & 1 == 1 {
+                                self.gain[k] -= 1;
+                            }
+                        }
+                        fresh &= fresh - 1;
+                    }
+                }
             }
             let n = count(seen);
             tour.actions.push(a);
@@ -341,15 +534,25 @@ impl TourPlanner {
         pose
     }
 
-    /// Undoes the simulated toggles of the last candidate; takes doors the world has opened
-    /// since (their views included).
+    /// Undoes the simulated toggles of the last candidate (from the undo log, newest first);
+    /// takes doors the world has opened since (their views included).
     fn restore(&mut self, grid: &Grid) {
+        let words = self.words;
+        while let Some(k) = self.undo_poses.pop() {
+            let b = k as usize * words;
+            let u = self.undo_vis.len() - words;
+            self.vis[b..b + words].copy_from_slice(&self.undo_vis[u..]);
+            self.undo_vis.truncate(u);
+        }
+        while let Some((p, c)) = self.undo_cells.pop() {
+            self.grid.set(p, c);
+        }
         if self.grid != *grid {
             for x in 0..self.w as i32 {
                 for y in 0..self.h as i32 {
                     let p = Pos::new(x, y);
                     if self.grid.get(p) != grid.get(p) {
-                        self.set_cell(p, grid.get(p));
+                        self.set_cell(p, grid.get(p), false);
                     }
                 }
             }
@@ -362,29 +565,47 @@ impl TourPlanner {
     fn greedy(&mut self, start: Pose, seen0: &[u64], alpha: f64, tour: &mut Tour) {
         tour.clear();
         let mut seen = seen0.to_vec();
-        let mut pose = start;
+        let pose = start;
         let total = self.cells.len() as u32;
         if count(&seen) == total {
             tour.complete = true;
             return;
         }
+        let words = self.words;
+        self.gain.clear();
+        if self.plain {
+            self.greedy_legs(pose, &mut seen, alpha, tour);
+            return;
+        }
+        self.gain
+            .extend(self.vis.chunks_exact(words).map(|v| new_bits(v, &seen)));
+        self.tracking = true;
+        self.greedy_legs(pose, &mut seen, alpha, tour);
+        self.tracking = false;
+    }
+
+    /// The legs of [`TourPlanner::greedy`], with gains tracked from `seen`.
+    fn greedy_legs(&mut self, mut pose: Pose, seen: &mut [u64], alpha: f64, tour: &mut Tour) {
+        let total = self.cells.len() as u32;
         loop {
             // Score poses as the search settles them (non-decreasing cost) and stop once no
             // farther pose can beat the best: its gain is at most `bound`.
-            let unseen = total - count(&seen);
+            let unseen = total - count(seen);
             let bound = unseen.min(self.max_vis) as f64;
             let mut best: Option<(f64, u32, usize)> = None;
             let TourPlanner {
                 planner,
                 class,
                 index,
+                gain,
                 vis,
                 words,
+                plain,
                 w,
                 h,
                 ..
             } = self;
-            let words = *words;
+            let (words, seen_now) = (*words, &*seen);
             let g = PlanGrid::new(*w, *h, class).expect("sized grid");
             planner.search_with(g, pose, |cell, d, c| {
                 if let Some((s, _, _)) = best
@@ -397,8 +618,11 @@ impl TourPlanner {
                     return false;
                 }
                 let k = r as usize * 4 + d as usize;
-                let b = k * words;
-                let gain = new_bits(&vis[b..b + words], &seen);
+                let gain = if *plain {
+                    new_bits(&vis[k * words..(k + 1) * words], seen_now)
+                } else {
+                    gain[k]
+                };
                 if gain == 0 {
                     return false;
                 }
@@ -412,7 +636,7 @@ impl TourPlanner {
             let mut plan = std::mem::take(&mut self.scratch);
             self.planner.path(self.pose_of(k), &mut plan);
             tour.legs.push(tour.actions.len());
-            pose = self.walk(pose, &plan, &mut seen, tour);
+            pose = self.walk(pose, &plan, seen, tour);
             self.scratch = plan;
             if tour.complete {
                 return;
@@ -426,27 +650,62 @@ impl TourPlanner {
         let total = self.cells.len() as u32;
         self.search(start);
         let mut chosen = Vec::new();
-        while count(&seen) < total {
-            let mut best: Option<(u32, u32, usize)> = None;
-            for k in 0..self.cells.len() * 4 {
-                let b = k * self.words;
-                let g = new_bits(&self.vis[b..b + self.words], &seen);
-                if g == 0 {
-                    continue;
+        // Lazy greedy: the largest gain first, then the cheaper pose, then the lower index.
+        // Gains only shrink as `seen` grows, so a heap of stale gains is a heap of upper
+        // bounds, and a popped pose whose gain is still current is the exact argmax.
+        let words = self.words;
+        if self.plain {
+            while count(&seen) < total {
+                let mut best: Option<(u32, u32, usize)> = None;
+                for k in 0..self.cells.len() * 4 {
+                    let g = new_bits(&self.vis[k * words..(k + 1) * words], &seen);
+                    if g == 0 {
+                        continue;
+                    }
+                    let c = self.planner.cost(self.pose_of(k)).unwrap_or(u32::MAX);
+                    if best.is_none_or(|(bg, bc, _)| g > bg || (g == bg && c < bc)) {
+                        best = Some((g, c, k));
+                    }
                 }
-                let c = self.planner.cost(self.pose_of(k)).unwrap_or(u32::MAX);
-                if best.is_none_or(|(bg, bc, _)| g > bg || (g == bg && c < bc)) {
-                    best = Some((g, c, k));
+                let Some((_, _, k)) = best else { break };
+                for (s, v) in seen.iter_mut().zip(&self.vis[k * words..(k + 1) * words]) {
+                    *s |= v;
                 }
+                chosen.push(k);
             }
-            let Some((_, _, k)) = best else { break };
+            return self.prune(seen0, &seen, chosen);
+        }
+        let mut heap: BinaryHeap<(u32, Reverse<u32>, Reverse<u32>)> = (0..self.cells.len() * 4)
+            .filter_map(|k| {
+                let g = new_bits(&self.vis[k * words..(k + 1) * words], &seen);
+                let c = self.planner.cost(self.pose_of(k)).unwrap_or(u32::MAX);
+                (g > 0).then_some((g, Reverse(c), Reverse(k as u32)))
+            })
+            .collect();
+        while count(&seen) < total {
+            let Some((g, c, Reverse(k))) = heap.pop() else {
+                break;
+            };
+            let k = k as usize;
+            let now = new_bits(&self.vis[k * words..(k + 1) * words], &seen);
+            if now < g {
+                if now > 0 {
+                    heap.push((now, c, Reverse(k as u32)));
+                }
+                continue;
+            }
             let b = k * self.words;
             for (s, v) in seen.iter_mut().zip(&self.vis[b..b + self.words]) {
                 *s |= v;
             }
             chosen.push(k);
         }
-        // Drop poses the others (and the start's seen set) already cover, last chosen first.
+        self.prune(seen0, &seen, chosen)
+    }
+
+    /// Drops the poses of set cover `chosen` that the others (and the start's seen set
+    /// `seen0`) already cover, last chosen first; `seen` is what all of them see.
+    fn prune(&self, seen0: &[u64], seen: &[u64], mut chosen: Vec<usize>) -> Vec<usize> {
         let mut i = chosen.len();
         while i > 0 {
             i -= 1;
@@ -459,7 +718,7 @@ impl TourPlanner {
                     }
                 }
             }
-            if count(&others) == count(&seen) {
+            if count(&others) == count(seen) {
                 chosen.remove(i);
             }
         }

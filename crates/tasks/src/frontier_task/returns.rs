@@ -96,8 +96,17 @@ pub struct OracleTail {
 impl OracleTail {
     /// A tail for `task`'s current episode (its true grid, loaded once per episode).
     pub fn new(task: &FrontierTask) -> OracleTail {
+        OracleTail::with(task, TourPlanner::new(task.config().view_size))
+    }
+
+    /// The same tail with [`TourPlanner::plain`], the planner without caches: the same
+    /// costs, slower (the reference `examples/tail_cost.rs` measures against).
+    pub fn plain(task: &FrontierTask) -> OracleTail {
+        OracleTail::with(task, TourPlanner::plain(task.config().view_size))
+    }
+
+    fn with(task: &FrontierTask, mut planner: TourPlanner) -> OracleTail {
         let env = task.executor().env();
-        let mut planner = TourPlanner::new(task.config().view_size);
         planner.load(env.grid(), env.see_through_walls(), env.agent_pos());
         OracleTail {
             planner,
@@ -434,6 +443,64 @@ mod tests {
             assert!(t.covered());
             assert_eq!(tail.cost(&t), 0, "seed {seed}: covered, non-empty tour");
         }
+    }
+
+    /// The planner's caches (the undo log of simulated toggles, the door-opening cache, the
+    /// lazy set cover and the tracked greedy gains) change nothing: along nearest-frontier
+    /// episodes, which open doors in the world between plans, one cached planner per episode
+    /// plans exactly the plain planner's tours, on maps without doors, with closed doors and
+    /// with a locked one.
+    #[test]
+    fn the_planners_caches_plan_the_plain_planners_tours() {
+        let mut plans = 0;
+        for (env, seeds, every) in [
+            ("MiniGrid-FourRooms-v0", 0..6u64, 2),
+            ("MiniGrid-MultiRoom-N6-v0", 0..12, 1),
+            ("MiniGrid-DoorKey-8x8-v0", 0..12, 1),
+            ("FrontierNav-Floorplan-24x24-v0", 0..4, 3),
+            ("FrontierNav-BraidMaze-15x15-v0", 0..4, 3),
+        ] {
+            let mut t = FrontierTask::new(FrontierTaskConfig {
+                env: env.into(),
+                replan: Replan::OnChange,
+                max_steps: 20_000,
+                ..Default::default()
+            })
+            .unwrap();
+            for seed in seeds {
+                t.reset(seed);
+                let view = t.config().view_size;
+                let (mut cached, mut plain) = (TourPlanner::new(view), TourPlanner::plain(view));
+                let e = t.executor().env();
+                for p in [&mut cached, &mut plain] {
+                    p.load(e.grid(), e.see_through_walls(), e.agent_pos());
+                }
+                while !t.done() {
+                    if t.decisions().is_multiple_of(every) {
+                        let (e, map) = (t.executor().env(), t.executor().map());
+                        let mut seen = vec![0u64; cached.words()];
+                        for r in 0..cached.reachable() {
+                            if map.is_seen(map.to_canvas(cached.cell_pos(r))) {
+                                seen[r / 64] |= 1 << (r % 64);
+                            }
+                        }
+                        let pose = Pose::new(e.agent_pos(), e.agent_dir());
+                        let want = plain.plan(e.grid(), pose, &seen).clone();
+                        let got = cached.plan(e.grid(), pose, &seen);
+                        assert!(
+                            *got == want,
+                            "{env} seed {seed} decision {}: {} steps, plain {}",
+                            t.decisions(),
+                            got.actions.len(),
+                            want.actions.len()
+                        );
+                        plans += 1;
+                    }
+                    t.step(0).unwrap();
+                }
+            }
+        }
+        assert!(plans > 300, "{plans} plans compared");
     }
 
     /// Pushed decisions write back the live observation (restricted to the labelled rows),
