@@ -9,7 +9,8 @@ OUT=${1:-target/families}
 B=target/release/frontier-nav
 mkdir -p "$OUT"
 EXPLORERS=${EXPLORERS:-"oracle nearest-frontier utility frontier-tour learned-frontier hierarchical"}
-# env, episodes (the oracle plans in O(area^2): fewer episodes at 96 and 128)
+# env, episodes (every explorer the same seeds; the oracle too since its planner's caches,
+# session 16: Floorplan-128's 20 episodes take it about 5 minutes on one core)
 for spec in "MiniGrid-FourRooms-v0 1000" "MiniGrid-MultiRoom-N6-v0 100" \
   "FrontierNav-Floorplan-32x32-v0 100" "FrontierNav-Floorplan-48x48-v0 100" \
   "FrontierNav-Floorplan-64x64-v0 100" "FrontierNav-Floorplan-96x96-v0 30" \
@@ -18,7 +19,6 @@ for spec in "MiniGrid-FourRooms-v0 1000" "MiniGrid-MultiRoom-N6-v0 100" \
   set -- $spec
   for ex in $EXPLORERS; do
     n=$2
-    [ "$ex" = oracle ] && [ "$n" -lt 100 ] && n=$(( n < 10 ? n : 10 ))
     f="$OUT/$1.$ex.json"
     [ -s "$f" ] && continue   # resumable: a finished cell is kept
     "$B" explore --explorer "$ex" --env "$1" --episodes "$n" --seed 100000 --budget 200000 \

@@ -254,11 +254,10 @@ impl TourPlanner {
     }
 
     /// Pose `k`'s visible set changed from `old`: adds it to the seers of the cells it now
-    /// sees and did not before, and refreshes its gain while a greedy tour tracks gains.
-    fn vis_changed(&mut self, k: usize, old: &[u64], seen: Option<&[u64]>) {
-        let words = self.words;
-        let b = k * words;
-        for wi in 0..words {
+    /// sees and did not before (a greedy tour refreshes its gain itself).
+    fn vis_changed(&mut self, k: usize, old: &[u64]) {
+        let b = k * self.words;
+        for wi in 0..self.words {
             let mut v = self.vis[b + wi] & !old[wi];
             while v != 0 {
                 let list = &mut self.seers[wi * 64 + v.trailing_zeros() as usize];
@@ -267,9 +266,6 @@ impl TourPlanner {
                 }
                 v &= v - 1;
             }
-        }
-        if let Some(seen) = seen {
-            self.gain[k] = new_bits(&self.vis[b..b + words], seen);
         }
     }
 
@@ -374,7 +370,7 @@ impl TourPlanner {
                         self.fill_vis(r, d);
                         if self.old_buf[..] != self.vis[b..b + words] {
                             let old = std::mem::take(&mut self.old_buf);
-                            self.vis_changed(r * 4 + d as usize, &old, None);
+                            self.vis_changed(r * 4 + d as usize, &old);
                             self.old_buf = old;
                             if log {
                                 self.undo_poses.push((r * 4 + d as usize) as u32);
