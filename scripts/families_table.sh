@@ -10,7 +10,7 @@ B=target/release/frontier-nav
 mkdir -p "$OUT"
 EXPLORERS=${EXPLORERS:-"oracle nearest-frontier utility frontier-tour learned-frontier hierarchical"}
 # env, episodes (every explorer the same seeds; the oracle too since its planner's caches,
-# session 16: Floorplan-128's 20 episodes take it about 5 minutes on one core)
+# session 16: Floorplan-128's 20 episodes took it 199 s on one core, beside a training run)
 for spec in "MiniGrid-FourRooms-v0 1000" "MiniGrid-MultiRoom-N6-v0 100" \
   "FrontierNav-Floorplan-32x32-v0 100" "FrontierNav-Floorplan-48x48-v0 100" \
   "FrontierNav-Floorplan-64x64-v0 100" "FrontierNav-Floorplan-96x96-v0 30" \
