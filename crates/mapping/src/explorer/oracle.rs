@@ -561,22 +561,21 @@ impl TourPlanner {
     fn greedy(&mut self, start: Pose, seen0: &[u64], alpha: f64, tour: &mut Tour) {
         tour.clear();
         let mut seen = seen0.to_vec();
-        let pose = start;
         let total = self.cells.len() as u32;
         if count(&seen) == total {
             tour.complete = true;
             return;
         }
-        let words = self.words;
         self.gain.clear();
         if self.plain {
-            self.greedy_legs(pose, &mut seen, alpha, tour);
+            self.greedy_legs(start, &mut seen, alpha, tour);
             return;
         }
+        let words = self.words;
         self.gain
             .extend(self.vis.chunks_exact(words).map(|v| new_bits(v, &seen)));
         self.tracking = true;
-        self.greedy_legs(pose, &mut seen, alpha, tour);
+        self.greedy_legs(start, &mut seen, alpha, tour);
         self.tracking = false;
     }
 
@@ -646,9 +645,7 @@ impl TourPlanner {
         let total = self.cells.len() as u32;
         self.search(start);
         let mut chosen = Vec::new();
-        // Lazy greedy: the largest gain first, then the cheaper pose, then the lower index.
-        // Gains only shrink as `seen` grows, so a heap of stale gains is a heap of upper
-        // bounds, and a popped pose whose gain is still current is the exact argmax.
+        // The largest gain first, then the cheaper pose, then the lower index.
         let words = self.words;
         if self.plain {
             while count(&seen) < total {
@@ -671,6 +668,9 @@ impl TourPlanner {
             }
             return self.prune(seen0, &seen, chosen);
         }
+        // Lazy greedy, the same order: gains only shrink as `seen` grows, so a heap of stale
+        // gains is a heap of upper bounds, and a popped pose whose gain is still current is
+        // the exact argmax.
         let mut heap: BinaryHeap<(u32, Reverse<u32>, Reverse<u32>)> = (0..self.cells.len() * 4)
             .filter_map(|k| {
                 let g = new_bits(&self.vis[k * words..(k + 1) * words], &seen);
