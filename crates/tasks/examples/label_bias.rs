@@ -27,24 +27,15 @@ use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use rayon::prelude::*;
 
+mod common;
+use common::{corr, nearest_frontier_steps};
+
 /// One decision: the reference, the full label and the truncated label, per candidate.
 type Decision = (Vec<f64>, Vec<f64>, Vec<f64>);
 
 fn relative(v: &[f64]) -> Vec<f64> {
     let m = v.iter().sum::<f64>() / v.len() as f64;
     v.iter().map(|x| x - m).collect()
-}
-
-fn corr(a: &[f64], b: &[f64]) -> f64 {
-    let n = a.len() as f64;
-    let (ma, mb) = (a.iter().sum::<f64>() / n, b.iter().sum::<f64>() / n);
-    let (mut sab, mut saa, mut sbb) = (0.0, 0.0, 0.0);
-    for (x, y) in a.iter().zip(b) {
-        sab += (x - ma) * (y - mb);
-        saa += (x - ma) * (x - ma);
-        sbb += (y - mb) * (y - mb);
-    }
-    sab / (saa * sbb).sqrt()
 }
 
 fn argmin(v: &[f64]) -> usize {
@@ -94,11 +85,7 @@ fn main() {
             t.reset(first + i);
             let (mut scratch, mut q, mut qf) = (None, Vec::new(), Vec::new());
             let mut oracle = OracleTail::new(&t);
-            let mut nf = t.clone();
-            while !nf.done() {
-                nf.step(0).expect("a candidate");
-            }
-            let beta = nf.steps() as f64 / oracle.cost(&t).max(1) as f64;
+            let beta = oracle.scale(&t, nearest_frontier_steps(&t));
             let mut out = Vec::new();
             while !t.done() {
                 let d = t.decisions();

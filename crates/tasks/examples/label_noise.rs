@@ -37,20 +37,11 @@ use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use rayon::prelude::*;
 
+mod common;
+use common::{corr, nearest_frontier_steps};
+
 /// One decision's labels: `q[s][k]`.
 type Labels = Vec<Vec<f64>>;
-
-fn corr(a: &[f64], b: &[f64]) -> f64 {
-    let n = a.len() as f64;
-    let (ma, mb) = (a.iter().sum::<f64>() / n, b.iter().sum::<f64>() / n);
-    let (mut sab, mut saa, mut sbb) = (0.0, 0.0, 0.0);
-    for (x, y) in a.iter().zip(b) {
-        sab += (x - ma) * (y - mb);
-        saa += (x - ma) * (x - ma);
-        sbb += (y - mb) * (y - mb);
-    }
-    sab / (saa * sbb).sqrt()
-}
 
 /// The relative labels (minus the mean over candidates) of the mean over rollouts `rs`.
 fn relative(q: &Labels, rs: std::ops::Range<usize>) -> Vec<f64> {
@@ -110,13 +101,7 @@ fn main() {
             // The oracle tail's scale: nearest-frontier's steps over the oracle's tour, here.
             let mut oracle = (horizon > 0).then(|| OracleTail::new(&t));
             let beta = match &mut oracle {
-                Some(o) => {
-                    let mut nf = t.clone();
-                    while !nf.done() {
-                        nf.step(0).expect("a candidate");
-                    }
-                    nf.steps() as f64 / o.cost(&t).max(1) as f64
-                }
+                Some(o) => o.scale(&t, nearest_frontier_steps(&t)),
                 None => 1.0,
             };
             while !t.done() {

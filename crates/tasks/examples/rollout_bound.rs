@@ -76,9 +76,7 @@ fn main() {
             let reachable = nf.executor().coverage().reachable_cells().max(1) as f64;
             let alpha = nf.steps() as f64 / reachable;
             let mut oracle = oracle_tail.then(|| OracleTail::new(&t));
-            let beta = oracle
-                .as_mut()
-                .map_or(1.0, |o| nf.steps() as f64 / o.cost(&t).max(1) as f64);
+            let beta = oracle.as_mut().map_or(1.0, |o| o.scale(&t, nf.steps()));
             let mut tail = |c: &FrontierTask| match &mut oracle {
                 Some(o) => beta * o.cost(c) as f64,
                 None => {

@@ -352,7 +352,7 @@ pub fn run_episode(
             let k = pick(after.as_mut(), &full);
             full.step(k).map_err(|e| msg!("{e}"))?;
         }
-        let beta = full.steps() as f64 / o.cost(&t).max(1) as f64;
+        let beta = o.scale(&t, full.steps());
         Some((o, beta))
     } else {
         None

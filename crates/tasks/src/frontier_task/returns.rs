@@ -114,6 +114,13 @@ impl OracleTail {
         }
     }
 
+    /// The tail's scale for an episode: `steps` (a continuation's steps to cover the map from
+    /// `start`, the episode's first state) over the oracle's tour from `start`, so that
+    /// `scale * cost` estimates the continuation's rest in its own steps.
+    pub fn scale(&mut self, start: &FrontierTask, steps: u32) -> f64 {
+        steps as f64 / self.cost(start).max(1) as f64
+    }
+
     /// Low-level steps of the oracle's tour from `task`'s pose over the reachable cells its
     /// map has not seen (0 when nothing is left).
     pub fn cost(&mut self, task: &FrontierTask) -> u32 {
