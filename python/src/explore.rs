@@ -263,7 +263,10 @@ pub fn explore<'py>(
     out.set_item("env", env_name)?;
     out.set_item("replan", replan.name())?;
     out.set_item("seed", seed)?;
-    out.set_item("layouts", if held_out_layouts { "held-out" } else { "all" })?;
+    out.set_item(
+        "layouts",
+        Seeds::new(seed, held_out_layouts).layouts_field(),
+    )?;
     out.set_item("episodes", s.episodes)?;
     out.set_item("covered", s.covered)?;
     out.set_item("steps_mean", s.steps_mean)?;

@@ -172,11 +172,7 @@ pub fn run(args: Args) -> Result<ExitCode> {
         );
     }
     if args.json {
-        let layouts = if args.opts.held_out_layouts {
-            "held-out"
-        } else {
-            "all"
-        };
+        let layouts = args.opts.seeds().layouts_field();
         let coverage_at: serde_json::Map<String, serde_json::Value> = COVERAGE_AT
             .iter()
             .zip(&cov)

@@ -13,13 +13,21 @@
 //! unseen, `alpha` being nearest-frontier's own steps per reachable cell on that map; `oracle`
 //! is `beta` times the length of the full-knowledge oracle's tour of the rest
 //! (`OracleTail`), `beta` being nearest-frontier's steps over the oracle's tour from the
-//! start on that map. Both constants are per episode. Whether a label that does not run to the
+//! start on that map (`oracle1`: the tour unscaled, so that with a short `HORIZON` the pick
+//! is the candidate the oracle would take next). Both constants are per episode. Whether a label that does not run to the
 //! end of a long episode (and so does not carry the rest's chaos) still carries the
 //! improvement.
 //!
+//! With `TAIL` = `mean:S:EPS` (and `HORIZON` 0) a candidate's label is the mean of `S` full
+//! rollouts of a randomised nearest-frontier (with probability `EPS` per later decision, one of
+//! its three cheapest candidates; `label_bias`'s reference). A single deterministic rollout
+//! knows the chaos of the one future it will meet, which no policy that sees only the map can
+//! know; the mean averages that chaos out, so this bounds what a perfect estimate of
+//! nearest-frontier's *expected* cost-to-go could gain.
+//!
 //! ```sh
 //! cargo run --release -p fnav-tasks --example rollout_bound -- MiniGrid-FourRooms-v0 100 8
-//! # ENV EPISODES K [FIRST_SEED=100000] [HORIZON=0: to the end] [TAIL=count|oracle]
+//! # ENV EPISODES K [FIRST_SEED=100000] [HORIZON=0: to the end] [TAIL=count|oracle|oracle1|mean:S:EPS]
 //! # on-change, budget 200000
 //! ```
 
@@ -27,7 +35,17 @@ use fnav_mapping::Replan;
 use fnav_tasks::frontier_task::{
     FrontierTask, FrontierTaskConfig, OracleTail, returns_to_go, truncated_returns_to_go,
 };
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
 use rayon::prelude::*;
+
+/// How a rollout's label prices what it does not run (or, for `Mean`, how many it runs).
+#[derive(Clone, Copy)]
+enum Tail {
+    Count,
+    Oracle { scaled: bool },
+    Mean { s: usize, eps: f64 },
+}
 
 fn main() {
     let args: Vec<String> = std::env::args().collect();
@@ -44,14 +62,33 @@ fn main() {
     let (n, k_max) = (parse(&args[2], "EPISODES"), parse(&args[3], "K") as usize);
     let first = args.get(4).map_or(100_000, |s| parse(s, "FIRST_SEED"));
     let horizon = args.get(5).map_or(0, |s| parse(s, "HORIZON")) as u32;
-    let oracle_tail = match args.get(6).map_or("count", |s| s.as_str()) {
-        "count" => false,
-        "oracle" => true,
+    let kind = match args.get(6).map_or("count", |s| s.as_str()) {
+        "count" => Tail::Count,
+        "oracle" => Tail::Oracle { scaled: true },
+        "oracle1" => Tail::Oracle { scaled: false },
         other => {
-            eprintln!("TAIL = {other:?} is not count or oracle");
-            std::process::exit(2)
+            let parts: Vec<&str> = other.split(':').collect();
+            match (parts.as_slice(), horizon) {
+                (["mean", s, eps], 0) => match (s.parse::<usize>(), eps.parse::<f64>()) {
+                    (Ok(s), Ok(eps)) if s >= 1 && (0.0..=1.0).contains(&eps) => {
+                        Tail::Mean { s, eps }
+                    }
+                    _ => {
+                        eprintln!("TAIL = {other:?}: need mean:S:EPS with S >= 1, EPS in [0, 1]");
+                        std::process::exit(2)
+                    }
+                },
+                _ => {
+                    eprintln!(
+                        "TAIL = {other:?} is not count, oracle, oracle1 or mean:S:EPS (with HORIZON 0)"
+                    );
+                    std::process::exit(2)
+                }
+            }
         }
     };
+    let oracle_tail = matches!(kind, Tail::Oracle { .. });
+    let scaled = matches!(kind, Tail::Oracle { scaled: true });
     let cfg = FrontierTaskConfig {
         env: args[1].clone(),
         replan: Replan::OnChange,
@@ -76,7 +113,10 @@ fn main() {
             let reachable = nf.executor().coverage().reachable_cells().max(1) as f64;
             let alpha = nf.steps() as f64 / reachable;
             let mut oracle = oracle_tail.then(|| OracleTail::new(&t));
-            let beta = oracle.as_mut().map_or(1.0, |o| o.scale(&t, nf.steps()));
+            let beta = match oracle.as_mut() {
+                Some(o) if scaled => o.scale(&t, nf.steps()),
+                _ => 1.0,
+            };
             let mut tail = |c: &FrontierTask| match &mut oracle {
                 Some(o) => beta * o.cost(c) as f64,
                 None => {
@@ -86,7 +126,27 @@ fn main() {
             };
             let mut labels = Vec::new();
             while !t.done() {
-                if horizon == 0 {
+                if let Tail::Mean { s: s_n, eps } = kind {
+                    let d = t.decisions();
+                    labels.clear();
+                    labels.resize(t.count().min(k_max), 0.0);
+                    for s in 0..s_n {
+                        let mut rng = ChaCha8Rng::seed_from_u64(
+                            (first + i) << 24 ^ (d as u64) << 8 ^ s as u64,
+                        );
+                        let mut base = |c: &FrontierTask| {
+                            if rng.random::<f64>() < eps {
+                                rng.random_range(0..c.count().min(3))
+                            } else {
+                                0
+                            }
+                        };
+                        returns_to_go(&t, k_max, &mut base, &mut scratch, &mut q);
+                        for (l, &x) in labels.iter_mut().zip(&q) {
+                            *l += x as f64 / s_n as f64;
+                        }
+                    }
+                } else if horizon == 0 {
                     returns_to_go(&t, k_max, &mut |_| 0, &mut scratch, &mut q);
                     labels.clear();
                     labels.extend(q.iter().map(|&x| x as f64));

@@ -152,6 +152,16 @@ impl Seeds {
         self.stream(layout).first(n)
     }
 
+    /// The `layouts` field of a run's JSON report: "held-out" when only held-out layouts are
+    /// kept, "all" otherwise (the CLI's `explore --json` and Python's `explore` write the same).
+    pub fn layouts_field(&self) -> &'static str {
+        if self.held_out_only {
+            "held-out"
+        } else {
+            "all"
+        }
+    }
+
     /// "held-out layouts" or "all layouts", for reports.
     pub fn describe(&self) -> &'static str {
         match self.filter() {

@@ -82,6 +82,9 @@ pub struct ImproveEnv {
     /// `label_noise` example), and in one mixture each kind of label won on its own side
     /// (docs/explore/small_maps.md) (default: the stage's).
     pub horizon: Option<u32>,
+    /// This env's [`ImproveConfig::tail_scale`], in place of the stage's (default: the
+    /// stage's).
+    pub tail_scale: Option<TailScale>,
 }
 
 impl Default for ImproveEnv {
@@ -93,8 +96,29 @@ impl Default for ImproveEnv {
             max_steps: 50_000,
             eval_episodes: 50,
             horizon: None,
+            tail_scale: None,
         }
     }
+}
+
+/// How a truncated label prices the rest after its horizon: the oracle's tour of the rest,
+/// scaled or not.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum TailScale {
+    /// Times the continuation's steps over the oracle's tour from the episode's start: an
+    /// estimate of what the continuation would pay for the rest, so the label stays the
+    /// continuation's cost-to-go (one step of improvement over it).
+    #[default]
+    Continuation,
+    /// Unscaled: the steps taken plus the oracle's own tour of the rest, the cost-to-go of a
+    /// continuation that knows the map. With a horizon of one decision, the best candidate is
+    /// the frontier the oracle would go to next (the `rollout_bound` example's `oracle1`: 0.87x
+    /// nearest-frontier on Floorplan-32 when followed with the map known). Why: one step of
+    /// improvement over nearest-frontier is bounded by nearest-frontier's own cost-to-go, while
+    /// a privileged teacher is not ("learning by cheating", Chen et al. 2019): the student
+    /// learns where the oracle would go from what it can see.
+    Oracle,
 }
 
 /// The regression loss of the improvement stage.
@@ -183,6 +207,9 @@ pub struct ImproveConfig {
     /// predicts; a truncated label carries `horizon` steps of it only. 0: every rollout runs to
     /// the end (default: 0).
     pub horizon: u32,
+    /// How a truncated label's oracle tail is scaled: `continuation` or `oracle` (unscaled,
+    /// see [`TailScale`]); used only where the horizon is above 0 (default: continuation).
+    pub tail_scale: TailScale,
 }
 
 impl Default for ImproveConfig {
@@ -206,6 +233,7 @@ impl Default for ImproveConfig {
             eval_seed: 90_000,
             continuation: Continuation::Expert,
             horizon: 0,
+            tail_scale: TailScale::Continuation,
         }
     }
 }
@@ -320,8 +348,8 @@ fn pick(scorer: Option<&mut fnav_infer::FrontierScorer>, t: &FrontierTask) -> us
 /// Runs episode `seed` of `cfg` with `behaviour`, a random candidate with probability
 /// `epsilon`, labelling each decision with probability `label_prob` by rollouts that
 /// `continuation` finishes, or continues for `horizon` low-level steps before the oracle's
-/// tail ([`ImproveConfig::horizon`]; 0: to the end) (random draws from `stream`, so the
-/// episode is a function of its arguments alone).
+/// tail scaled by `scale` ([`ImproveConfig::horizon`]; 0: to the end) (random draws from
+/// `stream`, so the episode is a function of its arguments alone).
 #[allow(clippy::too_many_arguments)]
 pub fn run_episode(
     cfg: &FrontierTaskConfig,
@@ -331,6 +359,7 @@ pub fn run_episode(
     epsilon: f64,
     label_prob: f64,
     horizon: u32,
+    scale: TailScale,
     stream: u64,
 ) -> Result<EpisodeRun> {
     let mut t = FrontierTask::new(cfg.clone()).map_err(|e| msg!("{}: {e}", cfg.env))?;
@@ -344,15 +373,20 @@ pub fn run_episode(
     let (mut scratch, mut out, mut cut) = (None, Vec::new(), Vec::new());
     t.reset(seed);
     // The oracle tail and its scale: the continuation's steps over the oracle's tour, from
-    // this episode's start.
+    // this episode's start (or 1, unscaled).
     let mut tail = if horizon > 0 && label_prob > 0.0 {
         let mut o = OracleTail::new(&t);
-        let mut full = t.clone();
-        while !full.done() {
-            let k = pick(after.as_mut(), &full);
-            full.step(k).map_err(|e| msg!("{e}"))?;
-        }
-        let beta = o.scale(&t, full.steps());
+        let beta = match scale {
+            TailScale::Oracle => 1.0,
+            TailScale::Continuation => {
+                let mut full = t.clone();
+                while !full.done() {
+                    let k = pick(after.as_mut(), &full);
+                    full.step(k).map_err(|e| msg!("{e}"))?;
+                }
+                o.scale(&t, full.steps())
+            }
+        };
         Some((o, beta))
     } else {
         None
@@ -414,8 +448,18 @@ pub fn mean_steps(
     let runs: Vec<(u32, bool)> = seeds
         .par_iter()
         .map(|&s| {
-            run_episode(cfg, s, behaviour, Behaviour::Expert, 0.0, 0.0, 0, 0)
-                .map(|r| (r.steps, r.covered))
+            run_episode(
+                cfg,
+                s,
+                behaviour,
+                Behaviour::Expert,
+                0.0,
+                0.0,
+                0,
+                TailScale::Continuation,
+                0,
+            )
+            .map(|r| (r.steps, r.covered))
         })
         .collect::<Result<_>>()?;
     let mean = runs.iter().map(|r| r.0 as f64).sum::<f64>() / runs.len().max(1) as f64;
@@ -467,6 +511,7 @@ fn collect(
                 cfg.epsilon,
                 e.label_prob,
                 e.horizon.unwrap_or(cfg.horizon),
+                e.tail_scale.unwrap_or(cfg.tail_scale),
                 stream,
             )
             .map(|r| r.data)
@@ -986,9 +1031,22 @@ mod tests {
         let (mut differs, mut labels) = (0, 0);
         for seed in 0..4 {
             let e = Behaviour::Expert;
-            let full = run_episode(&task, seed, e, e, 0.0, 1.0, 0, 9).unwrap();
-            let past = run_episode(&task, seed, e, e, 0.0, 1.0, u32::MAX, 9).unwrap();
-            let cut = run_episode(&task, seed, e, e, 0.0, 1.0, 10, 9).unwrap();
+            let full =
+                run_episode(&task, seed, e, e, 0.0, 1.0, 0, TailScale::Continuation, 9).unwrap();
+            let past = run_episode(
+                &task,
+                seed,
+                e,
+                e,
+                0.0,
+                1.0,
+                u32::MAX,
+                TailScale::Continuation,
+                9,
+            )
+            .unwrap();
+            let cut =
+                run_episode(&task, seed, e, e, 0.0, 1.0, 10, TailScale::Continuation, 9).unwrap();
             assert_eq!(full.steps, cut.steps);
             assert_eq!(full.data.len(), past.data.len());
             assert_eq!(full.data.len(), cut.data.len());
@@ -1011,6 +1069,44 @@ mod tests {
                     labels += 1;
                 }
                 differs += (full.data.returns(i) != cut.data.returns(i)) as usize;
+                t.step(0).unwrap();
+            }
+        }
+        assert!(
+            labels > 100 && differs > 10,
+            "{labels} labels, {differs} differ"
+        );
+    }
+
+    /// Unscaled oracle labels ([`TailScale::Oracle`]) with a horizon of one step: each label
+    /// is what a copy of the task takes for that candidate's decision plus the oracle's tour
+    /// of the rest from there, replayed by hand; the scaled labels of the same decisions
+    /// differ (nearest-frontier takes more steps than the oracle's tour).
+    #[test]
+    fn unscaled_oracle_labels_are_one_decision_and_the_oracles_tour() {
+        let task = FrontierTaskConfig {
+            max_candidates: 8,
+            replan: Replan::OnChange,
+            ..Default::default()
+        };
+        let e = Behaviour::Expert;
+        let (mut labels, mut differs) = (0, 0);
+        for seed in 0..3 {
+            let run = |scale| run_episode(&task, seed, e, e, 0.0, 1.0, 1, scale, 9).unwrap();
+            let (own, scaled) = (run(TailScale::Oracle), run(TailScale::Continuation));
+            assert_eq!(own.data.len(), scaled.data.len());
+            let mut t = FrontierTask::new(task.clone()).unwrap();
+            t.reset(seed);
+            let mut oracle = OracleTail::new(&t);
+            for i in 0..own.data.len() {
+                for (k, &q) in own.data.returns(i).iter().enumerate() {
+                    let mut c = t.clone();
+                    let first = c.step(k).unwrap().steps;
+                    let rest = if c.done() { 0 } else { oracle.cost(&c) };
+                    assert_eq!(q, first + rest, "seed {seed} decision {i} candidate {k}");
+                    labels += 1;
+                }
+                differs += (own.data.returns(i) != scaled.data.returns(i)) as usize;
                 t.step(0).unwrap();
             }
         }
@@ -1079,9 +1175,30 @@ mod tests {
         let (mut checked, mut differs) = (0, 0);
         for seed in 0..6 {
             let policy = Behaviour::Policy(&sc);
-            let run = run_episode(&task, seed, policy, policy, 0.0, 1.0, 0, 9).unwrap();
-            let expert =
-                run_episode(&task, seed, policy, Behaviour::Expert, 0.0, 1.0, 0, 9).unwrap();
+            let run = run_episode(
+                &task,
+                seed,
+                policy,
+                policy,
+                0.0,
+                1.0,
+                0,
+                TailScale::Continuation,
+                9,
+            )
+            .unwrap();
+            let expert = run_episode(
+                &task,
+                seed,
+                policy,
+                Behaviour::Expert,
+                0.0,
+                1.0,
+                0,
+                TailScale::Continuation,
+                9,
+            )
+            .unwrap();
             assert_eq!(
                 (run.steps, run.data.len()),
                 (expert.steps, expert.data.len())
