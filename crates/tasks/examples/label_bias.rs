@@ -6,9 +6,11 @@
 //! - the stage's full label: one deterministic full rollout ([`returns_to_go`]);
 //! - the stage's truncated label: `HORIZON` steps, then the oracle's tour of the rest scaled by
 //!   nearest-frontier's steps over the oracle's tour from the start ([`OracleTail`],
-//!   [`truncated_returns_to_go`]).
+//!   [`truncated_returns_to_go`]);
+//! - the coupled label: full rollouts whose continuations keep the tour of nearest-frontier's
+//!   own pick ([`coupled_returns_to_go`]).
 //!
-//! Printed, over decisions with at least two candidates, for the full and the truncated label:
+//! Printed, over decisions with at least two candidates, for each label:
 //! the correlation of its relative values (minus the decision's mean) with the reference's,
 //! how often its best candidate is the reference's, and its pick's mean regret: the
 //! reference's steps at the label's pick minus the reference's best. A label that is reliable
@@ -21,7 +23,8 @@
 
 use fnav_mapping::Replan;
 use fnav_tasks::frontier_task::{
-    FrontierTask, FrontierTaskConfig, OracleTail, returns_to_go, truncated_returns_to_go,
+    FrontierTask, FrontierTaskConfig, OracleTail, coupled_returns_to_go, returns_to_go,
+    truncated_returns_to_go,
 };
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -30,8 +33,9 @@ use rayon::prelude::*;
 mod common;
 use common::{corr, nearest_frontier_steps};
 
-/// One decision: the reference, the full label and the truncated label, per candidate.
-type Decision = (Vec<f64>, Vec<f64>, Vec<f64>);
+/// One decision: the reference, the full label, the truncated label and the coupled label, per
+/// candidate.
+type Decision = (Vec<f64>, Vec<f64>, Vec<f64>, Vec<f64>);
 
 fn relative(v: &[f64]) -> Vec<f64> {
     let m = v.iter().sum::<f64>() / v.len() as f64;
@@ -84,6 +88,7 @@ fn main() {
             let mut t = FrontierTask::new(cfg.clone()).expect("checked above");
             t.reset(first + i);
             let (mut scratch, mut q, mut qf) = (None, Vec::new(), Vec::new());
+            let mut order = Vec::new();
             let mut oracle = OracleTail::new(&t);
             let beta = oracle.scale(&t, nearest_frontier_steps(&t));
             let mut out = Vec::new();
@@ -119,7 +124,9 @@ fn main() {
                         &mut scratch,
                         &mut qf,
                     );
-                    out.push((reference, full, qf.clone()));
+                    coupled_returns_to_go(&t, k_max, &mut scratch, &mut order, &mut q);
+                    let coupled = q.iter().map(|&x| x as f64).collect();
+                    out.push((reference, full, qf.clone(), coupled));
                 }
                 t.step(0).expect("a candidate");
             }
@@ -143,11 +150,14 @@ fn main() {
     };
     let (cf, af, rf) = report(&|d| &d.1);
     let (ct, at, rt) = report(&|d| &d.2);
+    let (cc, ac, rc) = report(&|d| &d.3);
     println!(
         "{{\"env\": \"{}\", \"episodes\": {n}, \"decisions\": {}, \"k\": {k_max}, \"s\": {s_n}, \
          \"eps\": {eps}, \"horizon\": {horizon}, \"full_corr\": {cf:.3}, \"full_best_agrees\": \
          {af:.3}, \"full_regret\": {rf:.2}, \"truncated_corr\": {ct:.3}, \
-         \"truncated_best_agrees\": {at:.3}, \"truncated_regret\": {rt:.2}, \"seconds\": {:.1}}}",
+         \"truncated_best_agrees\": {at:.3}, \"truncated_regret\": {rt:.2}, \"coupled_corr\": \
+         {cc:.3}, \"coupled_best_agrees\": {ac:.3}, \"coupled_regret\": {rc:.2}, \"seconds\": \
+         {:.1}}}",
         args[1],
         decisions.len(),
         t0.elapsed().as_secs_f64()

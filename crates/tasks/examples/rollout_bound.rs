@@ -25,15 +25,19 @@
 //! know; the mean averages that chaos out, so this bounds what a perfect estimate of
 //! nearest-frontier's *expected* cost-to-go could gain.
 //!
+//! With `TAIL` = `coupled` (and `HORIZON` 0) the labels are `coupled_returns_to_go`'s: every
+//! candidate's continuation keeps the tour of nearest-frontier's own pick.
+//!
 //! ```sh
 //! cargo run --release -p fnav-tasks --example rollout_bound -- MiniGrid-FourRooms-v0 100 8
-//! # ENV EPISODES K [FIRST_SEED=100000] [HORIZON=0: to the end] [TAIL=count|oracle|oracle1|mean:S:EPS]
+//! # ENV EPISODES K [FIRST_SEED=100000] [HORIZON=0: to the end] [TAIL=count|oracle|oracle1|mean:S:EPS|coupled]
 //! # on-change, budget 200000
 //! ```
 
 use fnav_mapping::Replan;
 use fnav_tasks::frontier_task::{
-    FrontierTask, FrontierTaskConfig, OracleTail, returns_to_go, truncated_returns_to_go,
+    FrontierTask, FrontierTaskConfig, OracleTail, coupled_returns_to_go, returns_to_go,
+    truncated_returns_to_go,
 };
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -45,6 +49,7 @@ enum Tail {
     Count,
     Oracle { scaled: bool },
     Mean { s: usize, eps: f64 },
+    Coupled,
 }
 
 fn main() {
@@ -66,6 +71,7 @@ fn main() {
         "count" => Tail::Count,
         "oracle" => Tail::Oracle { scaled: true },
         "oracle1" => Tail::Oracle { scaled: false },
+        "coupled" if horizon == 0 => Tail::Coupled,
         other => {
             let parts: Vec<&str> = other.split(':').collect();
             match (parts.as_slice(), horizon) {
@@ -80,7 +86,7 @@ fn main() {
                 },
                 _ => {
                     eprintln!(
-                        "TAIL = {other:?} is not count, oracle, oracle1 or mean:S:EPS (with HORIZON 0)"
+                        "TAIL = {other:?} is not count, oracle, oracle1, or mean:S:EPS or coupled (with HORIZON 0)"
                     );
                     std::process::exit(2)
                 }
@@ -124,9 +130,13 @@ fn main() {
                     alpha * (cov.reachable_cells() - cov.seen_cells()) as f64
                 }
             };
-            let mut labels = Vec::new();
+            let (mut labels, mut order) = (Vec::new(), Vec::new());
             while !t.done() {
-                if let Tail::Mean { s: s_n, eps } = kind {
+                if let Tail::Coupled = kind {
+                    coupled_returns_to_go(&t, k_max, &mut scratch, &mut order, &mut q);
+                    labels.clear();
+                    labels.extend(q.iter().map(|&x| x as f64));
+                } else if let Tail::Mean { s: s_n, eps } = kind {
                     let d = t.decisions();
                     labels.clear();
                     labels.resize(t.count().min(k_max), 0.0);

@@ -47,8 +47,8 @@ use fnav_learning::nets::FrontierPolicy;
 use fnav_learning::optimizer::Adam;
 use fnav_learning::ppo::derive_seed;
 use fnav_tasks::frontier_task::{
-    FrontierTask, FrontierTaskConfig, MAP_CHANNELS, OracleTail, ReturnSet, returns_to_go,
-    truncated_returns_to_go,
+    FrontierTask, FrontierTaskConfig, MAP_CHANNELS, OracleTail, ReturnSet, coupled_returns_to_go,
+    returns_to_go, truncated_returns_to_go,
 };
 use fnav_tasks::seeds::{Seeds, check_training_range, check_validation_range};
 use rand::seq::SliceRandom;
@@ -85,6 +85,8 @@ pub struct ImproveEnv {
     /// This env's [`ImproveConfig::tail_scale`], in place of the stage's (default: the
     /// stage's).
     pub tail_scale: Option<TailScale>,
+    /// This env's [`ImproveConfig::coupled`], in place of the stage's (default: the stage's).
+    pub coupled: Option<bool>,
 }
 
 impl Default for ImproveEnv {
@@ -97,6 +99,7 @@ impl Default for ImproveEnv {
             eval_episodes: 50,
             horizon: None,
             tail_scale: None,
+            coupled: None,
         }
     }
 }
@@ -210,6 +213,13 @@ pub struct ImproveConfig {
     /// How a truncated label's oracle tail is scaled: `continuation` or `oracle` (unscaled,
     /// see [`TailScale`]); used only where the horizon is above 0 (default: continuation).
     pub tail_scale: TailScale,
+    /// Coupled labels (`fnav_tasks::frontier_task::coupled_returns_to_go`): every candidate's
+    /// rollout keeps the tour of nearest-frontier's own pick, visiting its targets in its order.
+    /// Why: two full rollouts from different picks diverge into different tours on large maps,
+    /// and that divergence, not the pick, is most of their difference; coupled, a label's
+    /// difference from the expert's is what the pick costs the same tour. Needs the expert
+    /// continuation and a horizon of 0 (default: false).
+    pub coupled: bool,
 }
 
 impl Default for ImproveConfig {
@@ -234,11 +244,22 @@ impl Default for ImproveConfig {
             continuation: Continuation::Expert,
             horizon: 0,
             tail_scale: TailScale::Continuation,
+            coupled: false,
         }
     }
 }
 
 impl ImproveConfig {
+    /// How env `e` of the mixture labels its decisions (its own settings, else the stage's).
+    pub fn label_rule(&self, e: &ImproveEnv) -> LabelRule {
+        LabelRule {
+            prob: e.label_prob,
+            horizon: e.horizon.unwrap_or(self.horizon),
+            scale: e.tail_scale.unwrap_or(self.tail_scale),
+            coupled: e.coupled.unwrap_or(self.coupled),
+        }
+    }
+
     /// The mixture, the task's env alone when `envs` is empty.
     pub fn mixture(&self, task: &FrontierTaskConfig) -> Vec<ImproveEnv> {
         if self.envs.is_empty() {
@@ -294,6 +315,14 @@ impl ImproveConfig {
                     e.label_prob
                 )));
             }
+            let rule = self.label_rule(e);
+            if rule.coupled && (rule.horizon > 0 || self.continuation != Continuation::Expert) {
+                return Err(at(format!(
+                    "coupled labels run nearest-frontier to the end: they need horizon = 0 \
+                     (it is {}) and continuation = \"expert\"",
+                    rule.horizon
+                )));
+            }
             let n = e.episodes.saturating_mul(self.iterations as u64);
             check_training_range(self.first_seed, n).map_err(|m| at(format!("training {m}")))?;
             check_validation_range(self.eval_seed, e.eval_episodes)
@@ -345,23 +374,55 @@ fn pick(scorer: Option<&mut fnav_infer::FrontierScorer>, t: &FrontierTask) -> us
         .expect("the scorer ranks the task's candidates")
 }
 
+/// How [`run_episode`] labels decisions ([`ImproveConfig::label_rule`]).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct LabelRule {
+    /// Probability that a decision is labelled (0: none).
+    pub prob: f64,
+    /// [`ImproveConfig::horizon`]: 0, rollouts to the end.
+    pub horizon: u32,
+    /// [`ImproveConfig::tail_scale`], where the horizon is above 0.
+    pub scale: TailScale,
+    /// [`ImproveConfig::coupled`].
+    pub coupled: bool,
+}
+
+impl LabelRule {
+    /// No labels.
+    pub const NONE: LabelRule = LabelRule::every(0.0, 0);
+
+    /// Labels with probability `prob`, rollouts truncated at `horizon` (0: none) with the
+    /// scaled oracle tail, not coupled.
+    pub const fn every(prob: f64, horizon: u32) -> LabelRule {
+        LabelRule {
+            prob,
+            horizon,
+            scale: TailScale::Continuation,
+            coupled: false,
+        }
+    }
+}
+
 /// Runs episode `seed` of `cfg` with `behaviour`, a random candidate with probability
-/// `epsilon`, labelling each decision with probability `label_prob` by rollouts that
-/// `continuation` finishes, or continues for `horizon` low-level steps before the oracle's
-/// tail scaled by `scale` ([`ImproveConfig::horizon`]; 0: to the end) (random draws from
+/// `epsilon`, labelling each decision with probability `labels.prob` by rollouts that
+/// `continuation` finishes (coupled or not), or continues for `labels.horizon` low-level steps
+/// before the oracle's tail scaled by `labels.scale` (0: to the end) (random draws from
 /// `stream`, so the episode is a function of its arguments alone).
-#[allow(clippy::too_many_arguments)]
 pub fn run_episode(
     cfg: &FrontierTaskConfig,
     seed: u64,
     behaviour: Behaviour<'_>,
     continuation: Behaviour<'_>,
     epsilon: f64,
-    label_prob: f64,
-    horizon: u32,
-    scale: TailScale,
+    labels: LabelRule,
     stream: u64,
 ) -> Result<EpisodeRun> {
+    let LabelRule {
+        prob: label_prob,
+        horizon,
+        scale,
+        coupled,
+    } = labels;
     let mut t = FrontierTask::new(cfg.clone()).map_err(|e| msg!("{}: {e}", cfg.env))?;
     let mut data = ReturnSet::new(t.layout());
     let mut rng = ChaCha8Rng::seed_from_u64(stream);
@@ -371,6 +432,7 @@ pub fn run_episode(
     };
     let (mut scorer, mut after) = (own(behaviour), own(continuation));
     let (mut scratch, mut out, mut cut) = (None, Vec::new(), Vec::new());
+    let mut order = Vec::new();
     t.reset(seed);
     // The oracle tail and its scale: the continuation's steps over the oracle's tour, from
     // this episode's start (or 1, unscaled).
@@ -395,6 +457,9 @@ pub fn run_episode(
         if label_prob > 0.0 && rng.random::<f64>() < label_prob {
             let mut base = |c: &FrontierTask| pick(after.as_mut(), c);
             match &mut tail {
+                None if coupled => {
+                    coupled_returns_to_go(&t, t.count(), &mut scratch, &mut order, &mut out)
+                }
                 None => returns_to_go(&t, t.count(), &mut base, &mut scratch, &mut out),
                 Some((o, beta)) => {
                     let beta = *beta;
@@ -454,9 +519,7 @@ pub fn mean_steps(
                 behaviour,
                 Behaviour::Expert,
                 0.0,
-                0.0,
-                0,
-                TailScale::Continuation,
+                LabelRule::NONE,
                 0,
             )
             .map(|r| (r.steps, r.covered))
@@ -509,9 +572,7 @@ fn collect(
                 behaviour,
                 continuation,
                 cfg.epsilon,
-                e.label_prob,
-                e.horizon.unwrap_or(cfg.horizon),
-                e.tail_scale.unwrap_or(cfg.tail_scale),
+                cfg.label_rule(e),
                 stream,
             )
             .map(|r| r.data)
@@ -1031,22 +1092,10 @@ mod tests {
         let (mut differs, mut labels) = (0, 0);
         for seed in 0..4 {
             let e = Behaviour::Expert;
-            let full =
-                run_episode(&task, seed, e, e, 0.0, 1.0, 0, TailScale::Continuation, 9).unwrap();
-            let past = run_episode(
-                &task,
-                seed,
-                e,
-                e,
-                0.0,
-                1.0,
-                u32::MAX,
-                TailScale::Continuation,
-                9,
-            )
-            .unwrap();
-            let cut =
-                run_episode(&task, seed, e, e, 0.0, 1.0, 10, TailScale::Continuation, 9).unwrap();
+            let full = run_episode(&task, seed, e, e, 0.0, LabelRule::every(1.0, 0), 9).unwrap();
+            let past =
+                run_episode(&task, seed, e, e, 0.0, LabelRule::every(1.0, u32::MAX), 9).unwrap();
+            let cut = run_episode(&task, seed, e, e, 0.0, LabelRule::every(1.0, 10), 9).unwrap();
             assert_eq!(full.steps, cut.steps);
             assert_eq!(full.data.len(), past.data.len());
             assert_eq!(full.data.len(), cut.data.len());
@@ -1092,7 +1141,13 @@ mod tests {
         let e = Behaviour::Expert;
         let (mut labels, mut differs) = (0, 0);
         for seed in 0..3 {
-            let run = |scale| run_episode(&task, seed, e, e, 0.0, 1.0, 1, scale, 9).unwrap();
+            let run = |scale| {
+                let labels = LabelRule {
+                    scale,
+                    ..LabelRule::every(1.0, 1)
+                };
+                run_episode(&task, seed, e, e, 0.0, labels, 9).unwrap()
+            };
             let (own, scaled) = (run(TailScale::Oracle), run(TailScale::Continuation));
             assert_eq!(own.data.len(), scaled.data.len());
             let mut t = FrontierTask::new(task.clone()).unwrap();
@@ -1113,6 +1168,46 @@ mod tests {
         assert!(
             labels > 100 && differs > 10,
             "{labels} labels, {differs} differ"
+        );
+    }
+
+    /// Coupled labels ([`ImproveConfig::coupled`], here an env's own setting): every labelled
+    /// decision of a nearest-frontier episode carries `coupled_returns_to_go` of that state,
+    /// replayed on a task of its own, and some differ from the uncoupled labels.
+    #[test]
+    fn coupled_labels_are_the_tasks_coupled_returns() {
+        let task = FrontierTaskConfig {
+            env: "FrontierNav-Floorplan-16x16-v0".into(),
+            max_candidates: 6,
+            replan: Replan::OnChange,
+            ..Default::default()
+        };
+        let cfg = ImproveConfig::default();
+        let env = ImproveEnv {
+            coupled: Some(true),
+            ..Default::default()
+        };
+        assert!(cfg.label_rule(&env).coupled && !cfg.label_rule(&ImproveEnv::default()).coupled);
+        let e = Behaviour::Expert;
+        let (mut differs, mut checked) = (0, 0);
+        for seed in 0..3 {
+            let coupled = run_episode(&task, seed, e, e, 0.0, cfg.label_rule(&env), 9).unwrap();
+            let plain = run_episode(&task, seed, e, e, 0.0, LabelRule::every(1.0, 0), 9).unwrap();
+            let mut t = FrontierTask::new(task.clone()).unwrap();
+            t.reset(seed);
+            let (mut scratch, mut order, mut q) = (None, Vec::new(), Vec::new());
+            for i in 0..coupled.data.len() {
+                coupled_returns_to_go(&t, t.count(), &mut scratch, &mut order, &mut q);
+                assert_eq!(coupled.data.returns(i), &q[..], "seed {seed} decision {i}");
+                differs += (coupled.data.returns(i) != plain.data.returns(i)) as usize;
+                checked += 1;
+                t.step(0).unwrap();
+            }
+            assert!(t.done());
+        }
+        assert!(
+            checked > 30 && differs > 3,
+            "{checked} decisions, {differs} differ"
         );
     }
 
@@ -1181,9 +1276,7 @@ mod tests {
                 policy,
                 policy,
                 0.0,
-                1.0,
-                0,
-                TailScale::Continuation,
+                LabelRule::every(1.0, 0),
                 9,
             )
             .unwrap();
@@ -1193,9 +1286,7 @@ mod tests {
                 policy,
                 Behaviour::Expert,
                 0.0,
-                1.0,
-                0,
-                TailScale::Continuation,
+                LabelRule::every(1.0, 0),
                 9,
             )
             .unwrap();
@@ -1337,6 +1428,22 @@ mod tests {
                     ..ok.clone()
                 },
                 "envs[0]",
+            ),
+            (
+                ImproveConfig {
+                    coupled: true,
+                    horizon: 50,
+                    ..ok.clone()
+                },
+                "coupled",
+            ),
+            (
+                ImproveConfig {
+                    coupled: true,
+                    continuation: Continuation::Policy,
+                    ..ok.clone()
+                },
+                "continuation",
             ),
             (
                 ImproveConfig {

@@ -102,7 +102,9 @@ mod snapshots;
 
 pub use dataset::ImitationSet;
 pub use planes::MapPlanes;
-pub use returns::{OracleTail, ReturnSet, returns_to_go, truncated_returns_to_go};
+pub use returns::{
+    OracleTail, ReturnSet, coupled_returns_to_go, returns_to_go, truncated_returns_to_go,
+};
 
 use std::sync::Arc;
 

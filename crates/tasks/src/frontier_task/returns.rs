@@ -167,6 +167,88 @@ pub fn truncated_returns_to_go(
     }
 }
 
+/// [`returns_to_go`] with the continuations coupled: the reference is candidate 0 (the
+/// expert's pick) followed by nearest-frontier to the end, and every other candidate's
+/// continuation visits the reference's targets in the reference's order: the next target the
+/// copy has not finished (seen, with no unseen neighbour) is picked where it is in a
+/// candidate's cluster, and otherwise (not seen yet, or not among the candidates) the
+/// candidate whose target is nearest to it; nearest-frontier decides once they are used up.
+///
+/// Why: on large maps two full rollouts that start from different picks diverge into
+/// different tours, and most of the difference of their lengths is that divergence (the
+/// `label_noise` example: 88% on Floorplan-64), not the pick. Coupled continuations keep the
+/// reference's tour, so a label's difference from candidate 0's is what inserting that pick
+/// first costs the same tour (common random numbers for a deterministic chaos). Candidate 0's
+/// label is its full label. `order` is scratch (reused between calls).
+pub fn coupled_returns_to_go(
+    task: &FrontierTask,
+    k_max: usize,
+    scratch: &mut Option<FrontierTask>,
+    order: &mut Vec<usize>,
+    out: &mut Vec<u32>,
+) {
+    out.clear();
+    order.clear();
+    let now = task.steps();
+    let budget = task.config().max_steps;
+    let label = |c: &FrontierTask| {
+        if c.covered() {
+            c.steps() - now
+        } else {
+            budget.saturating_sub(now)
+        }
+    };
+    let copy = match scratch {
+        Some(s) => {
+            s.clone_from(task);
+            s
+        }
+        None => scratch.insert(task.clone()),
+    };
+    // The reference: the canvas cell of every target it goes to.
+    while !copy.done() {
+        let c = copy.frontiers().clusters()[copy.cluster_index()[0]];
+        let target = c.target.expect("candidates are reachable clusters");
+        order.push(copy.executor().map().index(target).expect("a canvas cell"));
+        copy.step(0).expect("a candidate of the current decision");
+    }
+    out.push(label(copy));
+    for k in 1..task.count().min(k_max) {
+        copy.clone_from(task);
+        copy.step(k).expect("a candidate of the current decision");
+        let mut next = 0;
+        while !copy.done() {
+            let map = copy.executor().map();
+            // Targets the copy has seen and finished are passed.
+            while next < order.len() && {
+                let p = map.pos(order[next]);
+                map.is_seen(p) && !map.is_frontier(p)
+            } {
+                next += 1;
+            }
+            let pick = order.get(next).map_or(0, |&cell| {
+                let (f, idx) = (copy.frontiers(), copy.cluster_index());
+                let clusters = f.clusters();
+                idx.iter()
+                    .position(|&i| f.cluster_cells(i).binary_search(&(cell as u32)).is_ok())
+                    .unwrap_or_else(|| {
+                        // Not a candidate (or not seen yet): the candidate nearest to it.
+                        let goal = map.pos(cell);
+                        (0..idx.len())
+                            .min_by_key(|&j| {
+                                let t = clusters[idx[j]].target.expect("reachable");
+                                ((t.x - goal.x).abs() + (t.y - goal.y).abs(), j)
+                            })
+                            .expect("a decision has candidates")
+                    })
+            });
+            copy.step(pick)
+                .expect("a candidate of the current decision");
+        }
+        out.push(label(copy));
+    }
+}
+
 /// Decisions with the cost-to-go of each candidate (see the module docs), in one observation
 /// layout (one env or size per set).
 #[derive(Clone, Debug)]
@@ -320,6 +402,102 @@ mod tests {
             ..Default::default()
         })
         .unwrap()
+    }
+
+    /// Coupled labels against a hand replay from a fresh task: candidate 0's label is its
+    /// full label; every other candidate's continuation goes, decision by decision, to the
+    /// first reference target (the targets of nearest-frontier's own rollout, in order) that it
+    /// has not seen with all its neighbours, in the candidate whose cluster holds it, or else
+    /// in the candidate whose target is nearest to it. On Floorplan-16 the coupling changes
+    /// labels (the continuations would otherwise leave the reference's tour).
+    #[test]
+    fn coupled_labels_follow_the_reference_tour() {
+        let cfg = FrontierTaskConfig {
+            env: "FrontierNav-Floorplan-16x16-v0".into(),
+            replan: Replan::OnChange,
+            max_candidates: 6,
+            ..Default::default()
+        };
+        let fresh = |seed: u64, picks: &[u32]| {
+            let mut f = FrontierTask::new(cfg.clone()).unwrap();
+            f.replay(seed, picks).unwrap();
+            f
+        };
+        let (mut scratch, mut order, mut out, mut full) =
+            (None, Vec::new(), Vec::new(), Vec::new());
+        let (mut checked, mut differs) = (0, 0);
+        for seed in 100000..100006 {
+            let mut t = FrontierTask::new(cfg.clone()).unwrap();
+            t.reset(seed);
+            let mut d = 0usize;
+            while !t.done() {
+                if d.is_multiple_of(2) {
+                    coupled_returns_to_go(&t, 6, &mut scratch, &mut order, &mut out);
+                    returns_to_go(&t, 6, &mut |_| 0, &mut scratch, &mut full);
+                    assert_eq!(out.len(), full.len());
+                    assert_eq!(out[0], full[0], "seed {seed} decision {d}");
+                    let picks = t.episode_log().1.to_vec();
+                    // The reference's targets, world cells.
+                    let mut targets = Vec::new();
+                    let mut r = fresh(seed, &picks);
+                    while !r.done() {
+                        let c = r.frontiers().clusters()[r.cluster_index()[0]];
+                        targets.push(c.target.unwrap());
+                        r.step(0).unwrap();
+                    }
+                    for (k, &q) in out.iter().enumerate().skip(1) {
+                        let mut f = fresh(seed, &picks);
+                        let now = f.steps();
+                        f.step(k).unwrap();
+                        let mut next = 0;
+                        while !f.done() {
+                            let map = f.executor().map();
+                            while next < targets.len()
+                                && map.is_seen(targets[next])
+                                && !map.is_frontier(targets[next])
+                            {
+                                next += 1;
+                            }
+                            let mut pick = 0;
+                            if let Some(&goal) = targets.get(next) {
+                                let held: Vec<usize> = (0..f.count())
+                                    .filter(|&j| {
+                                        let i = f.cluster_index()[j];
+                                        f.frontiers()
+                                            .cluster_cells(i)
+                                            .iter()
+                                            .any(|&c| map.pos(c as usize) == goal)
+                                    })
+                                    .collect();
+                                pick = match held.first() {
+                                    Some(&j) => j,
+                                    None => {
+                                        let dist = |j: usize| {
+                                            let c = f.frontiers().clusters()[f.cluster_index()[j]];
+                                            let p = c.target.unwrap();
+                                            (p.x - goal.x).abs() + (p.y - goal.y).abs()
+                                        };
+                                        let best = (0..f.count()).map(dist).min().unwrap();
+                                        (0..f.count()).find(|&j| dist(j) == best).unwrap()
+                                    }
+                                };
+                            }
+                            f.step(pick).unwrap();
+                        }
+                        assert!(f.covered());
+                        assert_eq!(q, f.steps() - now, "seed {seed} decision {d} k {k}");
+                        differs += (q != full[k]) as usize;
+                        checked += 1;
+                    }
+                }
+                t.step((d * 5 + 1) % t.count()).unwrap();
+                d += 1;
+            }
+        }
+        assert!(
+            checked > 40 && differs > 5,
+            "{checked} checked, {differs} differ"
+        );
     }
 
     /// Each cost-to-go equals an independent replay: the episode's picks so far, then `k`,
