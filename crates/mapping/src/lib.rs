@@ -27,6 +27,7 @@
 #![warn(missing_docs)]
 
 pub mod astar;
+pub mod cover_bound;
 pub mod coverage;
 pub mod distance_field;
 pub mod episode;
@@ -42,6 +43,7 @@ pub mod pose_planner;
 pub mod traversable;
 
 pub use astar::AStar;
+pub use cover_bound::{TreeBound, tree_cover_bound};
 pub use coverage::Coverage;
 pub use distance_field::DistanceField;
 pub use episode::{

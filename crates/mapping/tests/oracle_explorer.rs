@@ -6,7 +6,7 @@ use std::sync::Arc;
 
 use fnav_mapping::{
     EpisodeRunner, EpisodeStats, Executor, ExploreConfig, ExploreSummary, ExplorerKind, Pose,
-    Replan, TourPlanner,
+    Replan, TourPlanner, tree_cover_bound,
 };
 use fnav_world::layout::FixedLayout;
 use fnav_world::{Cell, Dir, Grid, Pos, State, make};
@@ -342,5 +342,49 @@ fn oracle_covers_a_pocket_seen_only_from_a_doorway() {
                 assert!(s.covered, "{kind:?} {replan:?} on\n{t}{s:?}");
             }
         }
+    }
+}
+
+/// The tree bound ([`tree_cover_bound`]) against the exhaustive optimum on the random small
+/// maps whose reachable cells form a tree: never above it (else it is no bound), equal to a
+/// positive optimum on some maps and above zero on many (else it bounds nothing), and `None`
+/// on maps with a cycle. It is loose (about a third of the optimum in total): a cell seen from
+/// down a corridor only requires a cell far back, and turns at junctions are not counted.
+#[test]
+fn the_tree_bound_never_exceeds_the_exhaustive_optimum() {
+    // (view, least tight maps, least positive bounds); measured 6 / 42 and 2 / 6: a 5-wide
+    // view sees most of these maps from near the start.
+    for (view, least_tight, least_positive) in [(3usize, 5, 30), (5, 1, 3)] {
+        let mut rng = ChaCha8Rng::seed_from_u64(71 + view as u64);
+        let (mut trees, mut cyclic, mut tight, mut positive) = (0, 0, 0, 0);
+        let (mut sum_bound, mut sum_opt) = (0u32, 0u32);
+        while trees < 150 {
+            let Some((state, mut tp)) = tiny_map(&mut rng, 3..=20, view) else {
+                continue;
+            };
+            let Some(b) = tree_cover_bound(&tp, state.agent_pos) else {
+                cyclic += 1;
+                continue;
+            };
+            trees += 1;
+            let opt = optimal_steps(&state, &mut tp);
+            assert!(
+                b.steps <= opt,
+                "view {view} map {trees}: bound {b:?} above the optimum {opt}"
+            );
+            tight += (b.steps == opt && opt > 0) as u32;
+            positive += (b.steps > 0) as u32;
+            sum_bound += b.steps;
+            sum_opt += opt;
+        }
+        eprintln!(
+            "view {view}: {trees} trees ({cyclic} maps with a cycle skipped), bound {sum_bound} \
+             steps against the optimum's {sum_opt}, tight on {tight} (above 0), positive on {positive}"
+        );
+        assert!(cyclic > 0, "view {view}: no map with a cycle was refused");
+        assert!(
+            tight >= least_tight && positive >= least_positive,
+            "view {view}: tight {tight}, positive {positive}"
+        );
     }
 }
