@@ -26,12 +26,10 @@ use fnav_tasks::frontier_task::{
     FrontierTask, FrontierTaskConfig, OracleTail, coupled_returns_to_go, returns_to_go,
     truncated_returns_to_go,
 };
-use rand::{Rng, SeedableRng};
-use rand_chacha::ChaCha8Rng;
 use rayon::prelude::*;
 
 mod common;
-use common::{corr, nearest_frontier_steps};
+use common::{corr, nearest_frontier_steps, randomised_mean};
 
 /// One decision: the reference, the full label, the truncated label and the coupled label, per
 /// candidate.
@@ -95,23 +93,8 @@ fn main() {
             while !t.done() {
                 let d = t.decisions();
                 if d.is_multiple_of(every) && t.count() >= 2 {
-                    let mut reference = vec![0.0; t.count().min(k_max)];
-                    for s in 0..s_n {
-                        let mut rng = ChaCha8Rng::seed_from_u64(
-                            (first + i) << 24 ^ (d as u64) << 8 ^ s as u64,
-                        );
-                        let mut base = |c: &FrontierTask| {
-                            if rng.random::<f64>() < eps {
-                                rng.random_range(0..c.count().min(3))
-                            } else {
-                                0
-                            }
-                        };
-                        returns_to_go(&t, k_max, &mut base, &mut scratch, &mut q);
-                        for (r, &x) in reference.iter_mut().zip(&q) {
-                            *r += x as f64 / s_n as f64;
-                        }
-                    }
+                    let reference =
+                        randomised_mean(&t, k_max, s_n, eps, first + i, &mut scratch, &mut q);
                     returns_to_go(&t, k_max, &mut |_| 0, &mut scratch, &mut q);
                     let full: Vec<f64> = q.iter().map(|&x| x as f64).collect();
                     let mut tail = |c: &FrontierTask| beta * oracle.cost(c) as f64;

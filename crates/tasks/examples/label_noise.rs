@@ -33,12 +33,10 @@ use fnav_mapping::Replan;
 use fnav_tasks::frontier_task::{
     FrontierTask, FrontierTaskConfig, OracleTail, returns_to_go, truncated_returns_to_go,
 };
-use rand::{Rng, SeedableRng};
-use rand_chacha::ChaCha8Rng;
 use rayon::prelude::*;
 
 mod common;
-use common::{corr, nearest_frontier_steps};
+use common::{corr, nearest_frontier_steps, randomised_base};
 
 /// One decision's labels: `q[s][k]`.
 type Labels = Vec<Vec<f64>>;
@@ -109,16 +107,7 @@ fn main() {
                 if d.is_multiple_of(every) && t.count() >= 2 {
                     let mut labels = Vec::with_capacity(s_n);
                     for s in 0..s_n {
-                        let mut rng = ChaCha8Rng::seed_from_u64(
-                            (first + i) << 24 ^ (d as u64) << 8 ^ s as u64,
-                        );
-                        let mut base = |c: &FrontierTask| {
-                            if rng.random::<f64>() < eps {
-                                rng.random_range(0..c.count().min(3))
-                            } else {
-                                0
-                            }
-                        };
+                        let mut base = randomised_base(first + i, d, s, eps);
                         match &mut oracle {
                             None => {
                                 returns_to_go(&t, k_max, &mut base, &mut scratch, &mut q);

@@ -39,9 +39,10 @@ use fnav_tasks::frontier_task::{
     FrontierTask, FrontierTaskConfig, OracleTail, coupled_returns_to_go, returns_to_go,
     truncated_returns_to_go,
 };
-use rand::{Rng, SeedableRng};
-use rand_chacha::ChaCha8Rng;
 use rayon::prelude::*;
+
+mod common;
+use common::randomised_mean;
 
 /// How a rollout's label prices what it does not run (or, for `Mean`, how many it runs).
 #[derive(Clone, Copy)]
@@ -137,25 +138,7 @@ fn main() {
                     labels.clear();
                     labels.extend(q.iter().map(|&x| x as f64));
                 } else if let Tail::Mean { s: s_n, eps } = kind {
-                    let d = t.decisions();
-                    labels.clear();
-                    labels.resize(t.count().min(k_max), 0.0);
-                    for s in 0..s_n {
-                        let mut rng = ChaCha8Rng::seed_from_u64(
-                            (first + i) << 24 ^ (d as u64) << 8 ^ s as u64,
-                        );
-                        let mut base = |c: &FrontierTask| {
-                            if rng.random::<f64>() < eps {
-                                rng.random_range(0..c.count().min(3))
-                            } else {
-                                0
-                            }
-                        };
-                        returns_to_go(&t, k_max, &mut base, &mut scratch, &mut q);
-                        for (l, &x) in labels.iter_mut().zip(&q) {
-                            *l += x as f64 / s_n as f64;
-                        }
-                    }
+                    labels = randomised_mean(&t, k_max, s_n, eps, first + i, &mut scratch, &mut q);
                 } else if horizon == 0 {
                     returns_to_go(&t, k_max, &mut |_| 0, &mut scratch, &mut q);
                     labels.clear();
