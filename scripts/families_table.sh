@@ -15,7 +15,8 @@ for spec in "MiniGrid-FourRooms-v0 1000" "MiniGrid-MultiRoom-N6-v0 100" \
   "FrontierNav-Floorplan-32x32-v0 100" "FrontierNav-Floorplan-48x48-v0 100" \
   "FrontierNav-Floorplan-64x64-v0 100" "FrontierNav-Floorplan-96x96-v0 30" \
   "FrontierNav-Floorplan-128x128-v0 20" "FrontierNav-Maze-31x31-v0 100" \
-  "FrontierNav-Maze-47x47-v0 50" "FrontierNav-BraidMaze-63x63-v0 30"; do
+  "FrontierNav-Maze-47x47-v0 50" "FrontierNav-Maze-63x63-v0 30" \
+  "FrontierNav-BraidMaze-63x63-v0 30"; do
   set -- $spec
   for ex in $EXPLORERS; do
     n=$2
