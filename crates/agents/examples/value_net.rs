@@ -120,11 +120,11 @@ fn main() {
             cands.extend_from_slice(&o[map_len..]);
         }
         (
-            Tensor::<4>::from_data(TensorData::new(maps, [n, MAP_CHANNELS, side, side]), &device),
-            Tensor::<3>::from_data(
-                TensorData::new(cands, [n, k, l.cand_features]),
+            Tensor::<4>::from_data(
+                TensorData::new(maps, [n, MAP_CHANNELS, side, side]),
                 &device,
             ),
+            Tensor::<3>::from_data(TensorData::new(cands, [n, k, l.cand_features]), &device),
         )
     };
     let values = |net: &FrontierPolicy, obs: &[&[f32]]| -> Vec<f32> {

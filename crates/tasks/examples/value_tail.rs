@@ -82,7 +82,11 @@ fn main() {
     };
     let (n_train, n_eval) = (num(2, "TRAIN_EPISODES"), num(3, "EVAL_EPISODES"));
     let (k_max, every) = (num(4, "K") as usize, num(5, "EVERY") as u32);
-    let horizon = if args.len() > 6 { num(6, "HORIZON") as u32 } else { 0 };
+    let horizon = if args.len() > 6 {
+        num(6, "HORIZON") as u32
+    } else {
+        0
+    };
     if n_train < 5 || k_max < 2 || every == 0 {
         eprintln!("need TRAIN_EPISODES >= 5, K >= 2 and EVERY >= 1");
         std::process::exit(2);
@@ -112,8 +116,7 @@ fn main() {
                 t.step(0).expect("a candidate");
             }
             let end = t.steps() as f64;
-            at.into_iter()
-                .map(move |(f, s)| (i, f, end - s as f64))
+            at.into_iter().map(move |(f, s)| (i, f, end - s as f64))
         })
         .collect();
     let fit_on = |keep: &dyn Fn(u64) -> bool| {
@@ -166,7 +169,11 @@ fn main() {
                         while !copy.done() && copy.steps() - now < horizon {
                             copy.step(0).expect("a candidate");
                         }
-                        let rest = if copy.done() { 0.0 } else { value(&w, &phi(&copy)) };
+                        let rest = if copy.done() {
+                            0.0
+                        } else {
+                            value(&w, &phi(&copy))
+                        };
                         ((copy.steps() - now) as f64 + rest, k)
                     })
                     .min_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)))

@@ -87,6 +87,8 @@ pub struct ImproveEnv {
     pub tail_scale: Option<TailScale>,
     /// This env's [`ImproveConfig::coupled`], in place of the stage's (default: the stage's).
     pub coupled: Option<bool>,
+    /// This env's [`ImproveConfig::rollouts`], in place of the stage's (default: the stage's).
+    pub rollouts: Option<usize>,
 }
 
 impl Default for ImproveEnv {
@@ -100,6 +102,7 @@ impl Default for ImproveEnv {
             horizon: None,
             tail_scale: None,
             coupled: None,
+            rollouts: None,
         }
     }
 }
@@ -220,6 +223,17 @@ pub struct ImproveConfig {
     /// difference from the expert's is what the pick costs the same tour. Needs the expert
     /// continuation and a horizon of 0 (default: false).
     pub coupled: bool,
+    /// Full rollouts averaged per candidate label, each continued by a randomised
+    /// nearest-frontier (with probability `rollout_epsilon` per later decision, one of its
+    /// three cheapest candidates). Why: on large maps a single rollout's label is mostly the
+    /// chaos of its continuation (r1 = 0.12 on Floorplan-64); the mean of `S` of them has a
+    /// reliability of about `S r1 / (1 + (S - 1) r1)`, at `S` times the labelling cost. Needs
+    /// the expert continuation, no horizon and no coupling (default: 1, the deterministic
+    /// rollout).
+    pub rollouts: usize,
+    /// The randomised continuation's probability of a random pick among the three cheapest,
+    /// where `rollouts > 1` (default: 0.02, `label_bias`'s reference).
+    pub rollout_epsilon: f64,
 }
 
 impl Default for ImproveConfig {
@@ -245,6 +259,8 @@ impl Default for ImproveConfig {
             horizon: 0,
             tail_scale: TailScale::Continuation,
             coupled: false,
+            rollouts: 1,
+            rollout_epsilon: 0.02,
         }
     }
 }
@@ -257,6 +273,8 @@ impl ImproveConfig {
             horizon: e.horizon.unwrap_or(self.horizon),
             scale: e.tail_scale.unwrap_or(self.tail_scale),
             coupled: e.coupled.unwrap_or(self.coupled),
+            rollouts: e.rollouts.unwrap_or(self.rollouts),
+            rollout_epsilon: self.rollout_epsilon,
         }
     }
 
@@ -323,6 +341,24 @@ impl ImproveConfig {
                     rule.horizon
                 )));
             }
+            if rule.rollouts == 0 {
+                return Err(at("rollouts must be at least 1".into()));
+            }
+            if rule.rollouts > 1
+                && (rule.horizon > 0 || rule.coupled || self.continuation != Continuation::Expert)
+            {
+                return Err(at(format!(
+                    "rollouts = {} averages full nearest-frontier rollouts: it needs horizon = \
+                     0, no coupling and continuation = \"expert\"",
+                    rule.rollouts
+                )));
+            }
+            if !(0.0..=1.0).contains(&self.rollout_epsilon) {
+                return Err(at(format!(
+                    "rollout_epsilon = {} must be in [0, 1]",
+                    self.rollout_epsilon
+                )));
+            }
             let n = e.episodes.saturating_mul(self.iterations as u64);
             check_training_range(self.first_seed, n).map_err(|m| at(format!("training {m}")))?;
             check_validation_range(self.eval_seed, e.eval_episodes)
@@ -385,6 +421,10 @@ pub struct LabelRule {
     pub scale: TailScale,
     /// [`ImproveConfig::coupled`].
     pub coupled: bool,
+    /// [`ImproveConfig::rollouts`].
+    pub rollouts: usize,
+    /// [`ImproveConfig::rollout_epsilon`].
+    pub rollout_epsilon: f64,
 }
 
 impl LabelRule {
@@ -399,6 +439,8 @@ impl LabelRule {
             horizon,
             scale: TailScale::Continuation,
             coupled: false,
+            rollouts: 1,
+            rollout_epsilon: 0.0,
         }
     }
 }
@@ -422,6 +464,8 @@ pub fn run_episode(
         horizon,
         scale,
         coupled,
+        rollouts,
+        rollout_epsilon,
     } = labels;
     let mut t = FrontierTask::new(cfg.clone()).map_err(|e| msg!("{}: {e}", cfg.env))?;
     let mut data = ReturnSet::new(t.layout());
@@ -457,6 +501,28 @@ pub fn run_episode(
         if label_prob > 0.0 && rng.random::<f64>() < label_prob {
             let mut base = |c: &FrontierTask| pick(after.as_mut(), c);
             match &mut tail {
+                None if rollouts > 1 => {
+                    let mut mean = vec![0.0f64; t.count()];
+                    for s in 0..rollouts {
+                        let mut rng = ChaCha8Rng::seed_from_u64(derive_seed(
+                            stream,
+                            ((t.decisions() as u64) << 16) | s as u64,
+                        ));
+                        let mut base = |c: &FrontierTask| {
+                            if rng.random::<f64>() < rollout_epsilon {
+                                rng.random_range(0..c.count().min(3))
+                            } else {
+                                0
+                            }
+                        };
+                        returns_to_go(&t, t.count(), &mut base, &mut scratch, &mut out);
+                        for (m, &x) in mean.iter_mut().zip(&out) {
+                            *m += x as f64 / rollouts as f64;
+                        }
+                    }
+                    out.clear();
+                    out.extend(mean.iter().map(|&x| x.round() as u32));
+                }
                 None if coupled => {
                     coupled_returns_to_go(&t, t.count(), &mut scratch, &mut order, &mut out)
                 }
@@ -1209,6 +1275,60 @@ mod tests {
             checked > 30 && differs > 3,
             "{checked} decisions, {differs} differ"
         );
+    }
+
+    /// Averaged labels ([`ImproveConfig::rollouts`]): with no randomisation the mean of 4
+    /// rollouts is the single deterministic rollout's label exactly; randomised, the labels
+    /// change on some decisions but stay within the budget, and candidate labels average what
+    /// a randomised continuation takes, so they are never below the candidate's first leg.
+    #[test]
+    fn averaged_labels_are_the_mean_of_randomised_rollouts() {
+        let task = FrontierTaskConfig {
+            env: "FrontierNav-Floorplan-16x16-v0".into(),
+            max_candidates: 6,
+            replan: Replan::OnChange,
+            ..Default::default()
+        };
+        let e = Behaviour::Expert;
+        let rule = |rollouts, rollout_epsilon| LabelRule {
+            rollouts,
+            rollout_epsilon,
+            ..LabelRule::every(1.0, 0)
+        };
+        let (mut differs, mut checked) = (0, 0);
+        for seed in 0..3 {
+            let one = run_episode(&task, seed, e, e, 0.0, rule(1, 0.0), 9).unwrap();
+            let same = run_episode(&task, seed, e, e, 0.0, rule(4, 0.0), 9).unwrap();
+            let mixed = run_episode(&task, seed, e, e, 0.0, rule(4, 0.3), 9).unwrap();
+            assert_eq!(one.data.len(), same.data.len());
+            assert_eq!(one.data.len(), mixed.data.len());
+            let mut t = FrontierTask::new(task.clone()).unwrap();
+            t.reset(seed);
+            for i in 0..one.data.len() {
+                assert_eq!(one.data.returns(i), same.data.returns(i), "seed {seed} {i}");
+                for (k, &q) in mixed.data.returns(i).iter().enumerate() {
+                    let first = t.clone().step(k).unwrap().steps;
+                    assert!(
+                        q >= first && q <= task.max_steps,
+                        "seed {seed} {i} {k}: {q}"
+                    );
+                }
+                differs += (one.data.returns(i) != mixed.data.returns(i)) as usize;
+                checked += 1;
+                t.step(0).unwrap();
+            }
+        }
+        assert!(
+            checked > 30 && differs > 5,
+            "{checked} decisions, {differs} differ"
+        );
+        let bad = ImproveConfig {
+            rollouts: 4,
+            horizon: 50,
+            ..Default::default()
+        };
+        let err = bad.validate(&task).unwrap_err().to_string();
+        assert!(err.contains("rollouts"), "{err}");
     }
 
     /// An env's own horizon replaces the stage's for that env only: with the stage at 10, an
