@@ -76,8 +76,6 @@ pub fn tree_cover_bound(tp: &TourPlanner, start: Pos) -> Option<TreeBound> {
     };
     // The start cell is seen at the start (the observed map records it).
     meet[root] = root;
-    let mut seen_from = vec![false; n];
-    let mut sees: Vec<Vec<usize>> = vec![Vec::new(); n];
     for r in 0..n {
         for d in Dir::ALL {
             for (wi, &w) in tp.visible(Pose::new(tp.cell_pos(r), d)).iter().enumerate() {
@@ -89,23 +87,21 @@ pub fn tree_cover_bound(tp: &TourPlanner, start: Pos) -> Option<TreeBound> {
                     } else {
                         lca(meet[c], r)
                     };
-                    if sees[c].last() != Some(&r) {
-                        sees[c].push(r);
-                    }
                     w &= w - 1;
                 }
             }
         }
     }
-    let mut seen_from_beyond = 0;
-    for (c, &m) in meet.iter().enumerate() {
-        // A reachable cell no pose sees cannot be covered at all.
-        if m == usize::MAX {
-            return None;
-        }
-        seen_from[c] = c == root || sees[c].contains(&m);
-        seen_from_beyond += !seen_from[c] as usize;
+    // A reachable cell no pose sees cannot be covered at all.
+    if meet.contains(&usize::MAX) {
+        return None;
     }
+    let sees = |r: usize, c: usize| {
+        Dir::ALL
+            .into_iter()
+            .any(|d| tp.visible(Pose::new(tp.cell_pos(r), d))[c / 64] >> (c % 64) & 1 == 1)
+    };
+    let seen_from_beyond = (0..n).filter(|&c| c != root && !sees(meet[c], c)).count();
     // The Steiner tree of the root and the required cells.
     let mut in_tree = vec![false; n];
     in_tree[root] = true;
