@@ -21,15 +21,13 @@
 //! # ENV EPISODES K S EPS EVERY FIRST_SEED HORIZON; on-change, budget 200000
 //! ```
 
-use fnav_mapping::Replan;
 use fnav_tasks::frontier_task::{
-    FrontierTask, FrontierTaskConfig, OracleTail, coupled_returns_to_go, returns_to_go,
-    truncated_returns_to_go,
+    FrontierTask, OracleTail, coupled_returns_to_go, returns_to_go, truncated_returns_to_go,
 };
 use rayon::prelude::*;
 
 mod common;
-use common::{corr, nearest_frontier_steps, randomised_mean};
+use common::{corr, diagnostic_config, nearest_frontier_steps, number, randomised_mean};
 
 /// One decision: the reference, the full label, the truncated label and the coupled label, per
 /// candidate.
@@ -52,12 +50,7 @@ fn main() {
         eprintln!("usage: label_bias ENV EPISODES K S EPS EVERY FIRST_SEED HORIZON");
         std::process::exit(2);
     }
-    let num = |i: usize, what: &str| -> f64 {
-        args[i].parse().unwrap_or_else(|_| {
-            eprintln!("{what} = {:?} is not a number", args[i]);
-            std::process::exit(2)
-        })
-    };
+    let num = |i: usize, what: &str| -> f64 { number(&args, i, what) };
     let n = num(2, "EPISODES") as u64;
     let k_max = num(3, "K") as usize;
     let s_n = num(4, "S") as usize;
@@ -69,16 +62,7 @@ fn main() {
         eprintln!("need S >= 1, K >= 2, EVERY >= 1, HORIZON >= 1 and EPS in [0, 1]");
         std::process::exit(2);
     }
-    let cfg = FrontierTaskConfig {
-        env: args[1].clone(),
-        replan: Replan::OnChange,
-        max_steps: 200_000,
-        ..Default::default()
-    };
-    if let Err(e) = FrontierTask::new(cfg.clone()) {
-        eprintln!("{}: {e}", args[1]);
-        std::process::exit(2);
-    }
+    let cfg = diagnostic_config(&args[1]);
     let t0 = std::time::Instant::now();
     let decisions: Vec<Decision> = (0..n)
         .into_par_iter()

@@ -29,14 +29,11 @@
 //! # on-change, budget 200000
 //! ```
 
-use fnav_mapping::Replan;
-use fnav_tasks::frontier_task::{
-    FrontierTask, FrontierTaskConfig, OracleTail, returns_to_go, truncated_returns_to_go,
-};
+use fnav_tasks::frontier_task::{FrontierTask, OracleTail, returns_to_go, truncated_returns_to_go};
 use rayon::prelude::*;
 
 mod common;
-use common::{corr, nearest_frontier_steps, randomised_base};
+use common::{corr, diagnostic_config, nearest_frontier_steps, randomised_base};
 
 /// One decision's labels: `q[s][k]`.
 type Labels = Vec<Vec<f64>>;
@@ -77,16 +74,7 @@ fn main() {
         eprintln!("need S >= 2, K >= 2, EVERY >= 1 and EPS in [0, 1]");
         std::process::exit(2);
     }
-    let cfg = FrontierTaskConfig {
-        env: args[1].clone(),
-        replan: Replan::OnChange,
-        max_steps: 200_000,
-        ..Default::default()
-    };
-    if let Err(e) = FrontierTask::new(cfg.clone()) {
-        eprintln!("{}: {e}", args[1]);
-        std::process::exit(2);
-    }
+    let cfg = diagnostic_config(&args[1]);
     let t0 = std::time::Instant::now();
     let decisions: Vec<Labels> = (0..n)
         .into_par_iter()

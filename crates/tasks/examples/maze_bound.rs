@@ -14,6 +14,9 @@ use fnav_mapping::{Replan, TourPlanner, tree_cover_bound};
 use fnav_tasks::frontier_task::{FrontierTask, FrontierTaskConfig};
 use rayon::prelude::*;
 
+mod common;
+use common::number;
+
 /// One seed: nearest-frontier's steps, the bound, and how many cells' `p(c)` is a common
 /// ancestor outside `V(c)` (MiniGrid's view leaks diagonally past wall corners, so a cell can
 /// be seen from another corridor).
@@ -57,12 +60,7 @@ fn main() {
         eprintln!("usage: maze_bound ENV EPISODES FIRST_SEED");
         std::process::exit(2);
     }
-    let num = |i: usize, what: &str| -> u64 {
-        args[i].parse().unwrap_or_else(|_| {
-            eprintln!("{what} = {:?} is not a number", args[i]);
-            std::process::exit(2)
-        })
-    };
+    let num = |i: usize, what: &str| -> u64 { number(&args, i, what) };
     let (n, first) = (num(2, "EPISODES"), num(3, "FIRST_SEED"));
     let cfg = FrontierTaskConfig {
         env: args[1].clone(),

@@ -34,15 +34,13 @@
 //! # on-change, budget 200000
 //! ```
 
-use fnav_mapping::Replan;
 use fnav_tasks::frontier_task::{
-    FrontierTask, FrontierTaskConfig, OracleTail, coupled_returns_to_go, returns_to_go,
-    truncated_returns_to_go,
+    FrontierTask, OracleTail, coupled_returns_to_go, returns_to_go, truncated_returns_to_go,
 };
 use rayon::prelude::*;
 
 mod common;
-use common::randomised_mean;
+use common::{diagnostic_config, randomised_mean};
 
 /// How a rollout's label prices what it does not run (or, for `Mean`, how many it runs).
 #[derive(Clone, Copy)]
@@ -96,16 +94,7 @@ fn main() {
     };
     let oracle_tail = matches!(kind, Tail::Oracle { .. });
     let scaled = matches!(kind, Tail::Oracle { scaled: true });
-    let cfg = FrontierTaskConfig {
-        env: args[1].clone(),
-        replan: Replan::OnChange,
-        max_steps: 200_000,
-        ..Default::default()
-    };
-    if let Err(e) = FrontierTask::new(cfg.clone()) {
-        eprintln!("{}: {e}", args[1]);
-        std::process::exit(2);
-    }
+    let cfg = diagnostic_config(&args[1]);
     let t0 = std::time::Instant::now();
     let runs: Vec<(u32, u32, bool)> = (0..n)
         .into_par_iter()

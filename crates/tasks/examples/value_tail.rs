@@ -16,9 +16,11 @@
 //! # ENV TRAIN_EPISODES EVAL_EPISODES K EVERY [HORIZON=0]; on-change, budget 200000
 //! ```
 
-use fnav_mapping::Replan;
-use fnav_tasks::frontier_task::{FrontierTask, FrontierTaskConfig};
+use fnav_tasks::frontier_task::FrontierTask;
 use rayon::prelude::*;
+
+mod common;
+use common::{diagnostic_config, number};
 
 const FEATURES: usize = 7;
 
@@ -74,12 +76,7 @@ fn main() {
         eprintln!("usage: value_tail ENV TRAIN_EPISODES EVAL_EPISODES K EVERY");
         std::process::exit(2);
     }
-    let num = |i: usize, what: &str| -> u64 {
-        args[i].parse().unwrap_or_else(|_| {
-            eprintln!("{what} = {:?} is not a number", args[i]);
-            std::process::exit(2)
-        })
-    };
+    let num = |i: usize, what: &str| -> u64 { number(&args, i, what) };
     let (n_train, n_eval) = (num(2, "TRAIN_EPISODES"), num(3, "EVAL_EPISODES"));
     let (k_max, every) = (num(4, "K") as usize, num(5, "EVERY") as u32);
     let horizon = if args.len() > 6 {
@@ -91,16 +88,7 @@ fn main() {
         eprintln!("need TRAIN_EPISODES >= 5, K >= 2 and EVERY >= 1");
         std::process::exit(2);
     }
-    let cfg = FrontierTaskConfig {
-        env: args[1].clone(),
-        replan: Replan::OnChange,
-        max_steps: 200_000,
-        ..Default::default()
-    };
-    if let Err(e) = FrontierTask::new(cfg.clone()) {
-        eprintln!("{}: {e}", args[1]);
-        std::process::exit(2);
-    }
+    let cfg = diagnostic_config(&args[1]);
     let t0 = std::time::Instant::now();
     // (episode, features, remaining steps) at every EVERY-th decision of NF episodes.
     let samples: Vec<(u64, [f64; FEATURES], f64)> = (0..n_train)

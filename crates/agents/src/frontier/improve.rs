@@ -48,7 +48,7 @@ use fnav_learning::optimizer::Adam;
 use fnav_learning::ppo::derive_seed;
 use fnav_tasks::frontier_task::{
     FrontierTask, FrontierTaskConfig, MAP_CHANNELS, OracleTail, ReturnSet, coupled_returns_to_go,
-    returns_to_go, truncated_returns_to_go,
+    mean_returns_to_go, returns_to_go, truncated_returns_to_go,
 };
 use fnav_tasks::seeds::{Seeds, check_training_range, check_validation_range};
 use rand::seq::SliceRandom;
@@ -502,24 +502,20 @@ pub fn run_episode(
             let mut base = |c: &FrontierTask| pick(after.as_mut(), c);
             match &mut tail {
                 None if rollouts > 1 => {
-                    let mut mean = vec![0.0f64; t.count()];
-                    for s in 0..rollouts {
-                        let mut rng = ChaCha8Rng::seed_from_u64(derive_seed(
-                            stream,
-                            ((t.decisions() as u64) << 16) | s as u64,
-                        ));
-                        let mut base = |c: &FrontierTask| {
-                            if rng.random::<f64>() < rollout_epsilon {
-                                rng.random_range(0..c.count().min(3))
-                            } else {
-                                0
-                            }
-                        };
-                        returns_to_go(&t, t.count(), &mut base, &mut scratch, &mut out);
-                        for (m, &x) in mean.iter_mut().zip(&out) {
-                            *m += x as f64 / rollouts as f64;
-                        }
-                    }
+                    let d = t.decisions() as u64;
+                    let seed_of = |s: usize| derive_seed(stream, (d << 16) | s as u64);
+                    let (eps, count) = (rollout_epsilon, t.count());
+                    let mut mean = Vec::new();
+                    mean_returns_to_go(
+                        &t,
+                        count,
+                        rollouts,
+                        eps,
+                        seed_of,
+                        &mut scratch,
+                        &mut out,
+                        &mut mean,
+                    );
                     out.clear();
                     out.extend(mean.iter().map(|&x| x.round() as u32));
                 }

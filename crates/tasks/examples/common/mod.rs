@@ -1,33 +1,49 @@
-//! Pieces the label diagnostics (`label_noise`, `label_bias`, `rollout_bound`) share; each uses
-//! part of them.
+//! Pieces the diagnostics (`label_noise`, `label_bias`, `rollout_bound`, `value_tail`,
+//! `maze_bound`) share; each uses part of them.
 #![allow(dead_code)]
 
-use fnav_tasks::frontier_task::{FrontierTask, returns_to_go};
-use rand::{Rng, SeedableRng};
-use rand_chacha::ChaCha8Rng;
+use fnav_mapping::Replan;
+use fnav_tasks::frontier_task::{
+    FrontierTask, FrontierTaskConfig, mean_returns_to_go, randomised_expert,
+};
 
-/// The randomised nearest-frontier of the label diagnostics: at each decision, with
-/// probability `eps` one of its three cheapest candidates, else its pick. Rollout `s` at
-/// decision `d` of episode `seed` draws from a stream of its own.
+/// Argument `i` of `args` as a `T`; one that does not parse is an error naming `what`, exit 2.
+pub fn number<T: std::str::FromStr>(args: &[String], i: usize, what: &str) -> T {
+    args[i].parse().unwrap_or_else(|_| {
+        eprintln!("{what} = {:?} is not a number", args[i]);
+        std::process::exit(2)
+    })
+}
+
+/// The diagnostics' task on `env`: on-change, budget 200000, default candidates. An env that
+/// cannot be built is an error naming it, exit 2.
+pub fn diagnostic_config(env: &str) -> FrontierTaskConfig {
+    let cfg = FrontierTaskConfig {
+        env: env.to_string(),
+        replan: Replan::OnChange,
+        max_steps: 200_000,
+        ..Default::default()
+    };
+    if let Err(e) = FrontierTask::new(cfg.clone()) {
+        eprintln!("{env}: {e}");
+        std::process::exit(2);
+    }
+    cfg
+}
+
+/// The randomised nearest-frontier of the label diagnostics ([`randomised_expert`]), rollout
+/// `s` at decision `d` of episode `seed` drawing from a stream of its own.
 pub fn randomised_base(
     seed: u64,
     d: u32,
     s: usize,
     eps: f64,
 ) -> impl FnMut(&FrontierTask) -> usize {
-    let mut rng = ChaCha8Rng::seed_from_u64(seed << 24 ^ (d as u64) << 8 ^ s as u64);
-    move |c: &FrontierTask| {
-        if rng.random::<f64>() < eps {
-            rng.random_range(0..c.count().min(3))
-        } else {
-            0
-        }
-    }
+    randomised_expert(seed << 24 ^ (d as u64) << 8 ^ s as u64, eps)
 }
 
 /// Each of the first `k_max` candidates' mean cost-to-go over `s_n` rollouts that
-/// [`randomised_base`] finishes (`label_bias`'s reference): nearest-frontier's cost-to-go with
-/// its chaos averaged.
+/// [`randomised_base`] finishes (`label_bias`'s reference; [`mean_returns_to_go`]).
 pub fn randomised_mean(
     t: &FrontierTask,
     k_max: usize,
@@ -37,14 +53,18 @@ pub fn randomised_mean(
     scratch: &mut Option<FrontierTask>,
     q: &mut Vec<u32>,
 ) -> Vec<f64> {
-    let mut mean = vec![0.0; t.count().min(k_max)];
-    for s in 0..s_n {
-        let mut base = randomised_base(seed, t.decisions(), s, eps);
-        returns_to_go(t, k_max, &mut base, scratch, q);
-        for (m, &x) in mean.iter_mut().zip(q.iter()) {
-            *m += x as f64 / s_n as f64;
-        }
-    }
+    let d = t.decisions() as u64;
+    let mut mean = Vec::new();
+    mean_returns_to_go(
+        t,
+        k_max,
+        s_n,
+        eps,
+        |s| seed << 24 ^ d << 8 ^ s as u64,
+        scratch,
+        q,
+        &mut mean,
+    );
     mean
 }
 

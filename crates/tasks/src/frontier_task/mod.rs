@@ -103,7 +103,8 @@ mod snapshots;
 pub use dataset::ImitationSet;
 pub use planes::MapPlanes;
 pub use returns::{
-    OracleTail, ReturnSet, coupled_returns_to_go, returns_to_go, truncated_returns_to_go,
+    OracleTail, ReturnSet, coupled_returns_to_go, mean_returns_to_go, randomised_expert,
+    returns_to_go, truncated_returns_to_go,
 };
 
 use std::sync::Arc;

@@ -17,6 +17,8 @@
 use std::path::Path;
 
 use fnav_mapping::{Pose, TourPlanner};
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
 
 use super::snapshots::Snapshots;
 use super::{FrontierObsLayout, FrontierTask};
@@ -41,14 +43,69 @@ pub fn returns_to_go(
 ) {
     out.clear();
     let now = task.steps();
-    let budget = task.config().max_steps;
     for k in 0..task.count().min(k_max) {
         let copy = rollout(task, k, u32::MAX, base, scratch);
-        out.push(if copy.covered() {
-            copy.steps() - now
+        out.push(ending(copy, now));
+    }
+}
+
+/// The label of a copy whose episode has ended: its low-level steps since `now` when it ended
+/// covered, the rest of the step budget (`max_steps - now`) otherwise.
+fn ending(copy: &FrontierTask, now: u32) -> u32 {
+    if copy.covered() {
+        copy.steps() - now
+    } else {
+        copy.config().max_steps.saturating_sub(now)
+    }
+}
+
+/// `scratch` holding a copy of `task` (cloned into its storage when it has one).
+fn copy_of<'a>(task: &FrontierTask, scratch: &'a mut Option<FrontierTask>) -> &'a mut FrontierTask {
+    match scratch {
+        Some(s) => {
+            s.clone_from(task);
+            s
+        }
+        None => scratch.insert(task.clone()),
+    }
+}
+
+/// A randomised nearest-frontier: at each decision, with probability `eps` one of its three
+/// cheapest candidates (uniformly), else its pick; its draws come from `seed` alone.
+pub fn randomised_expert(seed: u64, eps: f64) -> impl FnMut(&FrontierTask) -> usize {
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    move |c: &FrontierTask| {
+        if rng.random::<f64>() < eps {
+            rng.random_range(0..c.count().min(3))
         } else {
-            budget.saturating_sub(now)
-        });
+            0
+        }
+    }
+}
+
+/// Writes into `out` each of the first `min(task.count(), k_max)` candidates' mean
+/// [`returns_to_go`] over `s_n` rollouts, rollout `s` finished by
+/// [`randomised_expert`]`(seed_of(s), eps)`: nearest-frontier's cost-to-go with the chaos of
+/// its continuation averaged. `q` is scratch.
+#[allow(clippy::too_many_arguments)]
+pub fn mean_returns_to_go(
+    task: &FrontierTask,
+    k_max: usize,
+    s_n: usize,
+    eps: f64,
+    seed_of: impl Fn(usize) -> u64,
+    scratch: &mut Option<FrontierTask>,
+    q: &mut Vec<u32>,
+    out: &mut Vec<f64>,
+) {
+    out.clear();
+    out.resize(task.count().min(k_max), 0.0);
+    for s in 0..s_n {
+        let mut base = randomised_expert(seed_of(s), eps);
+        returns_to_go(task, k_max, &mut base, scratch, q);
+        for (m, &x) in out.iter_mut().zip(q.iter()) {
+            *m += x as f64 / s_n as f64;
+        }
     }
 }
 
@@ -66,13 +123,7 @@ fn rollout<'a>(
     scratch: &'a mut Option<FrontierTask>,
 ) -> &'a mut FrontierTask {
     let now = task.steps();
-    let copy = match scratch {
-        Some(s) => {
-            s.clone_from(task);
-            s
-        }
-        None => scratch.insert(task.clone()),
-    };
+    let copy = copy_of(task, scratch);
     let mut pick = k;
     while !copy.done() && copy.steps() - now < horizon {
         copy.step(pick)
@@ -190,21 +241,7 @@ pub fn coupled_returns_to_go(
     out.clear();
     order.clear();
     let now = task.steps();
-    let budget = task.config().max_steps;
-    let label = |c: &FrontierTask| {
-        if c.covered() {
-            c.steps() - now
-        } else {
-            budget.saturating_sub(now)
-        }
-    };
-    let copy = match scratch {
-        Some(s) => {
-            s.clone_from(task);
-            s
-        }
-        None => scratch.insert(task.clone()),
-    };
+    let copy = copy_of(task, scratch);
     // The reference: the canvas cell of every target it goes to.
     while !copy.done() {
         let c = copy.frontiers().clusters()[copy.cluster_index()[0]];
@@ -212,7 +249,7 @@ pub fn coupled_returns_to_go(
         order.push(copy.executor().map().index(target).expect("a canvas cell"));
         copy.step(0).expect("a candidate of the current decision");
     }
-    out.push(label(copy));
+    out.push(ending(copy, now));
     for k in 1..task.count().min(k_max) {
         copy.clone_from(task);
         copy.step(k).expect("a candidate of the current decision");
@@ -245,7 +282,7 @@ pub fn coupled_returns_to_go(
             copy.step(pick)
                 .expect("a candidate of the current decision");
         }
-        out.push(label(copy));
+        out.push(ending(copy, now));
     }
 }
 
